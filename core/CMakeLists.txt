@@ -1,0 +1,12 @@
+# The stsculpt core library: mesh sequences, the paper's algorithms, the edit model.
+# No HTTP, JSON or GL types appear in its public headers.
+file(GLOB_RECURSE STSCULPT_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(stsculpt_core STATIC ${STSCULPT_CORE_SOURCES})
+target_include_directories(stsculpt_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(stsculpt_core PUBLIC Threads::Threads
+                                    PRIVATE ZLIB::ZLIB stsculpt_warnings)
+# OpenMesh serves as the independent reference (bridge header, tests, benchmarks); the frame store
+# keeps its own compact indexed mesh (see README, "Mesh representation").
+target_link_libraries(stsculpt_core PUBLIC OpenMeshCore)
+target_compile_definitions(stsculpt_core PUBLIC _USE_MATH_DEFINES)

@@ -1,0 +1,160 @@
+#pragma once
+/// \file detection.h
+/// \brief The whole feature extraction of paper section 4 over an animation, kept up to date
+///        incrementally: detection (curvature, diffusion, threshold, morphology, painting),
+///        segmentation and aggregation; then picking.
+///
+/// Incremental contract (what each change recomputes):
+/// - a new frame geometry (FrameStore revision): that frame's adjacency and curvature, and all that
+///   depends on them;
+/// - beta or lambda: the diffusion of every frame, from the cached raw curvature;
+/// - gamma, the threshold mode or the morphology steps: regions, components and statistics of every
+///   frame, from the cached diffused curvature (no curvature, no diffusion);
+/// - a paint stroke on frame t: frame t's region, components and statistics and its links to t - 1
+///   and t + 1 (relink_frame), nothing else;
+/// - aggregation options alone: aggregation only.
+/// Per-frame work runs on every core (parallel_for), reports progress and can be cancelled; a
+/// cancelled run leaves the previous complete result in place.
+///
+/// Paint strokes are per-frame overrides applied after threshold and morphology, in the order they
+/// were made; they persist when the sliders move (as a mask painted over an automatic selection
+/// does in a sculpting tool), until clear_paint().
+///
+/// Not thread-safe: callers serialise calls on one detector (the server holds a lock per animation).
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "stsculpt/features/aggregation.h"
+#include "stsculpt/features/morphology.h"
+#include "stsculpt/geometry/curvature.h"
+#include "stsculpt/parallel.h"
+#include "stsculpt/sequence/frame_store.h"
+
+namespace stsculpt {
+
+/// The parameters of `PUT /animations/{id}/detection`. Curvature is scale-free: in units of
+/// 1 / L(M), with L(M) the diagonal of the bounding box of the whole input sequence, so the same
+/// gamma serves sequences in metres and in normalised units.
+///
+/// Defaults, chosen on ../shared/data (numbers in README, "Detection defaults"): beta = 10,
+/// gamma = 25, then a closing of order 4. On splash-flip-64 they select the falling drop whole
+/// and closed in every frame it falls (its curvature, about 2/r = 38 in these units, exceeds
+/// gamma; the closing fills the flattened patches of its oscillation), the crown and the jet as
+/// features of 8 frames and more, about 19% of all vertices. On ocean-tessendorf, whose 20 m patch
+/// makes its waves small against L(M), they select the swell's crests as broad regions (about
+/// 55% of the vertices); gamma = 50 isolates the sharpest crests.
+struct DetectionParameters {
+    int beta = 10;  ///< diffusion iterations (equation 2), >= 0
+    float lambda = 1.0f;  ///< diffusion factor, in (0, 1]
+    float gamma = CurvatureThresholdOptions{}.gamma;  ///< threshold (equation 3), finite: 25
+    CurvatureThresholdMode threshold_mode = CurvatureThresholdMode::signed_value;
+    /// Applied in order after the threshold.
+    std::vector<MorphologyStep> morphology{{MorphologyOp::close, 4}};
+    AggregationOptions aggregation;
+
+    friend bool operator==(const DetectionParameters&, const DetectionParameters&) = default;
+};
+
+/// \throw UsageError naming the first parameter out of range.
+void validate(const DetectionParameters& parameters);
+
+/// One paint stroke on one frame: a list of vertices, or every vertex within a sphere.
+struct PaintStroke {
+    PaintMode mode = PaintMode::add;
+    std::vector<std::uint32_t> vertices;
+    std::optional<Vec3f> center;  ///< when set, the sphere (center, radius) instead of `vertices`
+    float radius = 0;
+};
+
+/// Counters of the work done, for tests and benchmarks of the incremental contract.
+struct DetectorStats {
+    std::uint64_t curvature_frames = 0;  ///< frames whose adjacency and raw curvature were computed
+    std::uint64_t diffusion_frames = 0;
+    std::uint64_t region_frames = 0;  ///< frames whose region, components and statistics were computed
+    std::uint64_t aggregations = 0;  ///< full aggregate() calls
+    std::uint64_t relinks = 0;  ///< relink_frame() calls
+};
+
+/// What a click hit.
+struct PickResult {
+    std::optional<std::uint32_t> vertex;  ///< the picked vertex (for a ray: the hit triangle's nearest corner)
+    std::optional<std::size_t> feature;  ///< index into features(), when the vertex is in one
+};
+
+class FeatureDetector {
+public:
+    /// \pre `frames` outlives the detector.
+    explicit FeatureDetector(FrameStore& frames);
+    ~FeatureDetector();
+    FeatureDetector(const FeatureDetector&) = delete;
+    FeatureDetector& operator=(const FeatureDetector&) = delete;
+
+    /// Brings the result up to date with `parameters` and the frames' current revisions, doing
+    /// only the work the change needs (see the file comment).
+    /// \throw UsageError (invalid parameters), errors of the frame readers, CancelledError; the
+    ///        previous result stays in place on any throw.
+    void detect(const DetectionParameters& parameters, const ProgressControl& control = {});
+
+    /// Adds a stroke to frame t and updates that frame and its links.
+    /// \pre detect() has completed. \throw UsageError (bad stroke or no detection yet), NotFoundError.
+    void paint(std::size_t frame, const PaintStroke& stroke);
+    /// Removes frame t's strokes (or every frame's when frame is nullopt) and updates.
+    void clear_paint(std::optional<std::size_t> frame = std::nullopt);
+
+    bool has_result() const;
+    const DetectionParameters& parameters() const;
+    /// L(M): the diagonal of the input sequence's bounding box.
+    float characteristic_length() const;
+    std::size_t frame_count() const;
+
+    const Aggregation& aggregation() const;
+    std::span<const SpaceTimeFeature> features() const;
+    /// Index into features() of the feature with this id, or nullopt.
+    std::optional<std::size_t> find_feature(std::uint32_t id) const;
+
+    /// Per-frame results, valid until the next non-const call. \throw NotFoundError.
+    std::span<const float> raw_curvature(std::size_t frame) const;  ///< scale-free, before diffusion
+    std::span<const float> diffused_curvature(std::size_t frame) const;  ///< scale-free, after beta steps
+    const VertexMask& region(std::size_t frame) const;  ///< R^t, after morphology and painting
+    std::span<const std::int32_t> components(std::size_t frame) const;  ///< per vertex, -1 outside R^t
+    /// Per vertex: the index into features() of the vertex's space-time feature, or -1.
+    std::vector<std::int32_t> feature_labels(std::size_t frame) const;
+    /// Robust colour-map range of the diffused curvature over the whole sequence.
+    CurvatureColorRange color_range() const;
+
+    /// (frame, vertex) -> feature: O(1). \throw NotFoundError for a frame or vertex out of range.
+    PickResult pick_vertex(std::size_t frame, std::uint32_t vertex) const;
+    /// (frame, ray) -> nearest hit triangle -> its corner nearest to the hit -> pick_vertex.
+    /// No hit gives an empty result. \throw NotFoundError; UsageError for a zero or non-finite ray.
+    PickResult pick_ray(std::size_t frame, Vec3f origin, Vec3f direction);
+
+    DetectorStats stats() const;
+
+private:
+    struct State;
+    std::unique_ptr<State> state_;
+};
+
+/// A group of space-time features selected together (click, then shift-click), by id.
+class FeatureSelection {
+public:
+    void clear() { ids_.clear(); }
+    /// Replaces the selection by one feature (a plain click).
+    void select(std::uint32_t id) { ids_ = {id}; }
+    /// Adds or removes one feature (a shift-click). Returns whether it is selected afterwards.
+    bool toggle(std::uint32_t id);
+    bool contains(std::uint32_t id) const;
+    /// Selected ids in the order they were added.
+    const std::vector<std::uint32_t>& ids() const { return ids_; }
+
+private:
+    std::vector<std::uint32_t> ids_;
+};
+
+} // namespace stsculpt

@@ -1,0 +1,69 @@
+#pragma once
+/// \file segmentation.h
+/// \brief Segmentation (paper section 4.2): the connected components C_k^t of a frame's region of
+///        interest R^t, and the geometric statistics of each (its frame feature).
+///
+/// Frames are independent, so callers parallelise across frames; every function here is reentrant
+/// (no global or static state) and runs in O(V + F).
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "stsculpt/features/frame_feature.h"
+#include "stsculpt/features/morphology.h"
+#include "stsculpt/geometry/topology.h"
+#include "stsculpt/triangle_mesh.h"
+
+namespace stsculpt {
+
+/// The label a vertex outside R carries.
+inline constexpr std::int32_t no_component = -1;
+
+/// Connected components of a mask: labels[v] is v's component in [0, count), or no_component.
+struct VertexComponents {
+    std::vector<std::int32_t> labels;
+    std::size_t count = 0;
+};
+
+/// \brief Connected components of R: breadth-first search over the adjacency restricted to R (two
+///        members are connected when they share a face, equation 9).
+/// \post Components are numbered by their lowest vertex index: if u < v are the lowest vertices of
+///       components a and b, then a < b. The numbering is therefore deterministic and stable for
+///       the same frame and mask.
+/// \throw UsageError when region.size() != adjacency.vertex_count().
+VertexComponents connected_components(const VertexMask& region, const VertexAdjacency& adjacency);
+
+/// \brief The statistics of every component, in component order, from one pass over the vertices
+///        and one over the faces (O(V + F); the only allocations are O(components) and one byte
+///        per adjacency entry for edge parity).
+///
+/// Definitions (S is the part: the faces whose three corners carry label k):
+/// - vertex_count, first_vertex: the number and the lowest index of vertices labelled k.
+/// - area: the sum of S's triangle areas.
+/// - center: the area-weighted mean of S's triangle centroids; the mean of the component's vertex
+///   positions when the area is 0.
+/// - closed: the component has no border in the mask sense (no face joins one of its vertices to a
+///   vertex outside it) AND every edge of S is shared by an even number (>= 2) of S's faces, i.e.
+///   no mesh-boundary edge. A whole droplet is closed, a patch of the pool is not; two closed
+///   pieces glued along a non-manifold edge (4 faces) are closed; a component with no face at all
+///   (an isolated vertex) is not.
+/// - volume: |Σ a·(b×c) / 6| over S's faces (divergence theorem) when closed, 0 otherwise.
+/// Sums are accumulated in double precision.
+///
+/// \pre labels come from connected_components() on the same mesh (any labelling in which faces
+///      never join two different labels gives the same definitions).
+/// \throw UsageError when labels.size() != mesh.vertex_count(), adjacency does not match the mesh,
+///        or a label is neither no_component nor in [0, component_count).
+FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                                  std::span<const std::int32_t> labels, std::size_t component_count);
+
+/// \brief Segmentation and statistics in one call: connected_components() then
+///        frame_feature_stats().
+/// \param components when not null, receives the labels.
+/// \throw UsageError as the two functions do.
+FrameFeatures frame_features(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                             const VertexMask& region, VertexComponents* components = nullptr);
+
+} // namespace stsculpt

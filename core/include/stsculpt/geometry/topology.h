@@ -1,0 +1,44 @@
+#pragma once
+/// \file topology.h
+/// \brief Vertex adjacency built from a face list, tolerant of non-manifold meshes.
+///
+/// The paper's neib(n) (appendix B, equation 9): the vertices sharing a face with n. Stored as
+/// compressed rows (CSR) so that every algorithm walking one-rings (curvature, diffusion,
+/// morphology, segmentation, insertion) shares one cache-friendly structure.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "stsculpt/triangle_mesh.h"
+
+namespace stsculpt {
+
+/// neighbors[offsets[v] .. offsets[v + 1]) are v's neighbours, sorted and unique, v excluded.
+struct VertexAdjacency {
+    std::vector<std::uint32_t> offsets;  ///< vertex_count + 1 entries
+    std::vector<std::uint32_t> neighbors;
+
+    std::size_t vertex_count() const { return offsets.empty() ? 0 : offsets.size() - 1; }
+    std::span<const std::uint32_t> neighbors_of(std::uint32_t v) const
+    {
+        return {neighbors.data() + offsets[v], neighbors.data() + offsets[v + 1]};
+    }
+};
+
+/// faces[offsets[v] .. offsets[v + 1]) are the indices of the triangles incident to v.
+struct VertexFaces {
+    std::vector<std::uint32_t> offsets;
+    std::vector<std::uint32_t> faces;
+
+    std::span<const std::uint32_t> faces_of(std::uint32_t v) const
+    {
+        return {faces.data() + offsets[v], faces.data() + offsets[v + 1]};
+    }
+};
+
+/// \pre the mesh's indices are in range (TriangleMesh invariant). O(V + F) time.
+VertexAdjacency vertex_adjacency(const TriangleMesh& mesh);
+VertexFaces vertex_faces(const TriangleMesh& mesh);
+
+} // namespace stsculpt

@@ -1,0 +1,77 @@
+#pragma once
+/// \file mesh_io.h
+/// \brief Readers and writers for the mesh formats liquid caches come in.
+///
+/// Readers: OBJ, PLY (ascii, binary little and big endian), OFF, STL (ascii and binary), Mantaflow
+/// `.bobj.gz`. Writers: OBJ, binary little-endian PLY (per-vertex attributes as float properties),
+/// `.bobj.gz`. Polygons are fan-triangulated. All readers are dedicated parsers (see README,
+/// "Readers": measured against OpenMesh's).
+///
+/// Safety contract (every reader): the input is untrusted. No allocation is sized from a count that
+/// has not been checked against the bytes actually present; truncation, counts that disagree with
+/// the data, indices out of range, NaN/Inf coordinates, an empty mesh and random bytes all throw
+/// InputError naming the source, the line (text) or byte offset (binary) and the problem.
+/// Tolerated and repaired, since real caches contain them: faces with a repeated vertex index are
+/// dropped (counted in ReadReport); non-manifold edges and vertices are kept as they are.
+
+#include <cstddef>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "stsculpt/triangle_mesh.h"
+
+namespace stsculpt {
+
+enum class MeshFormat { obj, ply, off, stl, bobj };
+
+/// "obj", "ply", "off", "stl", "bobj".
+std::string_view format_name(MeshFormat format);
+/// The format of a file name by its extension (case-insensitive; `.bobj.gz` for bobj), or nullopt.
+std::optional<MeshFormat> format_from_path(const std::filesystem::path& path);
+/// Parses "obj", "ply", "bobj" (also "bobj.gz"), "off", "stl". \throw UsageError otherwise.
+MeshFormat parse_format_name(std::string_view name);
+
+struct ReadOptions {
+    /// Refuse any element count above this (vertices, faces, polygon corners).
+    std::size_t max_elements = std::size_t{1} << 28;
+    /// Refuse a decompressed `.bobj.gz` larger than this.
+    std::size_t max_decompressed_bytes = std::size_t{4} << 30;
+};
+
+/// What a reader repaired or converted.
+struct ReadReport {
+    std::size_t polygons_triangulated = 0;  ///< input faces with more than 3 corners
+    std::size_t degenerate_faces_dropped = 0;  ///< faces with a repeated vertex index
+    std::size_t duplicate_vertices_welded = 0;  ///< STL only: corners merged by exact position
+};
+
+/// Reads a mesh from a file, choosing the reader by extension.
+/// \throw IoError when the file cannot be opened; InputError when it does not parse or has an
+///        unknown extension.
+TriangleMesh read_mesh(const std::filesystem::path& path, const ReadOptions& options = {},
+                       ReadReport* report = nullptr);
+
+/// Reads a mesh from bytes in memory (for `.bobj.gz`, the gzip stream). `source` names the input in
+/// error messages. \throw InputError.
+TriangleMesh read_mesh(std::span<const std::byte> bytes, MeshFormat format, std::string_view source,
+                       const ReadOptions& options = {}, ReadReport* report = nullptr);
+
+/// Encodes a mesh. OBJ writes `v` and `f` lines (and `vn` when a 3-component "normal" attribute
+/// exists); PLY writes binary little endian with every attribute as float properties named
+/// `<name>` (1 component) or `<name>_0..<name>_k`; normals as nx, ny, nz; bobj writes positions,
+/// normals (computed area-weighted when the mesh has none) and triangles, gzip-compressed.
+/// \pre validate(mesh) passes.
+std::vector<std::byte> encode_mesh(const TriangleMesh& mesh, MeshFormat format);
+
+/// encode_mesh() written to `path` atomically (temporary file, then rename).
+/// \throw IoError when it cannot be written.
+void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, MeshFormat format);
+
+/// Reads a whole file into memory. \throw IoError.
+std::vector<std::byte> read_file_bytes(const std::filesystem::path& path);
+
+} // namespace stsculpt

@@ -1,0 +1,207 @@
+#include "stsculpt/features/morphology.h"
+
+#include <cmath>
+#include <string>
+
+#include "stsculpt/error.h"
+
+namespace stsculpt {
+namespace {
+
+void require_same_size(std::size_t mask_size, std::size_t vertex_count, const char* what)
+{
+    if (mask_size != vertex_count)
+        throw UsageError(std::string(what) + ": the mask has " + std::to_string(mask_size) +
+                         " entries but the mesh has " + std::to_string(vertex_count) + " vertices");
+}
+
+void require_order(int order)
+{
+    if (order < 0) throw UsageError("morphology order must be >= 0, got " + std::to_string(order));
+}
+
+VertexMask as_zero_one(const VertexMask& region)
+{
+    VertexMask out(region.size());
+    for (std::size_t v = 0; v < region.size(); ++v) out[v] = region[v] != 0 ? 1 : 0;
+    return out;
+}
+
+bool has_neighbor_with_membership(const VertexMask& region, const VertexAdjacency& adjacency,
+                                  std::uint32_t v, bool member)
+{
+    for (std::uint32_t n : adjacency.neighbors_of(v))
+        if ((region[n] != 0) == member) return true;
+    return false;
+}
+
+// Grows (dilation) or shrinks (erosion) the set by one graph hop per level. Level 1 compares each
+// vertex with the input mask; from then on only the vertices changed at the previous level can
+// cause changes, so later levels walk that frontier instead of the whole mesh. Erosion is the same
+// sweep applied to the complement (ero^k(R) = N \ dil^k(N \ R)), which is why one routine serves both.
+VertexMask grow(const VertexMask& region, const VertexAdjacency& adjacency, int order, bool into_members)
+{
+    VertexMask out = as_zero_one(region);
+    if (order == 0) return out;
+    const std::uint8_t grown = into_members ? 1 : 0;
+    const auto n = static_cast<std::uint32_t>(region.size());
+    std::vector<std::uint32_t> frontier, next;
+    for (std::uint32_t v = 0; v < n; ++v)
+        if (out[v] != grown && has_neighbor_with_membership(region, adjacency, v, into_members))
+            frontier.push_back(v);
+    for (std::uint32_t v : frontier) out[v] = grown;
+    for (int level = 2; level <= order && !frontier.empty(); ++level) {
+        next.clear();
+        for (std::uint32_t f : frontier)
+            for (std::uint32_t m : adjacency.neighbors_of(f))
+                if (out[m] != grown) {
+                    out[m] = grown;
+                    next.push_back(m);
+                }
+        frontier.swap(next);
+    }
+    return out;
+}
+
+VertexMask combine(const VertexMask& a, const VertexMask& b, const char* what, auto op)
+{
+    require_same_size(b.size(), a.size(), what);
+    VertexMask out(a.size());
+    for (std::size_t v = 0; v < a.size(); ++v) out[v] = op(a[v] != 0, b[v] != 0) ? 1 : 0;
+    return out;
+}
+
+} // namespace
+
+VertexMask border(const VertexMask& region, const VertexAdjacency& adjacency)
+{
+    require_same_size(region.size(), adjacency.vertex_count(), "border");
+    VertexMask out(region.size(), 0);
+    for (std::uint32_t v = 0; v < region.size(); ++v)
+        if (region[v] != 0 && has_neighbor_with_membership(region, adjacency, v, false)) out[v] = 1;
+    return out;
+}
+
+VertexMask erosion(const VertexMask& region, const VertexAdjacency& adjacency, int order)
+{
+    require_same_size(region.size(), adjacency.vertex_count(), "erosion");
+    require_order(order);
+    return grow(region, adjacency, order, false);
+}
+
+VertexMask dilation(const VertexMask& region, const VertexAdjacency& adjacency, int order)
+{
+    require_same_size(region.size(), adjacency.vertex_count(), "dilation");
+    require_order(order);
+    return grow(region, adjacency, order, true);
+}
+
+VertexMask opening(const VertexMask& region, const VertexAdjacency& adjacency, int order)
+{
+    return dilation(erosion(region, adjacency, order), adjacency, order);
+}
+
+VertexMask closing(const VertexMask& region, const VertexAdjacency& adjacency, int order)
+{
+    return erosion(dilation(region, adjacency, order), adjacency, order);
+}
+
+VertexMask mask_union(const VertexMask& a, const VertexMask& b)
+{
+    return combine(a, b, "mask_union", [](bool x, bool y) { return x || y; });
+}
+
+VertexMask mask_intersection(const VertexMask& a, const VertexMask& b)
+{
+    return combine(a, b, "mask_intersection", [](bool x, bool y) { return x && y; });
+}
+
+VertexMask mask_difference(const VertexMask& a, const VertexMask& b)
+{
+    return combine(a, b, "mask_difference", [](bool x, bool y) { return x && !y; });
+}
+
+std::size_t member_count(const VertexMask& mask)
+{
+    std::size_t count = 0;
+    for (std::uint8_t m : mask) count += m != 0 ? 1 : 0;
+    return count;
+}
+
+std::string_view morphology_op_name(MorphologyOp op)
+{
+    switch (op) {
+    case MorphologyOp::erode: return "erode";
+    case MorphologyOp::dilate: return "dilate";
+    case MorphologyOp::open: return "open";
+    case MorphologyOp::close: return "close";
+    }
+    return "unknown";
+}
+
+MorphologyOp parse_morphology_op(std::string_view name)
+{
+    for (MorphologyOp op : {MorphologyOp::erode, MorphologyOp::dilate, MorphologyOp::open, MorphologyOp::close})
+        if (morphology_op_name(op) == name) return op;
+    throw UsageError("unknown morphology op \"" + std::string(name) +
+                     "\" (expected erode, dilate, open or close)");
+}
+
+VertexMask apply_morphology(const VertexMask& region, const VertexAdjacency& adjacency,
+                            std::span<const MorphologyStep> steps)
+{
+    require_same_size(region.size(), adjacency.vertex_count(), "apply_morphology");
+    // Validate the whole list first so that a bad last step does not cost the work of the others.
+    for (const MorphologyStep& step : steps) require_order(step.order);
+    VertexMask out = as_zero_one(region);
+    for (const MorphologyStep& step : steps) {
+        switch (step.op) {
+        case MorphologyOp::erode: out = erosion(out, adjacency, step.order); break;
+        case MorphologyOp::dilate: out = dilation(out, adjacency, step.order); break;
+        case MorphologyOp::open: out = opening(out, adjacency, step.order); break;
+        case MorphologyOp::close: out = closing(out, adjacency, step.order); break;
+        }
+    }
+    return out;
+}
+
+std::size_t paint_vertices(VertexMask& mask, std::span<const std::uint32_t> vertices, PaintMode mode)
+{
+    for (std::uint32_t v : vertices)
+        if (v >= mask.size())
+            throw UsageError("paint: vertex index " + std::to_string(v) + " is out of range (the mesh has " +
+                             std::to_string(mask.size()) + " vertices)");
+    const std::uint8_t value = mode == PaintMode::add ? 1 : 0;
+    std::size_t changed = 0;
+    for (std::uint32_t v : vertices) {
+        // A repeated index counts once: compare membership, not the raw byte.
+        if ((mask[v] != 0) != (value != 0)) ++changed;
+        mask[v] = value;
+    }
+    return changed;
+}
+
+std::size_t paint_sphere(VertexMask& mask, const TriangleMesh& mesh, Vec3f center, float radius, PaintMode mode)
+{
+    require_same_size(mask.size(), mesh.vertex_count(), "paint_sphere");
+    if (!std::isfinite(radius) || radius < 0)
+        throw UsageError("paint_sphere: radius must be finite and >= 0, got " + std::to_string(radius));
+    if (!is_finite(center)) throw UsageError("paint_sphere: the center must be finite");
+    const std::uint8_t value = mode == PaintMode::add ? 1 : 0;
+    // Double precision so that "inside" is decided the same way a caller checking |p - c| <= r would,
+    // without float rounding flipping vertices that lie on the sphere.
+    const double r2 = double(radius) * double(radius);
+    std::size_t changed = 0;
+    for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+        const Vec3f& p = mesh.positions[v];
+        const double dx = double(p.x) - double(center.x), dy = double(p.y) - double(center.y),
+                     dz = double(p.z) - double(center.z);
+        if (dx * dx + dy * dy + dz * dz <= r2) {
+            if ((mask[v] != 0) != (value != 0)) ++changed;
+            mask[v] = value;
+        }
+    }
+    return changed;
+}
+
+} // namespace stsculpt

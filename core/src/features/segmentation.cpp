@@ -1,0 +1,188 @@
+#include "stsculpt/features/segmentation.h"
+
+#include <cmath>
+#include <string>
+#include <utility>
+
+#include "stsculpt/error.h"
+
+namespace stsculpt {
+namespace {
+
+struct Vec3d {
+    double x = 0, y = 0, z = 0;
+};
+
+Vec3d to_double(const Vec3f& p) { return {p.x, p.y, p.z}; }
+Vec3d operator-(const Vec3d& a, const Vec3d& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+double dot(const Vec3d& a, const Vec3d& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+Vec3d cross(const Vec3d& a, const Vec3d& b)
+{
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+
+struct ComponentSums {
+    Vec3d origin;  // the first vertex's position: sums are taken relative to it
+    Vec3d vertex_sum;  // for the centre of a part without area
+    Vec3d weighted_corner_sum;  // Σ 2A_f (a + b + c): the centroid sum times 6, scaled at the end
+    double double_area = 0;
+    double signed_volume_6 = 0;  // six times the signed volume
+    std::int64_t odd_edges = 0;  // edges of the part seen an odd number of times so far
+    std::uint32_t faces = 0;
+    bool has_border = false;
+};
+
+// Out of line so that the edge toggle, run three times per face, stays small enough to inline.
+[[noreturn]] [[gnu::cold]] void throw_missing_edge(std::uint32_t a, std::uint32_t b)
+{
+    throw UsageError("frame_feature_stats: the adjacency does not match the mesh (edge " + std::to_string(a) + "-" +
+                     std::to_string(b) + " missing)");
+}
+
+} // namespace
+
+VertexComponents connected_components(const VertexMask& region, const VertexAdjacency& adjacency)
+{
+    if (region.size() != adjacency.vertex_count())
+        throw UsageError("connected_components: the mask has " + std::to_string(region.size()) +
+                         " entries but the adjacency " + std::to_string(adjacency.vertex_count()) + " vertices");
+    const auto n = static_cast<std::uint32_t>(region.size());
+    VertexComponents result;
+    result.labels.assign(n, no_component);
+    // One queue for all searches: each vertex enters it at most once, so head/tail indices into a
+    // preallocated array replace a deque and its allocations.
+    std::vector<std::uint32_t> queue(n);
+    std::int32_t next_label = 0;
+    // Seeding in ascending vertex order is what numbers components by their lowest vertex.
+    for (std::uint32_t seed = 0; seed < n; ++seed) {
+        if (region[seed] == 0 || result.labels[seed] != no_component) continue;
+        const std::int32_t label = next_label++;
+        std::size_t head = 0, tail = 0;
+        queue[tail++] = seed;
+        result.labels[seed] = label;
+        while (head < tail) {
+            const std::uint32_t v = queue[head++];
+            for (std::uint32_t m : adjacency.neighbors_of(v))
+                if (region[m] != 0 && result.labels[m] == no_component) {
+                    result.labels[m] = label;
+                    queue[tail++] = m;
+                }
+        }
+    }
+    result.count = static_cast<std::size_t>(next_label);
+    return result;
+}
+
+FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                                  std::span<const std::int32_t> labels, std::size_t component_count)
+{
+    const std::size_t n = mesh.vertex_count();
+    if (labels.size() != n)
+        throw UsageError("frame_feature_stats: " + std::to_string(labels.size()) + " labels for a mesh of " +
+                         std::to_string(n) + " vertices");
+    if (adjacency.vertex_count() != n)
+        throw UsageError("frame_feature_stats: the adjacency has " + std::to_string(adjacency.vertex_count()) +
+                         " vertices but the mesh " + std::to_string(n));
+
+    FrameFeatures features(component_count);
+    std::vector<ComponentSums> sums(component_count);
+    for (std::uint32_t v = 0; v < n; ++v) {
+        const std::int32_t label = labels[v];
+        if (label == no_component) continue;
+        if (label < 0 || static_cast<std::size_t>(label) >= component_count)
+            throw UsageError("frame_feature_stats: vertex " + std::to_string(v) + " has label " +
+                             std::to_string(label) + ", outside [-1, " + std::to_string(component_count) + ")");
+        FrameFeatureStats& f = features[static_cast<std::size_t>(label)];
+        ComponentSums& s = sums[static_cast<std::size_t>(label)];
+        if (f.vertex_count++ == 0) {
+            f.first_vertex = v;
+            s.origin = to_double(mesh.positions[v]);
+        }
+        s.vertex_sum.x += mesh.positions[v].x;
+        s.vertex_sum.y += mesh.positions[v].y;
+        s.vertex_sum.z += mesh.positions[v].z;
+    }
+
+    // Edge parity lives in the adjacency's slots (one per directed neighbour entry; the edge (a, b)
+    // uses a's row with a < b), so no edge hash map is needed. An odd-edge counter per component,
+    // updated at each toggle, gives "every edge shared by an even number of faces" in this same pass.
+    std::vector<std::uint8_t> edge_parity(adjacency.neighbors.size(), 0);
+    auto toggle_edge = [&](std::uint32_t a, std::uint32_t b, ComponentSums& s) {
+        // A face with a repeated corner (readers drop them; hand-built meshes may not) has no edge
+        // from a vertex to itself; its other two edges coincide and cancel.
+        if (a == b) return;
+        if (a > b) std::swap(a, b);
+        const auto row = adjacency.neighbors_of(a);
+        // Rows are sorted: b's slot is the number of entries below it. Counting without an early exit
+        // avoids a data-dependent branch per entry.
+        std::size_t i = 0;
+        for (std::uint32_t x : row) i += x < b ? 1 : 0;
+        if (i == row.size() || row[i] != b) throw_missing_edge(a, b);
+        std::uint8_t& parity = edge_parity[adjacency.offsets[a] + i];
+        parity ^= 1;
+        s.odd_edges += parity != 0 ? 1 : -1;
+    };
+
+    for (const Triangle& t : mesh.triangles) {
+        const std::int32_t la = labels[t[0]], lb = labels[t[1]], lc = labels[t[2]];
+        if (la != lb || lb != lc) {
+            // A face joining a member to a non-member: that member lies on the border of its part.
+            for (std::int32_t l : {la, lb, lc})
+                if (l != no_component) sums[static_cast<std::size_t>(l)].has_border = true;
+            continue;
+        }
+        if (la == no_component) continue;
+        const auto k = static_cast<std::size_t>(la);
+        ComponentSums& s = sums[k];
+        // Relative to the component's first vertex: the volume sum is translation-invariant for a
+        // closed part, and small droplets far from the origin keep their significant digits.
+        const Vec3d a = to_double(mesh.positions[t[0]]) - s.origin;
+        const Vec3d b = to_double(mesh.positions[t[1]]) - s.origin;
+        const Vec3d c = to_double(mesh.positions[t[2]]) - s.origin;
+        const Vec3d normal2 = cross(b - a, c - a);
+        const double double_area = std::sqrt(dot(normal2, normal2));
+        s.double_area += double_area;
+        s.weighted_corner_sum.x += double_area * (a.x + b.x + c.x);
+        s.weighted_corner_sum.y += double_area * (a.y + b.y + c.y);
+        s.weighted_corner_sum.z += double_area * (a.z + b.z + c.z);
+        s.signed_volume_6 += dot(a, cross(b, c));
+        ++s.faces;
+        toggle_edge(t[0], t[1], s);
+        toggle_edge(t[1], t[2], s);
+        toggle_edge(t[2], t[0], s);
+    }
+
+    for (std::size_t k = 0; k < component_count; ++k) {
+        FrameFeatureStats& f = features[k];
+        const ComponentSums& s = sums[k];
+        if (f.vertex_count == 0) continue;  // a label no vertex carries: left at its defaults
+        f.area = static_cast<float>(s.double_area / 2);
+        if (s.double_area > 0) {
+            const double scale = 1.0 / (3.0 * s.double_area);
+            f.center = {static_cast<float>(s.origin.x + s.weighted_corner_sum.x * scale),
+                        static_cast<float>(s.origin.y + s.weighted_corner_sum.y * scale),
+                        static_cast<float>(s.origin.z + s.weighted_corner_sum.z * scale)};
+        } else {
+            const double count = f.vertex_count;
+            f.center = {static_cast<float>(s.vertex_sum.x / count), static_cast<float>(s.vertex_sum.y / count),
+                        static_cast<float>(s.vertex_sum.z / count)};
+        }
+        f.closed = s.faces > 0 && !s.has_border && s.odd_edges == 0;
+        f.volume = f.closed ? static_cast<float>(std::abs(s.signed_volume_6) / 6.0) : 0.0f;
+    }
+    return features;
+}
+
+FrameFeatures frame_features(const TriangleMesh& mesh, const VertexAdjacency& adjacency, const VertexMask& region,
+                             VertexComponents* components)
+{
+    if (region.size() != mesh.vertex_count())
+        throw UsageError("frame_features: the mask has " + std::to_string(region.size()) +
+                         " entries but the mesh has " + std::to_string(mesh.vertex_count()) + " vertices");
+    VertexComponents found = connected_components(region, adjacency);
+    FrameFeatures features = frame_feature_stats(mesh, adjacency, found.labels, found.count);
+    if (components != nullptr) *components = std::move(found);
+    return features;
+}
+
+} // namespace stsculpt

@@ -1,0 +1,226 @@
+// Mean curvature: M. Meyer, M. Desbrun, P. Schroeder, A. H. Barr, "Discrete Differential-Geometry
+// Operators for Triangulated 2-Manifolds", VisMath 2002 (cotangent Laplacian, mixed areas).
+// Diffusion and threshold: the paper, section 4.1, equations 2 and 3.
+#include "stsculpt/geometry/curvature.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "stsculpt/error.h"
+
+namespace stsculpt {
+namespace {
+
+// Everything one face pass accumulates for a vertex, kept together so that each triangle touches
+// one cache line per corner.
+struct VertexSums {
+    Vec3f normal;
+    Vec3f laplacian;  // sum over incident edges of cot weight * (p_j - p_i)
+    float area = 0;
+    // sum of hash(next corner) - hash(previous corner) over the incident triangles: in a closed,
+    // consistently oriented fan every neighbour is once "next" and once "previous", so the sum is
+    // zero; an open fan leaves hash(first) - hash(last). Collisions are ~2^-64.
+    std::uint64_t fan = 0;
+};
+
+constexpr std::uint64_t mix(std::uint64_t x)
+{
+    // splitmix64's finaliser: neighbouring indices get unrelated hashes.
+    x += 0x9e3779b97f4a7c15ull;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+    return x ^ (x >> 31);
+}
+
+template <bool track_fans>
+void accumulate_faces(const TriangleMesh& mesh, float max_cot, std::vector<VertexSums>& sums)
+{
+    const Vec3f* p = mesh.positions.data();
+    VertexSums* s = sums.data();
+    for (const Triangle& t : mesh.triangles) {
+        const std::uint32_t a = t[0], b = t[1], c = t[2];
+        const Vec3f pa = p[a], pb = p[b], pc = p[c];
+        const Vec3f eab = pb - pa, ebc = pc - pb, eca = pa - pc;
+        const Vec3f n = cross(eab, pc - pa);
+        s[a].normal += n;
+        s[b].normal += n;
+        s[c].normal += n;
+        if constexpr (track_fans) {
+            const std::uint64_t ha = mix(a), hb = mix(b), hc = mix(c);
+            s[a].fan += hb - hc;
+            s[b].fan += hc - ha;
+            s[c].fan += ha - hb;
+        }
+        const float area2 = norm(n);
+        if (!(area2 > 0.0f) || !std::isfinite(area2)) continue;
+
+        // dot of the two edges leaving a corner = |e1||e2| cos; area2 = |e1||e2| sin.
+        const float da = -dot(eab, eca), db = -dot(ebc, eab), dc = -dot(eca, ebc);
+        const float inv = 1.0f / area2;
+        const float cota = da * inv, cotb = db * inv, cotc = dc * inv;
+        const float wa = std::clamp(cota, -max_cot, max_cot);
+        const float wb = std::clamp(cotb, -max_cot, max_cot);
+        const float wc = std::clamp(cotc, -max_cot, max_cot);
+        // Edge bc is opposite a, ca opposite b, ab opposite c.
+        s[a].laplacian += wc * eab - wb * eca;
+        s[b].laplacian += wa * ebc - wc * eab;
+        s[c].laplacian += wb * eca - wa * ebc;
+
+        // Written without branches: whether a triangle of marching-cubes output is obtuse is close
+        // to a coin toss, and the mispredictions cost more than computing both rules.
+        const float area = 0.5f * area2;
+        const float lab = sqrnorm(eab), lbc = sqrnorm(ebc), lca = sqrnorm(eca);
+        // Voronoi areas use the unclamped cotangents, so that the three sum to the area.
+        const float va = 0.125f * (lab * cotc + lca * cotb);
+        const float vb = 0.125f * (lbc * cota + lab * cotc);
+        const float vc = 0.125f * (lca * cotb + lbc * cota);
+        const bool obtuse = da < 0 || db < 0 || dc < 0;
+        const float quarter = 0.25f * area, half = 0.5f * area;
+        s[a].area += obtuse ? (da < 0 ? half : quarter) : va;
+        s[b].area += obtuse ? (db < 0 ? half : quarter) : vb;
+        s[c].area += obtuse ? (dc < 0 ? half : quarter) : vc;
+    }
+}
+
+// Nearest-rank percentile of `sample` (reordered), q in [0, 1].
+float percentile_of(std::vector<float>& sample, double q)
+{
+    const auto k = static_cast<std::size_t>(std::llround(q * static_cast<double>(sample.size() - 1)));
+    std::nth_element(sample.begin(), sample.begin() + static_cast<std::ptrdiff_t>(k), sample.end());
+    return sample[k];
+}
+
+ValueRange percentile_range(std::vector<float>& sample, float percentile)
+{
+    if (sample.empty()) return {};
+    const double q = percentile / 100.0;
+    const float low = percentile_of(sample, q);
+    const float high = percentile_of(sample, 1.0 - q);
+    return {low, high};
+}
+
+} // namespace
+
+void vertex_curvature(const TriangleMesh& mesh, std::vector<float>& curvature,
+                      const CurvatureOptions& options, std::vector<Vec3f>* normals)
+{
+    if (!std::isfinite(options.length_scale))
+        throw UsageError("curvature: length_scale must be finite");
+    if (!(options.max_cotangent > 0.0f))
+        throw UsageError("curvature: max_cotangent must be positive");
+
+    const std::size_t n = mesh.vertex_count();
+    std::vector<VertexSums> sums(n);
+    const bool zero_boundary = options.boundary == BoundaryCurvature::zero;
+    if (zero_boundary)
+        accumulate_faces<true>(mesh, options.max_cotangent, sums);
+    else
+        accumulate_faces<false>(mesh, options.max_cotangent, sums);
+
+    curvature.resize(n);
+    if (normals) normals->resize(n);
+    for (std::size_t v = 0; v < n; ++v) {
+        const VertexSums& s = sums[v];
+        Vec3f unit = normalized(s.normal);
+        if (!is_finite(unit)) unit = Vec3f{};
+        if (normals) (*normals)[v] = unit;
+        // Delta_pos = laplacian / (2 area); see the header for the sign.
+        float value = 0.0f;
+        if (s.area > 0.0f && !(zero_boundary && s.fan != 0))
+            value = -dot(unit, s.laplacian) / (2.0f * s.area) * options.length_scale;
+        curvature[v] = std::isfinite(value) ? value : 0.0f;
+    }
+}
+
+std::vector<float> vertex_curvature(const TriangleMesh& mesh, const CurvatureOptions& options)
+{
+    std::vector<float> curvature;
+    vertex_curvature(mesh, curvature, options);
+    return curvature;
+}
+
+std::vector<float> diffuse_curvature(std::span<const float> values, const VertexAdjacency& adjacency,
+                                     const CurvatureDiffusionOptions& options)
+{
+    if (values.size() != adjacency.vertex_count())
+        throw UsageError("curvature diffusion: " + std::to_string(values.size()) + " values for " +
+                         std::to_string(adjacency.vertex_count()) + " vertices");
+    if (options.iterations < 0) throw UsageError("curvature diffusion: iterations must be >= 0");
+    if (!(options.lambda > 0.0f && options.lambda <= 1.0f))
+        throw UsageError("curvature diffusion: lambda must be in (0, 1]");
+
+    std::vector<float> current(values.begin(), values.end());
+    std::vector<float> next(values.size());
+    const std::uint32_t* offsets = adjacency.offsets.data();
+    const std::uint32_t* neighbors = adjacency.neighbors.data();
+    const float lambda = options.lambda;
+    const std::size_t n = values.size();
+    for (int it = 0; it < options.iterations; ++it) {
+        const float* in = current.data();
+        float* out = next.data();
+        for (std::size_t v = 0; v < n; ++v) {
+            const std::uint32_t first = offsets[v], last = offsets[v + 1];
+            if (first == last) {
+                out[v] = in[v];
+                continue;
+            }
+            float sum = 0.0f;
+            for (std::uint32_t k = first; k < last; ++k) sum += in[neighbors[k]];
+            const float mean = sum / static_cast<float>(last - first);
+            out[v] = in[v] + lambda * (mean - in[v]);
+        }
+        current.swap(next);
+    }
+    return current;
+}
+
+std::vector<std::uint8_t> curvature_region(std::span<const float> values,
+                                           const CurvatureThresholdOptions& options)
+{
+    std::vector<std::uint8_t> region(values.size());
+    const float gamma = options.gamma;
+    if (options.mode == CurvatureThresholdMode::magnitude) {
+        for (std::size_t v = 0; v < values.size(); ++v) region[v] = std::fabs(values[v]) > gamma ? 1 : 0;
+    } else {
+        for (std::size_t v = 0; v < values.size(); ++v) region[v] = values[v] > gamma ? 1 : 0;
+    }
+    return region;
+}
+
+CurvatureColorRange curvature_color_range(std::span<const std::vector<float>> arrays,
+                                          const ColorRangeOptions& options)
+{
+    if (!(options.percentile >= 0.0f && options.percentile <= 50.0f))
+        throw UsageError("colour range: percentile must be in [0, 50]");
+    if (options.max_samples == 0) throw UsageError("colour range: max_samples must be positive");
+
+    std::size_t total = 0;
+    for (const auto& a : arrays) total += a.size();
+    const std::size_t stride = total <= options.max_samples ? 1 : (total + options.max_samples - 1) / options.max_samples;
+
+    std::vector<float> sample;
+    sample.reserve(std::min(total, options.max_samples));
+    std::size_t index = 0;  // position in the concatenation of all arrays, for a stride across them
+    for (const auto& a : arrays) {
+        std::size_t k = (stride - index % stride) % stride;
+        for (; k < a.size(); k += stride)
+            if (std::isfinite(a[k])) sample.push_back(a[k]);
+        index += a.size();
+    }
+
+    CurvatureColorRange result;
+    result.sample_count = sample.size();
+    result.signed_values = percentile_range(sample, options.percentile);
+    for (float& x : sample) x = std::fabs(x);
+    result.magnitude = percentile_range(sample, options.percentile);
+    return result;
+}
+
+CurvatureColorRange curvature_color_range(std::span<const float> values, const ColorRangeOptions& options)
+{
+    const std::vector<float> one(values.begin(), values.end());
+    return curvature_color_range(std::span<const std::vector<float>>(&one, 1), options);
+}
+
+} // namespace stsculpt

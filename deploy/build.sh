@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Installs what is missing and builds everything into build/ (executables in build/bin/).
+# Usage: deploy/build.sh [extra cmake -D options]
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+"$root/deploy/install-deps.sh"
+jobs="$(nproc 2>/dev/null || echo 2)"
+cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release "$@" > "$root/build-configure.log" 2>&1 \
+  || { cat "$root/build-configure.log"; exit 1; }
+cmake --build "$root/build" -j "$jobs"

@@ -1,0 +1,173 @@
+#include "api/detection_json.h"
+
+#include <cmath>
+#include <set>
+
+#include "api/animation_json.h"
+#include "stsculpt/error.h"
+
+namespace stsculpt::api {
+
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void refuse(std::string_view source, const std::string& problem)
+{
+    throw InputError(std::string(source), {}, problem);
+}
+
+float number_field(const json& body, const char* name, std::string_view source)
+{
+    const json& v = body.at(name);
+    if (!v.is_number()) refuse(source, std::string("field '") + name + "' must be a number");
+    const double d = v.get<double>();
+    if (!std::isfinite(d) || std::fabs(d) > 3.0e38) refuse(source, std::string("field '") + name + "' must be finite");
+    return static_cast<float>(d);
+}
+
+int integer_field(const json& v, const std::string& name, std::string_view source, int min, int max)
+{
+    if (!v.is_number_integer()) refuse(source, "field '" + name + "' must be an integer");
+    const long long i = v.get<long long>();
+    if (i < min || i > max)
+        refuse(source, "field '" + name + "' must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " +
+                           std::to_string(i));
+    return static_cast<int>(i);
+}
+
+void refuse_unknown(const json& object, const std::set<std::string>& known, std::string_view source,
+                    const std::string& where)
+{
+    for (auto it = object.begin(); it != object.end(); ++it)
+        if (!known.count(it.key())) refuse(source, "unknown field '" + where + it.key() + "'");
+}
+
+} // namespace
+
+DetectionParameters parse_detection_parameters(const json& body, std::string_view source)
+{
+    if (!body.is_object()) refuse(source, "detection parameters must be a JSON object");
+    refuse_unknown(body, {"beta", "gamma", "lambda", "threshold", "morphology", "aggregation"}, source, "");
+    DetectionParameters p;
+    if (body.contains("beta")) p.beta = integer_field(body["beta"], "beta", source, 0, 10000);
+    if (body.contains("gamma")) p.gamma = number_field(body, "gamma", source);
+    if (body.contains("lambda")) {
+        p.lambda = number_field(body, "lambda", source);
+        if (!(p.lambda > 0 && p.lambda <= 1)) refuse(source, "field 'lambda' must be in (0, 1]");
+    }
+    if (body.contains("threshold")) {
+        const json& t = body["threshold"];
+        if (t == "signed")
+            p.threshold_mode = CurvatureThresholdMode::signed_value;
+        else if (t == "magnitude")
+            p.threshold_mode = CurvatureThresholdMode::magnitude;
+        else
+            refuse(source, "field 'threshold' must be \"signed\" or \"magnitude\"");
+    }
+    if (body.contains("morphology")) {
+        const json& steps = body["morphology"];
+        if (!steps.is_array()) refuse(source, "field 'morphology' must be an array");
+        for (std::size_t i = 0; i < steps.size(); ++i) {
+            const json& s = steps[i];
+            const std::string where = "morphology[" + std::to_string(i) + "]";
+            if (!s.is_object() || !s.contains("op") || !s["op"].is_string())
+                refuse(source, "field '" + where + "' must be an object with a string 'op'");
+            refuse_unknown(s, {"op", "order"}, source, where + ".");
+            MorphologyStep step;
+            try {
+                step.op = parse_morphology_op(s["op"].get<std::string>());
+            } catch (const UsageError& e) {
+                refuse(source, "field '" + where + ".op': " + e.what());
+            }
+            if (s.contains("order")) step.order = integer_field(s["order"], where + ".order", source, 0, 1000);
+            p.morphology.push_back(step);
+        }
+    }
+    if (body.contains("aggregation")) {
+        const json& a = body["aggregation"];
+        if (!a.is_object()) refuse(source, "field 'aggregation' must be an object");
+        refuse_unknown(a, {"weights", "epsilon", "method", "predict_position"}, source, "aggregation.");
+        if (a.contains("weights")) {
+            const json& w = a["weights"];
+            if (!w.is_array() || w.size() != 3) refuse(source, "field 'aggregation.weights' must be an array of 3 numbers");
+            for (int i = 0; i < 3; ++i) {
+                if (!w[i].is_number()) refuse(source, "field 'aggregation.weights' must be an array of 3 numbers");
+                const double d = w[i].get<double>();
+                if (!(d >= 0) || !std::isfinite(d)) refuse(source, "field 'aggregation.weights' must be finite and >= 0");
+                p.aggregation.weights[i] = static_cast<float>(d);
+            }
+        }
+        if (a.contains("epsilon")) {
+            p.aggregation.epsilon = number_field(a, "epsilon", source);
+            if (!(p.aggregation.epsilon > 0)) refuse(source, "field 'aggregation.epsilon' must be > 0");
+        }
+        if (a.contains("method")) {
+            const json& m = a["method"];
+            if (m == "greedy")
+                p.aggregation.method = AggregationMethod::greedy;
+            else if (m == "optimal")
+                p.aggregation.method = AggregationMethod::optimal;
+            else
+                refuse(source, "field 'aggregation.method' must be \"greedy\" or \"optimal\"");
+        }
+        if (a.contains("predict_position")) {
+            if (!a["predict_position"].is_boolean()) refuse(source, "field 'aggregation.predict_position' must be a boolean");
+            p.aggregation.predict_position = a["predict_position"].get<bool>();
+        }
+    }
+    return p;
+}
+
+json detection_parameters_json(const DetectionParameters& p)
+{
+    json morphology = json::array();
+    for (const MorphologyStep& s : p.morphology)
+        morphology.push_back({{"op", std::string(morphology_op_name(s.op))}, {"order", s.order}});
+    const auto& a = p.aggregation;
+    return {{"beta", p.beta},
+            {"gamma", p.gamma},
+            {"lambda", p.lambda},
+            {"threshold", p.threshold_mode == CurvatureThresholdMode::signed_value ? "signed" : "magnitude"},
+            {"morphology", std::move(morphology)},
+            {"aggregation",
+             {{"weights", {a.weights[0], a.weights[1], a.weights[2]}},
+              {"epsilon", a.epsilon},
+              {"method", a.method == AggregationMethod::greedy ? "greedy" : "optimal"},
+              {"predict_position", a.predict_position}}}};
+}
+
+json features_json(std::span<const SpaceTimeFeature> features)
+{
+    json result = json::array();
+    for (const SpaceTimeFeature& f : features) {
+        json frames = json::array();
+        for (std::size_t k = 0; k < f.frames.size(); ++k) {
+            const FrameFeatureStats& s = f.frames[k];
+            frames.push_back({{"t", f.start + k},
+                              {"component", f.components[k]},
+                              {"vertices", s.vertex_count},
+                              {"closed", s.closed},
+                              {"center", vec3_json(s.center)},
+                              {"area", s.area},
+                              {"volume", s.volume}});
+        }
+        result.push_back({{"id", f.id}, {"start", f.start}, {"end", f.end}, {"frames", std::move(frames)}});
+    }
+    return result;
+}
+
+json pick_json(const PickResult& pick, std::span<const SpaceTimeFeature> features)
+{
+    json result = {{"feature", nullptr}, {"vertex", nullptr}, {"start", nullptr}, {"end", nullptr}};
+    if (pick.vertex) result["vertex"] = *pick.vertex;
+    if (pick.feature) {
+        const SpaceTimeFeature& f = features[*pick.feature];
+        result["feature"] = f.id;
+        result["start"] = f.start;
+        result["end"] = f.end;
+    }
+    return result;
+}
+
+} // namespace stsculpt::api

@@ -1,0 +1,59 @@
+#include "cli/cli.h"
+
+#include <exception>
+#include <map>
+
+#include "cli/commands.h"
+#include "stsculpt/error.h"
+
+namespace stsculpt::cli {
+
+std::string usage()
+{
+    return "usage: stsculpt COMMAND [ARGS]\n"
+           "\n"
+           "commands:\n"
+           "  info SEQ [--json]              read and validate every frame of a sequence\n"
+           "  detect SEQ [--params FILE] [--json]\n"
+           "                                 curvature, regions, components, aggregation\n"
+           "  pick SEQ --frame T --vertex I [--params FILE] [--json]\n"
+           "                                 the space-time feature at a vertex\n"
+           "\n"
+           "SEQ is a folder of numbered frames (OBJ, PLY, OFF, STL, .bobj.gz) or a printf pattern\n"
+           "such as run/frame_%04d.obj. --params takes the JSON body of PUT /animations/{id}/detection.\n"
+           "Exit codes: 0 success, 1 failure, 2 usage error.\n";
+}
+
+int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err)
+{
+    using Command = int (*)(const std::vector<std::string>&, std::ostream&, std::ostream&);
+    static const std::map<std::string, Command> commands = {
+        {"info", info_command},
+        {"detect", detect_command},
+        {"pick", pick_command},
+    };
+    if (args.empty()) {
+        err << usage();
+        return exit_usage;
+    }
+    if (args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+        out << usage();
+        return exit_ok;
+    }
+    auto it = commands.find(args[0]);
+    if (it == commands.end()) {
+        err << "stsculpt: unknown command '" << args[0] << "'\n\n" << usage();
+        return exit_usage;
+    }
+    try {
+        return it->second(std::vector<std::string>(args.begin() + 1, args.end()), out, err);
+    } catch (const UsageError& e) {
+        err << "stsculpt " << args[0] << ": " << e.what() << "\n";
+        return exit_usage;
+    } catch (const std::exception& e) {
+        err << "stsculpt " << args[0] << ": " << e.what() << "\n";
+        return exit_failure;
+    }
+}
+
+} // namespace stsculpt::cli

@@ -1,0 +1,37 @@
+# Tests: every tests/unit/*_test.cpp is its own GoogleTest program; every tests/bench/*_bench.cpp a
+# Google Benchmark program. Real data is read from ../shared/data beside the checkout
+# (STSCULPT_SHARED_DATA overrides it).
+set(STSCULPT_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder with the real sequences")
+set(STSCULPT_TEST_DATA "${CMAKE_SOURCE_DIR}/tests/data")
+
+if(STSCULPT_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB STSCULPT_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
+  foreach(test_source ${STSCULPT_UNIT_TESTS})
+    get_filename_component(test_name ${test_source} NAME_WE)
+    add_executable(${test_name} ${test_source})
+    set_target_properties(${test_name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    target_include_directories(${test_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
+    target_link_libraries(${test_name} PRIVATE stsculpt_core stsculpt_cli GTest::gtest_main GTest::gmock
+                                               ZLIB::ZLIB OpenMeshCore stsculpt_warnings)
+    target_compile_definitions(${test_name} PRIVATE
+      STSCULPT_SHARED_DATA="${STSCULPT_SHARED_DATA}"
+      STSCULPT_TEST_DATA="${STSCULPT_TEST_DATA}"
+      STSCULPT_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+    gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60)
+  endforeach()
+endif()
+
+if(STSCULPT_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  file(GLOB STSCULPT_BENCHMARKS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cpp)
+  foreach(bench_source ${STSCULPT_BENCHMARKS})
+    get_filename_component(bench_name ${bench_source} NAME_WE)
+    add_executable(${bench_name} ${bench_source})
+    set_target_properties(${bench_name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+    target_include_directories(${bench_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
+    target_link_libraries(${bench_name} PRIVATE stsculpt_core benchmark::benchmark ZLIB::ZLIB OpenMeshCore)
+    target_compile_definitions(${bench_name} PRIVATE STSCULPT_SHARED_DATA="${STSCULPT_SHARED_DATA}")
+  endforeach()
+endif()

@@ -1,0 +1,91 @@
+// The feature-extraction pipeline on the real splash-flip-64 (48 frames, ~50k vertices each), frames
+// resident in memory: the whole sequence from scratch on every core, a gamma-only change, a
+// beta change, picking by vertex and by ray.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "stsculpt/features/detection.h"
+#include "stsculpt/sequence/frame_store.h"
+
+using namespace stsculpt;
+
+namespace {
+
+FrameStore& splash()
+{
+    static FrameStore store(list_sequence(std::string(STSCULPT_SHARED_DATA) + "/splash-flip-64"));
+    static bool loaded = [] {
+        for (std::size_t t = 0; t < store.frame_count(); ++t) store.frame(t);
+        return true;
+    }();
+    (void)loaded;
+    return store;
+}
+
+void BM_DetectWholeSequence(benchmark::State& state)
+{
+    FrameStore& store = splash();
+    for (auto _ : state) {
+        FeatureDetector detector(store);
+        detector.detect({}, {.threads = unsigned(state.range(0))});
+        benchmark::DoNotOptimize(detector.features().size());
+    }
+    state.counters["frames"] = double(store.frame_count());
+}
+BENCHMARK(BM_DetectWholeSequence)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_GammaOnlyChange(benchmark::State& state)
+{
+    FrameStore& store = splash();
+    FeatureDetector detector(store);
+    DetectionParameters p;
+    detector.detect(p);
+    bool flip = false;
+    for (auto _ : state) {
+        p.gamma = flip ? DetectionParameters{}.gamma : DetectionParameters{}.gamma * 1.2f;
+        flip = !flip;
+        detector.detect(p, {.threads = 2});
+    }
+}
+BENCHMARK(BM_GammaOnlyChange)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_BetaChange(benchmark::State& state)
+{
+    FrameStore& store = splash();
+    FeatureDetector detector(store);
+    DetectionParameters p;
+    detector.detect(p);
+    bool flip = false;
+    for (auto _ : state) {
+        p.beta = flip ? 10 : 11;
+        flip = !flip;
+        detector.detect(p, {.threads = 2});
+    }
+}
+BENCHMARK(BM_BetaChange)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_PickVertex(benchmark::State& state)
+{
+    FrameStore& store = splash();
+    FeatureDetector detector(store);
+    detector.detect({});
+    std::mt19937 rng(1);
+    const std::size_t t = 26;
+    std::uniform_int_distribution<std::uint32_t> vertex(0, std::uint32_t(store.frame(t)->mesh->vertex_count() - 1));
+    for (auto _ : state) benchmark::DoNotOptimize(detector.pick_vertex(t, vertex(rng)));
+}
+BENCHMARK(BM_PickVertex)->Unit(benchmark::kMicrosecond);
+
+void BM_PickRay(benchmark::State& state)
+{
+    FrameStore& store = splash();
+    FeatureDetector detector(store);
+    detector.detect({});
+    for (auto _ : state) benchmark::DoNotOptimize(detector.pick_ray(26, {0.0f, -2.0f, 0.1f}, {0.0f, 1.0f, 0.0f}));
+}
+BENCHMARK(BM_PickRay)->Unit(benchmark::kMicrosecond);
+
+} // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,178 @@
+// The feature extraction with its default parameters on the real Mantaflow splash
+// (../shared/data/splash-flip-64): structural facts about the drop, the crown and the jet, found in
+// the test from the raw meshes by its own connected-component pass (not the library's).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <numeric>
+
+#include "stsculpt/features/detection.h"
+#include "stsculpt/sequence/frame_store.h"
+#include "test_meshes.h"
+
+using namespace stsculpt;
+
+namespace {
+
+/// Connected pieces of liquid of one frame, by union-find over the triangles.
+struct Pieces {
+    std::vector<std::uint32_t> piece_of;  // per vertex
+    std::vector<std::uint32_t> size;  // per piece
+    std::vector<float> max_z;
+    std::vector<std::uint32_t> top_vertex;
+};
+
+Pieces pieces_of(const TriangleMesh& m)
+{
+    std::vector<std::uint32_t> parent(m.vertex_count());
+    std::iota(parent.begin(), parent.end(), 0u);
+    auto find = [&](std::uint32_t v) {
+        while (parent[v] != v) v = parent[v] = parent[parent[v]];
+        return v;
+    };
+    for (const Triangle& t : m.triangles) {
+        parent[find(t[1])] = find(t[0]);
+        parent[find(t[2])] = find(t[0]);
+    }
+    Pieces p;
+    std::vector<std::int64_t> index(m.vertex_count(), -1);
+    p.piece_of.resize(m.vertex_count());
+    for (std::uint32_t v = 0; v < m.vertex_count(); ++v) {
+        const std::uint32_t r = find(v);
+        if (index[r] < 0) {
+            index[r] = std::int64_t(p.size.size());
+            p.size.push_back(0);
+            p.max_z.push_back(-INFINITY);
+            p.top_vertex.push_back(v);
+        }
+        const auto k = std::size_t(index[r]);
+        p.piece_of[v] = std::uint32_t(k);
+        ++p.size[k];
+        if (m.positions[v].z > p.max_z[k]) {
+            p.max_z[k] = m.positions[v].z;
+            p.top_vertex[k] = v;
+        }
+    }
+    return p;
+}
+
+std::size_t largest(const Pieces& p)
+{
+    return std::size_t(std::max_element(p.size.begin(), p.size.end()) - p.size.begin());
+}
+
+class SplashDetection : public ::testing::Test {
+protected:
+    static void SetUpTestSuite()
+    {
+        store_ = new FrameStore(list_sequence(test::shared_data("splash-flip-64").string()));
+        detector_ = new FeatureDetector(*store_);
+        detector_->detect({});
+        for (std::size_t t = 0; t < store_->frame_count(); ++t) pieces_.push_back(pieces_of(*store_->frame(t)->mesh));
+    }
+    static void TearDownTestSuite()
+    {
+        delete detector_;
+        delete store_;
+        pieces_.clear();
+    }
+
+    static const SpaceTimeFeature* feature_at(std::size_t t, std::uint32_t v)
+    {
+        const PickResult pick = detector_->pick_vertex(t, v);
+        return pick.feature ? &detector_->features()[*pick.feature] : nullptr;
+    }
+
+    static inline FrameStore* store_ = nullptr;
+    static inline FeatureDetector* detector_ = nullptr;
+    static inline std::vector<Pieces> pieces_;
+};
+
+} // namespace
+
+TEST_F(SplashDetection, FallingDropIsOneClosedFeatureOverTheFramesItFalls)
+{
+    // The drop falls while it is a piece of its own above the pool: frames 0 .. impact - 1.
+    std::size_t impact = 0;
+    while (impact < pieces_.size() && pieces_[impact].size.size() >= 2) ++impact;
+    ASSERT_GE(impact, 3u) << "the sequence should start with the drop in the air";
+    std::optional<std::uint32_t> drop_id;
+    for (std::size_t t = 0; t < impact; ++t) {
+        const Pieces& p = pieces_[t];
+        const std::size_t pool = largest(p);
+        std::size_t drop = pool == 0 ? 1 : 0;
+        for (std::size_t k = 0; k < p.size.size(); ++k)
+            if (k != pool && p.max_z[k] > p.max_z[drop]) drop = k;
+        const SpaceTimeFeature* f = feature_at(t, p.top_vertex[drop]);
+        ASSERT_NE(f, nullptr) << "frame " << t;
+        if (!drop_id) drop_id = f->id;
+        EXPECT_EQ(f->id, *drop_id) << "frame " << t;
+        const FrameFeatureStats& s = f->frames[t - f->start];
+        EXPECT_TRUE(s.closed) << "frame " << t;
+        EXPECT_EQ(s.vertex_count, p.size[drop]) << "frame " << t << ": the whole drop";
+        EXPECT_GT(s.volume, 0.0f);
+    }
+}
+
+TEST_F(SplashDetection, JetPeakIsPickedAsALongFeature)
+{
+    // The Worthington jet: the highest point of the main body of liquid over the sequence.
+    std::size_t peak_frame = 0;
+    float peak_z = -INFINITY;
+    for (std::size_t t = 0; t < pieces_.size(); ++t) {
+        const std::size_t main = largest(pieces_[t]);
+        if (pieces_[t].max_z[main] > peak_z) {
+            peak_z = pieces_[t].max_z[main];
+            peak_frame = t;
+        }
+    }
+    EXPECT_GE(peak_frame, 20u);  // the data README: highest around frames 24-32 (1-based names)
+    EXPECT_LE(peak_frame, 32u);
+    const std::uint32_t top = pieces_[peak_frame].top_vertex[largest(pieces_[peak_frame])];
+    const SpaceTimeFeature* jet = feature_at(peak_frame, top);
+    ASSERT_NE(jet, nullptr);
+    EXPECT_LE(jet->start, peak_frame);
+    EXPECT_GE(jet->end, peak_frame);
+    EXPECT_GE(jet->end - jet->start + 1, 8u);
+}
+
+TEST_F(SplashDetection, CrownIsALongFeature)
+{
+    // The crown rises from the pool right after impact; its rim is the highest point of the
+    // liquid a few frames later.
+    std::size_t impact = 0;
+    while (impact < pieces_.size() && pieces_[impact].size.size() >= 2) ++impact;
+    const std::size_t t = impact + 4;
+    ASSERT_LT(t, pieces_.size());
+    const std::uint32_t rim = pieces_[t].top_vertex[largest(pieces_[t])];
+    const SpaceTimeFeature* crown = feature_at(t, rim);
+    ASSERT_NE(crown, nullptr);
+    EXPECT_GE(crown->end - crown->start + 1, 8u) << "frames " << crown->start << "-" << crown->end;
+}
+
+TEST_F(SplashDetection, EveryFeatureIsConsistent)
+{
+    for (const SpaceTimeFeature& f : detector_->features()) {
+        ASSERT_EQ(f.frames.size(), f.end - f.start + 1);
+        for (std::size_t k = 0; k < f.frames.size(); ++k) {
+            EXPECT_GT(f.frames[k].vertex_count, 0u);
+            EXPECT_TRUE(std::isfinite(f.frames[k].area));
+            EXPECT_TRUE(std::isfinite(f.frames[k].center.x));
+        }
+        EXPECT_EQ(detector_->find_feature(f.id), std::size_t(&f - detector_->features().data()));
+    }
+}
+
+TEST_F(SplashDetection, RerunGivesTheSameIds)
+{
+    FeatureDetector again(*store_);
+    again.detect({});
+    ASSERT_EQ(again.features().size(), detector_->features().size());
+    for (std::size_t i = 0; i < again.features().size(); ++i) {
+        const SpaceTimeFeature &a = again.features()[i], &b = detector_->features()[i];
+        EXPECT_EQ(a.id, b.id);
+        EXPECT_EQ(a.start, b.start);
+        EXPECT_EQ(a.end, b.end);
+        EXPECT_EQ(a.components, b.components);
+    }
+}
