@@ -4,9 +4,12 @@ file(GLOB_RECURSE STSCULPT_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE
 add_library(stsculpt_core STATIC ${STSCULPT_CORE_SOURCES})
 target_include_directories(stsculpt_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+find_package(Eigen3 REQUIRED NO_MODULE)
 target_link_libraries(stsculpt_core PUBLIC Threads::Threads
-                                    PRIVATE ZLIB::ZLIB stsculpt_warnings)
+                                    PRIVATE ZLIB::ZLIB Eigen3::Eigen stsculpt_warnings)
 # OpenMesh serves as the independent reference (bridge header, tests, benchmarks); the frame store
 # keeps its own compact indexed mesh (see README, "Mesh representation").
 target_link_libraries(stsculpt_core PUBLIC OpenMeshCore)
 target_compile_definitions(stsculpt_core PUBLIC _USE_MATH_DEFINES)
+add_subdirectory(gl)
+add_subdirectory(images)

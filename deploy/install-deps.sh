@@ -9,6 +9,9 @@ packages=(
   libopenmesh-dev
   nlohmann-json3-dev
   googletest libgtest-dev libgmock-dev libbenchmark-dev
+  libegl-dev libgl-dev libgles-dev libegl1-mesa-dev libgl1-mesa-dri
+  libopenimageio-dev openimageio-tools
+  libeigen3-dev libnanoflann-dev
 )
 
 missing=()

@@ -13,7 +13,7 @@ if(STSCULPT_BUILD_TESTS)
     add_executable(${test_name} ${test_source})
     set_target_properties(${test_name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
     target_include_directories(${test_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
-    target_link_libraries(${test_name} PRIVATE stsculpt_core stsculpt_cli GTest::gtest_main GTest::gmock
+    target_link_libraries(${test_name} PRIVATE stsculpt_core stsculpt_gl stsculpt_images stsculpt_cli GTest::gtest_main GTest::gmock
                                                ZLIB::ZLIB OpenMeshCore stsculpt_warnings)
     target_compile_definitions(${test_name} PRIVATE
       STSCULPT_SHARED_DATA="${STSCULPT_SHARED_DATA}"
@@ -31,7 +31,7 @@ if(STSCULPT_BUILD_BENCHMARKS)
     add_executable(${bench_name} ${bench_source})
     set_target_properties(${bench_name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
     target_include_directories(${bench_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
-    target_link_libraries(${bench_name} PRIVATE stsculpt_core benchmark::benchmark ZLIB::ZLIB OpenMeshCore)
+    target_link_libraries(${bench_name} PRIVATE stsculpt_core stsculpt_gl benchmark::benchmark ZLIB::ZLIB OpenMeshCore)
     target_compile_definitions(${bench_name} PRIVATE STSCULPT_SHARED_DATA="${STSCULPT_SHARED_DATA}")
   endforeach()
 endif()

@@ -633,6 +633,11 @@ TEST(PlyReader, MalformedInputNamesTheByteOrLineAndTheProblem)
     EXPECT_THAT(e, HasSubstr("line 7"));
     EXPECT_THAT(e, HasSubstr("no list property 'vertex_indices'"));
 
+    e = text_error("ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+                   "property float z\nproperty float quality\nend_header\n",
+                   MeshFormat::ply);
+    EXPECT_THAT(e, HasSubstr("no vertices"));
+
     e = text_error("solid x\n", MeshFormat::ply);
     EXPECT_THAT(e, HasSubstr("line 1"));
     EXPECT_THAT(e, HasSubstr("not a PLY file"));
@@ -972,6 +977,35 @@ TEST(MeshReaders, RandomBodiesAfterValidHeadersNeverCrash)
                 EXPECT_NO_THROW(validate(m, "result"));
                 EXPECT_GT(m.face_count(), 0u);
             } catch (const InputError&) {
+            }
+        }
+    }
+}
+
+TEST(MeshReaders, MutatedValidFilesNeverCrash)
+{
+    // Flipped bytes in every format's valid encoding: either InputError or a mesh that validates.
+    const TriangleMesh sphere = test::icosphere(1);
+    const std::vector<std::pair<MeshFormat, std::vector<std::byte>>> inputs = {
+        {MeshFormat::obj, encode_mesh(sphere, MeshFormat::obj)},
+        {MeshFormat::ply, encode_mesh(sphere, MeshFormat::ply)},
+        {MeshFormat::bobj, encode_mesh(sphere, MeshFormat::bobj)},
+        {MeshFormat::bobj, gzip(gunzip_all(encode_mesh(sphere, MeshFormat::bobj)))},
+        {MeshFormat::ply, tricky_ply("ascii")},
+        {MeshFormat::ply, tricky_ply("binary_big_endian")},
+        {MeshFormat::stl, bytes_of(two_facets_ascii)},
+        {MeshFormat::off, bytes_of("OFF\n5 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0.5 2 0\n4 0 1 2 3\n3 3 2 4\n")}};
+    std::mt19937 rng(4242);
+    for (const auto& [format, valid] : inputs) {
+        for (int trial = 0; trial < 400; ++trial) {
+            std::vector<std::byte> bytes = valid;
+            const int flips = 1 + static_cast<int>(rng() % 4);
+            for (int k = 0; k < flips; ++k) bytes[rng() % bytes.size()] = static_cast<std::byte>(rng());
+            try {
+                const TriangleMesh m = read_mesh(bytes, format, "fixture");
+                EXPECT_NO_THROW(validate(m, "result"));
+            } catch (const InputError& e) {
+                EXPECT_THAT(e.what(), HasSubstr("fixture"));
             }
         }
     }

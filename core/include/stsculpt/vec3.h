@@ -41,6 +41,42 @@ inline Vec3f normalized(const Vec3f& a)
 }
 inline bool is_finite(const Vec3f& a) { return std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z); }
 
+/// A rotation as a unit quaternion (w, x, y, z); the default is the identity.
+struct Quat {
+    float w = 1, x = 0, y = 0, z = 0;
+
+    /// Rotates v (assumes |q| = 1).
+    Vec3f rotate(const Vec3f& v) const
+    {
+        const Vec3f u{x, y, z};
+        const Vec3f t = cross(u, v) * 2.0f;
+        return v + t * w + cross(u, t);
+    }
+    friend constexpr bool operator==(const Quat&, const Quat&) = default;
+};
+
+/// q / |q|; the identity for a zero quaternion.
+inline Quat normalized(const Quat& q)
+{
+    const float n = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
+    return n > 0 ? Quat{q.w / n, q.x / n, q.y / n, q.z / n} : Quat{};
+}
+
+/// The smallest rotation taking unit vector a onto unit vector b (a half-turn about an axis
+/// orthogonal to a when they are opposite).
+inline Quat rotation_between(const Vec3f& a, const Vec3f& b)
+{
+    const float c = dot(a, b);
+    if (c < -0.999999f) {
+        Vec3f axis = cross(Vec3f{1, 0, 0}, a);
+        if (sqrnorm(axis) < 1e-6f) axis = cross(Vec3f{0, 1, 0}, a);
+        axis = normalized(axis);
+        return {0, axis.x, axis.y, axis.z};
+    }
+    const Vec3f v = cross(a, b);
+    return normalized(Quat{1 + c, v.x, v.y, v.z});
+}
+
 /// Axis-aligned box; empty() until a point is added.
 struct BoundingBox {
     Vec3f min{INFINITY, INFINITY, INFINITY};

@@ -244,9 +244,11 @@ std::vector<VertexSlot> plan_vertex_slots(const Element& e, TriangleMesh& mesh, 
     for (auto& a : mesh.attributes) a.values.resize(e.count * static_cast<std::size_t>(a.components));
 
     std::vector<VertexSlot> slots(props.size());
-    slots[px] = {&mesh.positions.data()->x, 3};
-    slots[py] = {&mesh.positions.data()->x + 1, 3};
-    slots[pz] = {&mesh.positions.data()->x + 2, 3};
+    if (e.count == 0) return slots;  // nothing to fill, and no storage to point into
+    float* xyz = &mesh.positions.front().x;
+    slots[px] = {xyz, 3};
+    slots[py] = {xyz + 1, 3};
+    slots[pz] = {xyz + 2, 3};
     for (const Route& r : routes) {
         VertexAttribute& a = mesh.attributes[r.attribute];
         slots[r.prop] = {a.values.data() + r.component, static_cast<std::size_t>(a.components)};

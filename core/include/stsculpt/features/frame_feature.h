@@ -24,6 +24,8 @@ struct FrameFeatureStats {
     float area = 0;
     /// Enclosed volume V(S) by the divergence theorem; meaningful only when closed (0 otherwise).
     float volume = 0;
+
+    friend bool operator==(const FrameFeatureStats&, const FrameFeatureStats&) = default;
 };
 
 /// The frame features of one frame, in component order (component k is features[k]).

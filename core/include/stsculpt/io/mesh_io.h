@@ -13,6 +13,15 @@
 /// InputError naming the source, the line (text) or byte offset (binary) and the problem.
 /// Tolerated and repaired, since real caches contain them: faces with a repeated vertex index are
 /// dropped (counted in ReadReport); non-manifold edges and vertices are kept as they are.
+///
+/// Attributes the readers keep: OBJ "normal" (3) when every face corner names a `vn` and each
+/// vertex is always given the same one (vertices no face uses get the zero vector); PLY every
+/// scalar vertex property other than x, y, z: nx, ny, nz as "normal" (3), properties named
+/// `<name>_0` .. `<name>_{k-1}` in a row (k >= 2) as one k-component `<name>` (the inverse of the
+/// PLY writer), any other as a 1-component attribute named as in the file; NOFF normals; bobj
+/// normals (when nN > 0). Binary PLY and bobj refuse bytes after the last element, which means the
+/// counts disagree with the data. Error offsets in a `.bobj.gz` count bytes of the decompressed
+/// stream, except for gzip errors, which count bytes of the file.
 
 #include <cstddef>
 #include <filesystem>
@@ -45,7 +54,9 @@ struct ReadOptions {
 /// What a reader repaired or converted.
 struct ReadReport {
     std::size_t polygons_triangulated = 0;  ///< input faces with more than 3 corners
-    std::size_t degenerate_faces_dropped = 0;  ///< faces with a repeated vertex index
+    /// Triangles with a repeated vertex index, counted after fan triangulation: a quad with one
+    /// doubled corner loses one triangle and keeps the other.
+    std::size_t degenerate_faces_dropped = 0;
     std::size_t duplicate_vertices_welded = 0;  ///< STL only: corners merged by exact position
 };
 

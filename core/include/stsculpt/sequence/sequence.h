@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,7 +41,8 @@ struct SequenceListing {
 /// folder; hidden files too.
 /// \throw IoError when the folder does not exist;
 ///        InputError when it holds no frames, frames of more than one format (naming two files of
-///        different formats), or two files with the same frame number.
+///        different formats), or two files with the same frame number;
+///        UsageError for a malformed pattern (two conversions, `%s`, no mesh extension).
 SequenceListing list_sequence(const std::string& folder_or_pattern);
 
 /// The frame number of a file name: its last run of digits. nullopt when it has none.

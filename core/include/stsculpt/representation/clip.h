@@ -1,0 +1,109 @@
+#pragma once
+/// \file clip.h
+/// \brief A clip: one or more copied space-time features with every frame's representation
+///        (paper section 5), independent of the animation they came from. "The current feature"
+///        of paper section 6; written to and read from the feature file format (feature_file.h).
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "stsculpt/features/frame_feature.h"
+#include "stsculpt/triangle_mesh.h"
+#include "stsculpt/vec3.h"
+
+namespace stsculpt {
+
+/// A float image, row-major. Row 0 is the bottom of the stamp (v = -half_v), column 0 its left
+/// (u = -half_u), as OpenGL reads back; texel (i, j) has its centre at
+/// u = -half_u + (i + 0.5) * 2 half_u / width, v = -half_v + (j + 0.5) * 2 half_v / height.
+struct StampImage {
+    std::uint32_t width = 0;
+    std::uint32_t height = 0;
+    std::uint32_t channels = 0;
+    std::vector<float> texels;  ///< width * height * channels
+
+    float at(std::uint32_t i, std::uint32_t j, std::uint32_t c) const { return texels[(std::size_t(j) * width + i) * channels + c]; }
+    friend bool operator==(const StampImage&, const StampImage&) = default;
+};
+
+/// The orthographic frame of a stamp: an orthonormal basis (tangent, bitangent, normal) at the
+/// centre of mass of the smoothed part S', and the half extents of the stamp window along the
+/// tangent (u) and bitangent (v).
+struct LocalFrame {
+    Vec3f origin{};
+    Vec3f tangent{1, 0, 0};
+    Vec3f bitangent{0, 1, 0};
+    Vec3f normal{0, 0, 1};
+    float half_u = 0;
+    float half_v = 0;
+
+    /// World point -> (u, v, n) coordinates in this frame.
+    Vec3f to_local(const Vec3f& p) const
+    {
+        const Vec3f d = p - origin;
+        return {dot(d, tangent), dot(d, bitangent), dot(d, normal)};
+    }
+    /// World direction -> local components (no translation), and back.
+    Vec3f direction_to_local(const Vec3f& d) const { return {dot(d, tangent), dot(d, bitangent), dot(d, normal)}; }
+    Vec3f direction_to_world(const Vec3f& l) const { return tangent * l.x + bitangent * l.y + normal * l.z; }
+    friend bool operator==(const LocalFrame&, const LocalFrame&) = default;
+};
+
+/// The differential representation (tau_d, tau_n) of a frame feature with a boundary.
+struct DifferentialRepresentation {
+    LocalFrame frame;
+    /// 3 channels: disp = pos(S) - pos(S') (equation 6) in local (u, v, n) components.
+    StampImage displacement;
+    /// 3 channels: the unit normal of S' in local components.
+    StampImage normal;
+    /// 1 channel: 1 where S' covers the texel, 0 elsewhere (the stamp's support).
+    StampImage support;
+    /// Share of S' projected area that overlaps itself (a fold: overhang, crown wall); 0 when
+    /// S' projects one-to-one. Where it folds the stamp keeps the layer nearest along +normal.
+    float fold_fraction = 0;
+    friend bool operator==(const DifferentialRepresentation&, const DifferentialRepresentation&) = default;
+};
+
+enum class RepresentationKind : std::uint8_t { mesh = 0, differential = 1 };
+
+/// One frame of one copied feature.
+struct ClipFrame {
+    std::uint32_t source_frame = 0;  ///< frame index in the source animation
+    RepresentationKind kind = RepresentationKind::mesh;
+    FrameFeatureStats stats;
+    BoundingBox bbox;  ///< of S in source coordinates
+    TriangleMesh mesh;  ///< kind == mesh: the independent mesh M(F^t) in source coordinates
+    DifferentialRepresentation differential;  ///< kind == differential
+};
+
+/// One copied space-time feature.
+struct ClipFeature {
+    std::uint32_t source_feature_id = 0;
+    std::uint32_t start = 0;  ///< source frames, inclusive; frames.size() == end - start + 1
+    std::uint32_t end = 0;
+    std::vector<ClipFrame> frames;
+};
+
+struct Clip {
+    std::string name;
+    std::string source_animation;  ///< a display name or path of the source sequence
+    float source_characteristic_length = 0;  ///< L(M) of the source animation
+    std::vector<ClipFeature> features;
+
+    /// Earliest start and latest end over the features (source frames).
+    std::uint32_t start() const;
+    std::uint32_t end() const;
+    /// end() - start() + 1, or 0 for an empty clip.
+    std::uint32_t frame_count() const;
+    /// The point that a paste's position places: the centre of the clip's first frame (the
+    /// area-weighted centre of the earliest feature's first frame feature).
+    Vec3f anchor() const;
+    /// Extent over all frames in source coordinates.
+    BoundingBox bbox() const;
+    /// Frames of each representation kind over all features.
+    std::size_t count(RepresentationKind kind) const;
+};
+
+} // namespace stsculpt

@@ -1,0 +1,92 @@
+#pragma once
+/// \file representation.h
+/// \brief Space-time feature representations (paper section 5.1): a closed frame feature becomes
+///        an independent mesh, one with a boundary a pair of float textures (displacement and
+///        normal of the smoothed part S') rasterised in a local orthographic frame.
+///
+/// Reading of the paper: "single step Laplacian canceling on the inner part" is taken as solving
+/// Laplace's equation on the interior of S with its border fixed (uniform weights): S' is the
+/// membrane spanned by the border, so disp = S - S' (equation 6) holds the whole feature, and the
+/// same operator smooths the target part Pi at insertion. Solved exactly (sparse Cholesky), not
+/// iterated, so the result does not depend on an iteration count.
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "stsculpt/features/morphology.h"
+#include "stsculpt/geometry/topology.h"
+#include "stsculpt/representation/clip.h"
+#include "stsculpt/representation/rasterizer.h"
+
+namespace stsculpt {
+
+/// The part S(F^t) of a frame: the triangles whose three corners are in one component, as an
+/// independent mesh, with the map back to the frame's vertices.
+struct MeshPart {
+    TriangleMesh mesh;
+    std::vector<std::uint32_t> source_vertex;  ///< part vertex -> frame vertex
+    /// Per part vertex, 1 when it stays fixed while smoothing: it has a frame neighbour outside the
+    /// part (the border of equation 8) or lies on a boundary edge of the part's own triangles.
+    VertexMask fixed;
+};
+
+/// \pre labels.size() == frame.vertex_count(); adjacency is the frame's.
+/// \post part vertices are in increasing frame-vertex order; a component vertex without a
+///       triangle of the part is left out.
+MeshPart extract_part(const TriangleMesh& frame, const VertexAdjacency& adjacency,
+                      std::span<const std::int32_t> labels, std::int32_t component);
+
+/// S' or Pi': positions of `mesh` with every vertex not `fixed` replaced by the solution of the
+/// uniform Laplace equation (each free vertex at the mean of its neighbours) given the fixed ones.
+/// A connected piece with no fixed vertex keeps its positions (nothing anchors the membrane).
+/// \pre fixed.size() == mesh.vertex_count().
+std::vector<Vec3f> smooth_interior(const TriangleMesh& mesh, const VertexMask& fixed);
+
+/// The local frame of a smoothed part: origin at its area-weighted centre of mass, normal the
+/// normalised area-weighted mean of its face normals (falls back to +z when they cancel), tangent
+/// the world x axis (or y when x is nearly parallel to the normal) made orthogonal; half extents
+/// cover every vertex's projection.
+LocalFrame fit_local_frame(const TriangleMesh& smoothed);
+
+struct StampOptions {
+    /// Texels per (robust shortest) projected edge: the paper's Nyquist rule, at least 2.
+    float texels_per_edge = 2.0f;
+    /// The edge length the rule uses: this quantile of the projected edge lengths, so that a few
+    /// sliver triangles of the mesher do not blow up the resolution.
+    float edge_quantile = 0.1f;
+    /// The paper's cap: resolution factor 1000 over the feature's extent normalised by L(M).
+    float resolution_factor = 1000.0f;
+    /// A configurable maximum side in texels.
+    std::uint32_t max_resolution = 512;
+    /// Share of overlapping projected area above which a frame is reported as folded.
+    float fold_report_threshold = 0.01f;
+};
+
+/// The differential representation of a part with a boundary: S' (smooth_interior), its local
+/// frame, disp = S - S' and the normals of S', rasterised (orthographic, texel size from the
+/// resolution rule) into displacement, normal and support stamps.
+/// \param characteristic_length L(M) of the source animation, for the resolution cap.
+/// \throw UsageError for an empty part; errors of the rasterizer.
+DifferentialRepresentation build_differential(const MeshPart& part, std::span<const Vec3f> smoothed,
+                                              Rasterizer& rasterizer, float characteristic_length,
+                                              const StampOptions& options = {});
+
+/// The stamp side lengths the resolution rule gives for a part seen in `frame`.
+std::array<std::uint32_t, 2> stamp_resolution(const TriangleMesh& smoothed, const LocalFrame& frame,
+                                              float characteristic_length, const StampOptions& options = {});
+
+/// Bilinear sample of a stamp at local coordinates (u, v) (texel centres as in clip.h; clamped to
+/// the border texels; 0 outside the window). Writes `image.channels` values to `out`.
+void sample_bilinear(const StampImage& image, const LocalFrame& frame, float u, float v, float* out);
+
+/// One frame feature as a clip frame: the mesh representation when it is closed, else the
+/// differential one (with empty stamps when no triangle lies in the component).
+ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacency& adjacency,
+                                  std::span<const std::int32_t> labels, std::int32_t component,
+                                  const FrameFeatureStats& stats, std::uint32_t source_frame,
+                                  Rasterizer& rasterizer, float characteristic_length,
+                                  const StampOptions& options = {});
+
+} // namespace stsculpt

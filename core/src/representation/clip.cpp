@@ -1,0 +1,48 @@
+#include "stsculpt/representation/clip.h"
+
+#include <algorithm>
+#include <limits>
+
+namespace stsculpt {
+
+std::uint32_t Clip::start() const
+{
+    std::uint32_t s = std::numeric_limits<std::uint32_t>::max();
+    for (const ClipFeature& f : features) s = std::min(s, f.start);
+    return features.empty() ? 0 : s;
+}
+
+std::uint32_t Clip::end() const
+{
+    std::uint32_t e = 0;
+    for (const ClipFeature& f : features) e = std::max(e, f.end);
+    return e;
+}
+
+std::uint32_t Clip::frame_count() const { return features.empty() ? 0 : end() - start() + 1; }
+
+Vec3f Clip::anchor() const
+{
+    const ClipFeature* first = nullptr;
+    for (const ClipFeature& f : features)
+        if (!f.frames.empty() && (!first || f.start < first->start)) first = &f;
+    return first ? first->frames.front().stats.center : Vec3f{};
+}
+
+BoundingBox Clip::bbox() const
+{
+    BoundingBox box;
+    for (const ClipFeature& f : features)
+        for (const ClipFrame& fr : f.frames) box.add(fr.bbox);
+    return box;
+}
+
+std::size_t Clip::count(RepresentationKind kind) const
+{
+    std::size_t n = 0;
+    for (const ClipFeature& f : features)
+        for (const ClipFrame& fr : f.frames) n += fr.kind == kind;
+    return n;
+}
+
+} // namespace stsculpt

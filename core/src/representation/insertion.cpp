@@ -1,0 +1,219 @@
+#include "stsculpt/representation/insertion.h"
+
+#include <nanoflann.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+#include "stsculpt/error.h"
+
+namespace stsculpt {
+
+namespace {
+
+/// nanoflann's dataset interface over a position array.
+struct PointCloud {
+    const std::vector<Vec3f>* points = nullptr;
+    std::size_t kdtree_get_point_count() const { return points->size(); }
+    float kdtree_get_pt(std::size_t i, std::size_t dim) const { return (*points)[i][int(dim)]; }
+    template <class Box>
+    bool kdtree_get_bbox(Box&) const
+    {
+        return false;
+    }
+};
+
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PointCloud>, PointCloud, 3, std::uint32_t>;
+
+/// The inverse of Placement::apply.
+Vec3f unplace(const Placement& p, const Vec3f& q)
+{
+    const Quat inverse{p.rotation.w, -p.rotation.x, -p.rotation.y, -p.rotation.z};
+    const Vec3f d = inverse.rotate(q - p.pivot - p.translation);
+    return Vec3f{d.x / p.scale.x, d.y / p.scale.y, d.z / p.scale.z} + p.pivot;
+}
+
+/// A normal of the source placed: normals transform by the inverse transpose (R S^-1).
+Vec3f place_normal(const Placement& p, const Vec3f& n)
+{
+    return normalized(p.rotation.rotate({n.x / p.scale.x, n.y / p.scale.y, n.z / p.scale.z}));
+}
+
+std::vector<Vec3f> area_weighted_normals(const std::vector<Vec3f>& positions, const std::vector<Triangle>& triangles)
+{
+    std::vector<Vec3f> normals(positions.size());
+    for (const Triangle& t : triangles) {
+        const Vec3f n = cross(positions[t[1]] - positions[t[0]], positions[t[2]] - positions[t[0]]);
+        for (std::uint32_t v : t) normals[v] += n;
+    }
+    for (Vec3f& n : normals) n = normalized(n);
+    return normals;
+}
+
+} // namespace
+
+struct InsertionTarget::Index {
+    std::vector<Vec3f> points;
+    PointCloud cloud;
+    std::unique_ptr<KdTree> tree;
+};
+
+InsertionTarget::InsertionTarget(TriangleMesh mesh) : mesh_(std::move(mesh)) { rebuild(); }
+InsertionTarget::~InsertionTarget() = default;
+InsertionTarget::InsertionTarget(InsertionTarget&&) noexcept = default;
+InsertionTarget& InsertionTarget::operator=(InsertionTarget&&) noexcept = default;
+
+void InsertionTarget::rebuild()
+{
+    adjacency_ = vertex_adjacency(mesh_);
+    index_ = std::make_unique<Index>();
+    index_->points = mesh_.positions;
+    index_->cloud.points = &index_->points;
+    index_->tree = std::make_unique<KdTree>(3, index_->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    if (!index_->points.empty()) index_->tree->buildIndex();
+}
+
+std::uint32_t InsertionTarget::nearest_vertex(const Vec3f& p) const
+{
+    if (index_->points.empty()) throw UsageError("the target frame has no vertices");
+    std::uint32_t index = 0;
+    float distance = 0;
+    nanoflann::KNNResultSet<float, std::uint32_t> result(1);
+    result.init(&index, &distance);
+    const float query[3] = {p.x, p.y, p.z};
+    index_->tree->findNeighbors(result, query, nanoflann::SearchParams());
+    return index;
+}
+
+void InsertionTarget::append(const TriangleMesh& piece)
+{
+    const auto offset = static_cast<std::uint32_t>(mesh_.positions.size());
+    mesh_.positions.insert(mesh_.positions.end(), piece.positions.begin(), piece.positions.end());
+    for (const Triangle& t : piece.triangles) mesh_.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+    // Per-vertex attributes of the target would no longer have one value per vertex.
+    mesh_.attributes.clear();
+    rebuild();
+}
+
+InsertionReport insert_differential(InsertionTarget& target, const DifferentialRepresentation& stamp,
+                                    const Placement& placement, float feature_length, float weight)
+{
+    if (!std::isfinite(weight)) throw UsageError("insertion weight must be finite");
+    InsertionReport report;
+    if (weight == 0) return report;
+    TriangleMesh& mesh = target.mesh();
+    const LocalFrame& frame = stamp.frame;
+    const float half_n = 0.5f * feature_length;
+    auto inside_box = [&](const Vec3f& q) {
+        const Vec3f l = frame.to_local(unplace(placement, q));
+        return std::fabs(l.x) <= frame.half_u && std::fabs(l.y) <= frame.half_v && std::fabs(l.z) <= half_n;
+    };
+
+    // Pi: breadth-first from n0 over the vertices inside the placed box.
+    const std::uint32_t n0 = target.nearest_vertex(placement.apply(frame.origin));
+    std::vector<std::int32_t> labels(mesh.vertex_count(), -1);
+    std::vector<std::uint32_t> queue{n0};
+    labels[n0] = 0;
+    for (std::size_t q = 0; q < queue.size(); ++q)
+        for (std::uint32_t w : target.adjacency().neighbors_of(queue[q]))
+            if (labels[w] < 0 && inside_box(mesh.positions[w])) {
+                labels[w] = 0;
+                queue.push_back(w);
+            }
+    report.region_vertices = queue.size();
+
+    // Pi' and its normals. Pi is smoothed where the stamp's support lies over it, with the rest
+    // of Pi fixed: the membrane spanned by the support's border, as S' was spanned by the border
+    // of S, so that Pi' matches S' when a feature goes back where it came from and the rotation
+    // below is then the identity.
+    const MeshPart pi = extract_part(mesh, target.adjacency(), labels, 0);
+    if (pi.mesh.triangles.empty()) return report;
+    std::vector<Vec3f> local(pi.source_vertex.size());
+    VertexMask fixed = pi.fixed;
+    for (std::size_t i = 0; i < pi.source_vertex.size(); ++i) {
+        local[i] = frame.to_local(unplace(placement, mesh.positions[pi.source_vertex[i]]));
+        float support = 0;
+        sample_bilinear(stamp.support, frame, local[i].x, local[i].y, &support);
+        if (support < 0.5f) fixed[i] = 1;
+    }
+    const std::vector<Vec3f> pi_smooth = smooth_interior(pi.mesh, fixed);
+    const std::vector<Vec3f> pi_normals = area_weighted_normals(pi_smooth, pi.mesh.triangles);
+
+    float sample[3], stored_normal[3];
+    for (std::size_t i = 0; i < pi.source_vertex.size(); ++i) {
+        Vec3f& position = mesh.positions[pi.source_vertex[i]];
+        const Vec3f& l = local[i];
+        sample_bilinear(stamp.displacement, frame, l.x, l.y, sample);
+        const Vec3f d_local{sample[0], sample[1], sample[2]};
+        if (d_local == Vec3f{}) continue;
+        sample_bilinear(stamp.normal, frame, l.x, l.y, stored_normal);
+        const Vec3f d = placement.apply_direction(frame.direction_to_world(d_local));
+        const Vec3f n0_placed = place_normal(placement, frame.direction_to_world({stored_normal[0], stored_normal[1], stored_normal[2]}));
+        const Vec3f target_normal = pi_normals[i];
+        const Quat rotation = (sqrnorm(n0_placed) > 0 && sqrnorm(target_normal) > 0) ? rotation_between(n0_placed, target_normal) : Quat{};
+        const Vec3f delta = rotation.rotate(d) * weight;
+        if (!is_finite(delta)) continue;
+        position += delta;
+        ++report.moved_vertices;
+        report.max_displacement = std::max(report.max_displacement, norm(delta));
+    }
+    return report;
+}
+
+void insert_mesh(InsertionTarget& target, const TriangleMesh& piece, const Placement& placement)
+{
+    TriangleMesh placed;
+    placed.positions.reserve(piece.positions.size());
+    for (const Vec3f& p : piece.positions) placed.positions.push_back(placement.apply(p));
+    placed.triangles = piece.triangles;
+    // A mirroring scale (odd number of negative factors) flips orientation: keep normals outward.
+    if (placement.scale.x * placement.scale.y * placement.scale.z < 0)
+        for (Triangle& t : placed.triangles) std::swap(t[1], t[2]);
+    target.append(placed);
+}
+
+InsertionReport insert_clip_frame(InsertionTarget& target, const ClipFrame& frame, const Placement& placement, float weight)
+{
+    if (frame.kind == RepresentationKind::mesh) {
+        InsertionReport report;
+        if (weight <= 0) return report;  // a mesh cannot be faded geometrically: absent at weight 0
+        insert_mesh(target, frame.mesh, placement);
+        report.moved_vertices = frame.mesh.vertex_count();
+        return report;
+    }
+    return insert_differential(target, frame.differential, placement, frame.bbox.diagonal(), weight);
+}
+
+TriangleMesh cut_part(const TriangleMesh& frame, const MeshPart& part, RepresentationKind kind)
+{
+    TriangleMesh result;
+    if (kind == RepresentationKind::differential) {
+        result = frame;
+        const std::vector<Vec3f> smoothed = smooth_interior(part.mesh, part.fixed);
+        for (std::size_t i = 0; i < part.source_vertex.size(); ++i) result.positions[part.source_vertex[i]] = smoothed[i];
+        return result;
+    }
+    std::vector<std::uint8_t> removed(frame.vertex_count(), 0);
+    for (std::uint32_t v : part.source_vertex) removed[v] = 1;
+    constexpr std::uint32_t gone = ~0u;
+    std::vector<std::uint32_t> remap(frame.vertex_count(), gone);
+    for (std::uint32_t v = 0; v < frame.vertex_count(); ++v)
+        if (!removed[v]) {
+            remap[v] = static_cast<std::uint32_t>(result.positions.size());
+            result.positions.push_back(frame.positions[v]);
+        }
+    for (const Triangle& t : frame.triangles)
+        if (remap[t[0]] != gone && remap[t[1]] != gone && remap[t[2]] != gone)
+            result.triangles.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
+    for (const VertexAttribute& a : frame.attributes) {
+        VertexAttribute kept{a.name, a.components, {}};
+        for (std::uint32_t v = 0; v < frame.vertex_count(); ++v)
+            if (!removed[v])
+                kept.values.insert(kept.values.end(), a.values.begin() + std::ptrdiff_t(v) * a.components,
+                                   a.values.begin() + std::ptrdiff_t(v + 1) * a.components);
+        result.attributes.push_back(std::move(kept));
+    }
+    return result;
+}
+
+} // namespace stsculpt

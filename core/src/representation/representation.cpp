@@ -1,0 +1,274 @@
+#include "stsculpt/representation/representation.h"
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "stsculpt/error.h"
+
+namespace stsculpt {
+
+MeshPart extract_part(const TriangleMesh& frame, const VertexAdjacency& adjacency, std::span<const std::int32_t> labels,
+                      std::int32_t component)
+{
+    if (labels.size() != frame.vertex_count()) throw UsageError("extract_part: one label per frame vertex expected");
+    MeshPart part;
+    constexpr std::uint32_t absent = ~0u;
+    std::vector<std::uint32_t> local(frame.vertex_count(), absent);
+    std::vector<Triangle> faces;
+    for (const Triangle& t : frame.triangles)
+        if (labels[t[0]] == component && labels[t[1]] == component && labels[t[2]] == component) faces.push_back(t);
+    for (const Triangle& t : faces)
+        for (std::uint32_t v : t) local[v] = 0;
+    for (std::uint32_t v = 0; v < frame.vertex_count(); ++v)
+        if (local[v] == 0) {
+            local[v] = static_cast<std::uint32_t>(part.source_vertex.size());
+            part.source_vertex.push_back(v);
+            part.mesh.positions.push_back(frame.positions[v]);
+        }
+    part.mesh.triangles.reserve(faces.size());
+    for (const Triangle& t : faces) part.mesh.triangles.push_back({local[t[0]], local[t[1]], local[t[2]]});
+
+    part.fixed.assign(part.source_vertex.size(), 0);
+    for (std::size_t i = 0; i < part.source_vertex.size(); ++i)
+        for (std::uint32_t w : adjacency.neighbors_of(part.source_vertex[i]))
+            if (labels[w] != component || local[w] == absent) {
+                part.fixed[i] = 1;
+                break;
+            }
+    // Boundary edges of the part's own triangles (an open mesh, or faces the part lacks): an edge
+    // used by one part face. Counted through each vertex's sorted incident edges.
+    std::vector<std::pair<std::uint64_t, int>> edges;
+    edges.reserve(part.mesh.triangles.size() * 3);
+    for (const Triangle& t : part.mesh.triangles)
+        for (int c = 0; c < 3; ++c) {
+            const std::uint32_t a = std::min(t[c], t[(c + 1) % 3]), b = std::max(t[c], t[(c + 1) % 3]);
+            edges.push_back({(std::uint64_t(a) << 32) | b, 1});
+        }
+    std::sort(edges.begin(), edges.end());
+    for (std::size_t i = 0; i < edges.size();) {
+        std::size_t j = i;
+        while (j < edges.size() && edges[j].first == edges[i].first) ++j;
+        if (j - i == 1) {
+            part.fixed[edges[i].first >> 32] = 1;
+            part.fixed[edges[i].first & 0xffffffffu] = 1;
+        }
+        i = j;
+    }
+    return part;
+}
+
+std::vector<Vec3f> smooth_interior(const TriangleMesh& mesh, const VertexMask& fixed)
+{
+    const std::size_t n = mesh.vertex_count();
+    if (fixed.size() != n) throw UsageError("smooth_interior: one fixed flag per vertex expected");
+    std::vector<Vec3f> result = mesh.positions;
+    const VertexAdjacency adjacency = vertex_adjacency(mesh);
+
+    // Free vertices whose connected piece reaches a fixed vertex: the others keep their positions.
+    std::vector<std::uint8_t> anchored(n, 0);
+    std::vector<std::uint32_t> queue;
+    for (std::uint32_t v = 0; v < n; ++v)
+        if (fixed[v]) {
+            anchored[v] = 1;
+            queue.push_back(v);
+        }
+    for (std::size_t q = 0; q < queue.size(); ++q)
+        for (std::uint32_t w : adjacency.neighbors_of(queue[q]))
+            if (!anchored[w]) {
+                anchored[w] = 1;
+                queue.push_back(w);
+            }
+    std::vector<std::int32_t> unknown(n, -1);
+    int count = 0;
+    for (std::uint32_t v = 0; v < n; ++v)
+        if (!fixed[v] && anchored[v]) unknown[v] = count++;
+    if (count == 0) return result;
+
+    // deg(v) x_v - sum_{free w} x_w = sum_{fixed w} p_w: symmetric positive definite on each
+    // anchored piece.
+    std::vector<Eigen::Triplet<double>> entries;
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(count, 3);
+    for (std::uint32_t v = 0; v < n; ++v) {
+        const int row = unknown[v];
+        if (row < 0) continue;
+        const auto neighbours = adjacency.neighbors_of(v);
+        entries.emplace_back(row, row, double(neighbours.size()));
+        for (std::uint32_t w : neighbours) {
+            if (unknown[w] >= 0) {
+                entries.emplace_back(row, unknown[w], -1.0);
+            } else {
+                rhs(row, 0) += mesh.positions[w].x;
+                rhs(row, 1) += mesh.positions[w].y;
+                rhs(row, 2) += mesh.positions[w].z;
+            }
+        }
+    }
+    Eigen::SparseMatrix<double> laplacian(count, count);
+    laplacian.setFromTriplets(entries.begin(), entries.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(laplacian);
+    if (solver.info() != Eigen::Success) throw Error("smooth_interior: the Laplace system could not be factorised");
+    const Eigen::MatrixXd x = solver.solve(rhs);
+    for (std::uint32_t v = 0; v < n; ++v)
+        if (unknown[v] >= 0) {
+            const int r = unknown[v];
+            result[v] = {float(x(r, 0)), float(x(r, 1)), float(x(r, 2))};
+        }
+    return result;
+}
+
+LocalFrame fit_local_frame(const TriangleMesh& smoothed)
+{
+    LocalFrame frame;
+    double area = 0;
+    Vec3f centre{}, normal_sum{};
+    for (const Triangle& t : smoothed.triangles) {
+        const Vec3f& a = smoothed.positions[t[0]];
+        const Vec3f& b = smoothed.positions[t[1]];
+        const Vec3f& c = smoothed.positions[t[2]];
+        const Vec3f n = cross(b - a, c - a);
+        const float w = 0.5f * norm(n);
+        area += w;
+        centre += (a + b + c) * (w / 3.0f);
+        normal_sum += n;
+    }
+    if (area > 0) {
+        frame.origin = centre / float(area);
+    } else {
+        for (const Vec3f& p : smoothed.positions) frame.origin += p;
+        if (!smoothed.positions.empty()) frame.origin = frame.origin / float(smoothed.positions.size());
+    }
+    frame.normal = sqrnorm(normal_sum) > 0 ? normalized(normal_sum) : Vec3f{0, 0, 1};
+    const Vec3f axis = std::fabs(frame.normal.x) < 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0};
+    frame.tangent = normalized(axis - frame.normal * dot(axis, frame.normal));
+    frame.bitangent = cross(frame.normal, frame.tangent);
+    for (const Vec3f& p : smoothed.positions) {
+        const Vec3f l = frame.to_local(p);
+        frame.half_u = std::max(frame.half_u, std::fabs(l.x));
+        frame.half_v = std::max(frame.half_v, std::fabs(l.y));
+    }
+    return frame;
+}
+
+std::array<std::uint32_t, 2> stamp_resolution(const TriangleMesh& smoothed, const LocalFrame& frame,
+                                              float characteristic_length, const StampOptions& options)
+{
+    std::vector<float> lengths;
+    lengths.reserve(smoothed.triangles.size() * 3);
+    for (const Triangle& t : smoothed.triangles)
+        for (int c = 0; c < 3; ++c) {
+            const Vec3f a = frame.to_local(smoothed.positions[t[c]]), b = frame.to_local(smoothed.positions[t[(c + 1) % 3]]);
+            const float l = std::hypot(a.x - b.x, a.y - b.y);
+            if (l > 0) lengths.push_back(l);
+        }
+    const float width_u = 2 * frame.half_u, width_v = 2 * frame.half_v;
+    const float extent = std::max(width_u, width_v);
+    // The paper's cap: factor 1000 over the extent normalised by L(M), and our own maximum.
+    const float cap = std::min<float>(float(options.max_resolution),
+                                      std::max(1.0f, options.resolution_factor * extent / std::max(characteristic_length, 1e-30f)));
+    float texel = extent / cap;
+    if (!lengths.empty()) {
+        const std::size_t k = std::min(lengths.size() - 1, std::size_t(options.edge_quantile * float(lengths.size())));
+        std::nth_element(lengths.begin(), lengths.begin() + std::ptrdiff_t(k), lengths.end());
+        texel = std::max(texel, lengths[k] / options.texels_per_edge);
+    }
+    auto side = [&](float w) { return std::clamp<std::uint32_t>(std::uint32_t(std::ceil(w / texel)), 1u, options.max_resolution); };
+    return {side(width_u), side(width_v)};
+}
+
+DifferentialRepresentation build_differential(const MeshPart& part, std::span<const Vec3f> smoothed, Rasterizer& rasterizer,
+                                              float characteristic_length, const StampOptions& options)
+{
+    if (part.mesh.triangles.empty()) throw UsageError("build_differential: the part has no triangles");
+    if (smoothed.size() != part.mesh.vertex_count()) throw UsageError("build_differential: one smoothed position per vertex expected");
+    TriangleMesh s_prime;
+    s_prime.positions.assign(smoothed.begin(), smoothed.end());
+    s_prime.triangles = part.mesh.triangles;
+
+    DifferentialRepresentation rep;
+    rep.frame = fit_local_frame(s_prime);
+    const auto [w, h] = stamp_resolution(s_prime, rep.frame, characteristic_length, options);
+    // Half a texel of margin so that border vertices sample inside the window.
+    rep.frame.half_u = std::max(rep.frame.half_u, 1e-12f) * (1.0f + 1.0f / float(w));
+    rep.frame.half_v = std::max(rep.frame.half_v, 1e-12f) * (1.0f + 1.0f / float(h));
+
+    // Unit normals of S' (area-weighted), to be stored in local components.
+    std::vector<Vec3f> normals(s_prime.vertex_count());
+    for (const Triangle& t : s_prime.triangles) {
+        const Vec3f n = cross(s_prime.positions[t[1]] - s_prime.positions[t[0]], s_prime.positions[t[2]] - s_prime.positions[t[0]]);
+        for (std::uint32_t v : t) normals[v] += n;
+    }
+
+    RasterInput input;
+    input.channels = 6;
+    input.triangles = s_prime.triangles;
+    input.positions.reserve(s_prime.vertex_count());
+    input.attributes.reserve(s_prime.vertex_count() * 6);
+    for (std::size_t v = 0; v < s_prime.vertex_count(); ++v) {
+        const Vec3f l = rep.frame.to_local(s_prime.positions[v]);
+        input.positions.push_back({(l.x + rep.frame.half_u) / (2 * rep.frame.half_u) * float(w),
+                                   (l.y + rep.frame.half_v) / (2 * rep.frame.half_v) * float(h), l.z});
+        const Vec3f d = rep.frame.direction_to_local(part.mesh.positions[v] - s_prime.positions[v]);
+        const Vec3f n = rep.frame.direction_to_local(normalized(normals[v]));
+        input.attributes.insert(input.attributes.end(), {d.x, d.y, d.z, n.x, n.y, n.z});
+    }
+    RasterOutput out = rasterizer.rasterize(input, w, h);
+
+    rep.displacement = {w, h, 3, std::vector<float>(std::size_t(w) * h * 3)};
+    rep.normal = {w, h, 3, std::vector<float>(std::size_t(w) * h * 3)};
+    for (std::size_t i = 0; i < std::size_t(w) * h; ++i)
+        for (int c = 0; c < 3; ++c) {
+            rep.displacement.texels[i * 3 + c] = out.image.texels[i * 6 + c];
+            rep.normal.texels[i * 3 + c] = out.image.texels[i * 6 + 3 + c];
+        }
+    rep.support = std::move(out.coverage);
+    rep.fold_fraction = out.covered_texels ? float(double(out.overlapping_texels) / double(out.covered_texels)) : 0.0f;
+    return rep;
+}
+
+void sample_bilinear(const StampImage& image, const LocalFrame& frame, float u, float v, float* out)
+{
+    const std::uint32_t c = image.channels;
+    std::fill(out, out + c, 0.0f);
+    if (image.width == 0 || image.height == 0 || !(std::fabs(u) <= frame.half_u) || !(std::fabs(v) <= frame.half_v)) return;
+    // Continuous texel coordinates with texel centres at integers.
+    const float x = (u + frame.half_u) / (2 * frame.half_u) * float(image.width) - 0.5f;
+    const float y = (v + frame.half_v) / (2 * frame.half_v) * float(image.height) - 0.5f;
+    const float fx = std::floor(x), fy = std::floor(y);
+    const float ax = x - fx, ay = y - fy;
+    auto clampi = [](float f, std::uint32_t n) { return std::uint32_t(std::clamp<float>(f, 0.0f, float(n - 1))); };
+    const std::uint32_t x0 = clampi(fx, image.width), x1 = clampi(fx + 1, image.width);
+    const std::uint32_t y0 = clampi(fy, image.height), y1 = clampi(fy + 1, image.height);
+    for (std::uint32_t k = 0; k < c; ++k)
+        out[k] = (1 - ay) * ((1 - ax) * image.at(x0, y0, k) + ax * image.at(x1, y0, k)) +
+                 ay * ((1 - ax) * image.at(x0, y1, k) + ax * image.at(x1, y1, k));
+}
+
+ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacency& adjacency,
+                                  std::span<const std::int32_t> labels, std::int32_t component, const FrameFeatureStats& stats,
+                                  std::uint32_t source_frame, Rasterizer& rasterizer, float characteristic_length,
+                                  const StampOptions& options)
+{
+    ClipFrame result;
+    result.source_frame = source_frame;
+    result.stats = stats;
+    MeshPart part = extract_part(frame, adjacency, labels, component);
+    result.bbox = part.mesh.bounding_box();
+    if (stats.closed) {
+        result.kind = RepresentationKind::mesh;
+        result.mesh = std::move(part.mesh);
+        return result;
+    }
+    result.kind = RepresentationKind::differential;
+    // A component no triangle lies in (a strip one vertex wide) has no surface to stamp: its
+    // representation is empty and inserts nothing.
+    if (part.mesh.triangles.empty()) return result;
+    const std::vector<Vec3f> smoothed = smooth_interior(part.mesh, part.fixed);
+    result.differential = build_differential(part, smoothed, rasterizer, characteristic_length, options);
+    return result;
+}
+
+} // namespace stsculpt

@@ -1,0 +1,832 @@
+// The feature file format (feature_file.h, proto/feature-file.md): round trips, the committed v1.0
+// vector, and the decoder's behaviour on truncated, corrupted, hostile and newer-minor input. Files
+// are taken apart and assembled here by the spec's layout (section walker, CRC via zlib), not by
+// the encoder, so the expectations are independent of the code under test.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <atomic>
+#include <bit>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <new>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "stsculpt/error.h"
+#include "stsculpt/representation/feature_file.h"
+
+// ------------------------------------------------------------------------------------------------
+// The largest single allocation while tracking is on: hostile counts must not cause big ones.
+namespace {
+std::atomic<bool> g_tracking{false};
+std::atomic<std::size_t> g_largest{0};
+} // namespace
+
+void* operator new(std::size_t n)
+{
+    if (g_tracking.load(std::memory_order_relaxed)) {
+        std::size_t cur = g_largest.load(std::memory_order_relaxed);
+        while (n > cur && !g_largest.compare_exchange_weak(cur, n)) {
+        }
+    }
+    if (void* p = std::malloc(n ? n : 1)) return p;
+    throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace stsculpt {
+namespace {
+
+static_assert(std::endian::native == std::endian::little, "the byte helpers below assume a little-endian host");
+
+using Bytes = std::vector<std::byte>;
+namespace fs = std::filesystem;
+
+struct AllocationProbe {
+    AllocationProbe()
+    {
+        g_largest = 0;
+        g_tracking = true;
+    }
+    ~AllocationProbe() { g_tracking = false; }
+    std::size_t largest() const { return g_largest.load(); }
+};
+
+// ---- byte helpers, written from the spec --------------------------------------------------------
+
+template <class T>
+void put(Bytes& b, T v)
+{
+    const auto* p = reinterpret_cast<const std::byte*>(&v);
+    b.insert(b.end(), p, p + sizeof(T));
+}
+template <class T>
+T get(const Bytes& b, std::size_t at)
+{
+    T v;
+    std::memcpy(&v, b.data() + at, sizeof(T));
+    return v;
+}
+template <class T>
+void set(Bytes& b, std::size_t at, T v)
+{
+    std::memcpy(b.data() + at, &v, sizeof(T));
+}
+void put_str(Bytes& b, const std::string& s)
+{
+    put(b, std::uint32_t(s.size()));
+    for (char c : s) b.push_back(std::byte(c));
+}
+
+std::uint32_t spec_crc(const Bytes& file)
+{
+    uLong crc = crc32(0L, reinterpret_cast<const Bytef*>(file.data()), 24);
+    return std::uint32_t(crc32(crc, reinterpret_cast<const Bytef*>(file.data() + 28), uInt(file.size() - 28)));
+}
+
+/// Recomputes the body length and CRC fields after a test edits a file.
+void fix_header(Bytes& file)
+{
+    set(file, 16, std::uint64_t(file.size() - 28));
+    set(file, 24, spec_crc(file));
+}
+
+struct Section {
+    std::string tag;
+    Bytes payload;
+};
+
+std::vector<Section> split_sections(const Bytes& file)
+{
+    std::vector<Section> out;
+    std::size_t at = 28;
+    while (at < file.size()) {
+        Section s;
+        s.tag.assign(reinterpret_cast<const char*>(file.data() + at), 4);
+        const auto len = get<std::uint64_t>(file, at + 4);
+        s.payload.assign(file.begin() + std::ptrdiff_t(at + 12), file.begin() + std::ptrdiff_t(at + 12 + len));
+        out.push_back(std::move(s));
+        at += 12 + len;
+    }
+    EXPECT_EQ(at, file.size());
+    return out;
+}
+
+Bytes assemble(std::uint16_t major, std::uint16_t minor, std::uint32_t flags, const std::vector<Section>& sections)
+{
+    Bytes f;
+    for (char c : std::string("STSCLIP", 8)) f.push_back(std::byte(c));
+    put(f, major);
+    put(f, minor);
+    put(f, flags);
+    put(f, std::uint64_t{0});
+    put(f, std::uint32_t{0});
+    for (const Section& s : sections) {
+        for (char c : s.tag) f.push_back(std::byte(c));
+        put(f, std::uint64_t(s.payload.size()));
+        f.insert(f.end(), s.payload.begin(), s.payload.end());
+    }
+    fix_header(f);
+    return f;
+}
+
+// ---- clips with known content --------------------------------------------------------------------
+
+StampImage image(std::uint32_t w, std::uint32_t h, std::uint32_t c, float (*value)(std::uint32_t, std::uint32_t, std::uint32_t))
+{
+    StampImage im{w, h, c, {}};
+    for (std::uint32_t j = 0; j < h; ++j)
+        for (std::uint32_t i = 0; i < w; ++i)
+            for (std::uint32_t k = 0; k < c; ++k) im.texels.push_back(value(i, j, k));
+    return im;
+}
+
+ClipFrame mesh_frame(std::uint32_t source_frame, float shift)
+{
+    ClipFrame fr;
+    fr.source_frame = source_frame;
+    fr.kind = RepresentationKind::mesh;
+    fr.mesh.positions = {{0 + shift, 0, 0}, {1 + shift, 0, 0}, {0 + shift, 1, 0}, {0 + shift, 0, 1.5f}};
+    fr.mesh.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
+    fr.mesh.attributes.push_back({"curvature", 1, {0.5f, -0.25f, 1e-7f, 3.0f}});
+    fr.mesh.attributes.push_back({"normal", 3, {0, 0, 1, 1, 0, 0, 0, 1, 0, 0.6f, 0.8f, 0}});
+    fr.stats = {4, 17, true, {0.25f + shift, 0.25f, 0.375f}, 2.9f, 0.25f};
+    fr.bbox = fr.mesh.bounding_box();
+    return fr;
+}
+
+ClipFrame differential_frame(std::uint32_t source_frame, std::uint32_t w, std::uint32_t h, bool noisy)
+{
+    ClipFrame fr;
+    fr.source_frame = source_frame;
+    fr.kind = RepresentationKind::differential;
+    fr.stats = {120, 3, false, {2, 3, 0.1f}, 4.5f, 0};
+    fr.bbox.add(Vec3f{1, 2, -0.5f});
+    fr.bbox.add(Vec3f{3, 4, 0.75f});
+    DifferentialRepresentation& d = fr.differential;
+    d.frame.origin = {2, 3, 0.1f};
+    d.frame.tangent = {0.6f, 0.8f, 0};
+    d.frame.bitangent = {-0.8f, 0.6f, 0};
+    d.frame.normal = {0, 0, 1};
+    d.frame.half_u = 1.25f;
+    d.frame.half_v = 0.75f;
+    d.fold_fraction = 0.125f;
+    if (noisy) {
+        d.displacement = image(w, h, 3, [](std::uint32_t i, std::uint32_t j, std::uint32_t k) {
+            return std::sin(float(i * 7 + j * 13 + k * 3)) * 0.37f;
+        });
+    } else {
+        // Mostly zeros, as a real stamp: a bump in the middle.
+        d.displacement = image(w, h, 3, [](std::uint32_t i, std::uint32_t j, std::uint32_t k) {
+            return (k == 2 && i % 5 == 2 && j % 4 == 1) ? 0.5f + 0.01f * float(i) : 0.0f;
+        });
+    }
+    d.normal = image(w, h, 3, [](std::uint32_t i, std::uint32_t, std::uint32_t k) { return k == 2 ? 1.0f : (k == 0 && i == 1 ? -0.0f : 0.0f); });
+    d.support = image(w, h, 1, [](std::uint32_t i, std::uint32_t j, std::uint32_t) { return (i + j) % 3 == 0 ? 0.0f : 1.0f; });
+    return fr;
+}
+
+Clip mixed_clip()
+{
+    Clip c;
+    c.name = "crown splash";
+    c.source_animation = "runs/crown/frame_%04d.obj";
+    c.source_characteristic_length = 2.5f;
+    ClipFeature a{7, 3, 5, {}};
+    a.frames = {mesh_frame(3, 0), differential_frame(4, 10, 8, false), differential_frame(5, 6, 5, true)};
+    ClipFeature b{9, 4, 4, {mesh_frame(4, 2.0f)}};
+    c.features = {a, b};
+    return c;
+}
+
+/// The clip committed as tests/data/clips/v1_0_small.stsclip. Never change it: the file on disk was
+/// written from it by a 1.0 encoder, and every later reader must decode it to exactly this.
+Clip v1_0_vector_clip()
+{
+    Clip c;
+    c.name = "v1.0 vector";
+    c.source_animation = "";
+    c.source_characteristic_length = 1.75f;
+    ClipFeature a{7, 3, 4, {mesh_frame(3, 0), differential_frame(4, 5, 4, false)}};
+    ClipFeature b{11, 10, 10, {differential_frame(10, 3, 2, true)}};
+    c.features = {a, b};
+    return c;
+}
+
+// ---- bit-exact comparison -------------------------------------------------------------------------
+
+std::string diff_floats(const float* a, const float* b, std::size_t n, const std::string& what)
+{
+    for (std::size_t i = 0; i < n; ++i)
+        if (std::bit_cast<std::uint32_t>(a[i]) != std::bit_cast<std::uint32_t>(b[i]))
+            return what + "[" + std::to_string(i) + "]: " + std::to_string(a[i]) + " vs " + std::to_string(b[i]);
+    return {};
+}
+std::string diff_vec(const Vec3f& a, const Vec3f& b, const std::string& what) { return diff_floats(&a.x, &b.x, 3, what); }
+
+std::string diff_image(const StampImage& a, const StampImage& b, const std::string& what)
+{
+    if (a.width != b.width || a.height != b.height || a.channels != b.channels || a.texels.size() != b.texels.size())
+        return what + ": sizes differ";
+    return diff_floats(a.texels.data(), b.texels.data(), a.texels.size(), what);
+}
+
+#define STS_DIFF(expr) \
+    do { \
+        std::string d_ = (expr); \
+        if (!d_.empty()) return d_; \
+    } while (0)
+
+std::string diff_frame(const ClipFrame& a, const ClipFrame& b)
+{
+    if (a.source_frame != b.source_frame) return "source_frame";
+    if (a.kind != b.kind) return "kind";
+    if (a.stats.vertex_count != b.stats.vertex_count || a.stats.first_vertex != b.stats.first_vertex || a.stats.closed != b.stats.closed)
+        return "stats ints";
+    STS_DIFF(diff_vec(a.stats.center, b.stats.center, "stats.center"));
+    STS_DIFF(diff_floats(&a.stats.area, &b.stats.area, 1, "stats.area"));
+    STS_DIFF(diff_floats(&a.stats.volume, &b.stats.volume, 1, "stats.volume"));
+    STS_DIFF(diff_vec(a.bbox.min, b.bbox.min, "bbox.min"));
+    STS_DIFF(diff_vec(a.bbox.max, b.bbox.max, "bbox.max"));
+    if (a.mesh.positions.size() != b.mesh.positions.size()) return "vertex count";
+    STS_DIFF(diff_floats(reinterpret_cast<const float*>(a.mesh.positions.data()), reinterpret_cast<const float*>(b.mesh.positions.data()),
+                         a.mesh.positions.size() * 3, "positions"));
+    if (a.mesh.triangles != b.mesh.triangles) return "triangles";
+    if (a.mesh.attributes.size() != b.mesh.attributes.size()) return "attribute count";
+    for (std::size_t i = 0; i < a.mesh.attributes.size(); ++i) {
+        const VertexAttribute &x = a.mesh.attributes[i], &y = b.mesh.attributes[i];
+        if (x.name != y.name || x.components != y.components || x.values.size() != y.values.size()) return "attribute " + x.name;
+        STS_DIFF(diff_floats(x.values.data(), y.values.data(), x.values.size(), "attribute " + x.name));
+    }
+    const DifferentialRepresentation &p = a.differential, &q = b.differential;
+    STS_DIFF(diff_vec(p.frame.origin, q.frame.origin, "origin"));
+    STS_DIFF(diff_vec(p.frame.tangent, q.frame.tangent, "tangent"));
+    STS_DIFF(diff_vec(p.frame.bitangent, q.frame.bitangent, "bitangent"));
+    STS_DIFF(diff_vec(p.frame.normal, q.frame.normal, "normal"));
+    STS_DIFF(diff_floats(&p.frame.half_u, &q.frame.half_u, 1, "half_u"));
+    STS_DIFF(diff_floats(&p.frame.half_v, &q.frame.half_v, 1, "half_v"));
+    STS_DIFF(diff_floats(&p.fold_fraction, &q.fold_fraction, 1, "fold_fraction"));
+    STS_DIFF(diff_image(p.displacement, q.displacement, "displacement"));
+    STS_DIFF(diff_image(p.normal, q.normal, "normal image"));
+    STS_DIFF(diff_image(p.support, q.support, "support"));
+    return {};
+}
+
+std::string diff_clip(const Clip& a, const Clip& b)
+{
+    if (a.name != b.name) return "name";
+    if (a.source_animation != b.source_animation) return "source_animation";
+    STS_DIFF(diff_floats(&a.source_characteristic_length, &b.source_characteristic_length, 1, "L"));
+    if (a.features.size() != b.features.size()) return "feature count";
+    for (std::size_t k = 0; k < a.features.size(); ++k) {
+        const ClipFeature &x = a.features[k], &y = b.features[k];
+        if (x.source_feature_id != y.source_feature_id || x.start != y.start || x.end != y.end) return "feature " + std::to_string(k);
+        if (x.frames.size() != y.frames.size()) return "frame count of feature " + std::to_string(k);
+        for (std::size_t t = 0; t < x.frames.size(); ++t) {
+            const std::string d = diff_frame(x.frames[t], y.frames[t]);
+            if (!d.empty()) return "feature " + std::to_string(k) + " frame " + std::to_string(t) + ": " + d;
+        }
+    }
+    return {};
+}
+
+void expect_round_trip(const Clip& c)
+{
+    const Bytes bytes = encode_clip(c);
+    const Clip back = decode_clip(bytes, "round trip");
+    EXPECT_EQ(diff_clip(back, c), "");
+    EXPECT_EQ(encode_clip(back), bytes);
+}
+
+/// Decodes and reports how it went: "ok", "input error", or anything else (a failure).
+std::string outcome(const Bytes& b, InputError* caught = nullptr)
+{
+    try {
+        decode_clip(b, "test");
+        return "ok";
+    } catch (const InputError& e) {
+        if (caught) *caught = e;
+        return "input error";
+    } catch (const std::exception& e) {
+        return std::string("other exception: ") + e.what();
+    } catch (...) {
+        return "unknown exception";
+    }
+}
+
+InputError expect_input_error(const Bytes& b)
+{
+    InputError e("", {}, "");
+    EXPECT_EQ(outcome(b, &e), "input error");
+    return e;
+}
+
+// ---- round trips ----------------------------------------------------------------------------------
+
+TEST(FeatureFileRoundTrip, MeshFrames)
+{
+    Clip c;
+    c.name = "drop";
+    c.source_animation = "a";
+    c.source_characteristic_length = 1;
+    c.features = {{1, 0, 1, {mesh_frame(0, 0), mesh_frame(1, 0.5f)}}};
+    expect_round_trip(c);
+}
+
+TEST(FeatureFileRoundTrip, DifferentialFrames)
+{
+    Clip c;
+    c.features = {{2, 10, 12, {differential_frame(10, 16, 12, false), differential_frame(11, 16, 12, true), differential_frame(12, 1, 1, true)}}};
+    expect_round_trip(c);
+}
+
+TEST(FeatureFileRoundTrip, MixedSeveralFeaturesAttributesAndEmptyStrings)
+{
+    Clip c = mixed_clip();
+    expect_round_trip(c);
+    c.name.clear();
+    c.source_animation.clear();
+    c.features[1].frames[0].mesh.attributes.push_back({"", 2, std::vector<float>(8, -0.0f)});
+    expect_round_trip(c);
+}
+
+TEST(FeatureFileRoundTrip, EmptyClipEmptyMeshEmptyBoxAndEmptyStamps)
+{
+    expect_round_trip(Clip{});
+    Clip c;
+    ClipFrame empty_mesh;  // no vertices, an empty bounding box (+-infinity sentinels)
+    ClipFrame empty_diff;
+    empty_diff.kind = RepresentationKind::differential;  // all three stamps 0 x 0
+    c.features = {{0, 0, 1, {empty_mesh, empty_diff}}};
+    expect_round_trip(c);
+    const Clip back = decode_clip(encode_clip(c), "t");
+    EXPECT_TRUE(back.features[0].frames[0].bbox.empty());
+}
+
+TEST(FeatureFileRoundTrip, OnlyTheNamedRepresentationIsStored)
+{
+    Clip c = mixed_clip();
+    c.features[0].frames[0].differential = c.features[0].frames[1].differential;  // on a mesh frame
+    const Clip back = decode_clip(encode_clip(c), "t");
+    EXPECT_TRUE(back.features[0].frames[0].differential.displacement.texels.empty());
+    EXPECT_EQ(diff_frame(back.features[0].frames[0], mixed_clip().features[0].frames[0]), "");
+}
+
+TEST(FeatureFile, HeaderLayoutFollowsTheSpec)
+{
+    const Bytes b = encode_clip(mixed_clip());
+    ASSERT_GT(b.size(), 40u);
+    EXPECT_EQ(std::memcmp(b.data(), "STSCLIP\0", 8), 0);
+    EXPECT_EQ(get<std::uint16_t>(b, 8), 1);
+    EXPECT_EQ(get<std::uint16_t>(b, 10), 0);
+    EXPECT_EQ(get<std::uint32_t>(b, 12), 0u);
+    EXPECT_EQ(get<std::uint64_t>(b, 16), b.size() - 28);
+    EXPECT_EQ(get<std::uint32_t>(b, 24), spec_crc(b));
+    const std::vector<Section> s = split_sections(b);
+    // META, FEAT + 3 FRAM, FEAT + 1 FRAM.
+    ASSERT_EQ(s.size(), 7u);
+    const char* tags[] = {"META", "FEAT", "FRAM", "FRAM", "FRAM", "FEAT", "FRAM"};
+    for (std::size_t i = 0; i < s.size(); ++i) EXPECT_EQ(s[i].tag, tags[i]);
+    // META: name, source, L, feature count.
+    const std::string name = "crown splash", src = "runs/crown/frame_%04d.obj";
+    EXPECT_EQ(s[0].payload.size(), 4 + name.size() + 4 + src.size() + 4 + 4);
+    EXPECT_EQ(get<float>(s[0].payload, 4 + name.size() + 4 + src.size()), 2.5f);
+    EXPECT_EQ(get<std::uint32_t>(s[0].payload, s[0].payload.size() - 4), 2u);
+    // FEAT: id 7, start 3, end 5, 3 frames.
+    ASSERT_EQ(s[1].payload.size(), 16u);
+    EXPECT_EQ(get<std::uint32_t>(s[1].payload, 0), 7u);
+    EXPECT_EQ(get<std::uint32_t>(s[1].payload, 4), 3u);
+    EXPECT_EQ(get<std::uint32_t>(s[1].payload, 8), 5u);
+    EXPECT_EQ(get<std::uint32_t>(s[1].payload, 12), 3u);
+    // The mesh frame: 60 fixed bytes, then 4 vertices, 4 triangles, 2 attributes.
+    const Bytes& m = s[2].payload;
+    EXPECT_EQ(get<std::uint32_t>(m, 0), 3u);
+    EXPECT_EQ(std::to_integer<int>(m[4]), 0);   // mesh
+    EXPECT_EQ(std::to_integer<int>(m[5]), 1);   // closed
+    EXPECT_EQ(get<std::uint32_t>(m, 12), 17u);  // first_vertex
+    EXPECT_EQ(get<std::uint64_t>(m, 60), 4u);
+    EXPECT_EQ(get<float>(m, 68 + 3 * 12 + 8), 1.5f);  // z of vertex 3
+    EXPECT_EQ(get<std::uint64_t>(m, 116), 4u);
+    const std::size_t attrs = 124 + 4 * 12;
+    EXPECT_EQ(get<std::uint32_t>(m, attrs), 2u);
+    EXPECT_EQ(m.size(), attrs + 4 + (4 + 9 + 4 + 16) + (4 + 6 + 4 + 48));
+    // The sparse differential frame is compressed, the noisy one raw (the writer keeps the smaller).
+    const Bytes& d = s[3].payload;
+    EXPECT_EQ(std::to_integer<int>(d[4]), 1);
+    EXPECT_EQ(get<float>(d, 108), 1.25f);       // half_u after origin, tangent, bitangent, normal
+    EXPECT_EQ(get<float>(d, 116), 0.125f);      // fold_fraction
+    EXPECT_EQ(get<std::uint32_t>(d, 120), 10u);  // displacement width
+    EXPECT_EQ(get<std::uint32_t>(d, 124), 8u);
+    EXPECT_EQ(get<std::uint32_t>(d, 128), 3u);
+    EXPECT_EQ(std::to_integer<int>(d[132]), 1);  // shuffled zlib
+    EXPECT_LT(get<std::uint64_t>(d, 136), 10u * 8 * 3 * 4 / 4);
+    const Bytes& n = s[4].payload;
+    EXPECT_EQ(std::to_integer<int>(n[132]), 0);  // raw
+    EXPECT_EQ(get<std::uint64_t>(n, 136), 6u * 5 * 3 * 4);
+    const std::vector<float>& texels = mixed_clip().features[0].frames[2].differential.displacement.texels;
+    EXPECT_EQ(get<float>(n, 144), texels[0]);
+    EXPECT_EQ(get<float>(n, 144 + 4 * (3 * 1 + 2)), texels[5]);  // texel (1, 0), channel 2
+    EXPECT_NE(texels[5], 0.0f);
+}
+
+TEST(FeatureFile, SparseStampsCompressWell)
+{
+    Clip c;
+    c.features = {{0, 0, 0, {differential_frame(0, 256, 256, false)}}};
+    const std::size_t raw = 256 * 256 * 7 * 4;
+    EXPECT_LT(encode_clip(c).size(), raw / 20);
+}
+
+// ---- the committed v1.0 vector ----------------------------------------------------------------
+
+TEST(FeatureFileV1_0, CommittedVectorDecodes)
+{
+    const fs::path path = fs::path(STSCULPT_TEST_DATA) / "clips" / "v1_0_small.stsclip";
+    if (std::getenv("STSCULPT_WRITE_CLIP_VECTOR")) {
+        // One-off generation (STSCULPT_WRITE_CLIP_VECTOR=1); the file is then committed and never rewritten.
+        fs::create_directories(path.parent_path());
+        write_clip_file(path, v1_0_vector_clip());
+    }
+    ASSERT_TRUE(fs::exists(path)) << path << " is missing: it is part of the repository";
+    std::ifstream in(path, std::ios::binary);
+    Bytes b;
+    for (char ch; in.get(ch);) b.push_back(std::byte(ch));
+    ASSERT_GE(b.size(), 28u);
+    EXPECT_EQ(get<std::uint16_t>(b, 8), 1);
+    EXPECT_EQ(get<std::uint16_t>(b, 10), 0);
+    EXPECT_EQ(diff_clip(decode_clip(b, path.string()), v1_0_vector_clip()), "");
+    EXPECT_EQ(diff_clip(read_clip_file(path), v1_0_vector_clip()), "");
+    // It exercises both texel encodings.
+    int encodings[2] = {0, 0};
+    for (const Section& s : split_sections(b))
+        if (s.tag == "FRAM" && std::to_integer<int>(s.payload[4]) == 1) ++encodings[std::to_integer<int>(s.payload[132])];
+    EXPECT_GT(encodings[0], 0);
+    EXPECT_GT(encodings[1], 0);
+}
+
+// ---- truncation and corruption -----------------------------------------------------------------
+
+TEST(FeatureFileDecoder, EveryTruncatedLengthIsRefused)
+{
+    const Bytes full = encode_clip(mixed_clip());
+    ASSERT_GT(full.size(), 1000u);
+    for (std::size_t len = 0; len < full.size(); ++len) {
+        const Bytes cut(full.begin(), full.begin() + std::ptrdiff_t(len));
+        const InputError e = expect_input_error(cut);
+        ASSERT_EQ(e.location().kind, InputLocation::Kind::byte_offset) << len;
+        if (len >= 28) {
+            EXPECT_EQ(e.location().value, len) << "data runs out at the end of the input";
+            EXPECT_NE(e.problem().find("truncated"), std::string::npos) << e.what();
+        }
+    }
+}
+
+TEST(FeatureFileDecoder, EveryTruncatedBodyWithAConsistentHeaderIsRefused)
+{
+    // The header is rewritten to match each prefix (length and CRC), so the section parser itself
+    // must notice the missing data.
+    const Bytes full = encode_clip(mixed_clip());
+    for (std::size_t len = 28; len < full.size(); ++len) {
+        Bytes cut(full.begin(), full.begin() + std::ptrdiff_t(len));
+        fix_header(cut);
+        const InputError e = expect_input_error(cut);
+        EXPECT_LE(e.location().value, len) << e.what();
+    }
+}
+
+TEST(FeatureFileDecoder, HeaderBitFlipsAreRefusedWithTheRightMessage)
+{
+    const Bytes good = encode_clip(mixed_clip());
+    for (std::size_t at = 0; at < 28; ++at)
+        for (int bit = 0; bit < 8; ++bit) {
+            Bytes b = good;
+            b[at] ^= std::byte(1 << bit);
+            const InputError e = expect_input_error(b);
+            const std::string& p = e.problem();
+            if (at < 8) {
+                EXPECT_NE(p.find("not a stsculpt clip file"), std::string::npos) << at << ": " << p;
+                EXPECT_EQ(e.location().value, at);
+            } else if (at < 10) {
+                EXPECT_NE(p.find("unsupported major version"), std::string::npos) << at << ": " << p;
+            } else if (at >= 16 && at < 24) {
+                EXPECT_TRUE(p.find("truncated") != std::string::npos || p.find("after the end of the body") != std::string::npos)
+                    << at << ": " << p;
+            } else {
+                // minor version, flags and the CRC itself: the checksum covers them.
+                EXPECT_NE(p.find("checksum mismatch"), std::string::npos) << at << ": " << p;
+                EXPECT_EQ(e.location().value, 24u);
+            }
+        }
+}
+
+TEST(FeatureFileDecoder, EveryBodyByteFlipIsCaughtByTheChecksum)
+{
+    const Bytes good = encode_clip(mixed_clip());
+    for (std::size_t at = 28; at < good.size(); ++at) {
+        Bytes b = good;
+        b[at] ^= std::byte{0xff};
+        const InputError e = expect_input_error(b);
+        EXPECT_EQ(e.problem().rfind("checksum mismatch", 0), 0u) << at << ": " << e.what();
+        EXPECT_EQ(e.location().value, 24u);
+    }
+}
+
+TEST(FeatureFileDecoder, CorruptionBehindAValidChecksumNeverEscapesAsAnythingButInputError)
+{
+    // A fuzz pass with the checksum repaired, so every mutation reaches the section parser.
+    const Bytes good = encode_clip(mixed_clip());
+    AllocationProbe probe;
+    std::size_t refused = 0, decoded = 0;
+    const std::byte patterns[] = {std::byte{0xff}, std::byte{0x01}, std::byte{0x80}};
+    for (std::size_t at = 28; at < good.size(); ++at)
+        for (std::byte p : patterns) {
+            Bytes b = good;
+            b[at] ^= p;
+            fix_header(b);
+            const std::string o = outcome(b);
+            ASSERT_TRUE(o == "ok" || o == "input error") << at << ": " << o;
+            (o == "ok" ? decoded : refused)++;
+        }
+    std::mt19937 rng(20240611);
+    for (int iter = 0; iter < 3000; ++iter) {
+        Bytes b = good;
+        const int edits = 1 + int(rng() % 6);
+        for (int e = 0; e < edits; ++e) b[28 + rng() % (b.size() - 28)] = std::byte(rng() & 0xff);
+        if (rng() % 4 == 0) b.resize(28 + rng() % (b.size() - 28));
+        fix_header(b);
+        const std::string o = outcome(b);
+        ASSERT_TRUE(o == "ok" || o == "input error") << iter << ": " << o;
+    }
+    EXPECT_GT(refused, 0u);
+    EXPECT_GT(decoded, 0u);  // flips inside float data decode: the format is not redundant there
+    // The largest legitimate buffer is a copy of the input or one stamp; a mutated count must never
+    // buy more than a deflate stream of this size could expand to.
+    EXPECT_LT(probe.largest(), good.size() * ClipFileLimits::max_deflate_ratio);
+}
+
+TEST(FeatureFileDecoder, GarbageIsRefused)
+{
+    std::mt19937 rng(7);
+    for (int iter = 0; iter < 200; ++iter) {
+        Bytes b(rng() % 200);
+        for (auto& x : b) x = std::byte(rng() & 0xff);
+        if (iter % 2 == 0 && b.size() >= 8) std::memcpy(b.data(), "STSCLIP\0", 8);
+        expect_input_error(b);
+    }
+}
+
+// ---- versions ---------------------------------------------------------------------------------
+
+TEST(FeatureFileVersions, MajorVersionBumpIsRefusedClearly)
+{
+    for (std::uint16_t major : {std::uint16_t{0}, std::uint16_t{2}, std::uint16_t{65535}}) {
+        Bytes b = encode_clip(mixed_clip());
+        set(b, 8, major);
+        fix_header(b);
+        const InputError e = expect_input_error(b);
+        EXPECT_EQ(e.location().value, 8u);
+        EXPECT_EQ(e.problem().rfind("unsupported major version " + std::to_string(major), 0), 0u) << e.what();
+    }
+    // A future major version may change everything after the version field: still the same message.
+    Bytes b;
+    for (char c : std::string("STSCLIP", 8)) b.push_back(std::byte(c));
+    put(b, std::uint16_t{2});
+    EXPECT_NE(expect_input_error(b).problem().find("unsupported major version 2"), std::string::npos);
+}
+
+/// The file of mixed_clip() as a newer minor version would write it: an unknown section after META
+/// and between frames, extra trailing fields in FEAT and FRAM, and an ignorable flag bit.
+Bytes newer_minor_file(std::uint16_t minor, std::uint32_t flags)
+{
+    std::vector<Section> s = split_sections(encode_clip(mixed_clip()));
+    Section extra{"XTRA", {}};
+    for (int i = 0; i < 37; ++i) extra.payload.push_back(std::byte(i * 7));
+    s.insert(s.begin() + 1, extra);
+    s.insert(s.begin() + 4, Section{"ZZZ0", {}});
+    put(s[2].payload, std::uint64_t{0x1234});  // FEAT grew a field
+    put(s[3].payload, 3.5f);                   // FRAM grew a field
+    return assemble(1, minor, flags, s);
+}
+
+TEST(FeatureFileVersions, NewerMinorVersionSectionsAndFieldsAreSkipped)
+{
+    const Clip back = decode_clip(newer_minor_file(1, 0x0001), "v1.1");
+    EXPECT_EQ(diff_clip(back, mixed_clip()), "");
+    EXPECT_EQ(diff_clip(decode_clip(newer_minor_file(7, 0), "v1.7"), mixed_clip()), "");
+}
+
+TEST(FeatureFileVersions, TheSameAdditionsInAVersion1_0FileAreRefused)
+{
+    const InputError e = expect_input_error(newer_minor_file(0, 0));
+    EXPECT_NE(e.problem().find("unknown section tag 'XTRA'"), std::string::npos) << e.what();
+    std::vector<Section> s = split_sections(encode_clip(mixed_clip()));
+    put(s[1].payload, std::uint32_t{0});
+    EXPECT_NE(expect_input_error(assemble(1, 0, 0, s)).problem().find("after the last field of the FEAT"), std::string::npos);
+    EXPECT_NE(expect_input_error(assemble(1, 0, 1, split_sections(encode_clip(mixed_clip())))).problem().find("flags"),
+              std::string::npos);
+}
+
+TEST(FeatureFileVersions, RequiredFlagBitsAreRefusedEvenInNewerMinors)
+{
+    const InputError e = expect_input_error(newer_minor_file(3, 0x00010000));
+    EXPECT_EQ(e.location().value, 12u);
+    EXPECT_NE(e.problem().find("required flag"), std::string::npos) << e.what();
+}
+
+// ---- hostile content behind a valid checksum --------------------------------------------------
+
+Section meta_section(std::uint32_t features)
+{
+    Section s{"META", {}};
+    put_str(s.payload, "");
+    put_str(s.payload, "");
+    put(s.payload, 1.0f);
+    put(s.payload, features);
+    return s;
+}
+Section feat_section(std::uint32_t start, std::uint32_t end, std::uint32_t frames)
+{
+    Section s{"FEAT", {}};
+    put(s.payload, std::uint32_t{0});
+    put(s.payload, start);
+    put(s.payload, end);
+    put(s.payload, frames);
+    return s;
+}
+/// The 60 fixed bytes of a FRAM payload.
+Bytes frame_prefix(std::uint8_t kind)
+{
+    Bytes b;
+    put(b, std::uint32_t{0});
+    b.push_back(std::byte(kind));
+    b.push_back(std::byte{0});
+    put(b, std::uint16_t{0});
+    put(b, std::uint32_t{0});
+    put(b, std::uint32_t{0});
+    for (int i = 0; i < 11; ++i) put(b, 0.0f);
+    return b;
+}
+Bytes one_frame_file(const Bytes& frame_payload)
+{
+    return assemble(1, 0, 0, {meta_section(1), feat_section(0, 0, 1), Section{"FRAM", frame_payload}});
+}
+
+TEST(FeatureFileHostile, HugeVertexCountInASmallSectionAllocatesNothingBig)
+{
+    for (std::uint64_t claim : {std::uint64_t(1) << 40, std::uint64_t(1) << 27, std::uint64_t(9)}) {
+        Bytes f = frame_prefix(0);
+        put(f, claim);
+        f.resize(100);
+        AllocationProbe probe;
+        const InputError e = expect_input_error(one_frame_file(f));
+        EXPECT_LT(probe.largest(), 4096u) << claim;
+        EXPECT_NE(e.problem().find("vertices"), std::string::npos) << e.what();
+        // The count field sits after the file header, the three section headers and the 60 fixed bytes.
+        EXPECT_EQ(e.location().value, 28 + (12 + 16) + (12 + 16) + 12 + 60u) << e.what();
+    }
+}
+
+TEST(FeatureFileHostile, CompressedImageClaimingMoreThanDeflateCanExpandIsRefusedBeforeAllocating)
+{
+    Bytes f = frame_prefix(1);
+    const float frame_fields[] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 0};
+    for (float v : frame_fields) put(f, v);
+    put(f, std::uint32_t{8192});
+    put(f, std::uint32_t{8192});
+    put(f, std::uint32_t{3});
+    f.push_back(std::byte{1});
+    f.insert(f.end(), 3, std::byte{0});
+    put(f, std::uint64_t{16});
+    f.insert(f.end(), 16, std::byte{0x78});
+    AllocationProbe probe;
+    const InputError e = expect_input_error(one_frame_file(f));
+    EXPECT_LT(probe.largest(), 4096u);
+    EXPECT_NE(e.problem().find("more than deflate can expand"), std::string::npos) << e.what();
+}
+
+TEST(FeatureFileHostile, InconsistentContentIsRefused)
+{
+    auto mesh_payload = [](std::uint32_t index, float x, std::uint32_t components) {
+        Bytes f = frame_prefix(0);
+        put(f, std::uint64_t{3});
+        const float pos[] = {x, 0, 0, 1, 0, 0, 0, 1, 0};
+        for (float v : pos) put(f, v);
+        put(f, std::uint64_t{1});
+        put(f, std::uint32_t{0});
+        put(f, std::uint32_t{1});
+        put(f, index);
+        put(f, std::uint32_t{1});
+        put_str(f, "a");
+        put(f, components);
+        for (std::uint32_t i = 0; i < 3 * components; ++i) put(f, 0.5f);
+        return f;
+    };
+    EXPECT_EQ(outcome(one_frame_file(mesh_payload(2, 0, 1))), "ok");  // the baseline is valid
+    EXPECT_NE(expect_input_error(one_frame_file(mesh_payload(3, 0, 1))).problem().find("references vertex 3"), std::string::npos);
+    EXPECT_NE(expect_input_error(one_frame_file(mesh_payload(2, NAN, 1))).problem().find("non-finite"), std::string::npos);
+    EXPECT_NE(expect_input_error(one_frame_file(mesh_payload(2, INFINITY, 1))).problem().find("non-finite"), std::string::npos);
+    EXPECT_NE(expect_input_error(one_frame_file(mesh_payload(2, 0, 0))).problem().find("components"), std::string::npos);
+
+    // Feature spans and frame counts.
+    EXPECT_NE(expect_input_error(assemble(1, 0, 0, {meta_section(1), feat_section(5, 3, 1)})).problem().find("before start"),
+              std::string::npos);
+    EXPECT_NE(expect_input_error(assemble(1, 0, 0, {meta_section(1), feat_section(0, 1, 1)})).problem().find("disagrees"),
+              std::string::npos);
+    EXPECT_NE(expect_input_error(assemble(1, 0, 0, {meta_section(1), feat_section(0, 1, 2), Section{"FRAM", mesh_payload(2, 0, 1)}}))
+                  .problem()
+                  .find("declares 2 frames"),
+              std::string::npos);
+    EXPECT_NE(expect_input_error(assemble(1, 0, 0, {meta_section(2), feat_section(0, 0, 1), Section{"FRAM", mesh_payload(2, 0, 1)}}))
+                  .problem()
+                  .find("META declares 2 features"),
+              std::string::npos);
+    EXPECT_NE(expect_input_error(assemble(1, 0, 0, {feat_section(0, 0, 1)})).problem().find("before the META"), std::string::npos);
+    EXPECT_NE(expect_input_error(assemble(1, 0, 0, {})).problem().find("no META"), std::string::npos);
+    // A section whose length runs past the body.
+    Bytes b = assemble(1, 0, 0, {meta_section(0)});
+    set(b, 28 + 4, std::uint64_t(1) << 62);
+    fix_header(b);
+    const InputError e = expect_input_error(b);
+    EXPECT_EQ(e.location().value, b.size());
+    // A string longer than the section.
+    Section m{"META", {}};
+    put(m.payload, std::uint32_t{1000});
+    EXPECT_NE(expect_input_error(assemble(1, 0, 0, {m})).problem().find("truncated"), std::string::npos);
+}
+
+// ---- the encoder's preconditions and the file functions ---------------------------------------------
+
+TEST(FeatureFileEncoder, RefusesClipsItCouldNotReadBack)
+{
+    Clip c = mixed_clip();
+    c.features[0].end = 9;
+    EXPECT_THROW(encode_clip(c), UsageError);
+    c = mixed_clip();
+    c.features[0].frames[0].mesh.triangles[0][1] = 4;
+    EXPECT_THROW(encode_clip(c), UsageError);
+    c = mixed_clip();
+    c.features[0].frames[0].mesh.positions[1].y = NAN;
+    EXPECT_THROW(encode_clip(c), UsageError);
+    c = mixed_clip();
+    c.features[0].frames[1].differential.support.channels = 3;
+    EXPECT_THROW(encode_clip(c), UsageError);
+    c = mixed_clip();
+    c.features[0].frames[1].differential.normal.texels.pop_back();
+    EXPECT_THROW(encode_clip(c), UsageError);
+    c = mixed_clip();
+    c.features[0].frames[1].kind = RepresentationKind(5);
+    EXPECT_THROW(encode_clip(c), UsageError);
+}
+
+class TempDir {
+public:
+    TempDir() : path_(fs::temp_directory_path() / ("stsculpt_clipfile_" + std::to_string(::getpid()))) { fs::create_directories(path_); }
+    ~TempDir() { fs::remove_all(path_); }
+    const fs::path& path() const { return path_; }
+
+private:
+    fs::path path_;
+};
+
+TEST(FeatureFileIo, WriteIsAtomicAndReadsBack)
+{
+    TempDir dir;
+    const fs::path p = dir.path() / "a.stsclip";
+    Clip first = mixed_clip();
+    write_clip_file(p, first);
+    EXPECT_EQ(diff_clip(read_clip_file(p), first), "");
+    Clip second = v1_0_vector_clip();
+    write_clip_file(p, second);  // replaces the file
+    EXPECT_EQ(diff_clip(read_clip_file(p), second), "");
+    std::size_t entries = 0;
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir.path())) ++entries;
+    EXPECT_EQ(entries, 1u) << "no temporary file is left behind";
+
+    // A failed encode leaves the existing file untouched.
+    Clip bad = mixed_clip();
+    bad.features[0].end = 99;
+    EXPECT_THROW(write_clip_file(p, bad), UsageError);
+    EXPECT_EQ(diff_clip(read_clip_file(p), second), "");
+
+    EXPECT_THROW(read_clip_file(dir.path() / "missing.stsclip"), IoError);
+    EXPECT_THROW(write_clip_file(dir.path() / "no" / "such" / "dir.stsclip", first), IoError);
+    std::ofstream(dir.path() / "bad.stsclip") << "hello";
+    try {
+        read_clip_file(dir.path() / "bad.stsclip");
+        ADD_FAILURE() << "expected InputError";
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.source(), (dir.path() / "bad.stsclip").string());
+    }
+}
+
+} // namespace
+} // namespace stsculpt

@@ -1,0 +1,217 @@
+// Feature representations and insertion (paper section 5) on analytic meshes with known answers:
+// a Gaussian bump on a plane, inserted on a flat plane; cut and insert back in place.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "stsculpt/error.h"
+#include "stsculpt/features/segmentation.h"
+#include "stsculpt/representation/insertion.h"
+#include "stsculpt/representation/representation.h"
+#include "test_meshes.h"
+
+using namespace stsculpt;
+
+namespace {
+
+constexpr float h = 0.2f, sigma = 0.15f;
+constexpr int n = 81;
+constexpr float size = 2.0f;
+
+float bump(float x, float y) { return h * std::exp(-(x * x + y * y) / (2 * sigma * sigma)); }
+
+TriangleMesh bump_plane() { return test::grid(n, size, bump); }
+
+/// Labels: component 0 = every vertex within `radius` of the origin (in x, y).
+std::vector<std::int32_t> disc_labels(const TriangleMesh& m, float radius)
+{
+    std::vector<std::int32_t> labels(m.vertex_count(), -1);
+    for (std::size_t v = 0; v < m.vertex_count(); ++v)
+        if (std::hypot(m.positions[v].x, m.positions[v].y) <= radius) labels[v] = 0;
+    return labels;
+}
+
+struct BumpStamp {
+    TriangleMesh mesh = bump_plane();
+    VertexAdjacency adjacency = vertex_adjacency(mesh);
+    std::vector<std::int32_t> labels = disc_labels(mesh, 3.5f * sigma);
+    MeshPart part = extract_part(mesh, adjacency, labels, 0);
+    std::vector<Vec3f> smoothed = smooth_interior(part.mesh, part.fixed);
+};
+
+} // namespace
+
+TEST(Representation, SmoothedPartIsTheMembraneOfItsBorder)
+{
+    BumpStamp s;
+    // The border of a disc on a Gaussian bump lies at height bump(3.5 sigma) ~ 0.0022 h: the
+    // membrane through it is flat at that height (to the border's own variation).
+    const float border_height = bump(3.5f * sigma, 0);
+    for (std::size_t i = 0; i < s.smoothed.size(); ++i) {
+        if (s.part.fixed[i]) {
+            EXPECT_EQ(s.smoothed[i], s.part.mesh.positions[i]);
+        } else {
+            EXPECT_NEAR(s.smoothed[i].z, border_height, 0.01f * h) << i;
+        }
+    }
+}
+
+TEST(Representation, BumpDisplacementPeakMatchesItsHeight)
+{
+    BumpStamp s;
+    auto raster = cpu_rasterizer();
+    const DifferentialRepresentation rep = build_differential(s.part, s.smoothed, *raster, 2.83f);
+    float peak = 0;
+    for (std::size_t i = 0; i < std::size_t(rep.displacement.width) * rep.displacement.height; ++i)
+        peak = std::max(peak, rep.displacement.texels[i * 3 + 2]);
+    EXPECT_NEAR(peak, h, 0.01f * h);
+    EXPECT_NEAR(rep.frame.normal.z, 1.0f, 1e-5f);
+    EXPECT_EQ(rep.fold_fraction, 0.0f);
+    // Every edge covers at least two texels (the 10% shortest projected edges aside).
+    const float texel = 2 * rep.frame.half_u / float(rep.displacement.width);
+    EXPECT_LE(texel, (size / float(n - 1)) / 2 * 1.05f);
+}
+
+TEST(Representation, PlaneNormalTextureIsConstant)
+{
+    TriangleMesh plane = test::flat_grid(41, 1.0f);
+    const VertexAdjacency adjacency = vertex_adjacency(plane);
+    const MeshPart part = extract_part(plane, adjacency, disc_labels(plane, 0.3f), 0);
+    auto raster = cpu_rasterizer();
+    const DifferentialRepresentation rep = build_differential(part, smooth_interior(part.mesh, part.fixed), *raster, 1.41f);
+    std::size_t covered = 0;
+    for (std::size_t i = 0; i < std::size_t(rep.normal.width) * rep.normal.height; ++i) {
+        if (rep.support.texels[i] == 0) continue;
+        ++covered;
+        EXPECT_NEAR(rep.normal.texels[i * 3 + 0], 0.0f, 1e-6f);
+        EXPECT_NEAR(rep.normal.texels[i * 3 + 1], 0.0f, 1e-6f);
+        EXPECT_NEAR(rep.normal.texels[i * 3 + 2], 1.0f, 1e-6f);
+        EXPECT_NEAR(rep.displacement.texels[i * 3 + 2], 0.0f, 1e-6f);
+    }
+    EXPECT_GT(covered, 100u);
+}
+
+TEST(Insertion, BumpOnAFlatPlaneRisesAsTheStampSaysAndNothingElseMoves)
+{
+    BumpStamp s;
+    auto raster = cpu_rasterizer();
+    const DifferentialRepresentation rep = build_differential(s.part, s.smoothed, *raster, 2.83f);
+    const float feature_length = s.part.mesh.bounding_box().diagonal();
+
+    // Target: a flat plane with another resolution, stamp placed at (0.4, -0.3).
+    const TriangleMesh flat = test::flat_grid(101, size);
+    InsertionTarget target(flat);
+    Placement placement;
+    placement.pivot = rep.frame.origin;
+    placement.translation = Vec3f{0.4f, -0.3f, 0.0f} - Vec3f{rep.frame.origin.x, rep.frame.origin.y, 0};
+    const InsertionReport report = insert_differential(target, rep, placement, feature_length);
+    EXPECT_GT(report.moved_vertices, 50u);
+
+    const TriangleMesh& out = target.mesh();
+    ASSERT_EQ(out.vertex_count(), flat.vertex_count());
+    validate(out, "inserted");
+    const float spacing = size / 100.0f;
+    const float support = 3.5f * sigma * 1.02f;
+    float peak = 0;
+    for (std::size_t v = 0; v < out.vertex_count(); ++v) {
+        const Vec3f& p = out.positions[v];
+        const Vec3f& q = flat.positions[v];
+        const float r = std::hypot(q.x - 0.4f, q.y + 0.3f);
+        if (r > support + spacing) EXPECT_EQ(p, q) << "moved outside the pasted box plus one ring: " << v;
+        // Heights as the stamp says: the bump's own profile about the new centre (the stamp
+        // stores it above the membrane at border height, so subtract that).
+        if (r < 2 * sigma) EXPECT_NEAR(p.z, bump(q.x - 0.4f, q.y + 0.3f) - bump(3.5f * sigma, 0), 0.03f * h) << v;
+        peak = std::max(peak, p.z);
+    }
+    EXPECT_NEAR(peak, h, 0.02f * h);
+}
+
+TEST(Insertion, ScaleTwoDoublesTheHeight)
+{
+    BumpStamp s;
+    auto raster = cpu_rasterizer();
+    const DifferentialRepresentation rep = build_differential(s.part, s.smoothed, *raster, 2.83f);
+    InsertionTarget target(test::flat_grid(161, 4.0f));
+    Placement placement;
+    placement.pivot = rep.frame.origin;
+    placement.translation = Vec3f{0, 0, -rep.frame.origin.z};
+    placement.scale = {2, 2, 2};
+    insert_differential(target, rep, placement, s.part.mesh.bounding_box().diagonal());
+    float peak = 0, extent = 0;
+    for (const Vec3f& p : target.mesh().positions) {
+        peak = std::max(peak, p.z);
+        if (p.z > 0.01f * h) extent = std::max(extent, std::hypot(p.x, p.y));
+    }
+    EXPECT_NEAR(peak, 2 * h, 0.03f * h);
+    // The displaced disc doubles too (where the bump exceeds 1% of its height: r = sigma sqrt(2 ln 100)).
+    EXPECT_NEAR(extent, 2 * sigma * std::sqrt(2 * std::log(100.0f)), 0.1f);
+}
+
+TEST(Insertion, CutThenInsertInPlaceRestoresTheBump)
+{
+    BumpStamp s;
+    auto raster = cpu_rasterizer();
+    const DifferentialRepresentation rep = build_differential(s.part, s.smoothed, *raster, 2.83f);
+    const TriangleMesh cut = cut_part(s.mesh, s.part, RepresentationKind::differential);
+    float cut_peak = 0;
+    for (const Vec3f& p : cut.positions) cut_peak = std::max(cut_peak, p.z);
+    EXPECT_LT(cut_peak, 0.01f * h);  // the bump is gone
+    InsertionTarget target(cut);
+    insert_differential(target, rep, {}, s.part.mesh.bounding_box().diagonal());
+    float worst = 0;
+    for (std::size_t v = 0; v < cut.vertex_count(); ++v) worst = std::max(worst, distance(target.mesh().positions[v], s.mesh.positions[v]));
+    EXPECT_LT(worst, 0.01f * s.part.mesh.bounding_box().diagonal());
+}
+
+TEST(Insertion, ClosedDropletIsCutAndCopiedBack)
+{
+    TriangleMesh scene = test::flat_grid(21, 2.0f);
+    const TriangleMesh drop = test::icosphere(3, 0.1f, {0.2f, 0.1f, 0.5f});
+    InsertionTarget with_drop(scene);
+    insert_mesh(with_drop, drop, {});
+    const TriangleMesh frame = with_drop.mesh();
+    const VertexAdjacency adjacency = vertex_adjacency(frame);
+    std::vector<std::int32_t> labels(frame.vertex_count(), -1);
+    for (std::size_t v = scene.vertex_count(); v < frame.vertex_count(); ++v) labels[v] = 0;
+    const MeshPart part = extract_part(frame, adjacency, labels, 0);
+    EXPECT_EQ(part.mesh.vertex_count(), drop.vertex_count());
+    const TriangleMesh cut = cut_part(frame, part, RepresentationKind::mesh);
+    EXPECT_EQ(cut.vertex_count(), scene.vertex_count());
+    EXPECT_EQ(cut.positions, scene.positions);
+    EXPECT_EQ(cut.triangles, scene.triangles);
+    InsertionTarget back(cut);
+    insert_mesh(back, part.mesh, {});
+    EXPECT_EQ(back.mesh().positions, frame.positions);
+    EXPECT_EQ(back.mesh().triangles, frame.triangles);
+}
+
+TEST(Insertion, NearestVertexUsesTheIndex)
+{
+    const TriangleMesh plane = test::flat_grid(11, 1.0f);
+    InsertionTarget target(plane);
+    for (std::uint32_t v = 0; v < plane.vertex_count(); v += 7)
+        EXPECT_EQ(target.nearest_vertex(plane.positions[v] + Vec3f{0.01f, -0.01f, 0.2f}), v);
+}
+
+TEST(Placement, InverseAndRotation)
+{
+    Placement p;
+    p.pivot = {1, 2, 3};
+    p.translation = {0.5f, 0, -1};
+    const float c = std::cos(0.3f), s = std::sin(0.3f);
+    p.rotation = normalized(Quat{c, 0, 0, s});
+    p.scale = {2, 1, 0.5f};
+    const Vec3f x{0.3f, -0.7f, 2.0f};
+    const Vec3f y = p.apply(x);
+    // Rotation by 0.6 rad about z of the scaled offset, computed by hand.
+    const Vec3f d{(x.x - 1) * 2, (x.y - 2) * 1, (x.z - 3) * 0.5f};
+    const float a = 0.6f;
+    const Vec3f expected{std::cos(a) * d.x - std::sin(a) * d.y + 1.5f, std::sin(a) * d.x + std::cos(a) * d.y + 2, d.z + 2};
+    EXPECT_NEAR(y.x, expected.x, 1e-5f);
+    EXPECT_NEAR(y.y, expected.y, 1e-5f);
+    EXPECT_NEAR(y.z, expected.z, 1e-5f);
+    const Quat r = rotation_between(normalized(Vec3f{1, 2, 3}), normalized(Vec3f{-2, 0.5f, 1}));
+    const Vec3f rotated = r.rotate(normalized(Vec3f{1, 2, 3}));
+    EXPECT_NEAR(distance(rotated, normalized(Vec3f{-2, 0.5f, 1})), 0.0f, 1e-5f);
+    EXPECT_NEAR(distance(rotation_between({0, 0, 1}, {0, 0, -1}).rotate({0, 0, 1}), {0, 0, -1}), 0.0f, 1e-5f);
+}
