@@ -23,7 +23,11 @@ std::vector<std::string> channel_names(std::uint32_t channels)
     if (channels == 1) return {"Y"};
     std::vector<std::string> names = {"R", "G", "B", "A"};
     names.resize(std::min<std::size_t>(channels, 4));
-    for (std::uint32_t c = 4; c < channels; ++c) names.push_back("c" + std::to_string(c));
+    for (std::uint32_t c = 4; c < channels; ++c) {
+        std::string name = "c";  // appended, not "c" + ...: GCC 12 warns falsely (-Wrestrict) on that
+        name += std::to_string(c);
+        names.push_back(std::move(name));
+    }
     return names;
 }
 

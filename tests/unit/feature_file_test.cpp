@@ -30,7 +30,8 @@ std::atomic<bool> g_tracking{false};
 std::atomic<std::size_t> g_largest{0};
 } // namespace
 
-void* operator new(std::size_t n)
+// Out of line, so that GCC does not inline malloc/free into new/delete pairs and warn about them.
+[[gnu::noinline]] void* operator new(std::size_t n)
 {
     if (g_tracking.load(std::memory_order_relaxed)) {
         std::size_t cur = g_largest.load(std::memory_order_relaxed);
@@ -40,8 +41,8 @@ void* operator new(std::size_t n)
     if (void* p = std::malloc(n ? n : 1)) return p;
     throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace stsculpt {
 namespace {
@@ -181,13 +182,21 @@ ClipFrame differential_frame(std::uint32_t source_frame, std::uint32_t w, std::u
     d.frame.half_v = 0.75f;
     d.fold_fraction = 0.125f;
     if (noisy) {
+        // Random bit patterns (kept finite): incompressible, so the writer stores them raw.
         d.displacement = image(w, h, 3, [](std::uint32_t i, std::uint32_t j, std::uint32_t k) {
-            return std::sin(float(i * 7 + j * 13 + k * 3)) * 0.37f;
+            std::uint32_t x = i * 0x9E3779B9u ^ (j + 0x7F4A7C15u) * 0x85EBCA6Bu ^ (k + 1) * 0xC2B2AE35u;
+            x ^= x >> 16;
+            x *= 0x7FEB352Du;
+            x ^= x >> 15;
+            x *= 0x846CA68Bu;
+            x ^= x >> 16;
+            if ((x & 0x7F800000u) == 0x7F800000u) x &= ~0x40000000u;  // no infinities or NaNs
+            return std::bit_cast<float>(x);
         });
     } else {
         // Mostly zeros, as a real stamp: a bump in the middle.
         d.displacement = image(w, h, 3, [](std::uint32_t i, std::uint32_t j, std::uint32_t k) {
-            return (k == 2 && i % 5 == 2 && j % 4 == 1) ? 0.5f + 0.01f * float(i) : 0.0f;
+            return (k == 2 && i % 5 == 2 && j % 4 == 1) ? 0.5f + 0.25f * float(i) : 0.0f;  // exact in binary
         });
     }
     d.normal = image(w, h, 3, [](std::uint32_t i, std::uint32_t, std::uint32_t k) { return k == 2 ? 1.0f : (k == 0 && i == 1 ? -0.0f : 0.0f); });
@@ -432,10 +441,27 @@ TEST(FeatureFile, HeaderLayoutFollowsTheSpec)
     const Bytes& n = s[4].payload;
     EXPECT_EQ(std::to_integer<int>(n[132]), 0);  // raw
     EXPECT_EQ(get<std::uint64_t>(n, 136), 6u * 5 * 3 * 4);
-    const std::vector<float>& texels = mixed_clip().features[0].frames[2].differential.displacement.texels;
+    const Clip clip = mixed_clip();
+    const std::vector<float>& texels = clip.features[0].frames[2].differential.displacement.texels;
     EXPECT_EQ(get<float>(n, 144), texels[0]);
     EXPECT_EQ(get<float>(n, 144 + 4 * (3 * 1 + 2)), texels[5]);  // texel (1, 0), channel 2
     EXPECT_NE(texels[5], 0.0f);
+}
+
+TEST(FeatureFile, TheSpecsWorkedExampleIsByteExact)
+{
+    // proto/feature-file.md, "Worked example", copied byte for byte.
+    const unsigned char spec[] = {0x53, 0x54, 0x53, 0x43, 0x4C, 0x49, 0x50, 0x00, 0x01, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
+                                  0x00, 0x1D, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xA8, 0x38, 0x0C, 0xC2, 0x4D, 0x45,
+                                  0x54, 0x41, 0x11, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x61,
+                                  0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x80, 0x3F, 0x00, 0x00, 0x00, 0x00};
+    Clip c;
+    c.name = "a";
+    c.source_characteristic_length = 1;
+    const Bytes expected(reinterpret_cast<const std::byte*>(spec), reinterpret_cast<const std::byte*>(spec) + sizeof spec);
+    EXPECT_EQ(encode_clip(c), expected);
+    EXPECT_EQ(spec_crc(expected), 0xC20C38A8u);
+    EXPECT_EQ(diff_clip(decode_clip(expected, "spec"), c), "");
 }
 
 TEST(FeatureFile, SparseStampsCompressWell)

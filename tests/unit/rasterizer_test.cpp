@@ -7,12 +7,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
-#include <functional>
 #include <limits>
+#include <memory>
 #include <random>
 #include <string>
 #include <thread>
+#include <tuple>
+
+#include <unistd.h>
 
 #include "stsculpt/error.h"
 #include "stsculpt/gl/egl_rasterizer.h"
@@ -596,6 +600,30 @@ TEST(EglRasterizer, SharedBetweenThreadsAndBesideASecondContext)
         EXPECT_EQ(o.coverage, expected.coverage);
         EXPECT_LE(compare(in, expected, o, false).max_attribute_error, 1e-5);
     }
+}
+
+} // namespace
+
+namespace {
+
+TEST(DefaultRasterizer, FallsBackToTheCpuWhenEglCannotInitialise)
+{
+    // In a child process with no EGL vendor library for glvnd to load, so that this process's
+    // working EGL is not disturbed.
+    if (std::getenv("STSCULPT_TEST_NO_EGL_CHILD")) {
+        std::string chosen;
+        const auto r = stsculpt::default_rasterizer(&chosen);
+        ASSERT_NE(r, nullptr);
+        EXPECT_EQ(r->name(), "cpu");
+        EXPECT_EQ(chosen.rfind("cpu (EGL unavailable: ", 0), 0u) << chosen;
+        EXPECT_THROW(stsculpt::egl_rasterizer(), stsculpt::Error);
+        std::printf("[ info     ] %s\n", chosen.c_str());
+        return;
+    }
+    const std::string command =
+        "STSCULPT_TEST_NO_EGL_CHILD=1 __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/egl_vendor.json "
+        "/proc/" + std::to_string(getpid()) + "/exe --gtest_filter=DefaultRasterizer.FallsBackToTheCpuWhenEglCannotInitialise";
+    EXPECT_EQ(std::system(command.c_str()), 0) << command;
 }
 
 } // namespace

@@ -9,7 +9,6 @@
 #include <GL/glcorearb.h>
 
 #include <algorithm>
-#include <chrono>
 #include <climits>
 #include <cstdio>
 #include <cstring>
@@ -246,7 +245,7 @@ Context open_context()
     auto get_platform_display =
         reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
     if (!get_platform_display || !has_extension(client, "EGL_EXT_platform_base"))
-        throw Error("egl rasterizer: no EGL_EXT_platform_base");
+        throw Error("egl rasterizer: EGL offers no platform displays (no EGL_EXT_platform_base: is an EGL vendor library, e.g. Mesa's libegl-mesa0, installed?)");
 
     std::string tried;
     Context result;
@@ -319,15 +318,9 @@ public:
         CurrentScope scope(ctx_.display, ctx_.context);
         const std::uint32_t channels = input.channels;
         const int attachments = channels > 4 ? 2 : 1;
-        auto T=[]{return std::chrono::duration<double,std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();};
-        double t0=T();
         prepare(width, height, attachments);
         draw(input, width, height, attachments);
-        glFinish(); double t1=T();
-        auto r = read_back(width, height, channels, attachments);
-        double t2=T();
-        std::fprintf(stderr,"draw %.1f readback %.1f\n",t1-t0,t2-t1);
-        return r;
+        return read_back(width, height, channels, attachments);
     }
 
 private:
@@ -478,10 +471,9 @@ private:
             for (std::size_t t = 0; t < texels; ++t)
                 std::memcpy(&out.image.texels[t * channels + first], &scratch_[t * 4], count * sizeof(float));
         }
-        glFinish(); auto T=[]{return std::chrono::duration<double,std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();}; double t0=T();
         layers_.resize(texels);
         glReadPixels(0, 0, GLsizei(width), GLsizei(height), GL_STENCIL_INDEX, GL_UNSIGNED_BYTE, layers_.data());
-        check_gl("read-back"); std::fprintf(stderr,"stencil %.1f\n",T()-t0);
+        check_gl("read-back");
         for (std::size_t t = 0; t < texels; ++t) {
             if (layers_[t] == 0) continue;
             out.coverage.texels[t] = 1.0f;

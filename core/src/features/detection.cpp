@@ -37,9 +37,8 @@ struct RegionKey {
 struct FrameResult {
     bool computed = false;
     std::uint64_t revision = 0;
-    BoundingBox bbox;
     std::shared_ptr<const VertexAdjacency> adjacency;
-    std::shared_ptr<const std::vector<float>> raw;  ///< scale-free once committed
+    std::shared_ptr<const std::vector<float>> raw;  ///< scale-free (units of 1 / L(M))
     std::shared_ptr<const std::vector<float>> diffused;
     int diffused_beta = -1;
     float diffused_lambda = std::numeric_limits<float>::quiet_NaN();
@@ -206,6 +205,19 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
     };
     ProgressControl pass_control{.on_progress = step, .cancel = control.cancel, .threads = control.threads};
 
+    // L(M) is fixed by the first run, from the bounding boxes of all input frames, so that raw
+    // curvature can be computed scale-free directly.
+    float l = s.l;
+    if (l <= 0) {
+        std::vector<BoundingBox> boxes(n);
+        parallel_for(n, [&](std::size_t t) { boxes[t] = s.store.frame(t)->mesh->bounding_box(); },
+                     {.cancel = control.cancel, .threads = control.threads});
+        BoundingBox box;
+        for (const BoundingBox& b : boxes) box.add(b);
+        l = box.diagonal();
+        if (!(l > 0) || !std::isfinite(l)) l = 1.0f;  // a single point: no scale to normalise by
+    }
+
     // Pass A: geometry-dependent work (adjacency, raw curvature) for frames that are new or whose
     // geometry changed. A frame that is not resident was never replaced (replaced frames are
     // pinned), so its revision is unchanged.
@@ -222,23 +234,14 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
                 if (!frame || frame->revision == r.revision) return;
             }
             const TriangleMesh& mesh = *frame->mesh;
-            r.bbox = mesh.bounding_box();
             r.adjacency = std::make_shared<const VertexAdjacency>(vertex_adjacency(mesh));
-            r.raw = std::make_shared<const std::vector<float>>(vertex_curvature(mesh));  // scaled below
+            r.raw = std::make_shared<const std::vector<float>>(vertex_curvature(mesh, {.length_scale = l}));
             r.revision = frame->revision;
             r.computed = true;
             new_raw[t] = 1;
             s.count(&DetectorStats::curvature_frames);
         },
         pass_control);
-
-    float l = s.l;
-    if (l <= 0) {
-        BoundingBox box;
-        for (const FrameResult& r : next) box.add(r.bbox);
-        l = box.diagonal();
-        if (!(l > 0) || !std::isfinite(l)) l = 1.0f;  // a single point: no scale to normalise by
-    }
 
     // Pass B: scale-free curvature, diffusion, region, components and statistics, each only when
     // what it depends on changed.
@@ -247,12 +250,7 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
         n,
         [&](std::size_t t) {
             FrameResult& r = next[t];
-            bool diffuse = new_raw[t] || r.diffused_beta != p.beta || r.diffused_lambda != p.lambda;
-            if (new_raw[t]) {
-                std::vector<float> scaled = *r.raw;
-                for (float& v : scaled) v *= l;
-                r.raw = std::make_shared<const std::vector<float>>(std::move(scaled));
-            }
+            const bool diffuse = new_raw[t] || r.diffused_beta != p.beta || r.diffused_lambda != p.lambda;
             if (diffuse) {
                 r.diffused = std::make_shared<const std::vector<float>>(
                     diffuse_curvature(*r.raw, *r.adjacency, {.iterations = p.beta, .lambda = p.lambda}));
