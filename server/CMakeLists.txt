@@ -8,7 +8,7 @@ target_link_libraries(stsculpt_api PUBLIC stsculpt_core nlohmann_json::nlohmann_
 # The batch CLI as a library (tests call cli::run in-process) plus a one-line main.
 file(GLOB STSCULPT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_library(stsculpt_cli STATIC ${STSCULPT_CLI_SOURCES})
-target_link_libraries(stsculpt_cli PUBLIC stsculpt_api PRIVATE stsculpt_warnings)
+target_link_libraries(stsculpt_cli PUBLIC stsculpt_api stsculpt_gl stsculpt_images PRIVATE stsculpt_warnings)
 
 add_executable(stsculpt app/stsculpt_main.cpp)
 target_link_libraries(stsculpt PRIVATE stsculpt_cli)

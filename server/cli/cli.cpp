@@ -18,6 +18,12 @@ std::string usage()
            "                                 curvature, regions, components, aggregation\n"
            "  pick SEQ --frame T --vertex I [--params FILE] [--json]\n"
            "                                 the space-time feature at a vertex\n"
+           "  copy SEQ (--feature ID | --frame T --vertex I) [--params FILE] --out CLIP\n"
+           "       [--cut --cut-out DIR] [--json]\n"
+           "                                 write a feature's clip file; --cut also writes the\n"
+           "                                 sequence with the feature cut out to DIR\n"
+           "  clip info CLIP [--json]        describe a clip file\n"
+           "  clip stamps CLIP --out DIR     write its stamps as EXR and a PNG thumbnail\n"
            "\n"
            "SEQ is a folder of numbered frames (OBJ, PLY, OFF, STL, .bobj.gz) or a printf pattern\n"
            "such as run/frame_%04d.obj. --params takes the JSON body of PUT /animations/{id}/detection.\n"
@@ -31,6 +37,8 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
         {"info", info_command},
         {"detect", detect_command},
         {"pick", pick_command},
+        {"copy", copy_command},
+        {"clip", clip_command},
     };
     if (args.empty()) {
         err << usage();

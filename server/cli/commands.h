@@ -11,5 +11,7 @@ namespace stsculpt::cli {
 int info_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int detect_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int pick_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int copy_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int clip_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 } // namespace stsculpt::cli

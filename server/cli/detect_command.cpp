@@ -8,6 +8,7 @@
 #include "cli/arguments.h"
 #include "cli/cli.h"
 #include "cli/commands.h"
+#include "cli/detection_input.h"
 #include "cli/progress.h"
 #include "stsculpt/error.h"
 #include "stsculpt/features/detection.h"
@@ -15,9 +16,7 @@
 
 namespace stsculpt::cli {
 
-namespace {
-
-DetectionParameters load_parameters(const Arguments& a)
+DetectionParameters load_detection_parameters(const Arguments& a)
 {
     const auto path = a.value("params");
     if (!path) return {};
@@ -32,13 +31,6 @@ DetectionParameters load_parameters(const Arguments& a)
     return api::parse_detection_parameters(body, *path);
 }
 
-/// The sequence, its frame store and a completed detection.
-struct DetectedSequence {
-    explicit DetectedSequence(const std::string& seq) : store(list_sequence(seq)), detector(store) {}
-    FrameStore store;
-    FeatureDetector detector;
-};
-
 void run_detection(DetectedSequence& d, const DetectionParameters& p, std::ostream& err)
 {
     ProgressPrinter progress(err, "detecting");
@@ -46,13 +38,11 @@ void run_detection(DetectedSequence& d, const DetectionParameters& p, std::ostre
     progress.finish();
 }
 
-} // namespace
-
 int detect_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err)
 {
     const Arguments a = Arguments::parse(args, {"json"}, {"params"});
     if (a.positionals().size() != 1) throw UsageError("expected one SEQ argument (a folder or a printf pattern)");
-    const DetectionParameters p = load_parameters(a);
+    const DetectionParameters p = load_detection_parameters(a);
     DetectedSequence d(a.positionals()[0]);
     run_detection(d, p, err);
     const auto features = d.detector.features();
@@ -88,7 +78,7 @@ int pick_command(const std::vector<std::string>& args, std::ostream& out, std::o
     if (a.positionals().size() != 1) throw UsageError("expected one SEQ argument (a folder or a printf pattern)");
     const long long frame = a.required_integer("frame", 0, std::numeric_limits<std::int32_t>::max());
     const long long vertex = a.required_integer("vertex", 0, std::numeric_limits<std::int32_t>::max());
-    const DetectionParameters p = load_parameters(a);
+    const DetectionParameters p = load_detection_parameters(a);
     DetectedSequence d(a.positionals()[0]);
     run_detection(d, p, err);
     const PickResult pick =

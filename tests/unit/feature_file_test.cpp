@@ -844,6 +844,7 @@ TEST(FeatureFileIo, WriteIsAtomicAndReadsBack)
     EXPECT_EQ(diff_clip(read_clip_file(p), second), "");
 
     EXPECT_THROW(read_clip_file(dir.path() / "missing.stsclip"), IoError);
+    EXPECT_THROW(read_clip_file(dir.path()), IoError);
     EXPECT_THROW(write_clip_file(dir.path() / "no" / "such" / "dir.stsclip", first), IoError);
     std::ofstream(dir.path() / "bad.stsclip") << "hello";
     try {

@@ -790,6 +790,9 @@ void write_clip_file(const std::filesystem::path& path, const Clip& clip)
 
 Clip read_clip_file(const std::filesystem::path& path)
 {
+    std::error_code ec;
+    // An ifstream opens a folder without complaint on Linux and then reports a bogus size.
+    if (std::filesystem::is_directory(path, ec)) throw IoError(path.string() + ": is a folder, not a clip file");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw IoError(path.string() + ": cannot open for reading");
     std::vector<std::byte> bytes;

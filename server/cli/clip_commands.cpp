@@ -1,0 +1,110 @@
+#include <filesystem>
+
+#include "api/clip_json.h"
+#include "cli/arguments.h"
+#include "cli/cli.h"
+#include "cli/commands.h"
+#include "cli/detection_input.h"
+#include "cli/progress.h"
+#include "stsculpt/error.h"
+#include "stsculpt/gl/egl_rasterizer.h"
+#include "stsculpt/images/stamp_images.h"
+#include "stsculpt/io/mesh_io.h"
+#include "stsculpt/representation/copy.h"
+#include "stsculpt/representation/feature_file.h"
+
+namespace stsculpt::cli {
+
+namespace fs = std::filesystem;
+
+int copy_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err)
+{
+    const Arguments a = Arguments::parse(args, {"cut", "json"}, {"feature", "frame", "vertex", "params", "out", "cut-out"});
+    if (a.positionals().size() != 1) throw UsageError("expected one SEQ argument (a folder or a printf pattern)");
+    const std::string clip_path = a.required("out");
+    if (a.has("feature") == (a.has("frame") || a.has("vertex")))
+        throw UsageError("give either --feature ID or --frame T --vertex I");
+    if (a.has("cut") != a.has("cut-out")) throw UsageError("--cut needs --cut-out DIR (where the cut frames go), and only with --cut");
+    const DetectionParameters p = load_detection_parameters(a);
+    DetectedSequence d(a.positionals()[0]);
+    run_detection(d, p, err);
+
+    std::uint32_t id = 0;
+    if (a.has("feature")) {
+        id = static_cast<std::uint32_t>(a.required_integer("feature", 0, std::numeric_limits<std::uint32_t>::max()));
+        if (!d.detector.find_feature(id)) throw NotFoundError("no feature " + std::to_string(id) + " in " + a.positionals()[0]);
+    } else {
+        const auto frame = static_cast<std::size_t>(a.required_integer("frame", 0, std::numeric_limits<std::int32_t>::max()));
+        const auto vertex = static_cast<std::uint32_t>(a.required_integer("vertex", 0, std::numeric_limits<std::int32_t>::max()));
+        const PickResult pick = d.detector.pick_vertex(frame, vertex);
+        if (!pick.feature)
+            throw NotFoundError("frame " + std::to_string(frame) + ", vertex " + std::to_string(vertex) + " is in no feature");
+        id = d.detector.features()[*pick.feature].id;
+    }
+
+    std::string chosen;
+    const std::unique_ptr<Rasterizer> rasterizer = default_rasterizer(&chosen);
+    err << "stamps: " << chosen << "\n";
+    ProgressPrinter progress(err, "representing frames");
+    Clip clip = copy_features(d.detector, d.store, std::vector<std::uint32_t>{id}, *rasterizer, {},
+                              {.on_progress = progress.callback()});
+    clip.name = fs::path(clip_path).stem().string();
+    write_clip_file(clip_path, clip);
+
+    if (a.has("cut")) {
+        const fs::path dir = a.required("cut-out");
+        fs::create_directories(dir);
+        const auto cut = cut_features(d.detector, d.store, std::vector<std::uint32_t>{id});
+        std::size_t next = 0;
+        for (std::size_t t = 0; t < d.store.frame_count(); ++t) {
+            const fs::path source = d.store.listing().frames[t].path;
+            const fs::path target = dir / source.filename();
+            if (next < cut.size() && cut[next].first == t)
+                write_mesh(target, cut[next++].second, d.store.listing().format);
+            else
+                fs::copy_file(source, target, fs::copy_options::overwrite_existing);
+        }
+    }
+    if (a.has("json")) {
+        out << api::clip_json(clip.name, clip).dump(2) << "\n";
+        return exit_ok;
+    }
+    out << "feature " << id << ": frames " << clip.start() << "-" << clip.end() << ", "
+        << clip.count(RepresentationKind::mesh) << " mesh and " << clip.count(RepresentationKind::differential)
+        << " differential frames -> " << clip_path << "\n";
+    return exit_ok;
+}
+
+int clip_command(const std::vector<std::string>& args, std::ostream& out, std::ostream&)
+{
+    if (args.empty()) throw UsageError("expected `clip info CLIP [--json]` or `clip stamps CLIP --out DIR`");
+    const std::vector<std::string> rest(args.begin() + 1, args.end());
+    if (args[0] == "info") {
+        const Arguments a = Arguments::parse(rest, {"json"}, {});
+        if (a.positionals().size() != 1) throw UsageError("expected one CLIP argument");
+        const Clip clip = read_clip_file(a.positionals()[0]);
+        const nlohmann::json j = api::clip_json(fs::path(a.positionals()[0]).stem().string(), clip);
+        if (a.has("json")) {
+            out << j.dump(2) << "\n";
+            return exit_ok;
+        }
+        out << a.positionals()[0] << ": " << clip.features.size() << " feature(s) from " << clip.source_animation
+            << ", source frames " << clip.start() << "-" << clip.end() << " (" << clip.frame_count() << " frames), "
+            << clip.count(RepresentationKind::mesh) << " mesh and " << clip.count(RepresentationKind::differential)
+            << " differential; anchor " << j["anchor"].dump() << "\n";
+        return exit_ok;
+    }
+    if (args[0] == "stamps") {
+        const Arguments a = Arguments::parse(rest, {}, {"out"});
+        if (a.positionals().size() != 1) throw UsageError("expected one CLIP argument");
+        const Clip clip = read_clip_file(a.positionals()[0]);
+        const fs::path dir = a.required("out");
+        fs::create_directories(dir);
+        const auto written = write_clip_stamps(dir, clip);
+        out << written.size() << " files written to " << dir.string() << "\n";
+        return exit_ok;
+    }
+    throw UsageError("unknown clip subcommand '" + args[0] + "' (expected info or stamps)");
+}
+
+} // namespace stsculpt::cli

@@ -1,0 +1,122 @@
+// `stsculpt detect`, `pick`, `copy`, `clip info` and `clip stamps` end to end through cli::run on
+// the real quarter-resolution splash (../shared/data/splash-flip-32).
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <unistd.h>
+
+#include "cli/cli.h"
+#include "test_meshes.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliResult {
+    int code;
+    std::string out, err;
+};
+
+CliResult run_cli(std::vector<std::string> args)
+{
+    std::ostringstream out, err;
+    const int code = stsculpt::cli::run(args, out, err);
+    return {code, out.str(), err.str()};
+}
+
+class CliClip : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        setenv("MESA_SHADER_CACHE_DISABLE", "true", 1);
+        dir_ = fs::temp_directory_path() / ("stsculpt_cli_clip_" + std::to_string(::getpid()));
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+    fs::path dir_;
+    const std::string seq_ = stsculpt::test::shared_data("splash-flip-32").string();
+};
+
+} // namespace
+
+TEST_F(CliClip, DetectCopyInfoStampsAndCut)
+{
+    const CliResult detect = run_cli({"detect", seq_, "--json"});
+    ASSERT_EQ(detect.code, 0) << detect.err;
+    const auto features = nlohmann::json::parse(detect.out);
+    ASSERT_TRUE(features.is_array());
+    ASSERT_FALSE(features.empty());
+    // The longest feature.
+    nlohmann::json longest = features[0];
+    for (const auto& f : features)
+        if (f["end"].get<int>() - f["start"].get<int>() > longest["end"].get<int>() - longest["start"].get<int>()) longest = f;
+    const int frames = longest["end"].get<int>() - longest["start"].get<int>() + 1;
+    ASSERT_EQ(int(longest["frames"].size()), frames);
+
+    const std::string clip = (dir_ / "wave.stsclip").string();
+    const CliResult copy = run_cli({"copy", seq_, "--feature", std::to_string(longest["id"].get<long long>()), "--out", clip,
+                                    "--cut", "--cut-out", (dir_ / "cut").string()});
+    ASSERT_EQ(copy.code, 0) << copy.err;
+    EXPECT_NE(copy.err.find("stamps: "), std::string::npos) << "the program says which rasterizer it used";
+
+    const CliResult info = run_cli({"clip", "info", clip, "--json"});
+    ASSERT_EQ(info.code, 0) << info.err;
+    const auto j = nlohmann::json::parse(info.out);
+    EXPECT_EQ(j["frames"], frames);
+    EXPECT_EQ(j["start"], longest["start"]);
+    EXPECT_EQ(j["end"], longest["end"]);
+    EXPECT_EQ(j["representations"]["mesh"].get<int>() + j["representations"]["differential"].get<int>(), frames);
+    int closed = 0;
+    for (const auto& f : longest["frames"]) closed += f["closed"].get<bool>();
+    EXPECT_EQ(j["representations"]["mesh"], closed);
+    EXPECT_EQ(j["anchor"], longest["frames"][0]["center"]);
+    ASSERT_EQ(j["bbox"]["min"].size(), 3u);
+
+    const CliResult stamps = run_cli({"clip", "stamps", clip, "--out", (dir_ / "stamps").string()});
+    ASSERT_EQ(stamps.code, 0) << stamps.err;
+    EXPECT_TRUE(fs::exists(dir_ / "stamps" / "thumbnail.png"));
+    std::size_t exr = 0;
+    for (const auto& e : fs::directory_iterator(dir_ / "stamps")) exr += e.path().extension() == ".exr";
+    EXPECT_EQ(exr, 3u * j["representations"]["differential"].get<std::size_t>());
+
+    // --cut wrote the whole sequence, readable by `info`, with the same frame count.
+    const CliResult cut_info = run_cli({"info", (dir_ / "cut").string(), "--json"});
+    ASSERT_EQ(cut_info.code, 0) << cut_info.err;
+    const CliResult input_info = run_cli({"info", seq_, "--json"});
+    EXPECT_EQ(nlohmann::json::parse(cut_info.out)["frames"], nlohmann::json::parse(input_info.out)["frames"]);
+}
+
+TEST_F(CliClip, PickReportsTheFeatureOfAVertex)
+{
+    const CliResult pick = run_cli({"pick", seq_, "--frame", "0", "--vertex", "0", "--json"});
+    ASSERT_EQ(pick.code, 0) << pick.err;
+    const auto j = nlohmann::json::parse(pick.out);
+    EXPECT_EQ(j["vertex"], 0);
+    EXPECT_TRUE(j.contains("feature"));
+    EXPECT_EQ(run_cli({"pick", seq_, "--frame", "0", "--vertex", "99999999"}).code, 1);
+    EXPECT_EQ(run_cli({"pick", seq_, "--frame", "0"}).code, 2);
+}
+
+TEST_F(CliClip, UsageAndInputErrors)
+{
+    EXPECT_EQ(run_cli({"copy", seq_, "--feature", "1", "--frame", "0", "--vertex", "0", "--out", "x"}).code, 2);
+    EXPECT_EQ(run_cli({"copy", seq_, "--feature", "1", "--out", "x", "--cut"}).code, 2);
+    EXPECT_EQ(run_cli({"clip", "frobnicate", "x"}).code, 2);
+    const fs::path bad = dir_ / "bad.stsclip";
+    std::ofstream(bad) << "not a clip";
+    const CliResult info = run_cli({"clip", "info", bad.string()});
+    EXPECT_EQ(info.code, 1);
+    EXPECT_NE(info.err.find("bad.stsclip"), std::string::npos) << info.err;
+    const fs::path params = dir_ / "params.json";
+    std::ofstream(params) << "{\"beta\": \"ten\"}";
+    const CliResult wrong = run_cli({"detect", seq_, "--params", params.string()});
+    EXPECT_EQ(wrong.code, 1);
+    EXPECT_NE(wrong.err.find("beta"), std::string::npos) << wrong.err;
+    std::ofstream(params) << "{\"beta\": ";
+    EXPECT_EQ(run_cli({"detect", seq_, "--params", params.string()}).code, 1);
+}
