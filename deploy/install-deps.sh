@@ -11,7 +11,7 @@ packages=(
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   libegl-dev libgl-dev libgles-dev libegl1-mesa-dev libgl1-mesa-dri
   libopenimageio-dev openimageio-tools
-  libeigen3-dev libnanoflann-dev
+  libeigen3-dev libnanoflann-dev libfftw3-dev
 )
 
 missing=()

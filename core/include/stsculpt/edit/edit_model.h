@@ -1,0 +1,152 @@
+#pragma once
+/// \file edit_model.h
+/// \brief The non-destructive edit stack over an animation's input frames (paper section 6):
+///        cuts and pastes with their parameters, evaluated per frame, cached, undoable.
+///
+/// An edited frame is its input frame with, in stack order, every cut that touches it applied,
+/// then every paste inserted (pastes add: overlapping displacements sum). Each evaluated frame is
+/// cached under the model's revision, and a change invalidates exactly the frames the changed
+/// edits touch (before and after the change). Every change bumps the revision; undo and redo are
+/// changes too, and give back bit-identical frames.
+///
+/// Not thread-safe: the caller serialises (the server holds one lock per animation).
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "stsculpt/edit/curves.h"
+#include "stsculpt/representation/clip.h"
+#include "stsculpt/representation/insertion.h"
+#include "stsculpt/sequence/frame_store.h"
+
+namespace stsculpt {
+
+/// Where and when a clip is pasted (spec cli.md `paste`). Clip time runs over the clip's frames
+/// 0 .. frame_count - 1; target frame t shows clip time (t - start_frame) * time_scale.
+struct PasteParameters {
+    Vec3f position{};  ///< where the clip's anchor lands
+    Quat rotation{};  ///< about the anchor
+    Vec3f scale{1, 1, 1};  ///< about the anchor, along the clip's source axes
+    float start_frame = 0;  ///< target frame of the clip's first frame
+    float time_scale = 1;  ///< > 0; 0.5 lasts twice as long
+    float fade_in = 0;  ///< target frames over which the weight rises linearly from 0 to 1
+    float fade_out = 0;  ///< target frames over which it falls back to 0 at the end
+    /// Per clip frame, an offset added to the position (trajectory editing), interpolated
+    /// linearly between edited frames and held constant beyond the first and last.
+    std::map<std::uint32_t, Vec3f> trajectory;
+    /// Keyframed parameters over clip time; where a curve has keys it replaces the constant above
+    /// (weight multiplies the fades).
+    Vec3Curve position_curve;
+    QuatCurve rotation_curve;
+    Vec3Curve scale_curve;
+    FloatCurve weight_curve;
+
+    friend bool operator==(const PasteParameters&, const PasteParameters&) = default;
+};
+
+/// \throw UsageError naming the first parameter out of range (non-finite values, a scale factor of
+///        0, time_scale <= 0, negative fades, a zero rotation).
+void validate(const PasteParameters& parameters);
+
+/// A clip referred to by the edits: the clip itself and where it is stored (for project files).
+struct ClipReference {
+    std::shared_ptr<const Clip> clip;
+    std::string file;  ///< path of its feature file, as written in project files
+    std::uint32_t checksum = 0;  ///< CRC-32 of that file's bytes
+};
+
+struct PasteEdit {
+    ClipReference clip;
+    PasteParameters parameters;
+};
+
+/// A cut of the input's frames: per source frame, the vertices (input vertex indices) of each cut
+/// frame feature and whether it was closed (deleted) or open (replaced by S').
+struct CutEdit {
+    struct Part {
+        std::uint32_t frame = 0;
+        bool closed = false;
+        std::vector<std::uint32_t> vertices;
+        friend bool operator==(const Part&, const Part&) = default;
+    };
+    std::vector<Part> parts;
+    std::string label;  ///< e.g. the cut feature ids, for the history
+};
+
+using Edit = std::variant<PasteEdit, CutEdit>;
+
+/// The frames an edit touches in a target of `frame_count` frames, sorted.
+std::vector<std::size_t> frames_touched(const Edit& edit, std::size_t frame_count);
+
+/// The placement and weight of a paste at target frame t, and the one or two clip frames it
+/// shows there (retiming: two neighbouring frames blended linearly).
+struct PasteSample {
+    struct Layer {
+        std::size_t feature = 0;  ///< index into clip.features
+        std::size_t frame = 0;  ///< index into that feature's frames
+        float weight = 0;  ///< blend weight times fade and weight curve
+    };
+    std::vector<Layer> layers;
+    Placement placement;
+};
+/// nullopt when the paste shows nothing at t.
+std::optional<PasteSample> sample_paste(const PasteEdit& paste, std::size_t t);
+
+struct HistoryEntry {
+    std::string description;  ///< "paste wave.stsclip at frame 3", "cut feature 42", "move paste 1"
+    std::uint64_t revision = 0;  ///< the revision after this change
+};
+
+class EditModel {
+public:
+    /// \pre `input` outlives the model.
+    explicit EditModel(FrameStore& input);
+    ~EditModel();
+    EditModel(const EditModel&) = delete;
+    EditModel& operator=(const EditModel&) = delete;
+
+    std::size_t frame_count() const;
+    std::uint64_t revision() const;
+
+    /// The edits in stack order.
+    const std::vector<Edit>& edits() const;
+
+    /// Appends an edit. Returns its index. \throw UsageError (invalid parameters, a cut vertex out
+    /// of range is found at evaluation).
+    std::size_t add(Edit edit, std::string description = {});
+    /// Replaces edit i (a gizmo drag, a retime). \throw NotFoundError, UsageError.
+    void replace(std::size_t index, Edit edit, std::string description = {});
+    /// Removes edit i. \throw NotFoundError.
+    void remove(std::size_t index, std::string description = {});
+
+    bool can_undo() const;
+    bool can_redo() const;
+    /// Reverts the last change (or redoes the last undone one). \throw UsageError when none.
+    void undo();
+    void redo();
+    /// The changes in order, up to the current one (redoable ones after `position()`).
+    const std::vector<HistoryEntry>& history() const;
+    std::size_t history_position() const;
+
+    /// The edited frame t: from cache, or evaluated. \throw NotFoundError.
+    std::shared_ptr<const TriangleMesh> frame(std::size_t t);
+    /// Frames whose evaluation changed in the last change (for SSE announcements).
+    const std::vector<std::size_t>& last_changed_frames() const;
+
+    struct Stats {
+        std::uint64_t evaluations = 0;  ///< frames evaluated (cache misses)
+        std::uint64_t cache_hits = 0;
+    };
+    Stats stats() const;
+
+private:
+    struct State;
+    std::unique_ptr<State> state_;
+};
+
+} // namespace stsculpt
