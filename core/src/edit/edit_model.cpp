@@ -1,0 +1,339 @@
+#include "stsculpt/edit/edit_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <unordered_map>
+
+#include "stsculpt/error.h"
+#include "stsculpt/geometry/topology.h"
+
+namespace stsculpt {
+
+namespace {
+
+bool finite3(const Vec3f& v) { return is_finite(v); }
+
+/// The trajectory offset at clip time tau: linear between edited frames, held beyond them.
+Vec3f trajectory_offset(const std::map<std::uint32_t, Vec3f>& trajectory, float tau)
+{
+    if (trajectory.empty()) return {};
+    const auto after = trajectory.lower_bound(std::uint32_t(std::max(0.0f, std::ceil(tau))));
+    if (after == trajectory.begin()) return after->second;
+    if (after == trajectory.end()) return std::prev(after)->second;
+    const auto before = std::prev(after);
+    if (float(after->first) <= tau) return after->second;
+    const float s = (tau - float(before->first)) / float(after->first - before->first);
+    return before->second * (1 - s) + after->second * s;
+}
+
+/// Applies the cuts of frame t (input vertex indices) to a copy of the input frame.
+TriangleMesh apply_cuts(const TriangleMesh& input, const std::vector<const CutEdit::Part*>& parts, std::size_t t)
+{
+    TriangleMesh mesh = input;
+    if (parts.empty()) return mesh;
+    const VertexAdjacency adjacency = vertex_adjacency(input);
+    MeshPart removed;
+    for (const CutEdit::Part* part : parts) {
+        std::vector<std::int32_t> labels(input.vertex_count(), -1);
+        for (std::uint32_t v : part->vertices) {
+            if (v >= input.vertex_count())
+                throw UsageError("cut of frame " + std::to_string(t) + " names vertex " + std::to_string(v) +
+                                 " but the frame has " + std::to_string(input.vertex_count()));
+            labels[v] = 0;
+        }
+        if (part->closed) {
+            removed.source_vertex.insert(removed.source_vertex.end(), part->vertices.begin(), part->vertices.end());
+            continue;
+        }
+        const MeshPart p = extract_part(input, adjacency, labels, 0);
+        if (p.mesh.triangles.empty()) continue;
+        const std::vector<Vec3f> smoothed = smooth_interior(p.mesh, p.fixed);
+        for (std::size_t i = 0; i < p.source_vertex.size(); ++i) mesh.positions[p.source_vertex[i]] = smoothed[i];
+    }
+    if (!removed.source_vertex.empty()) {
+        std::sort(removed.source_vertex.begin(), removed.source_vertex.end());
+        removed.source_vertex.erase(std::unique(removed.source_vertex.begin(), removed.source_vertex.end()),
+                                    removed.source_vertex.end());
+        mesh = cut_part(mesh, removed, RepresentationKind::mesh);
+    }
+    return mesh;
+}
+
+} // namespace
+
+void validate(const PasteParameters& p)
+{
+    if (!finite3(p.position)) throw UsageError("paste position must be finite");
+    const float qn = p.rotation.w * p.rotation.w + p.rotation.x * p.rotation.x + p.rotation.y * p.rotation.y +
+                     p.rotation.z * p.rotation.z;
+    if (!std::isfinite(qn) || !(qn > 0)) throw UsageError("paste rotation must be a finite non-zero quaternion");
+    if (!finite3(p.scale) || p.scale.x == 0 || p.scale.y == 0 || p.scale.z == 0)
+        throw UsageError("paste scale factors must be finite and non-zero");
+    if (!std::isfinite(p.start_frame)) throw UsageError("paste start frame must be finite");
+    if (!(p.time_scale > 0) || !std::isfinite(p.time_scale)) throw UsageError("paste time scale must be > 0");
+    if (!(p.fade_in >= 0) || !std::isfinite(p.fade_in) || !(p.fade_out >= 0) || !std::isfinite(p.fade_out))
+        throw UsageError("paste fades must be finite and >= 0");
+    for (const auto& [frame, offset] : p.trajectory)
+        if (!finite3(offset)) throw UsageError("trajectory offset of clip frame " + std::to_string(frame) + " is not finite");
+    validate(p.position_curve, "position");
+    validate(p.rotation_curve, "rotation");
+    validate(p.scale_curve, "scale");
+    validate(p.weight_curve, "weight");
+    for (const auto& k : p.scale_curve.keys)
+        if (k.value.x == 0 || k.value.y == 0 || k.value.z == 0) throw UsageError("scale keys must be non-zero");
+}
+
+std::vector<std::size_t> frames_touched(const Edit& edit, std::size_t frame_count)
+{
+    std::vector<std::size_t> frames;
+    if (const auto* paste = std::get_if<PasteEdit>(&edit)) {
+        const Clip& clip = *paste->clip.clip;
+        if (clip.frame_count() == 0 || frame_count == 0) return frames;
+        const PasteParameters& p = paste->parameters;
+        const double last = double(p.start_frame) + double(clip.frame_count() - 1) / double(p.time_scale);
+        const double first = std::max(0.0, std::ceil(double(p.start_frame) - 1e-6));
+        for (double t = first; t <= last + 1e-6 && t < double(frame_count); t += 1) frames.push_back(std::size_t(t));
+    } else {
+        std::set<std::size_t> set;
+        for (const CutEdit::Part& part : std::get<CutEdit>(edit).parts)
+            if (part.frame < frame_count) set.insert(part.frame);
+        frames.assign(set.begin(), set.end());
+    }
+    return frames;
+}
+
+std::optional<PasteSample> sample_paste(const PasteEdit& paste, std::size_t t)
+{
+    const Clip& clip = *paste.clip.clip;
+    const PasteParameters& p = paste.parameters;
+    const std::uint32_t n = clip.frame_count();
+    if (n == 0) return std::nullopt;
+    const float tau = (float(t) - p.start_frame) * p.time_scale;
+    constexpr float slack = 1e-4f;
+    if (tau < -slack || tau > float(n - 1) + slack) return std::nullopt;
+    const float clip_time = std::clamp(tau, 0.0f, float(n - 1));
+
+    // Fades in target frames: 0 at the first frame of a fade in, 1 after it; 0 at the last frame.
+    const float elapsed = float(t) - p.start_frame;
+    const float remaining = float(n - 1) / p.time_scale - elapsed;
+    float weight = 1;
+    if (p.fade_in > 0) weight *= std::clamp(elapsed / p.fade_in, 0.0f, 1.0f);
+    if (p.fade_out > 0) weight *= std::clamp(remaining / p.fade_out, 0.0f, 1.0f);
+    if (!p.weight_curve.empty()) weight *= p.weight_curve.at(clip_time);
+
+    PasteSample sample;
+    const Vec3f anchor = clip.anchor();
+    const Vec3f position = (p.position_curve.empty() ? p.position : p.position_curve.at(clip_time)) +
+                           trajectory_offset(p.trajectory, clip_time);
+    sample.placement.pivot = anchor;
+    sample.placement.translation = position - anchor;
+    sample.placement.rotation = normalized(p.rotation_curve.empty() ? p.rotation : p.rotation_curve.at(clip_time));
+    sample.placement.scale = p.scale_curve.empty() ? p.scale : p.scale_curve.at(clip_time);
+
+    // Source frame shown, and the two neighbouring frames of each feature blended linearly;
+    // mesh representations cannot be blended without correspondences: the nearest frame shows.
+    const float source = float(clip.start()) + clip_time;
+    for (std::size_t fi = 0; fi < clip.features.size(); ++fi) {
+        const ClipFeature& f = clip.features[fi];
+        if (source < float(f.start) - slack || source > float(f.end) + slack) continue;
+        const float local = std::clamp(source - float(f.start), 0.0f, float(f.frames.size() - 1));
+        const auto k0 = std::size_t(std::floor(local));
+        const float a = local - float(k0);
+        const std::size_t k1 = std::min(k0 + 1, f.frames.size() - 1);
+        const std::size_t nearest = a < 0.5f ? k0 : k1;
+        auto add = [&](std::size_t k, float blend) {
+            if (f.frames[k].kind == RepresentationKind::mesh) {
+                if (k == nearest) sample.layers.push_back({fi, k, weight});
+            } else if (blend > 0) {
+                sample.layers.push_back({fi, k, blend * weight});
+            }
+        };
+        add(k0, k1 == k0 ? 1.0f : 1 - a);
+        if (k1 != k0) add(k1, a);
+    }
+    return sample;
+}
+
+namespace {
+
+struct Change {
+    enum class Kind { add, replace, remove } kind;
+    std::size_t index = 0;
+    std::optional<Edit> before, after;
+};
+
+} // namespace
+
+struct EditModel::State {
+    explicit State(FrameStore& s) : input(s) {}
+    FrameStore& input;
+    std::vector<Edit> edits;
+    std::uint64_t revision = 0;
+    std::vector<Change> changes;
+    std::vector<HistoryEntry> history;
+    std::size_t position = 0;  ///< changes[0 .. position) are applied
+    std::unordered_map<std::size_t, std::shared_ptr<const TriangleMesh>> cache;
+    std::vector<std::size_t> last_changed;
+    Stats stats;
+
+    void validate_edit(const Edit& edit) const
+    {
+        if (const auto* paste = std::get_if<PasteEdit>(&edit)) {
+            if (!paste->clip.clip) throw UsageError("a paste needs a clip");
+            validate(paste->parameters);
+        }
+    }
+
+    /// Applies a change forwards or backwards and invalidates what it touches.
+    void apply(const Change& c, bool forward)
+    {
+        const std::optional<Edit>& from = forward ? c.before : c.after;
+        const std::optional<Edit>& to = forward ? c.after : c.before;
+        std::set<std::size_t> touched;
+        for (const std::optional<Edit>* e : {&from, &to})
+            if (*e)
+                for (std::size_t t : frames_touched(**e, input.frame_count())) touched.insert(t);
+        const bool inserts = forward ? c.kind == Change::Kind::add : c.kind == Change::Kind::remove;
+        const bool erases = forward ? c.kind == Change::Kind::remove : c.kind == Change::Kind::add;
+        if (inserts)
+            edits.insert(edits.begin() + std::ptrdiff_t(c.index), *to);
+        else if (erases)
+            edits.erase(edits.begin() + std::ptrdiff_t(c.index));
+        else
+            edits[c.index] = *to;
+        for (std::size_t t : touched) cache.erase(t);
+        last_changed.assign(touched.begin(), touched.end());
+        ++revision;
+    }
+
+    void record(Change c, std::string description)
+    {
+        apply(c, true);
+        changes.resize(position);
+        history.resize(position);
+        changes.push_back(std::move(c));
+        history.push_back({std::move(description), revision});
+        position = changes.size();
+    }
+
+    std::shared_ptr<const TriangleMesh> evaluate(std::size_t t)
+    {
+        const std::shared_ptr<const Frame> frame = input.frame(t);
+        std::vector<const CutEdit::Part*> parts;
+        for (const Edit& e : edits)
+            if (const auto* cut = std::get_if<CutEdit>(&e))
+                for (const CutEdit::Part& part : cut->parts)
+                    if (part.frame == t) parts.push_back(&part);
+        TriangleMesh base = apply_cuts(*frame->mesh, parts, t);
+
+        std::vector<std::pair<const ClipFrame*, PasteSample>> differential;
+        std::vector<std::pair<const ClipFrame*, Placement>> meshes;
+        for (const Edit& e : edits) {
+            const auto* paste = std::get_if<PasteEdit>(&e);
+            if (!paste) continue;
+            const std::optional<PasteSample> sample = sample_paste(*paste, t);
+            if (!sample) continue;
+            for (const PasteSample::Layer& layer : sample->layers) {
+                const ClipFrame& cf = paste->clip.clip->features[layer.feature].frames[layer.frame];
+                if (cf.kind == RepresentationKind::mesh) {
+                    if (layer.weight > 0) meshes.push_back({&cf, sample->placement});
+                } else {
+                    PasteSample one{{layer}, sample->placement};
+                    differential.push_back({&cf, one});
+                }
+            }
+        }
+        if (differential.empty() && meshes.empty()) return std::make_shared<const TriangleMesh>(std::move(base));
+
+        // Overlapping pastes add: every displacement is measured against the same base frame. The
+        // first one is applied as it is, so that a single paste is bit for bit the insertion.
+        InsertionTarget target(std::move(base));
+        if (!differential.empty()) {
+            const std::vector<Vec3f> start = target.mesh().positions;
+            insert_clip_frame(target, *differential[0].first, differential[0].second.placement,
+                              differential[0].second.layers[0].weight);
+            std::vector<Vec3f> result = target.mesh().positions;
+            for (std::size_t i = 1; i < differential.size(); ++i) {
+                target.mesh().positions = start;
+                insert_clip_frame(target, *differential[i].first, differential[i].second.placement,
+                                  differential[i].second.layers[0].weight);
+                const std::vector<Vec3f>& moved = target.mesh().positions;
+                for (std::size_t v = 0; v < moved.size(); ++v) result[v] += moved[v] - start[v];
+            }
+            target.mesh().positions = std::move(result);
+        }
+        for (const auto& [cf, placement] : meshes) insert_mesh(target, cf->mesh, placement);
+        return std::make_shared<const TriangleMesh>(std::move(target.mesh()));
+    }
+};
+
+EditModel::EditModel(FrameStore& input) : state_(std::make_unique<State>(input)) {}
+EditModel::~EditModel() = default;
+
+std::size_t EditModel::frame_count() const { return state_->input.frame_count(); }
+std::uint64_t EditModel::revision() const { return state_->revision; }
+const std::vector<Edit>& EditModel::edits() const { return state_->edits; }
+
+std::size_t EditModel::add(Edit edit, std::string description)
+{
+    state_->validate_edit(edit);
+    const std::size_t index = state_->edits.size();
+    if (description.empty()) description = std::holds_alternative<PasteEdit>(edit) ? "paste" : "cut";
+    state_->record({Change::Kind::add, index, std::nullopt, std::move(edit)}, std::move(description));
+    return index;
+}
+
+void EditModel::replace(std::size_t index, Edit edit, std::string description)
+{
+    if (index >= state_->edits.size()) throw NotFoundError("no edit " + std::to_string(index));
+    state_->validate_edit(edit);
+    if (description.empty()) description = "change edit " + std::to_string(index);
+    state_->record({Change::Kind::replace, index, state_->edits[index], std::move(edit)}, std::move(description));
+}
+
+void EditModel::remove(std::size_t index, std::string description)
+{
+    if (index >= state_->edits.size()) throw NotFoundError("no edit " + std::to_string(index));
+    if (description.empty()) description = "remove edit " + std::to_string(index);
+    state_->record({Change::Kind::remove, index, state_->edits[index], std::nullopt}, std::move(description));
+}
+
+bool EditModel::can_undo() const { return state_->position > 0; }
+bool EditModel::can_redo() const { return state_->position < state_->changes.size(); }
+
+void EditModel::undo()
+{
+    if (!can_undo()) throw UsageError("nothing to undo");
+    state_->apply(state_->changes[--state_->position], false);
+}
+
+void EditModel::redo()
+{
+    if (!can_redo()) throw UsageError("nothing to redo");
+    state_->apply(state_->changes[state_->position++], true);
+}
+
+const std::vector<HistoryEntry>& EditModel::history() const { return state_->history; }
+std::size_t EditModel::history_position() const { return state_->position; }
+
+std::shared_ptr<const TriangleMesh> EditModel::frame(std::size_t t)
+{
+    if (t >= frame_count())
+        throw NotFoundError("frame " + std::to_string(t) + " out of range (the animation has " +
+                            std::to_string(frame_count()) + " frames)");
+    auto it = state_->cache.find(t);
+    if (it != state_->cache.end()) {
+        ++state_->stats.cache_hits;
+        return it->second;
+    }
+    std::shared_ptr<const TriangleMesh> result = state_->evaluate(t);
+    ++state_->stats.evaluations;
+    state_->cache[t] = result;
+    return result;
+}
+
+const std::vector<std::size_t>& EditModel::last_changed_frames() const { return state_->last_changed; }
+EditModel::Stats EditModel::stats() const { return state_->stats; }
+
+} // namespace stsculpt
