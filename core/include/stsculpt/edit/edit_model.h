@@ -63,6 +63,7 @@ struct ClipReference {
 struct PasteEdit {
     ClipReference clip;
     PasteParameters parameters;
+    std::string id;  ///< stable name given by the caller (the server's paste id); may be empty
 };
 
 /// A cut of the input's frames: per source frame, the vertices (input vertex indices) of each cut
@@ -76,6 +77,7 @@ struct CutEdit {
     };
     std::vector<Part> parts;
     std::string label;  ///< e.g. the cut feature ids, for the history
+    std::string id;  ///< stable name given by the caller; may be empty
 };
 
 using Edit = std::variant<PasteEdit, CutEdit>;
