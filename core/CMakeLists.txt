@@ -13,3 +13,7 @@ target_link_libraries(stsculpt_core PUBLIC OpenMeshCore)
 target_compile_definitions(stsculpt_core PUBLIC _USE_MATH_DEFINES)
 add_subdirectory(gl)
 add_subdirectory(images)
+# FFTW (single precision) for the Tessendorf ocean in src/procedural/ocean.cpp.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3f)
+target_link_libraries(stsculpt_core PRIVATE PkgConfig::FFTW3)

@@ -12,7 +12,15 @@ packages=(
   libegl-dev libgl-dev libgles-dev libegl1-mesa-dev libgl1-mesa-dri
   libopenimageio-dev openimageio-tools
   libeigen3-dev libnanoflann-dev libfftw3-dev
+  libcpp-httplib-dev libssl-dev libbrotli-dev libdraco-dev draco
+  libsqlite3-dev libpq-dev postgresql
 )
+
+# Node.js and npm (the web client's packages, browser and contract tests): the machine image ships
+# them; Debian's own packages otherwise.
+if ! command -v npm > /dev/null 2>&1; then
+  packages+=(nodejs npm)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -13,7 +13,7 @@ if(STSCULPT_BUILD_TESTS)
     add_executable(${test_name} ${test_source})
     set_target_properties(${test_name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
     target_include_directories(${test_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
-    target_link_libraries(${test_name} PRIVATE stsculpt_core stsculpt_gl stsculpt_images stsculpt_cli GTest::gtest_main GTest::gmock
+    target_link_libraries(${test_name} PRIVATE stsculpt_core stsculpt_gl stsculpt_images stsculpt_cli stsculpt_storage stsculpt_http GTest::gtest_main GTest::gmock
                                                ZLIB::ZLIB OpenMeshCore stsculpt_warnings)
     target_compile_definitions(${test_name} PRIVATE
       STSCULPT_SHARED_DATA="${STSCULPT_SHARED_DATA}"
@@ -34,4 +34,17 @@ if(STSCULPT_BUILD_BENCHMARKS)
     target_link_libraries(${bench_name} PRIVATE stsculpt_core stsculpt_gl benchmark::benchmark ZLIB::ZLIB OpenMeshCore)
     target_compile_definitions(${bench_name} PRIVATE STSCULPT_SHARED_DATA="${STSCULPT_SHARED_DATA}")
   endforeach()
+  # draco_bench times server/api/draco_frame.cpp, which lives in stsculpt_api.
+  target_link_libraries(draco_bench PRIVATE stsculpt_api)
+endif()
+
+# The REST contract: proto/openapi.yaml is valid OpenAPI 3 and lists exactly the server's routes
+# (node's test runner, packages pinned in tests/contract/package-lock.json).
+if(STSCULPT_BUILD_TESTS)
+  find_program(STSCULPT_NPM npm)
+  if(NOT STSCULPT_NPM)
+    message(FATAL_ERROR "npm is needed for the contract tests: run deploy/install-deps.sh")
+  endif()
+  add_test(NAME openapi_contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/contract/run.sh)
+  set_tests_properties(openapi_contract PROPERTIES ENVIRONMENT "STSCULPT_SERVER_BIN=$<TARGET_FILE:stsculpt-server>")
 endif()

@@ -68,6 +68,7 @@ DetectionParameters parse_detection_parameters(const json& body, std::string_vie
     if (body.contains("morphology")) {
         const json& steps = body["morphology"];
         if (!steps.is_array()) refuse(source, "field 'morphology' must be an array");
+        p.morphology.clear();  // the body's list replaces the default steps
         for (std::size_t i = 0; i < steps.size(); ++i) {
             const json& s = steps[i];
             const std::string where = "morphology[" + std::to_string(i) + "]";

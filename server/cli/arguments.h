@@ -6,7 +6,10 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include "stsculpt/vec3.h"
 
 namespace stsculpt::cli {
 
@@ -33,5 +36,16 @@ private:
     std::set<std::string> flags_;
     std::map<std::string, std::string> values_;
 };
+
+/// Parsers of option values (for `paste` / `render`); `option` names the option in messages.
+/// Each throws UsageError naming the option and quoting the text when it does not parse.
+/// A finite float ("0.5", "-2e-3").
+float parse_float_value(const std::string& option, const std::string& text);
+/// Three finite floats separated by commas: "x,y,z".
+Vec3f parse_vec3_value(const std::string& option, const std::string& text);
+/// Four finite floats "w,x,y,z", not all zero (returned as given, not normalised).
+Quat parse_quat_value(const std::string& option, const std::string& text);
+/// An inclusive frame range "A-B" of non-negative integers with A <= B.
+std::pair<std::size_t, std::size_t> parse_range_value(const std::string& option, const std::string& text);
 
 } // namespace stsculpt::cli

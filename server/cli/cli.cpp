@@ -24,6 +24,15 @@ std::string usage()
            "                                 sequence with the feature cut out to DIR\n"
            "  clip info CLIP [--json]        describe a clip file\n"
            "  clip stamps CLIP --out DIR     write its stamps as EXR and a PNG thumbnail\n"
+           "  generate plane|ocean --frames N --out DIR [--size S] [--resolution N] [--format obj|ply|bobj]\n"
+           "        [ocean: --wind-speed V --wind-direction DEG --choppiness C --seed S --fps F] [--json]\n"
+           "                                 write a procedural target as DIR/frame_%04d.EXT\n"
+           "  paste --project P.json [--target SEQ] --clip CLIP [--position x,y,z] [--rotation w,x,y,z]\n"
+           "        [--scale sx,sy,sz] [--start-frame T] [--time-scale S] [--fade-in N] [--fade-out N]\n"
+           "        [--in-place] [--json]\n"
+           "                                 add a paste to a project file (--target creates it)\n"
+           "  render --project P.json [--frames A-B] --format obj|ply|bobj --out DIR [--json]\n"
+           "                                 write the edited frames A..B as DIR/frame_%04d.EXT\n"
            "\n"
            "SEQ is a folder of numbered frames (OBJ, PLY, OFF, STL, .bobj.gz) or a printf pattern\n"
            "such as run/frame_%04d.obj. --params takes the JSON body of PUT /animations/{id}/detection.\n"
@@ -39,6 +48,9 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
         {"pick", pick_command},
         {"copy", copy_command},
         {"clip", clip_command},
+        {"generate", generate_command},
+        {"paste", paste_command},
+        {"render", render_command},
     };
     if (args.empty()) {
         err << usage();

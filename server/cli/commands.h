@@ -13,5 +13,8 @@ int detect_command(const std::vector<std::string>& args, std::ostream& out, std:
 int pick_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int copy_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int clip_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int generate_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int paste_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int render_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 } // namespace stsculpt::cli

@@ -1,0 +1,1745 @@
+openapi: 3.0.3
+info:
+  title: stsculpt REST API
+  version: "1.0.0"
+  description: |
+    The REST contract of `stsculpt-server`: loading liquid animations (sequences of triangle
+    meshes), detecting space-time features (Manteaux et al. 2016, section 4), copying or cutting
+    them into clips, pasting clips into animations (section 6), exporting edited frames and sharing
+    clips in a feature library.
+
+    This file is the authoritative, complete form of `shared/spec/rest-api.md`: every route of that
+    outline is here, with the routes the server adds beyond it. `tests/contract` checks that it is
+    a valid OpenAPI 3 document and that its (method, path) pairs equal what
+    `stsculpt-server --print-routes` prints. The batch CLI `stsculpt ... --json` prints the same
+    JSON as the corresponding route (the encoders in `server/api/*.cpp` serve both).
+
+    ## Conventions
+    - Base path `/api/v1`; the paths below are written in full.
+    - Bodies are JSON (`application/json`) unless a route says otherwise. Unknown fields in a
+      request body are refused with a 400, so that a typo does not pass silently.
+    - Errors are `application/problem+json` (RFC 9457) with the `Problem` schema: a 4xx for
+      anything the client got wrong (malformed JSON, wrong types, unknown ids, a frame out of range,
+      a file that does not parse), a 5xx only for real server faults. A refused request never
+      changes state.
+    - Authentication: `Authorization: Bearer <token>` on every route but `/api/v1/health`. Where
+      headers cannot be set (the browser's `EventSource`, an `<img>`), the same token may be passed
+      as the query parameter `?token=` (security scheme `tokenQuery`). 401 without a valid token,
+      403 for a resource of another user that is not shared, 404 for an id that does not exist.
+    - Long work (loading, detection over all frames, export) answers `202` with a `JobAccepted`
+      body; `GET /api/v1/jobs/{job}` and its Server-Sent Events follow it. A route may answer
+      directly (`200`/`201`) when the work is already done.
+    - Every animation has a `revision` that increases with each change (detection, paint, cut,
+      paste, undo, redo); frame responses carry it in their `ETag`.
+    - Ids (`{id}`, `{job}`, `{pid}`) are opaque URL-safe strings. Frame numbers `{t}` and clip
+      frame numbers `{k}` are 0-based integers.
+  license:
+    name: see the repository
+servers:
+  - url: http://127.0.0.1:8080
+    description: "`stsculpt-server --host 127.0.0.1 --port 8080 --data-root DIR --state-dir DIR`"
+security:
+  - bearerAuth: []
+  - tokenQuery: []
+tags:
+  - name: service
+  - name: animations
+  - name: frames
+  - name: detection
+  - name: clips
+  - name: pastes
+  - name: export
+  - name: jobs
+  - name: library
+
+paths:
+  # ------------------------------------------------------------------ service
+  /api/v1/health:
+    get:
+      tags: [service]
+      operationId: getHealth
+      summary: Liveness and version (no authentication)
+      security: []
+      responses:
+        "200":
+          description: The server is up.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/Health" }
+              example: { status: ok, version: "0.1.0" }
+
+  /api/v1/me:
+    get:
+      tags: [service]
+      operationId: getMe
+      summary: The user the token belongs to
+      responses:
+        "200":
+          description: The authenticated user.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/Me" }
+              example: { user: admin }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+
+  /api/v1/users:
+    post:
+      tags: [service]
+      operationId: createUser
+      summary: Create a user (admin only) and return its token
+      description: The token is shown once; the server stores only its SHA-256 hash.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/UserCreate" }
+            example: { name: bob }
+      responses:
+        "201":
+          description: The user was created.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/User" }
+              example: { name: bob, token: "9f2c1e5b7a3d4c6e8f0a1b2c3d4e5f60718293a4b5c6d7e8f9a0b1c2d3e4f506" }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  # ------------------------------------------------------------------ animations
+  /api/v1/animations:
+    post:
+      tags: [animations]
+      operationId: createAnimation
+      summary: Load a sequence from the data root, or generate a procedural target
+      description: |
+        `source` is a folder of numbered frames (OBJ, PLY, OFF, STL, `.bobj.gz`) or a printf
+        pattern such as `run/frame_%04d.obj`, relative to the server's `--data-root`; a path
+        resolving outside it is refused (400 or 403). `procedural` generates a plane or a
+        Tessendorf ocean to paste onto. Loading runs as a job (`kind` "load"); until it is done the
+        animation's other routes answer 409.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/AnimationCreate" }
+            examples:
+              sequence:
+                value: { name: splash, source: splash-flip-64 }
+              plane:
+                value: { name: plane, procedural: { kind: plane, size: 2, resolution: 129, frames: 48 } }
+      responses:
+        "202":
+          description: Loading started.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/AnimationAccepted" }
+              example: { id: a1, job: j1 }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+    get:
+      tags: [animations]
+      operationId: listAnimations
+      summary: The animations the user may see
+      responses:
+        "200":
+          description: A list, possibly empty.
+          content:
+            application/json:
+              schema:
+                type: array
+                items: { $ref: "#/components/schemas/AnimationSummary" }
+              example:
+                - { id: a1, name: splash, source: splash-flip-64, frames: 64, owner: admin, revision: 3, state: ready }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+
+  /api/v1/animations/{id}:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+    get:
+      tags: [animations]
+      operationId: getAnimation
+      summary: One animation
+      responses:
+        "200":
+          description: The animation; while its loading job runs (or after it failed) only the `AnimationLoading` fields.
+          content:
+            application/json:
+              schema:
+                oneOf:
+                  - $ref: "#/components/schemas/Animation"
+                  - $ref: "#/components/schemas/AnimationLoading"
+              example:
+                id: a1
+                name: splash
+                source: splash-flip-64
+                format: obj
+                frames: 2
+                revision: 0
+                bbox: { min: [0, 0, 0], max: [1, 1, 0.5] }
+                frame_info: [{ vertices: 8120, faces: 16236 }, { vertices: 8204, faces: 16404 }]
+                frame_numbers: [1, 2]
+                gaps: []
+                owner: admin
+                state: ready
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+    delete:
+      tags: [animations]
+      operationId: deleteAnimation
+      summary: Unload an animation (its files in the data root stay)
+      responses:
+        "204": { description: Deleted. }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  # ------------------------------------------------------------------ frames
+  /api/v1/animations/{id}/frames/{t}:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+      - $ref: "#/components/parameters/FrameIndex"
+    get:
+      tags: [frames]
+      operationId: getFrame
+      summary: One frame as a mesh (Draco by default, PLY or OBJ on request)
+      description: |
+        The media type follows the `format` query parameter when given, else `Accept`:
+        `application/vnd.google.draco` (the default, also for `*/*`, no `Accept` or any other
+        type), `application/ply` (binary; the requested attributes as vertex properties) or
+        `model/obj` (positions and faces only: asking for attributes in OBJ is a 400). Draco carries the
+        requested per-vertex attributes as generic attributes of the same mesh, in the order the
+        `X-Attributes` header names them (after the position), so they stay aligned through
+        Draco's vertex reordering.
+
+        The `ETag` names the animation's revision (and the query), so a client that sends it back
+        in `If-None-Match` gets `304` until the frame changes.
+      parameters:
+        - name: edited
+          in: query
+          description: "`1` (default): the frame with every paste and cut applied; `0`: the original input frame."
+          schema: { type: integer, enum: [0, 1], default: 1 }
+        - name: attributes
+          in: query
+          description: |
+            Comma-separated per-vertex attributes to include: `curvature` (diffused curvature, in
+            units of 1/L(M)), `region` (1 inside the detected region R^t, else 0), `feature` (id of
+            the space-time feature the vertex belongs to, -1 for none). Empty or absent: none.
+            An unknown name is a 400; attributes before any detection are a 409.
+          style: form
+          explode: false
+          schema:
+            type: array
+            items: { type: string, enum: [curvature, region, feature] }
+          example: [curvature, region, feature]
+        - name: format
+          in: query
+          description: "Overrides `Accept` (handy in a browser address bar): `draco`, `ply` or `obj`."
+          schema: { type: string, enum: [draco, ply, obj] }
+        - name: If-None-Match
+          in: header
+          description: "An `ETag` from an earlier response for this frame (or `*`)."
+          schema: { type: string }
+        - name: Accept
+          in: header
+          schema:
+            type: string
+            default: application/vnd.google.draco
+            enum: [application/vnd.google.draco, application/ply, model/obj, "*/*"]
+      responses:
+        "200":
+          description: The frame.
+          headers:
+            ETag:
+              description: Strong validator that changes with the animation's revision (quoted string).
+              schema: { type: string }
+              example: '"a1-r3-t12-e1-curvature,region"'
+            X-Attributes:
+              description: |
+                Draco and PLY responses: the attributes in attribute order after the position,
+                comma-separated, each `name:components:encoding`, where encoding is `float32`
+                (unquantised) or `float32qN` (quantised to N bits by Draco), e.g.
+                `curvature:1:float32q10,region:1:float32,feature:1:float32`. Empty when no
+                attribute was requested.
+              schema: { type: string }
+            X-Revision:
+              description: The animation's revision the frame was evaluated at.
+              schema: { type: integer, minimum: 0 }
+            Cache-Control:
+              description: "`private, no-cache` (revalidate with `If-None-Match`)."
+              schema: { type: string }
+          content:
+            application/vnd.google.draco:
+              schema: { type: string, format: binary }
+            application/ply:
+              schema: { type: string, format: binary }
+            model/obj:
+              schema: { type: string }
+        "304":
+          description: Not modified (the `If-None-Match` ETag is current).
+          headers:
+            ETag:
+              schema: { type: string }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  # ------------------------------------------------------------------ detection
+  /api/v1/animations/{id}/detection:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+    put:
+      tags: [detection]
+      operationId: putDetection
+      summary: Set the detection parameters and (re)detect features over all frames
+      description: |
+        Every field is optional; a missing one keeps its default (not its previous value). Only
+        the stages a change affects are recomputed (beta/lambda: diffusion onwards; gamma,
+        threshold, morphology: regions onwards; aggregation: linking only). Answers 200 when done
+        quickly, else 202 with a job (`kind` "detect") whose result is a `DetectionResult`.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/DetectionParameters" }
+            example: { beta: 10, gamma: 25, morphology: [{ op: close, order: 4 }] }
+      responses:
+        "200":
+          description: Detection done.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/DetectionResult" }
+              example: { features: 17, revision: 4 }
+        "202":
+          description: Detection runs as a job.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/JobAccepted" }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+    get:
+      tags: [detection]
+      operationId: getDetection
+      summary: The detection parameters in force (every field, defaults included)
+      responses:
+        "200":
+          description: The parameters, and whether a detection has run.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/DetectionInForce" }
+              example:
+                detected: true
+                beta: 10
+                gamma: 25
+                lambda: 1
+                threshold: signed
+                morphology: [{ op: close, order: 4 }]
+                aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.3, method: greedy, predict_position: false }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  /api/v1/animations/{id}/paint:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+    post:
+      tags: [detection]
+      operationId: paint
+      summary: Paint vertices into or out of one frame's region (the paper's painting tool)
+      description: |
+        Either a list of vertices or every vertex within a sphere. Strokes are per-frame overrides
+        applied after threshold and morphology, in order; the features are re-aggregated.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/PaintRequest" }
+            example: { frame: 12, center: [0.4, 0.5, 0.2], radius: 0.05, mode: add }
+      responses:
+        "200":
+          description: Painted; the feature count and revision after the stroke.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/DetectionResult" }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  /api/v1/animations/{id}/features:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+    get:
+      tags: [detection]
+      operationId: listFeatures
+      summary: The space-time features detected with the parameters in force
+      responses:
+        "200":
+          description: The features (as `stsculpt detect --json`).
+          content:
+            application/json:
+              schema:
+                type: array
+                items: { $ref: "#/components/schemas/Feature" }
+              example:
+                - id: 0
+                  start: 3
+                  end: 4
+                  frames:
+                    - { t: 3, component: 1, vertices: 210, closed: true, center: [0.5, 0.5, 0.8], area: 0.012, volume: 0.0004 }
+                    - { t: 4, component: 0, vertices: 198, closed: true, center: [0.5, 0.5, 0.76], area: 0.011, volume: 0.0004 }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  /api/v1/animations/{id}/pick:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+    post:
+      tags: [detection]
+      operationId: pick
+      summary: The feature at a vertex, or under a ray (a click)
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/PickRequest" }
+            example: { frame: 12, ray: { origin: [0.5, -2, 0.5], direction: [0, 1, 0] } }
+      responses:
+        "200":
+          description: |
+            The picked vertex and feature; `feature` (with `start`, `end`) is null when the vertex
+            is in no feature, `vertex` is null when the ray hits nothing.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/Pick" }
+              example: { feature: 4, vertex: 8000, start: 9, end: 21 }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  # ------------------------------------------------------------------ clips
+  /api/v1/clips:
+    post:
+      tags: [clips]
+      operationId: createClip
+      summary: Copy or cut features of an animation into a clip ("the current feature")
+      description: |
+        `copy` leaves the animation as it is; `cut` also adds a cut edit to it (undoable), so the
+        animation's revision increases and the response carries it.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/ClipCreate" }
+            example: { animation: a1, features: [4], mode: copy }
+      responses:
+        "201":
+          description: The clip.
+          headers:
+            Location:
+              schema: { type: string }
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/ClipCreated" }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  /api/v1/clips/import:
+    post:
+      tags: [clips]
+      operationId: importClip
+      summary: Import a feature file (as written by `GET /clips/{id}/file` or `stsculpt copy`)
+      requestBody:
+        required: true
+        content:
+          application/octet-stream:
+            schema: { type: string, format: binary }
+      responses:
+        "201":
+          description: The imported clip.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/Clip" }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "413": { $ref: "#/components/responses/PayloadTooLarge" }
+
+  /api/v1/clips/{id}:
+    parameters:
+      - $ref: "#/components/parameters/ClipId"
+    get:
+      tags: [clips]
+      operationId: getClip
+      summary: One clip (as `stsculpt clip info --json`)
+      responses:
+        "200":
+          description: The clip.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/Clip" }
+              example:
+                id: c1
+                name: crown
+                source: splash
+                frames: 12
+                start: 9
+                end: 20
+                anchor: [0.5, 0.5, 0.3]
+                bbox: { min: [0.3, 0.3, 0.2], max: [0.7, 0.7, 0.6] }
+                representations: { mesh: 5, differential: 7 }
+                folded_frames: 0
+                features: [{ id: 4, start: 9, end: 20 }]
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+
+  /api/v1/clips/{id}/file:
+    parameters:
+      - $ref: "#/components/parameters/ClipId"
+    get:
+      tags: [clips]
+      operationId: getClipFile
+      summary: The clip as a binary feature file (`proto/feature-file.md`)
+      responses:
+        "200":
+          description: The feature file.
+          headers:
+            Content-Disposition:
+              schema: { type: string }
+          content:
+            application/octet-stream:
+              schema: { type: string, format: binary }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+
+  /api/v1/clips/{id}/stamps/{k}/displacement.exr:
+    parameters:
+      - $ref: "#/components/parameters/ClipId"
+      - $ref: "#/components/parameters/StampIndex"
+    get:
+      tags: [clips]
+      operationId: getStampDisplacement
+      summary: The displacement stamp of clip frame k (OpenEXR, float RGB = xyz displacement)
+      responses:
+        "200":
+          description: The stamp.
+          content:
+            image/x-exr:
+              schema: { type: string, format: binary }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+
+  /api/v1/clips/{id}/stamps/{k}/normal.exr:
+    parameters:
+      - $ref: "#/components/parameters/ClipId"
+      - $ref: "#/components/parameters/StampIndex"
+    get:
+      tags: [clips]
+      operationId: getStampNormal
+      summary: The normal stamp of clip frame k (OpenEXR, float RGB = normal)
+      responses:
+        "200":
+          description: The stamp.
+          content:
+            image/x-exr:
+              schema: { type: string, format: binary }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+
+  /api/v1/clips/{id}/thumbnail.png:
+    parameters:
+      - $ref: "#/components/parameters/ClipId"
+    get:
+      tags: [clips]
+      operationId: getClipThumbnail
+      summary: A PNG thumbnail of the clip
+      responses:
+        "200":
+          description: The thumbnail.
+          content:
+            image/png:
+              schema: { type: string, format: binary }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+
+  # ------------------------------------------------------------------ pastes and history
+  /api/v1/animations/{id}/pastes:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+    post:
+      tags: [pastes]
+      operationId: createPaste
+      summary: Paste a clip into the animation
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/PasteCreate" }
+            example:
+              clip: c1
+              position: [0.2, 0.5, 0.1]
+              rotation: [1, 0, 0, 0]
+              scale: [1, 1, 1]
+              start_frame: 3
+              time_scale: 1
+              fade_in: 0
+              fade_out: 2
+              trajectory: { "0": [0, 0, 0], "11": [0.1, 0, 0] }
+      responses:
+        "201":
+          description: The paste was added.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/EditResult" }
+              example: { id: p1, revision: 5 }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+    get:
+      tags: [pastes]
+      operationId: listPastes
+      summary: The animation's pastes in stack order
+      responses:
+        "200":
+          description: The pastes.
+          content:
+            application/json:
+              schema:
+                type: array
+                items: { $ref: "#/components/schemas/Paste" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  /api/v1/animations/{id}/pastes/{pid}:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+      - $ref: "#/components/parameters/PasteId"
+    patch:
+      tags: [pastes]
+      operationId: updatePaste
+      summary: Change any subset of a paste's fields (a gizmo drag, a retime)
+      description: Fields not given keep their values; `clip` may name another clip (the same placement applies to it).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/PasteUpdate" }
+            example: { position: [0.3, 0.5, 0.1], time_scale: 0.5 }
+      responses:
+        "200":
+          description: Changed.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/EditResult" }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+    delete:
+      tags: [pastes]
+      operationId: deletePaste
+      summary: Remove a paste (undoable)
+      responses:
+        "200":
+          description: Removed; the new revision.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/EditResult" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  /api/v1/animations/{id}/undo:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+    post:
+      tags: [pastes]
+      operationId: undo
+      summary: Revert the last change (paste, paste change, paste removal, cut)
+      description: Undo is itself a change and bumps the revision; 409 when there is nothing to undo.
+      responses:
+        "200":
+          description: Undone.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/RevisionChange" }
+              example: { revision: 6, frames: [3, 4, 5] }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  /api/v1/animations/{id}/redo:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+    post:
+      tags: [pastes]
+      operationId: redo
+      summary: Redo the last undone change
+      description: 409 when there is nothing to redo.
+      responses:
+        "200":
+          description: Redone.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/RevisionChange" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  /api/v1/animations/{id}/history:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+    get:
+      tags: [pastes]
+      operationId: getHistory
+      summary: The changes in order, with the current position (redoable ones after it)
+      responses:
+        "200":
+          description: The history.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/History" }
+              example:
+                revision: 7
+                position: 1
+                can_undo: true
+                can_redo: true
+                entries:
+                  - { description: "paste crown (c1) at frame 3", revision: 5 }
+                  - { description: "edit paste p1", revision: 6 }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  /api/v1/animations/{id}/events:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+    get:
+      tags: [pastes]
+      operationId: animationEvents
+      summary: Server-Sent Events, one per revision with the frames it changed
+      description: |
+        `text/event-stream`. Each change sends
+        `event: revision` / `data: {"revision": r, "frames": [t, ...], "description": "..."}` (a
+        `RevisionChange`, with the history entry's description);
+        each event has an `id:` (its index), and a reconnecting client's `Last-Event-ID` resumes
+        after it (without it, only events from now on). Comments (`: keep-alive`) keep the
+        connection open. Pass the token as `?token=` from a browser's `EventSource`.
+      parameters:
+        - name: Last-Event-ID
+          in: header
+          description: The `id` of the last event received (sent by `EventSource` when it reconnects).
+          schema: { type: string }
+      responses:
+        "200":
+          description: The event stream (stays open).
+          content:
+            text/event-stream:
+              schema:
+                type: string
+                description: "Events whose `data` is a RevisionChange as JSON."
+              example: "id: 0\nevent: revision\ndata: {\"revision\":6,\"frames\":[3,4,5],\"description\":\"undo\"}\n\n"
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+
+  # ------------------------------------------------------------------ export
+  /api/v1/animations/{id}/export:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+    post:
+      tags: [export]
+      operationId: exportAnimation
+      summary: Export frames as mesh files; the job's result is a zip
+      description: |
+        Runs as a job (`kind` "export") whose result, once done, is a zip of files
+        `frame_%04d.obj|.ply|.bobj.gz` (t = target frame) at `GET /api/v1/jobs/{job}/result`.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/ExportRequest" }
+            example: { format: ply, frames: [0, 63], edited: true }
+      responses:
+        "202":
+          description: Export started.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/JobAccepted" }
+              example: { job: j7 }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  # ------------------------------------------------------------------ jobs
+  /api/v1/jobs/{job}:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [jobs]
+      operationId: getJob
+      summary: A job's state and progress
+      responses:
+        "200":
+          description: The job.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/Job" }
+              example: { id: j7, kind: export, state: running, progress: 0.4, error: null, result: null }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+    delete:
+      tags: [jobs]
+      operationId: cancelJob
+      summary: Cancel a job (beyond the outline; the server's route table adds it)
+      description: |
+        Asks the job to stop: a queued job never starts, a running one stops at its next check
+        and ends in state `cancelled` (an export keeps no result). A job already finished is
+        left as it is. Follow `GET /api/v1/jobs/{job}` or its events for the final state.
+      responses:
+        "202":
+          description: Cancellation requested; the job as it is now.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/Job" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+
+  /api/v1/jobs/{job}/events:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [jobs]
+      operationId: jobEvents
+      summary: Server-Sent Events of a job's progress and state
+      description: |
+        `text/event-stream`. The current state at once, then each progress or state change:
+        `event: progress` while the job is queued or running, `event: end` for its final state
+        (done, failed, cancelled), with `data:` the `Job` as JSON; the stream closes after `end`.
+        Comments (`: keep-alive`) every few seconds. Pass the token as `?token=` from `EventSource`.
+      responses:
+        "200":
+          description: The event stream.
+          content:
+            text/event-stream:
+              schema:
+                type: string
+                description: "Events whose `data` is a Job as JSON."
+              example: "event: progress\ndata: {\"id\":\"j7\",\"kind\":\"export\",\"state\":\"running\",\"progress\":0.5,\"error\":null,\"result\":null}\n\n"
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+
+  /api/v1/jobs/{job}/result:
+    parameters:
+      - $ref: "#/components/parameters/JobId"
+    get:
+      tags: [jobs]
+      operationId: getJobResult
+      summary: The result of a finished job (an export's zip)
+      description: |
+        409 while the job is queued or running, or when it failed or was cancelled; 404 for a job
+        whose result is JSON only (see `result` in `GET /api/v1/jobs/{job}`).
+      responses:
+        "200":
+          description: "The file result: for export jobs a zip (`Content-Disposition: attachment; filename=\"<name>-export.zip\"`)."
+          headers:
+            Content-Disposition:
+              schema: { type: string }
+          content:
+            application/zip:
+              schema: { type: string, format: binary }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  # ------------------------------------------------------------------ library
+  /api/v1/library:
+    post:
+      tags: [library]
+      operationId: addLibraryItem
+      summary: Save a clip in the feature library
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/LibraryItemCreate" }
+            example: { clip: c1, name: crown splash, tags: [splash], visibility: shared }
+      responses:
+        "201":
+          description: The library item.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/LibraryItem" }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+    get:
+      tags: [library]
+      operationId: listLibrary
+      summary: The user's own items and every shared item, newest first
+      parameters:
+        - name: q
+          in: query
+          description: Case-insensitive substring of the name or a tag; empty matches all.
+          schema: { type: string }
+        - name: tag
+          in: query
+          description: An exact tag; empty matches all.
+          schema: { type: string }
+      responses:
+        "200":
+          description: The items.
+          content:
+            application/json:
+              schema:
+                type: array
+                items: { $ref: "#/components/schemas/LibraryItem" }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+
+  /api/v1/library/{id}:
+    parameters:
+      - $ref: "#/components/parameters/LibraryItemId"
+    get:
+      tags: [library]
+      operationId: getLibraryItem
+      summary: One library item
+      responses:
+        "200":
+          description: The item.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/LibraryItem" }
+              example:
+                id: l1
+                owner: admin
+                name: crown splash
+                tags: [splash]
+                visibility: shared
+                clip_sha256: "3a7bd3e2360a3d29eea436fcfb7e44c735d117c42d1c1835420b6b9942dd4f1b"
+                clip_bytes: 482113
+                created: 1767225600
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+    delete:
+      tags: [library]
+      operationId: deleteLibraryItem
+      summary: Delete a library item (owner only)
+      responses:
+        "204": { description: Deleted. }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+
+  /api/v1/library/{id}/thumbnail.png:
+    parameters:
+      - $ref: "#/components/parameters/LibraryItemId"
+    get:
+      tags: [library]
+      operationId: getLibraryThumbnail
+      summary: The item's PNG thumbnail
+      responses:
+        "200":
+          description: The thumbnail.
+          content:
+            image/png:
+              schema: { type: string, format: binary }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+
+  /api/v1/library/{id}/clip:
+    parameters:
+      - $ref: "#/components/parameters/LibraryItemId"
+    post:
+      tags: [library]
+      operationId: clipFromLibrary
+      summary: A clip made from the item, ready to paste
+      responses:
+        "201":
+          description: The new clip (owned by the caller).
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/Clip" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+
+components:
+  securitySchemes:
+    bearerAuth:
+      type: http
+      scheme: bearer
+      description: "`Authorization: Bearer <token>`: the admin token (`--admin-token`, `STSCULPT_ADMIN_TOKEN`, or printed at first start) or one from `POST /api/v1/users`."
+    tokenQuery:
+      type: apiKey
+      in: query
+      name: token
+      description: The same token as the query parameter `?token=`, for the browser's `EventSource` and image URLs, which cannot set headers.
+
+  parameters:
+    AnimationId:
+      name: id
+      in: path
+      required: true
+      description: Animation id.
+      schema: { type: string, pattern: "^[A-Za-z0-9_-]+$" }
+    ClipId:
+      name: id
+      in: path
+      required: true
+      description: Clip id.
+      schema: { type: string, pattern: "^[A-Za-z0-9_-]+$" }
+    LibraryItemId:
+      name: id
+      in: path
+      required: true
+      description: Library item id.
+      schema: { type: string, pattern: "^[A-Za-z0-9_-]+$" }
+    JobId:
+      name: job
+      in: path
+      required: true
+      description: Job id.
+      schema: { type: string, pattern: "^[A-Za-z0-9_-]+$" }
+    PasteId:
+      name: pid
+      in: path
+      required: true
+      description: Paste id (as returned by `POST .../pastes`).
+      schema: { type: string, pattern: "^[A-Za-z0-9_-]+$" }
+    FrameIndex:
+      name: t
+      in: path
+      required: true
+      description: Frame number, 0-based, below the animation's `frames` (404 otherwise).
+      schema: { type: integer, minimum: 0 }
+    StampIndex:
+      name: k
+      in: path
+      required: true
+      description: Clip frame number, 0-based, below the clip's `frames` (404 otherwise).
+      schema: { type: integer, minimum: 0 }
+
+  responses:
+    BadRequest:
+      description: Malformed JSON, a wrong type, a value out of range, an unknown field, or a file that does not parse.
+      content:
+        application/problem+json:
+          schema: { $ref: "#/components/schemas/Problem" }
+          example:
+            type: about:blank
+            title: Bad Request
+            status: 400
+            detail: "request body: field 'lambda' must be in (0, 1]"
+    Unauthorized:
+      description: No token, or one that is not valid.
+      headers:
+        WWW-Authenticate:
+          schema: { type: string }
+      content:
+        application/problem+json:
+          schema: { $ref: "#/components/schemas/Problem" }
+    Forbidden:
+      description: A resource of another user that is not shared, an admin-only route, or a path outside the data root.
+      content:
+        application/problem+json:
+          schema: { $ref: "#/components/schemas/Problem" }
+    NotFound:
+      description: An id that does not exist, or a frame number out of range.
+      content:
+        application/problem+json:
+          schema: { $ref: "#/components/schemas/Problem" }
+    Conflict:
+      description: The resource is not in a state for this (still loading, nothing to undo or redo, a job not done, a name taken).
+      content:
+        application/problem+json:
+          schema: { $ref: "#/components/schemas/Problem" }
+    PayloadTooLarge:
+      description: The body is larger than the server's limit (256 MiB by default).
+      content:
+        application/problem+json:
+          schema: { $ref: "#/components/schemas/Problem" }
+
+  schemas:
+    Problem:
+      type: object
+      description: RFC 9457 problem details.
+      required: [type, title, status, detail]
+      properties:
+        type: { type: string, description: "A URI reference naming the problem type; `about:blank` when it is just the status." }
+        title: { type: string, description: The status's short text. }
+        status: { type: integer, minimum: 400, maximum: 599 }
+        detail: { type: string, description: "What was wrong, naming the field or file." }
+        instance: { type: string }
+      additionalProperties: true
+      example: { type: about:blank, title: Not Found, status: 404, detail: "animation 'zz' does not exist" }
+
+    Health:
+      type: object
+      required: [status, version]
+      properties:
+        status: { type: string, enum: [ok] }
+        version: { type: string }
+
+    Me:
+      type: object
+      required: [user]
+      properties:
+        user: { type: string, description: The user name. }
+        admin: { type: boolean }
+
+    UserCreate:
+      type: object
+      required: [name]
+      additionalProperties: false
+      properties:
+        name: { type: string, minLength: 1, maxLength: 64, pattern: "^[A-Za-z0-9_.-]+$" }
+
+    User:
+      type: object
+      required: [name, token]
+      properties:
+        name: { type: string }
+        token: { type: string, description: "32 random bytes as hex; shown only in this response." }
+
+    Vec3:
+      type: array
+      description: "[x, y, z]"
+      items: { type: number }
+      minItems: 3
+      maxItems: 3
+      example: [0.5, 0.5, 0.3]
+
+    NullableVec3:
+      type: array
+      nullable: true
+      description: "[x, y, z], or null for the bounds of an empty box."
+      items: { type: number }
+      minItems: 3
+      maxItems: 3
+
+    Quat:
+      type: array
+      description: "A rotation quaternion [w, x, y, z] (normalised by the server; not all zero)."
+      items: { type: number }
+      minItems: 4
+      maxItems: 4
+      example: [1, 0, 0, 0]
+
+    BBox:
+      type: object
+      description: Axis-aligned bounding box; `min` and `max` are null for an empty box.
+      required: [min, max]
+      properties:
+        min: { $ref: "#/components/schemas/NullableVec3" }
+        max: { $ref: "#/components/schemas/NullableVec3" }
+      example: { min: [0, 0, 0], max: [1, 1, 0.5] }
+
+    FrameInfo:
+      type: object
+      required: [vertices, faces]
+      properties:
+        vertices: { type: integer, minimum: 0 }
+        faces: { type: integer, minimum: 0 }
+
+    AnimationState:
+      type: string
+      enum: [loading, ready, failed]
+      description: "`loading` while its loading job runs; `failed` when it failed (see `error`)."
+
+    AnimationSummary:
+      type: object
+      required: [id, name, frames, owner, revision]
+      properties:
+        id: { type: string }
+        name: { type: string }
+        source: { type: string }
+        frames: { type: integer, nullable: true, minimum: 0, description: null until loaded. }
+        owner: { type: string }
+        revision: { type: integer, minimum: 0 }
+        state: { $ref: "#/components/schemas/AnimationState" }
+
+    AnimationLoading:
+      type: object
+      description: An animation whose loading job has not finished, or failed.
+      required: [id, name, owner, source, state]
+      properties:
+        id: { type: string }
+        name: { type: string }
+        owner: { type: string }
+        source: { type: string }
+        state: { type: string, enum: [loading, failed] }
+        error: { type: string, nullable: true }
+
+    Animation:
+      type: object
+      description: "As `stsculpt info --json` (encoder `server/api/animation_json.cpp`)."
+      required: [id, name, frames, revision, bbox, frame_info]
+      properties:
+        id: { type: string }
+        name: { type: string }
+        source: { type: string, description: "Relative to the data root, or `procedural:<kind>`." }
+        format: { type: string, description: "The input frames' format: obj, ply, off, stl, bobj." }
+        frames: { type: integer, minimum: 0 }
+        revision: { type: integer, minimum: 0 }
+        bbox: { $ref: "#/components/schemas/BBox" }
+        frame_info:
+          type: array
+          description: Per frame, its vertex and face counts.
+          items: { $ref: "#/components/schemas/FrameInfo" }
+        frame_numbers:
+          type: array
+          description: Per frame, the number in its file name.
+          items: { type: integer, minimum: 0 }
+        gaps:
+          type: array
+          description: "[first, last] of each run of missing file numbers (reported, never renumbered)."
+          items:
+            type: array
+            items: { type: integer, minimum: 0 }
+            minItems: 2
+            maxItems: 2
+        owner: { type: string }
+        state: { type: string, enum: [ready] }
+
+    AnimationCreate:
+      description: A sequence from the data root, or a procedural target.
+      oneOf:
+        - $ref: "#/components/schemas/AnimationFromSource"
+        - $ref: "#/components/schemas/AnimationProcedural"
+
+    AnimationFromSource:
+      type: object
+      required: [source]
+      additionalProperties: false
+      properties:
+        name: { type: string, description: "Display name; default: the source's folder name." }
+        source:
+          type: string
+          minLength: 1
+          description: A folder of numbered frames or a printf pattern (`run/frame_%04d.obj`), relative to the data root.
+
+    AnimationProcedural:
+      type: object
+      required: [procedural]
+      additionalProperties: false
+      properties:
+        name: { type: string, description: "Display name; default: the kind (plane, ocean)." }
+        procedural:
+          oneOf:
+            - $ref: "#/components/schemas/ProceduralPlane"
+            - $ref: "#/components/schemas/ProceduralOcean"
+          discriminator:
+            propertyName: kind
+            mapping:
+              plane: "#/components/schemas/ProceduralPlane"
+              ocean: "#/components/schemas/ProceduralOcean"
+
+    ProceduralPlane:
+      type: object
+      description: "A still flat square: resolution x resolution vertices over [-size/2, size/2]^2 at z = 0, the same in every frame."
+      required: [kind]
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [plane] }
+        size: { type: number, exclusiveMinimum: true, minimum: 0, default: 2 }
+        resolution: { type: integer, minimum: 2, maximum: 4097, default: 129 }
+        frames: { type: integer, minimum: 1, maximum: 100000, default: 48 }
+
+    ProceduralOcean:
+      type: object
+      description: A Tessendorf FFT ocean ((resolution + 1)^2 vertices per frame over [-size/2, size/2]^2).
+      required: [kind]
+      additionalProperties: false
+      properties:
+        kind: { type: string, enum: [ocean] }
+        size: { type: number, exclusiveMinimum: true, minimum: 0, default: 20, description: "Side of the periodic patch, metres." }
+        resolution: { type: integer, minimum: 4, maximum: 2048, default: 128, description: "FFT grid per side, a power of two." }
+        frames: { type: integer, minimum: 1, maximum: 100000, default: 48 }
+        fps: { type: number, exclusiveMinimum: true, minimum: 0, default: 24 }
+        wind_speed: { type: number, default: 12, description: "m/s; the largest wave is V^2 / g." }
+        wind_direction_degrees: { type: number, default: 0 }
+        choppiness: { type: number, minimum: 0, default: 1.2 }
+        amplitude: { type: number, minimum: 0, default: 1 }
+        small_wave_cutoff: { type: number, minimum: 0, default: 0.001, description: Metres. }
+        depth: { type: number, exclusiveMinimum: true, minimum: 0, default: 200, description: "Water depth, metres." }
+        seed: { type: integer, minimum: 0, maximum: 4294967295, default: 0 }
+
+    AnimationAccepted:
+      type: object
+      required: [id, job]
+      properties:
+        id: { type: string, description: The new animation's id. }
+        job: { type: string, description: The loading job. }
+
+    JobAccepted:
+      type: object
+      required: [job]
+      additionalProperties: true
+      properties:
+        job: { type: string }
+
+    MorphologyStep:
+      type: object
+      required: [op]
+      additionalProperties: false
+      properties:
+        op: { type: string, enum: [erode, dilate, open, close] }
+        order: { type: integer, minimum: 0, maximum: 1000, default: 1, description: Ring count of the topological filter. }
+
+    AggregationParameters:
+      type: object
+      additionalProperties: false
+      properties:
+        weights:
+          type: array
+          description: "(w_d, w_s, w_v) of equation 5: distance, size and volume terms; each finite and >= 0."
+          items: { type: number, minimum: 0 }
+          minItems: 3
+          maxItems: 3
+          default: [0.6, 0.2, 0.2]
+        epsilon:
+          type: number
+          exclusiveMinimum: true
+          minimum: 0
+          default: 0.3
+          description: Links whose (dimensionless) cost is above epsilon are dropped; equal is kept.
+        method:
+          type: string
+          enum: [greedy, optimal]
+          default: greedy
+          description: "`greedy`: cheapest links first; `optimal`: a minimum-cost path cover per frame pair."
+        predict_position:
+          type: boolean
+          default: false
+          description: Measure the distance term from a constant-velocity extrapolation of the incoming link.
+
+    DetectionParameters:
+      type: object
+      description: |
+        The body of `PUT /animations/{id}/detection` and of `stsculpt --params FILE`; every field
+        optional (defaults below); unknown fields, here and in `aggregation` and `morphology`
+        steps, are refused (400). `GET` returns every field (`DetectionInForce`).
+
+        **gamma is in units of 1/L(M)**, L(M) being the diagonal of the bounding box of the whole
+        input sequence: curvature is scale-free, so one gamma serves sequences in metres and in
+        normalised units. Its default 25 (the curvature 2/r of a sphere of radius L/12.5) therefore
+        differs in value from the outline's example `"gamma": 0.5`, which would select nearly
+        everything; likewise the default morphology is a closing of order 4, not 2.
+      properties:
+        beta: { type: integer, minimum: 0, maximum: 10000, default: 10, description: "Diffusion iterations (equation 2)." }
+        gamma: { type: number, default: 25, description: "Curvature threshold (equation 3), in units of 1/L(M); finite." }
+        lambda:
+          type: number
+          exclusiveMinimum: true
+          minimum: 0
+          maximum: 1
+          default: 1
+          description: "Diffusion factor, in (0, 1]."
+        threshold:
+          type: string
+          enum: [signed, magnitude]
+          default: signed
+          description: "`signed`: curvature > gamma (convex features: crests, jets, droplets), as the paper; `magnitude`: |curvature| > gamma."
+        morphology:
+          type: array
+          description: Topological filters applied in order after the threshold.
+          items: { $ref: "#/components/schemas/MorphologyStep" }
+          default: [{ op: close, order: 4 }]
+        aggregation: { $ref: "#/components/schemas/AggregationParameters" }
+      example:
+        beta: 10
+        gamma: 25
+        lambda: 1
+        threshold: signed
+        morphology: [{ op: close, order: 4 }]
+        aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.3, method: greedy, predict_position: false }
+
+    DetectionInForce:
+      description: "`GET .../detection`: every parameter, plus `detected`."
+      allOf:
+        - $ref: "#/components/schemas/DetectionParameters"
+        - type: object
+          required: [beta, gamma, lambda, threshold, morphology, aggregation, detected]
+          properties:
+            detected: { type: boolean, description: "Whether a detection has run (features, paint and pick need one: 409 before)." }
+
+    DetectionResult:
+      type: object
+      required: [features, revision]
+      properties:
+        features: { type: integer, minimum: 0, description: Number of space-time features. }
+        revision: { type: integer, minimum: 0 }
+
+    PaintRequest:
+      description: A list of vertices, or every vertex within a sphere, painted into (add) or out of (remove) frame `frame`'s region.
+      oneOf:
+        - $ref: "#/components/schemas/PaintVertices"
+        - $ref: "#/components/schemas/PaintSphere"
+
+    PaintVertices:
+      type: object
+      required: [frame, vertices]
+      additionalProperties: false
+      properties:
+        frame: { type: integer, minimum: 0 }
+        vertices:
+          type: array
+          items: { type: integer, minimum: 0 }
+        mode: { type: string, enum: [add, remove], default: add }
+
+    PaintSphere:
+      type: object
+      required: [frame, center, radius]
+      additionalProperties: false
+      properties:
+        frame: { type: integer, minimum: 0 }
+        center: { $ref: "#/components/schemas/Vec3" }
+        radius: { type: number, minimum: 0 }
+        mode: { type: string, enum: [add, remove], default: add }
+
+    FeatureFrame:
+      type: object
+      description: One frame of a space-time feature.
+      required: [t, component, vertices, closed, center, area, volume]
+      properties:
+        t: { type: integer, minimum: 0, description: The frame. }
+        component: { type: integer, minimum: 0, description: "Index of the frame feature (connected component of R^t) in frame t." }
+        vertices: { type: integer, minimum: 0, description: Its vertex count. }
+        closed: { type: boolean, description: "True when the component is a closed surface (a droplet), deleted rather than replaced when cut." }
+        center: { $ref: "#/components/schemas/Vec3" }
+        area: { type: number, minimum: 0 }
+        volume: { type: number, description: "Enclosed volume (closed) or that of the surface closed by its boundary's fan." }
+
+    Feature:
+      type: object
+      description: "A space-time feature (encoder `features_json` in `server/api/detection_json.cpp`)."
+      required: [id, start, end, frames]
+      properties:
+        id: { type: integer, minimum: 0 }
+        start: { type: integer, minimum: 0, description: First frame. }
+        end: { type: integer, minimum: 0, description: Last frame (inclusive). }
+        frames:
+          type: array
+          description: "One entry per frame start..end, in order."
+          items: { $ref: "#/components/schemas/FeatureFrame" }
+
+    Ray:
+      type: object
+      required: [origin, direction]
+      additionalProperties: false
+      properties:
+        origin: { $ref: "#/components/schemas/Vec3" }
+        direction: { $ref: "#/components/schemas/Vec3" }
+
+    PickRequest:
+      oneOf:
+        - type: object
+          required: [frame, vertex]
+          additionalProperties: false
+          properties:
+            frame: { type: integer, minimum: 0 }
+            vertex: { type: integer, minimum: 0 }
+        - type: object
+          required: [frame, ray]
+          additionalProperties: false
+          properties:
+            frame: { type: integer, minimum: 0 }
+            ray: { $ref: "#/components/schemas/Ray" }
+
+    Pick:
+      type: object
+      description: "Encoder `pick_json`: every field present, null when there is nothing."
+      required: [feature, vertex, start, end]
+      properties:
+        feature: { type: integer, nullable: true, minimum: 0 }
+        vertex: { type: integer, nullable: true, minimum: 0 }
+        start: { type: integer, nullable: true, minimum: 0 }
+        end: { type: integer, nullable: true, minimum: 0 }
+
+    ClipCreate:
+      type: object
+      required: [animation, features]
+      additionalProperties: false
+      properties:
+        animation: { type: string, description: Animation id. }
+        features:
+          type: array
+          minItems: 1
+          items: { type: integer, minimum: 0 }
+          description: Feature ids of the detection in force.
+        mode: { type: string, enum: [copy, cut], default: copy }
+        name: { type: string }
+
+    ClipFeature:
+      type: object
+      required: [id, start, end]
+      properties:
+        id: { type: integer, minimum: 0, description: The source feature's id. }
+        start: { type: integer, minimum: 0 }
+        end: { type: integer, minimum: 0 }
+
+    Clip:
+      type: object
+      description: |
+        A copied or cut feature (encoder `server/api/clip_json.cpp`, as `stsculpt clip info --json`).
+        `start`/`end` are source frames; `anchor` is the point of the clip that a paste's
+        `position` places (the centre of its first frame); `bbox` its extent over all frames in
+        source coordinates.
+      required: [id, name, source, frames, start, end, anchor, bbox, representations, folded_frames, features]
+      properties:
+        id: { type: string }
+        name: { type: string }
+        source: { type: string, description: Name of the animation it was taken from. }
+        frames: { type: integer, minimum: 0 }
+        start: { type: integer, minimum: 0 }
+        end: { type: integer, minimum: 0 }
+        anchor: { $ref: "#/components/schemas/Vec3" }
+        bbox: { $ref: "#/components/schemas/BBox" }
+        representations:
+          type: object
+          description: Frames stored as a mesh and as a differential (stamp) representation.
+          required: [mesh, differential]
+          properties:
+            mesh: { type: integer, minimum: 0 }
+            differential: { type: integer, minimum: 0 }
+        folded_frames: { type: integer, minimum: 0, description: Frames whose stamps fold over. }
+        features:
+          type: array
+          items: { $ref: "#/components/schemas/ClipFeature" }
+
+    ClipCreated:
+      description: The clip; after a cut also the animation's new revision.
+      allOf:
+        - $ref: "#/components/schemas/Clip"
+        - type: object
+          properties:
+            revision: { type: integer, minimum: 0, description: "mode `cut` only: the animation's revision after the cut." }
+
+    Curve:
+      type: object
+      description: |
+        Keyframes over clip time: `keys` is a list of `[t, value]` with t increasing; value is
+        a Vec3 for position and scale, a Quat for rotation, a number for weight.
+      required: [keys]
+      additionalProperties: false
+      properties:
+        interpolation: { type: string, enum: [linear, smooth], default: linear }
+        keys:
+          type: array
+          items:
+            type: array
+            minItems: 2
+            maxItems: 2
+            items:
+              oneOf:
+                - type: number
+                - type: array
+                  items: { type: number }
+                  minItems: 3
+                  maxItems: 4
+      example: { interpolation: smooth, keys: [[0, [0, 0, 0]], [11, [0.2, 0, 0]]] }
+
+    PasteKeys:
+      type: object
+      description: Keyframed parameters; where a curve has keys it replaces the constant (weight multiplies the fades).
+      additionalProperties: false
+      properties:
+        position: { $ref: "#/components/schemas/Curve" }
+        rotation: { $ref: "#/components/schemas/Curve" }
+        scale: { $ref: "#/components/schemas/Curve" }
+        weight: { $ref: "#/components/schemas/Curve" }
+
+    PasteFields:
+      type: object
+      description: |
+        Where and when a clip is pasted. Clip time runs over the clip's frames 0..frames-1;
+        target frame t shows clip time (t - start_frame) * time_scale. Rotation and scale apply
+        about the clip's anchor.
+      properties:
+        position: { $ref: "#/components/schemas/Vec3" }
+        rotation: { $ref: "#/components/schemas/Quat" }
+        scale:
+          description: "Per-axis factors [sx, sy, sz], none 0 (default [1, 1, 1]); a single number is a uniform scale (read as [s, s, s])."
+          oneOf:
+            - $ref: "#/components/schemas/Vec3"
+            - type: number
+        start_frame: { type: number, default: 0, description: Target frame of the clip's first frame. }
+        time_scale: { type: number, exclusiveMinimum: true, minimum: 0, default: 1, description: "> 0; 0.5 lasts twice as long." }
+        fade_in: { type: number, minimum: 0, default: 0, description: Target frames over which the weight rises from 0 to 1. }
+        fade_out: { type: number, minimum: 0, default: 0, description: Target frames over which it falls back to 0 at the end. }
+        trajectory:
+          type: object
+          description: "Per clip frame (key: the frame number as a decimal string), an offset [dx, dy, dz] added to the position, interpolated linearly between keyed frames."
+          additionalProperties: { $ref: "#/components/schemas/Vec3" }
+          example: { "0": [0, 0, 0], "11": [0.1, 0, 0] }
+        keys: { $ref: "#/components/schemas/PasteKeys" }
+
+    PasteCreate:
+      description: |
+        `POST .../pastes`: `clip` and any of the paste fields. Defaults put the clip back where and
+        when it was taken from: position = the clip's `anchor`, start_frame = the clip's `start`,
+        rotation [1, 0, 0, 0], scale [1, 1, 1], time_scale 1, no fades, no trajectory.
+      allOf:
+        - $ref: "#/components/schemas/PasteFields"
+        - type: object
+          required: [clip]
+          properties:
+            clip: { type: string, description: Clip id. }
+
+    PasteUpdate:
+      description: "`PATCH .../pastes/{pid}`: any subset of the paste fields, `clip` included."
+      allOf:
+        - $ref: "#/components/schemas/PasteFields"
+        - type: object
+          properties:
+            clip: { type: string, description: Clip id. }
+
+    Paste:
+      description: A paste as listed by `GET .../pastes`, every field present.
+      allOf:
+        - $ref: "#/components/schemas/PasteFields"
+        - type: object
+          required: [id, clip, position, rotation, scale, start_frame, time_scale, fade_in, fade_out, trajectory]
+          properties:
+            id: { type: string }
+            clip: { type: string }
+
+    EditResult:
+      type: object
+      required: [id, revision]
+      properties:
+        id: { type: string, description: The paste's id. }
+        revision: { type: integer, minimum: 0 }
+        frames:
+          type: array
+          description: Target frames the change touched.
+          items: { type: integer, minimum: 0 }
+
+    RevisionChange:
+      type: object
+      required: [revision, frames]
+      properties:
+        description: { type: string, description: "SSE events only: what changed (\"detection\", \"undo\", \"paste ...\")." }
+        revision: { type: integer, minimum: 0 }
+        frames:
+          type: array
+          description: Frames whose edited content changed.
+          items: { type: integer, minimum: 0 }
+
+    HistoryEntry:
+      type: object
+      required: [description, revision]
+      properties:
+        description: { type: string, example: "paste crown at frame 3" }
+        revision: { type: integer, minimum: 0, description: The revision after this change. }
+
+    History:
+      type: object
+      required: [revision, position, entries]
+      properties:
+        revision: { type: integer, minimum: 0 }
+        position: { type: integer, minimum: 0, description: "Number of changes in force; entries from this index on are redoable." }
+        can_undo: { type: boolean }
+        can_redo: { type: boolean }
+        entries:
+          type: array
+          items: { $ref: "#/components/schemas/HistoryEntry" }
+
+    ExportRequest:
+      type: object
+      required: [format]
+      additionalProperties: false
+      properties:
+        format: { type: string, enum: [obj, ply, bobj] }
+        frames:
+          type: array
+          description: "[first, last], inclusive; default every frame."
+          items: { type: integer, minimum: 0 }
+          minItems: 2
+          maxItems: 2
+        edited: { type: boolean, default: true, description: "false: the input frames." }
+
+    Job:
+      type: object
+      required: [id, state, progress, error, result]
+      properties:
+        id: { type: string }
+        kind: { type: string, description: "`load`, `detect` or `export`." }
+        state: { type: string, enum: [queued, running, done, failed, cancelled] }
+        progress: { type: number, minimum: 0, maximum: 1 }
+        error: { type: string, nullable: true, description: When failed. }
+        result:
+          type: object
+          nullable: true
+          additionalProperties: true
+          description: "When done: load: {\"animation\": id, \"frames\": n}; detect: a DetectionResult; export: {\"frames\": n, \"bytes\": b, \"url\": \"/api/v1/jobs/{job}/result\"} (the zip itself at that URL)."
+
+    LibraryItemCreate:
+      type: object
+      required: [clip]
+      additionalProperties: false
+      properties:
+        clip: { type: string, description: Clip id. }
+        name: { type: string, description: "Default: the clip's name." }
+        tags:
+          type: array
+          items: { type: string, minLength: 1 }
+          default: []
+        visibility: { type: string, enum: [private, shared], default: private }
+
+    LibraryItem:
+      type: object
+      required: [id, owner, name, tags, visibility]
+      properties:
+        id: { type: string }
+        owner: { type: string }
+        name: { type: string }
+        tags:
+          type: array
+          items: { type: string }
+        visibility: { type: string, enum: [private, shared] }
+        clip_sha256: { type: string, pattern: "^[0-9a-f]{64}$", description: Content address of the clip file. }
+        clip_bytes: { type: integer, minimum: 0 }
+        created: { type: integer, description: "Creation time, seconds since 1970." }

@@ -1,0 +1,61 @@
+#pragma once
+/// \file draco_frame.h
+/// \brief Frames as Draco meshes for streaming to the browser (spec rest-api.md "Frames"):
+///        positions, faces and the requested per-vertex attributes as generic Draco attributes of
+///        the same mesh, so they stay aligned through Draco's vertex reordering.
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "stsculpt/triangle_mesh.h"
+
+namespace stsculpt::api {
+
+struct DracoOptions {
+    int position_bits = 14;  ///< quantisation of positions, 1-30 bits over the largest bounding-box side
+    /// Quantisation of generic float attributes, 1-30 bits over each attribute's largest
+    /// per-component range; 0 sends them unquantised (exact float32). Integer-valued attributes
+    /// (region, feature ids) round back to the exact integer only while that range is below
+    /// 2^bits - 1 (the error is half a step, range / (2 (2^bits - 1))).
+    int attribute_bits = 10;
+    int compression_level = 7;  ///< 0-10; Draco's speed = 10 - level (0: sequential, barely compressed)
+};
+
+struct DracoFrame {
+    std::vector<std::byte> bytes;
+    /// The `X-Attributes` header: "name:components:encoding" for each attribute in attribute-id
+    /// order after the position, comma-separated, e.g. "curvature:1:float32q10,feature:1:float32".
+    /// Encoding is "float32q<bits>" (quantised) or "float32". Entry k is the GENERIC attribute whose
+    /// Draco unique id is k + 1 (the position has unique id 0); empty when no attributes are sent.
+    std::string attributes_header;
+};
+
+/// Encodes mesh positions and triangles plus the given per-vertex attributes, in that order, as
+/// one Draco mesh. Each input vertex that a face uses is one Draco point (unused vertices are not
+/// sent) and every attribute maps points to values
+/// one to one, with no deduplication: Draco reorders the points, and may split non-manifold
+/// vertices, but each attribute value travels with its position.
+/// \pre every attribute pointer is non-null, its name non-empty printable ASCII without ',' or
+///      ':' (it goes into the header), 1-127 components, vertex_count() * components values; every
+///      face index < vertex_count(); positions finite; at least one face (Draco 1.5.5 crashes on
+///      an empty mesh); attribute values finite when attribute_bits > 0.
+/// \post decode_draco_frame(bytes, attributes_header) gives the same faces (count preserved) over
+///       positions within one quantisation step of the input, each vertex carrying the attribute
+///       values of the input vertex it came from (within one attribute quantisation step).
+/// 	hrow UsageError when a precondition or an option range is violated; Error when Draco fails.
+DracoFrame encode_draco_frame(const TriangleMesh& mesh, const std::vector<const VertexAttribute*>& attributes,
+                              const DracoOptions& options = {});
+
+/// Decodes a Draco mesh with its generic attributes (names and component counts from the header,
+/// each matched to the generic attribute with unique id k + 1). For tests and tools. Vertex i of
+/// the result is Draco point i, not input vertex i.
+/// \post the result passes validate().
+/// 	hrow InputError (source "X-Attributes") on a malformed header or one that disagrees with the
+///        decoded attributes in count or component counts; InputError (source "draco frame") on
+///        bytes that do not decode or decode to an invalid mesh. Draco has no checksum: a corrupted
+///        payload may also decode to a different valid mesh.
+TriangleMesh decode_draco_frame(const std::vector<std::byte>& bytes, const std::string& attributes_header);
+
+} // namespace stsculpt::api

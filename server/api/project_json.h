@@ -1,0 +1,84 @@
+#pragma once
+/// \file project_json.h
+/// \brief The project file (`stsculpt paste` / `render`, spec cli.md): a target sequence, the
+///        detection parameters, the clips and the edit stack of one edited animation, as JSON.
+///
+/// Layout (version 1):
+///
+///     {"format":"stsculpt-project","version":1,
+///      "target":{"sequence":PATH,"frames":N},
+///      "detection":{...},                                   (optional, PUT /detection body)
+///      "clips":[{"file":PATH,"checksum":"8 hex digits"}],    (CRC-32 of the clip file's bytes)
+///      "edits":[{"type":"paste","clip":i,"position":[x,y,z],"rotation":[w,x,y,z],"scale":[sx,sy,sz],
+///                "start_frame":t,"time_scale":s,"fade_in":n,"fade_out":n,
+///                "trajectory":{"<clip frame>":[dx,dy,dz]},
+///                "keys":{"position"|"rotation"|"scale"|"weight":
+///                        {"interpolation":"linear"|"smooth","keys":[[t,value],...]}}}
+///              | {"type":"cut","label":"...","parts":[{"frame":t,"closed":b,"vertices":[...]}]}]}
+///
+/// Field names follow rest-api.md ("Pastes"). Paths are written relative to the project file's
+/// folder when the two share a root (so a project folder moves between machines) and absolute
+/// otherwise; in memory (Project, ClipReference::file) they are paths the process can open
+/// (absolute after reading). Every float is written as the double it converts to exactly and read
+/// back to the same float, so a saved and reloaded project evaluates to bit-identical frames.
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "stsculpt/edit/edit_model.h"
+#include "stsculpt/features/detection.h"
+
+namespace stsculpt::api {
+
+inline constexpr int project_format_version = 1;
+
+/// A decoded project. `clips` holds every clip entry of the file, loaded; each PasteEdit's
+/// ClipReference shares the entry its "clip" index names.
+struct Project {
+    std::filesystem::path target;  ///< the target sequence (folder or printf pattern)
+    std::size_t frames = 0;  ///< its frame count when the project was saved
+    std::optional<DetectionParameters> detection;
+    std::vector<ClipReference> clips;
+    std::vector<Edit> edits;
+};
+
+/// \brief The JSON of a project saved as `project_file` (which only serves to make paths
+///        relative; nothing is read or written).
+/// \param edits the EditModel's edits(); their clips become the "clips" list, one entry per
+///        distinct (file, checksum) in order of first use.
+/// \pre every PasteEdit has a non-empty ClipReference::file.
+nlohmann::json project_json(const std::filesystem::path& target, std::size_t frames,
+                            const std::optional<DetectionParameters>& detection, std::span<const Edit> edits,
+                            const std::filesystem::path& project_file);
+
+/// \brief Decodes a project read from `project_file`: relative paths are resolved against its
+///        folder, and every clip is read, checked against its checksum and decoded.
+/// \throw InputError naming `project_file` and the field for anything malformed: a missing or
+///        unknown field, a wrong type, another format or version, an index out of range (a
+///        paste's clip, a cut's frame), a non-finite or out-of-range number, invalid paste
+///        parameters or curves; "clip PATH changed since the project was saved" when a clip's
+///        CRC-32 differs; IoError when a clip file cannot be read; InputError from decode_clip.
+Project parse_project(const nlohmann::json& json, const std::filesystem::path& project_file);
+
+/// Reads and decodes a project file. \throw IoError when it cannot be read; InputError naming the
+/// file (with the byte offset for JSON that does not parse) as parse_project.
+Project read_project(const std::filesystem::path& project_file);
+
+/// Writes project_json(...) to `project_file` atomically (temporary file in the same folder,
+/// flushed, renamed over it). \throw IoError when it cannot be written.
+void write_project(const std::filesystem::path& project_file, const std::filesystem::path& target, std::size_t frames,
+                   const std::optional<DetectionParameters>& detection, std::span<const Edit> edits);
+
+/// The CRC-32 (zlib) of a file's bytes. \throw IoError.
+std::uint32_t file_checksum(const std::filesystem::path& file);
+
+/// Reads a clip file once: decodes it and takes the checksum of the same bytes.
+/// \throw IoError, InputError as read_clip_file.
+ClipReference load_clip_reference(const std::filesystem::path& file);
+
+} // namespace stsculpt::api

@@ -1,0 +1,1327 @@
+#include "service/services.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include <zlib.h>
+
+#include "api/clip_json.h"
+#include "api/detection_json.h"
+#include "api/draco_frame.h"
+#include "stsculpt/edit/export.h"
+#include "stsculpt/gl/egl_rasterizer.h"
+#include "stsculpt/images/stamp_images.h"
+#include "stsculpt/io/mesh_io.h"
+#include "stsculpt/procedural/procedural.h"
+#include "stsculpt/representation/copy.h"
+#include "stsculpt/representation/feature_file.h"
+#include "stsculpt/sequence/sequence.h"
+
+namespace stsculpt::server {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// ------------------------------------------------------------------------------------------------
+// JSON input: every field is checked for type and range before anything changes.
+
+namespace {
+
+[[noreturn]] void bad(const std::string& message) { throw UsageError(message); }
+
+void require_object(const json& body, const std::string& what)
+{
+    if (!body.is_object()) bad(what + " must be a JSON object");
+}
+
+void refuse_unknown(const json& object, const std::set<std::string>& known, const std::string& where = "")
+{
+    for (auto it = object.begin(); it != object.end(); ++it)
+        if (!known.count(it.key())) bad("unknown field '" + where + it.key() + "'");
+}
+
+std::string string_value(const json& v, const std::string& name)
+{
+    if (!v.is_string()) bad("field '" + name + "' must be a string");
+    return v.get<std::string>();
+}
+
+double number_value(const json& v, const std::string& name)
+{
+    if (!v.is_number()) bad("field '" + name + "' must be a number");
+    const double d = v.get<double>();
+    if (!std::isfinite(d) || std::fabs(d) > 3.0e38) bad("field '" + name + "' must be finite");
+    return d;
+}
+
+std::int64_t integer_value(const json& v, const std::string& name, std::int64_t min, std::int64_t max)
+{
+    if (!v.is_number_integer()) bad("field '" + name + "' must be an integer");
+    if (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(max))
+        bad("field '" + name + "' must be in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+    const std::int64_t i = v.get<std::int64_t>();
+    if (i < min || i > max)
+        bad("field '" + name + "' must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " +
+            std::to_string(i));
+    return i;
+}
+
+bool bool_value(const json& v, const std::string& name)
+{
+    if (!v.is_boolean()) bad("field '" + name + "' must be true or false");
+    return v.get<bool>();
+}
+
+Vec3f vec3_value(const json& v, const std::string& name)
+{
+    if (!v.is_array() || v.size() != 3) bad("field '" + name + "' must be an array of 3 numbers");
+    return {static_cast<float>(number_value(v[0], name + "[0]")), static_cast<float>(number_value(v[1], name + "[1]")),
+            static_cast<float>(number_value(v[2], name + "[2]"))};
+}
+
+std::size_t frame_value(const json& body, const std::string& name, std::size_t frame_count)
+{
+    if (!body.contains(name)) bad("field '" + name + "' is required");
+    const std::int64_t t = integer_value(body.at(name), name, 0, std::numeric_limits<std::int32_t>::max());
+    if (static_cast<std::size_t>(t) >= frame_count)
+        bad("frame " + std::to_string(t) + " is out of range: the animation has " + std::to_string(frame_count) +
+            " frames (0-based)");
+    return static_cast<std::size_t>(t);
+}
+
+std::string required_string(const json& body, const std::string& name)
+{
+    if (!body.contains(name)) bad("field '" + name + "' is required");
+    return string_value(body.at(name), name);
+}
+
+/// a is within root (both canonical or weakly canonical), component by component.
+bool within(const fs::path& a, const fs::path& root)
+{
+    auto ai = a.begin();
+    for (auto ri = root.begin(); ri != root.end(); ++ri, ++ai) {
+        if (ri->empty()) continue;  // trailing separator
+        if (ai == a.end() || *ai != *ri) return false;
+    }
+    return true;
+}
+
+std::vector<std::byte> read_and_remove(const fs::path& file)
+{
+    std::vector<std::byte> bytes = read_file_bytes(file);
+    std::error_code ec;
+    fs::remove(file, ec);
+    return bytes;
+}
+
+json history_entry_json(const HistoryEntry& e) { return {{"description", e.description}, {"revision", e.revision}}; }
+
+json paste_json(const PasteEdit& e, const std::string& clip_id)
+{
+    const PasteParameters& p = e.parameters;
+    json trajectory = json::object();
+    for (const auto& [k, d] : p.trajectory) trajectory[std::to_string(k)] = api::vec3_json(d);
+    return {{"id", e.id},
+            {"clip", clip_id},
+            {"position", api::vec3_json(p.position)},
+            {"rotation", {p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z}},
+            {"scale", api::vec3_json(p.scale)},
+            {"start_frame", p.start_frame},
+            {"time_scale", p.time_scale},
+            {"fade_in", p.fade_in},
+            {"fade_out", p.fade_out},
+            {"trajectory", std::move(trajectory)}};
+}
+
+/// Applies the paste fields present in `body` to `p` (POST and PATCH share it).
+void apply_paste_fields(const json& body, PasteParameters& p)
+{
+    if (body.contains("position")) p.position = vec3_value(body["position"], "position");
+    if (body.contains("rotation")) {
+        const json& r = body["rotation"];
+        if (!r.is_array() || r.size() != 4) bad("field 'rotation' must be a quaternion [w, x, y, z]");
+        p.rotation = {static_cast<float>(number_value(r[0], "rotation[0]")), static_cast<float>(number_value(r[1], "rotation[1]")),
+                      static_cast<float>(number_value(r[2], "rotation[2]")), static_cast<float>(number_value(r[3], "rotation[3]"))};
+        const Quat q = p.rotation;
+        if (q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z < 1e-12f) bad("field 'rotation' must not be the zero quaternion");
+        p.rotation = normalized(q);
+    }
+    if (body.contains("scale")) {
+        const json& s = body["scale"];
+        if (s.is_number()) {
+            const auto f = static_cast<float>(number_value(s, "scale"));
+            p.scale = {f, f, f};
+        } else {
+            p.scale = vec3_value(s, "scale");
+        }
+    }
+    const auto number = [&](const char* name, float& out) {
+        if (body.contains(name)) out = static_cast<float>(number_value(body[name], name));
+    };
+    number("start_frame", p.start_frame);
+    number("time_scale", p.time_scale);
+    number("fade_in", p.fade_in);
+    number("fade_out", p.fade_out);
+    if (body.contains("trajectory")) {
+        const json& tr = body["trajectory"];
+        if (!tr.is_object()) bad("field 'trajectory' must be an object {\"<clip frame>\": [dx, dy, dz]}");
+        std::map<std::uint32_t, Vec3f> out;
+        for (auto it = tr.begin(); it != tr.end(); ++it) {
+            const std::string& key = it.key();
+            if (key.empty() || key.size() > 9 || !std::all_of(key.begin(), key.end(), [](char c) { return c >= '0' && c <= '9'; }))
+                bad("trajectory key '" + key + "' must be a clip frame number");
+            out[static_cast<std::uint32_t>(std::stoul(key))] = vec3_value(it.value(), "trajectory." + key);
+        }
+        p.trajectory = std::move(out);
+    }
+    validate(p);
+}
+
+const std::set<std::string> paste_fields{"clip", "position", "rotation", "scale", "start_frame", "time_scale",
+                                         "fade_in", "fade_out", "trajectory"};
+
+std::string format_label(FrameFormat f)
+{
+    switch (f) {
+    case FrameFormat::draco: return "draco";
+    case FrameFormat::ply: return "ply";
+    case FrameFormat::obj: return "obj";
+    }
+    return "?";
+}
+
+json library_item_json(const LibraryItem& item)
+{
+    return {{"id", item.id},
+            {"owner", item.owner},
+            {"name", item.name},
+            {"tags", item.tags},
+            {"visibility", item.visibility == Visibility::shared ? "shared" : "private"},
+            {"clip_sha256", item.clip_sha256},
+            {"clip_bytes", item.clip_bytes},
+            {"created", item.created_unix}};
+}
+
+} // namespace
+
+// ------------------------------------------------------------------------------------------------
+
+std::string_view job_state_name(JobState state)
+{
+    switch (state) {
+    case JobState::queued: return "queued";
+    case JobState::running: return "running";
+    case JobState::done: return "done";
+    case JobState::failed: return "failed";
+    case JobState::cancelled: return "cancelled";
+    }
+    return "?";
+}
+
+json Job::json() const
+{
+    std::lock_guard lock(mutex);
+    return {{"id", id},
+            {"kind", kind},
+            {"state", std::string(job_state_name(state.load()))},
+            {"progress", progress.load()},
+            {"error", error.empty() ? nlohmann::json(nullptr) : nlohmann::json(error)},
+            {"result", result.is_null() ? nlohmann::json(nullptr) : result}};
+}
+
+void Job::report(double fraction)
+{
+    {
+        std::lock_guard lock(mutex);
+        progress = std::clamp(fraction, 0.0, 1.0);
+        ++version;
+    }
+    changed.notify_all();
+}
+
+std::vector<std::string> parse_attribute_list(const std::string& list)
+{
+    static const std::set<std::string> known{"curvature", "region", "feature"};
+    std::vector<std::string> out;
+    if (list.empty()) return out;
+    std::stringstream in(list);
+    std::string name;
+    while (std::getline(in, name, ',')) {
+        if (!known.count(name))
+            bad("unknown attribute '" + name.substr(0, 64) + "' (expected curvature, region, feature)");
+        if (std::find(out.begin(), out.end(), name) != out.end()) bad("attribute '" + name + "' is listed twice");
+        out.push_back(name);
+    }
+    if (!list.empty() && list.back() == ',') bad("empty attribute name in '" + list.substr(0, 64) + "'");
+    return out;
+}
+
+// ------------------------------------------------------------------------------------------------
+// The LRU cache of encoded frames, keyed by ETag (which names animation, revision, frame, edited,
+// attributes and format, so an entry never goes stale: a new revision is a new key).
+
+struct Services::FrameCache {
+    std::mutex mutex;
+    std::size_t budget;
+    std::size_t bytes = 0;
+    std::list<EncodedFrame> order;  ///< most recent first
+    std::unordered_map<std::string, std::list<EncodedFrame>::iterator> index;
+
+    explicit FrameCache(std::size_t b) : budget(b) {}
+
+    std::optional<EncodedFrame> get(const std::string& key)
+    {
+        std::lock_guard lock(mutex);
+        const auto it = index.find(key);
+        if (it == index.end()) return std::nullopt;
+        order.splice(order.begin(), order, it->second);
+        return *it->second;
+    }
+    void put(const EncodedFrame& frame)
+    {
+        std::lock_guard lock(mutex);
+        if (index.count(frame.etag) || frame.body->size() > budget) return;
+        order.push_front(frame);
+        index[frame.etag] = order.begin();
+        bytes += frame.body->size();
+        while (bytes > budget && !order.empty()) {
+            bytes -= order.back().body->size();
+            index.erase(order.back().etag);
+            order.pop_back();
+        }
+    }
+};
+
+// ------------------------------------------------------------------------------------------------
+
+Services::Services(ServerConfig config) : config_(std::move(config))
+{
+    if (config_.data_root.empty()) bad("--data-root is required");
+    if (config_.state_dir.empty()) bad("--state-dir is required");
+    std::error_code ec;
+    if (!fs::is_directory(config_.data_root, ec)) bad("--data-root " + config_.data_root.string() + " is not a folder");
+    data_root_ = fs::canonical(config_.data_root);
+    fs::create_directories(config_.state_dir, ec);
+    if (!fs::is_directory(config_.state_dir)) bad("--state-dir " + config_.state_dir.string() + " cannot be created");
+    fs::create_directories(config_.state_dir / "tmp", ec);
+    if (config_.job_threads == 0) config_.job_threads = 1;
+    cache_ = std::make_unique<FrameCache>(config_.frame_cache_bytes);
+    std::random_device rd;
+    id_state_ = (std::uint64_t(rd()) << 32) ^ rd();
+
+    store_ = config_.library_uri.empty() ? open_sqlite_library(config_.state_dir.string())
+                                         : open_postgres_library(config_.library_uri, config_.state_dir.string());
+    const std::optional<std::string> created = store_->ensure_admin(config_.admin_token);
+    if (!config_.admin_token.empty()) {
+        admin_token_ = config_.admin_token;
+    } else if (created) {
+        admin_token_ = *created;
+        admin_token_generated_ = true;
+    }
+
+    for (unsigned i = 0; i < config_.job_threads; ++i) workers_.emplace_back([this] { worker_loop(); });
+
+    if (config_.demo) {
+        std::string admin = "admin";
+        if (!admin_token_.empty())
+            if (auto u = store_->authenticate(admin_token_)) admin = u->name;
+        SequenceListing listing = list_sequence(config_.demo_sequence.string());
+        const std::size_t budget = config_.frame_memory_budget;
+        load_animation(admin, "splash-flip-32 (demo)", "demo:splash-flip-32", [listing, budget](Job&) {
+            return std::make_unique<FrameStore>(listing, FrameStoreOptions{.memory_budget_bytes = budget});
+        });
+    }
+}
+
+Services::~Services()
+{
+    shutdown();
+    {
+        std::lock_guard lock(jobs_mutex_);
+        for (auto& [id, job] : jobs_) job->cancel = true;
+    }
+    jobs_changed_.notify_all();
+    for (std::thread& t : workers_) t.join();
+}
+
+void Services::shutdown()
+{
+    shutting_down_ = true;
+    jobs_changed_.notify_all();
+    std::lock_guard lock(animations_mutex_);
+    for (auto& [id, a] : animations_) {
+        { std::lock_guard l(a->edit_mutex); }
+        a->events_changed.notify_all();
+    }
+    std::lock_guard jl(jobs_mutex_);
+    for (auto& [id, job] : jobs_) {
+        { std::lock_guard l(job->mutex); ++job->version; }
+        job->changed.notify_all();
+    }
+}
+
+std::string Services::new_id(char prefix)
+{
+    std::lock_guard lock(id_mutex_);
+    // splitmix64: ids are unguessable enough for a localhost tool and never repeat in a process.
+    std::uint64_t z = (id_state_ += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    z ^= z >> 31;
+    char buf[20];
+    std::snprintf(buf, sizeof buf, "%c%012llx", prefix, static_cast<unsigned long long>(z & 0xffffffffffffULL));
+    return buf;
+}
+
+Rasterizer& Services::rasterizer()
+{
+    std::lock_guard lock(rasterizer_mutex_);
+    if (!rasterizer_) {
+        std::string chosen;
+        rasterizer_ = default_rasterizer(&chosen);
+        std::cerr << "stamps: " << chosen << "\n";
+    }
+    return *rasterizer_;
+}
+
+// ---- jobs
+
+std::shared_ptr<Job> Services::submit(const std::string& owner, const std::string& kind, std::function<void(Job&)> work)
+{
+    auto job = std::make_shared<Job>();
+    job->id = new_id('j');
+    job->owner = owner;
+    job->kind = kind;
+    {
+        std::lock_guard lock(jobs_mutex_);
+        // Forget the oldest finished jobs beyond a bound, so that a long-running server does not
+        // accumulate results (export zips) forever.
+        if (jobs_.size() > 1000) {
+            for (auto it = jobs_.begin(); it != jobs_.end() && jobs_.size() > 500;)
+                it = it->second->finished() ? jobs_.erase(it) : std::next(it);
+        }
+        jobs_[job->id] = job;
+        queue_.emplace_back(job, std::move(work));
+    }
+    jobs_changed_.notify_one();
+    return job;
+}
+
+void Services::worker_loop()
+{
+    for (;;) {
+        std::shared_ptr<Job> job;
+        std::function<void(Job&)> work;
+        {
+            std::unique_lock lock(jobs_mutex_);
+            jobs_changed_.wait(lock, [&] { return shutting_down_ || !queue_.empty(); });
+            if (queue_.empty()) return;  // shutting down and nothing left
+            job = std::move(queue_.front().first);
+            work = std::move(queue_.front().second);
+            queue_.pop_front();
+        }
+        const auto finish = [&](JobState s) {
+            {
+                std::lock_guard l(job->mutex);
+                job->state = s;
+                if (s == JobState::done) job->progress = 1.0;
+                ++job->version;
+            }
+            job->changed.notify_all();
+        };
+        if (job->cancel || shutting_down_) {
+            finish(JobState::cancelled);
+            continue;
+        }
+        {
+            std::lock_guard l(job->mutex);
+            job->state = JobState::running;
+            ++job->version;
+        }
+        job->changed.notify_all();
+        try {
+            work(*job);
+            finish(JobState::done);
+        } catch (const CancelledError&) {
+            finish(JobState::cancelled);
+        } catch (const Error& e) {
+            {
+                std::lock_guard l(job->mutex);
+                job->error = e.what();
+                job->exception = std::current_exception();
+            }
+            finish(JobState::failed);
+        } catch (const std::exception& e) {
+            std::cerr << "job " << job->id << " (" << job->kind << ") failed: " << e.what() << "\n";
+            {
+                std::lock_guard l(job->mutex);
+                job->error = "internal error";
+                job->exception = std::current_exception();
+            }
+            finish(JobState::failed);
+        }
+    }
+}
+
+std::shared_ptr<Job> Services::job(const Principal& p, const std::string& id)
+{
+    std::lock_guard lock(jobs_mutex_);
+    const auto it = jobs_.find(id);
+    if (it == jobs_.end()) throw NotFoundError("no job '" + id.substr(0, 64) + "'");
+    if (it->second->owner != p.name && !p.admin) throw ForbiddenError("job '" + id + "' belongs to another user");
+    return it->second;
+}
+
+void Services::cancel_job(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Job> j = job(p, id);
+    j->cancel = true;
+    {
+        std::lock_guard lock(j->mutex);
+        ++j->version;
+    }
+    j->changed.notify_all();
+}
+
+// ---- users
+
+Principal Services::authenticate(const std::string& token)
+{
+    if (token.empty()) throw AuthError("missing token: send 'Authorization: Bearer <token>' (or ?token=)");
+    if (token.size() > 256) throw AuthError("invalid token");
+    const std::optional<User> u = store_->authenticate(token);
+    if (!u) throw AuthError("invalid token");
+    return {u->name, u->admin};
+}
+
+json Services::create_user(const Principal& p, const json& body)
+{
+    if (!p.admin) throw ForbiddenError("only the admin creates users");
+    require_object(body, "the body");
+    refuse_unknown(body, {"name"});
+    const std::string name = required_string(body, "name");
+    const std::string token = store_->create_user(name);
+    return {{"name", name}, {"token", token}};
+}
+
+// ---- animations
+
+std::shared_ptr<Animation> Services::register_animation(const std::string& owner, const std::string& name,
+                                                        const std::string& source)
+{
+    auto a = std::make_shared<Animation>();
+    a->id = new_id('a');
+    a->owner = owner;
+    a->name = name;
+    a->source = source;
+    std::lock_guard lock(animations_mutex_);
+    animations_[a->id] = a;
+    return a;
+}
+
+json Services::load_animation(const std::string& owner, const std::string& name, const std::string& source,
+                              std::function<std::unique_ptr<FrameStore>(Job&)> open)
+{
+    std::shared_ptr<Animation> a = register_animation(owner, name, source);
+    const std::shared_ptr<Job> job = submit(owner, "load", [a, open = std::move(open)](Job& j) {
+        try {
+            std::unique_ptr<FrameStore> store = open(j);
+            const std::size_t n = store->frame_count();
+            std::vector<api::FrameCounts> info(n);
+            BoundingBox box;
+            // Read every frame once: frame_info and the bbox need them, and a frame that does not
+            // parse fails the load now rather than a frame request later.
+            for (std::size_t t = 0; t < n; ++t) {
+                if (j.cancel) throw CancelledError();
+                const std::shared_ptr<const Frame> f = store->frame(t);
+                info[t] = {f->mesh->vertex_count(), f->mesh->face_count()};
+                box.add(f->mesh->bounding_box());
+                j.report(double(t + 1) / double(n));
+            }
+            auto detector = std::make_unique<FeatureDetector>(*store);
+            auto edits = std::make_unique<EditModel>(*store);
+            {
+                std::scoped_lock lock(a->detect_mutex, a->edit_mutex);
+                a->frame_info = std::move(info);
+                a->bbox = box;
+                a->frames = std::move(store);
+                a->detector = std::move(detector);
+                a->edits = std::move(edits);
+                a->ready = true;
+            }
+            std::lock_guard l(j.mutex);
+            j.result = {{"animation", a->id}, {"frames", n}};
+        } catch (const std::exception& e) {
+            std::lock_guard lock(a->edit_mutex);
+            a->load_error = e.what();
+            throw;
+        }
+    });
+    return {{"id", a->id}, {"job", job->id}};
+}
+
+json Services::create_animation(const Principal& p, const json& body)
+{
+    require_object(body, "the body");
+    refuse_unknown(body, {"name", "source", "procedural"});
+    const bool has_source = body.contains("source"), has_procedural = body.contains("procedural");
+    if (has_source == has_procedural) bad("give exactly one of 'source' (a folder or pattern) and 'procedural'");
+    std::string name = body.contains("name") ? string_value(body["name"], "name") : std::string();
+    if (name.size() > 256) bad("field 'name' is longer than 256 bytes");
+    const std::size_t budget = config_.frame_memory_budget;
+
+    if (has_source) {
+        const std::string source = string_value(body["source"], "source");
+        if (source.empty() || source.size() > 4096 || source.find('\0') != std::string::npos)
+            bad("field 'source' must be a non-empty path relative to the data root");
+        const fs::path rel(source);
+        if (rel.is_absolute()) throw ForbiddenError("source '" + source + "' must be relative to the data root");
+        // weakly_canonical resolves every existing component, symlinks included, so a link that
+        // points out of the data root is caught here; frame files are checked one by one below.
+        const fs::path full = fs::weakly_canonical(data_root_ / rel);
+        if (!within(full, data_root_)) throw ForbiddenError("source '" + source + "' is outside the data root");
+        const bool pattern = source.find('%') != std::string::npos;
+        std::error_code ec;
+        if (!pattern && !fs::is_directory(full, ec)) bad("source '" + source + "' is not a folder under the data root");
+        if (pattern && !fs::is_directory(full.parent_path(), ec))
+            bad("source '" + source + "': folder '" + rel.parent_path().string() + "' does not exist under the data root");
+        SequenceListing listing;
+        try {
+            listing = list_sequence(full.string());
+        } catch (const IoError& e) {
+            bad("source '" + source + "' cannot be read");
+        } catch (const InputError& e) {
+            bad("source '" + source + "': " + e.problem());
+        }
+        for (const SequenceFrameFile& f : listing.frames) {
+            const fs::path c = fs::weakly_canonical(f.path, ec);
+            if (ec || !within(c, data_root_))
+                throw ForbiddenError("frame " + f.path.filename().string() + " of '" + source +
+                                     "' resolves outside the data root");
+        }
+        if (name.empty()) name = listing.name;
+        return load_animation(p.name, name, source, [listing, budget](Job&) {
+            return std::make_unique<FrameStore>(listing, FrameStoreOptions{.memory_budget_bytes = budget});
+        });
+    }
+
+    const json& proc = body["procedural"];
+    require_object(proc, "field 'procedural'");
+    const std::string kind = required_string(proc, "kind");
+    // A bound on the whole sequence (each generator bounds its own parameters, not their product).
+    constexpr double max_vertex_frames = 64.0 * 1024 * 1024;
+    const auto num = [&](const char* f, float& out) {
+        if (proc.contains(f)) out = static_cast<float>(number_value(proc[f], std::string("procedural.") + f));
+    };
+    const auto integer = [&](const char* f, int& out, int lo, int hi) {
+        if (proc.contains(f)) out = static_cast<int>(integer_value(proc[f], std::string("procedural.") + f, lo, hi));
+    };
+    if (kind == "plane") {
+        refuse_unknown(proc, {"kind", "size", "resolution", "frames"}, "procedural.");
+        PlaneOptions o;
+        num("size", o.size);
+        integer("resolution", o.resolution, 2, 4097);
+        integer("frames", o.frames, 1, 100000);
+        if (!(std::isfinite(o.size) && o.size > 0)) bad("field 'procedural.size' must be > 0");
+        if (double(o.resolution) * o.resolution * o.frames > max_vertex_frames)
+            bad("procedural plane too large: resolution^2 * frames must be at most 67108864");
+        if (name.empty()) name = "plane";
+        return load_animation(p.name, name, "procedural:plane", [o, budget](Job& j) {
+            ProgressControl c{.on_progress = [&j](std::size_t d, std::size_t n) { j.report(0.5 * double(d) / double(n)); },
+                              .cancel = &j.cancel};
+            return std::make_unique<FrameStore>("plane", generate_plane(o, c), FrameStoreOptions{.memory_budget_bytes = budget});
+        });
+    }
+    if (kind == "ocean") {
+        refuse_unknown(proc, {"kind", "size", "resolution", "frames", "fps", "wind_speed", "wind_direction_degrees",
+                              "choppiness", "amplitude", "small_wave_cutoff", "depth", "seed"},
+                       "procedural.");
+        OceanOptions o;
+        num("size", o.size);
+        integer("resolution", o.resolution, 4, 2048);
+        integer("frames", o.frames, 1, 100000);
+        num("fps", o.fps);
+        num("wind_speed", o.wind_speed);
+        num("wind_direction_degrees", o.wind_direction_degrees);
+        num("choppiness", o.choppiness);
+        num("amplitude", o.amplitude);
+        num("small_wave_cutoff", o.small_wave_cutoff);
+        num("depth", o.depth);
+        if (proc.contains("seed"))
+            o.seed = static_cast<std::uint32_t>(integer_value(proc["seed"], "procedural.seed", 0, 0xffffffffLL));
+        if ((o.resolution & (o.resolution - 1)) != 0) bad("field 'procedural.resolution' must be a power of two");
+        if (double(o.resolution + 1) * (o.resolution + 1) * o.frames > max_vertex_frames)
+            bad("procedural ocean too large: (resolution + 1)^2 * frames must be at most 67108864");
+        {
+            // Validates every other parameter now (a 4 x 4 grid, one frame: microseconds), so that
+            // a bad value is a 400 rather than a failed job.
+            OceanOptions check = o;
+            check.resolution = 4;
+            (void)ocean_frame(check, 0);
+        }
+        if (name.empty()) name = "ocean";
+        return load_animation(p.name, name, "procedural:ocean", [o, budget](Job& j) {
+            ProgressControl c{.on_progress = [&j](std::size_t d, std::size_t n) { j.report(0.5 * double(d) / double(n)); },
+                              .cancel = &j.cancel};
+            return std::make_unique<FrameStore>("ocean", generate_ocean(o, c), FrameStoreOptions{.memory_budget_bytes = budget});
+        });
+    }
+    bad("field 'procedural.kind' must be \"plane\" or \"ocean\"");
+}
+
+std::shared_ptr<Animation> Services::animation(const Principal& p, const std::string& id, bool need_ready)
+{
+    std::shared_ptr<Animation> a;
+    {
+        std::lock_guard lock(animations_mutex_);
+        const auto it = animations_.find(id);
+        if (it == animations_.end()) throw NotFoundError("no animation '" + id.substr(0, 64) + "'");
+        a = it->second;
+    }
+    if (a->owner != p.name && !p.admin) throw ForbiddenError("animation '" + id + "' belongs to another user");
+    if (need_ready && !a->ready) {
+        std::lock_guard lock(a->edit_mutex);
+        if (!a->load_error.empty()) throw ConflictError("animation '" + id + "' failed to load: " + a->load_error);
+        throw ConflictError("animation '" + id + "' is still loading (see its job)");
+    }
+    return a;
+}
+
+json Services::list_animations(const Principal& p)
+{
+    std::vector<std::shared_ptr<Animation>> all;
+    {
+        std::lock_guard lock(animations_mutex_);
+        for (auto& [id, a] : animations_)
+            if (a->owner == p.name || p.admin) all.push_back(a);
+    }
+    json out = json::array();
+    for (const auto& a : all) {
+        json j{{"id", a->id}, {"name", a->name}, {"owner", a->owner}, {"source", a->source}};
+        std::lock_guard lock(a->edit_mutex);
+        if (a->ready) {
+            j["frames"] = a->frames->frame_count();
+            j["revision"] = a->revision();
+            j["state"] = "ready";
+        } else {
+            j["frames"] = nullptr;
+            j["revision"] = 0;
+            j["state"] = a->load_error.empty() ? "loading" : "failed";
+        }
+        out.push_back(std::move(j));
+    }
+    return out;
+}
+
+json Services::get_animation(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id, false);
+    std::lock_guard lock(a->edit_mutex);
+    if (!a->ready)
+        return {{"id", a->id},
+                {"name", a->name},
+                {"owner", a->owner},
+                {"source", a->source},
+                {"state", a->load_error.empty() ? "loading" : "failed"},
+                {"error", a->load_error.empty() ? json(nullptr) : json(a->load_error)}};
+    json j = api::animation_json(a->id, a->frames->listing(), a->revision(), a->bbox, a->frame_info);
+    j["name"] = a->name;
+    j["source"] = a->source;  // as given, not the server's absolute path
+    j["owner"] = a->owner;
+    j["state"] = "ready";
+    return j;
+}
+
+void Services::delete_animation(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id, false);
+    {
+        std::lock_guard lock(animations_mutex_);
+        animations_.erase(id);
+    }
+    a->deleted = true;
+    { std::lock_guard l(a->edit_mutex); }
+    a->events_changed.notify_all();
+}
+
+// ---- frames
+
+namespace {
+
+std::string make_etag(const Animation& a, std::uint64_t revision, const FrameRequest& r)
+{
+    std::string attrs;
+    for (const std::string& n : r.attributes) attrs += (attrs.empty() ? "" : "+") + n;
+    if (attrs.empty()) attrs = "none";
+    return "\"" + a.id + "-" + std::to_string(revision) + "-" + std::to_string(r.t) + "-" + (r.edited ? "1" : "0") +
+           "-" + attrs + "-" + format_label(r.format) + "\"";
+}
+
+void check_frame_request(const Animation& a, const FrameRequest& r)
+{
+    const std::size_t n = a.frames->frame_count();
+    if (r.t >= n)
+        bad("frame " + std::to_string(r.t) + " is out of range: the animation has " + std::to_string(n) +
+            " frames (0-based)");
+    if (r.format == FrameFormat::obj && !r.attributes.empty())
+        bad("OBJ cannot carry per-vertex attributes: ask for application/ply or Draco");
+}
+
+} // namespace
+
+std::string Services::frame_etag(const Principal& p, const std::string& id, const FrameRequest& r)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    check_frame_request(*a, r);
+    std::lock_guard lock(a->edit_mutex);
+    return make_etag(*a, a->revision(), r);
+}
+
+EncodedFrame Services::read_frame(const Principal& p, const std::string& id, const FrameRequest& r)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    check_frame_request(*a, r);
+    std::shared_ptr<const TriangleMesh> mesh;
+    std::vector<VertexAttribute> attributes;
+    EncodedFrame out;
+    {
+        // Revision, geometry and attributes are taken under the same locks, so the ETag always
+        // names the bytes it comes with.
+        std::unique_lock<std::mutex> detect_lock;
+        if (!r.attributes.empty()) detect_lock = std::unique_lock(a->detect_mutex);
+        std::lock_guard lock(a->edit_mutex);
+        out.revision = a->revision();
+        out.etag = make_etag(*a, out.revision, r);
+        if (auto hit = cache_->get(out.etag)) return *hit;
+        mesh = r.edited ? a->edits->frame(r.t) : a->frames->frame(r.t)->mesh;
+        if (!r.attributes.empty()) {
+            if (!a->detector->has_result())
+                throw ConflictError("attributes need a detection: PUT /api/v1/animations/" + a->id + "/detection first");
+            const std::shared_ptr<const Frame> input = a->frames->frame(r.t);
+            if (mesh->vertex_count() != input->mesh->vertex_count())
+                throw ConflictError("edited frame " + std::to_string(r.t) + " has " + std::to_string(mesh->vertex_count()) +
+                                    " vertices and its input frame " + std::to_string(input->mesh->vertex_count()) +
+                                    ": the attributes describe the input frame's vertices; ask with edited=0 or "
+                                    "without attributes");
+            for (const std::string& name : r.attributes) {
+                VertexAttribute v{name, 1, {}};
+                if (name == "curvature") {
+                    const auto c = a->detector->diffused_curvature(r.t);
+                    v.values.assign(c.begin(), c.end());
+                } else if (name == "region") {
+                    const VertexMask& m = a->detector->region(r.t);
+                    v.values.resize(m.size());
+                    for (std::size_t i = 0; i < m.size(); ++i) v.values[i] = m[i] ? 1.0f : 0.0f;
+                } else {
+                    const std::vector<std::int32_t> labels = a->detector->feature_labels(r.t);
+                    const auto features = a->detector->features();
+                    v.values.resize(labels.size());
+                    for (std::size_t i = 0; i < labels.size(); ++i)
+                        v.values[i] = labels[i] < 0 ? -1.0f : static_cast<float>(features[std::size_t(labels[i])].id);
+                }
+                attributes.push_back(std::move(v));
+            }
+        }
+    }
+    // Encoding runs outside the locks: the mesh is an immutable snapshot.
+    std::string body;
+    switch (r.format) {
+    case FrameFormat::draco: {
+        std::vector<const VertexAttribute*> ptrs;
+        for (const VertexAttribute& v : attributes) ptrs.push_back(&v);
+        api::DracoFrame d = api::encode_draco_frame(*mesh, ptrs);
+        body.assign(reinterpret_cast<const char*>(d.bytes.data()), d.bytes.size());
+        out.content_type = "application/vnd.google.draco";
+        out.attributes_header = d.attributes_header;
+        break;
+    }
+    case FrameFormat::ply: {
+        TriangleMesh m = *mesh;
+        for (VertexAttribute& v : attributes) {
+            out.attributes_header += (out.attributes_header.empty() ? "" : ",") + v.name + ":1:float32";
+            m.set_attribute(std::move(v));
+        }
+        const std::vector<std::byte> b = encode_mesh(m, MeshFormat::ply);
+        body.assign(reinterpret_cast<const char*>(b.data()), b.size());
+        out.content_type = "application/ply";
+        break;
+    }
+    case FrameFormat::obj: {
+        const std::vector<std::byte> b = encode_mesh(*mesh, MeshFormat::obj);
+        body.assign(reinterpret_cast<const char*>(b.data()), b.size());
+        out.content_type = "model/obj";
+        break;
+    }
+    }
+    out.body = std::make_shared<const std::string>(std::move(body));
+    cache_->put(out);
+    return out;
+}
+
+// ---- detection
+
+void Services::announce(Animation& a, std::vector<std::size_t> frames, const std::string& description)
+{
+    a.events.push_back({{"revision", a.revision()}, {"frames", std::move(frames)}, {"description", description}});
+    a.events_changed.notify_all();
+}
+
+json Services::put_detection(const Principal& p, const std::string& id, const json& body, std::chrono::milliseconds wait)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    const DetectionParameters params = api::parse_detection_parameters(body, "detection parameters");
+    validate(params);
+    const std::shared_ptr<Job> job = submit(p.name, "detect", [this, a, params](Job& j) {
+        std::lock_guard dl(a->detect_mutex);
+        ProgressControl c{.on_progress = [&j](std::size_t d, std::size_t n) { j.report(double(d) / double(n)); },
+                          .cancel = &j.cancel};
+        a->detector->detect(params, c);
+        const std::size_t n = a->detector->features().size();
+        std::lock_guard el(a->edit_mutex);
+        ++a->detection_revision;
+        std::vector<std::size_t> all(a->frames->frame_count());
+        for (std::size_t t = 0; t < all.size(); ++t) all[t] = t;
+        announce(*a, std::move(all), "detection");
+        std::lock_guard jl(j.mutex);
+        j.result = {{"features", n}, {"revision", a->revision()}};
+    });
+    std::unique_lock lock(job->mutex);
+    job->changed.wait_for(lock, wait, [&] { return job->finished() || shutting_down_; });
+    if (job->state == JobState::done) return job->result;
+    if (job->state == JobState::failed && job->exception) std::rethrow_exception(job->exception);
+    return {{"job", job->id}};
+}
+
+json Services::get_detection(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->detect_mutex);
+    json j = api::detection_parameters_json(a->detector->parameters());
+    j["detected"] = a->detector->has_result();
+    return j;
+}
+
+json Services::paint(const Principal& p, const std::string& id, const json& body)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    require_object(body, "the body");
+    refuse_unknown(body, {"frame", "vertices", "center", "radius", "mode"});
+    const std::size_t t = frame_value(body, "frame", a->frames->frame_count());
+    PaintStroke stroke;
+    if (body.contains("mode")) {
+        const std::string mode = string_value(body["mode"], "mode");
+        if (mode == "add") stroke.mode = PaintMode::add;
+        else if (mode == "remove") stroke.mode = PaintMode::remove;
+        else bad("field 'mode' must be \"add\" or \"remove\"");
+    }
+    const std::size_t vertex_count = a->frames->frame(t)->mesh->vertex_count();
+    if (body.contains("vertices") == body.contains("center")) bad("give either 'vertices' or 'center' and 'radius'");
+    if (body.contains("vertices")) {
+        const json& v = body["vertices"];
+        if (!v.is_array()) bad("field 'vertices' must be an array of vertex indices");
+        for (const json& i : v)
+            stroke.vertices.push_back(static_cast<std::uint32_t>(
+                integer_value(i, "vertices[]", 0, static_cast<std::int64_t>(vertex_count) - 1)));
+    } else {
+        stroke.center = vec3_value(body["center"], "center");
+        if (!body.contains("radius")) bad("field 'radius' is required with 'center'");
+        stroke.radius = static_cast<float>(number_value(body["radius"], "radius"));
+        if (!(stroke.radius > 0)) bad("field 'radius' must be > 0");
+    }
+    std::lock_guard dl(a->detect_mutex);
+    if (!a->detector->has_result()) throw ConflictError("paint needs a detection: PUT .../detection first");
+    a->detector->paint(t, stroke);
+    std::lock_guard el(a->edit_mutex);
+    ++a->detection_revision;
+    std::vector<std::size_t> frames;
+    for (std::size_t f = t == 0 ? 0 : t - 1; f <= std::min(t + 1, a->frames->frame_count() - 1); ++f) frames.push_back(f);
+    announce(*a, frames, "paint frame " + std::to_string(t));
+    return {{"features", a->detector->features().size()}, {"revision", a->revision()}};
+}
+
+json Services::features(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->detect_mutex);
+    if (!a->detector->has_result()) return json::array();
+    return api::features_json(a->detector->features());
+}
+
+json Services::pick(const Principal& p, const std::string& id, const json& body)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    require_object(body, "the body");
+    refuse_unknown(body, {"frame", "vertex", "ray"});
+    const std::size_t t = frame_value(body, "frame", a->frames->frame_count());
+    if (body.contains("vertex") == body.contains("ray")) bad("give either 'vertex' or 'ray'");
+    std::optional<std::uint32_t> vertex;
+    Vec3f origin, direction;
+    if (body.contains("vertex")) {
+        const std::size_t n = a->frames->frame(t)->mesh->vertex_count();
+        vertex = static_cast<std::uint32_t>(integer_value(body["vertex"], "vertex", 0, static_cast<std::int64_t>(n) - 1));
+    } else {
+        const json& ray = body["ray"];
+        require_object(ray, "field 'ray'");
+        refuse_unknown(ray, {"origin", "direction"}, "ray.");
+        if (!ray.contains("origin") || !ray.contains("direction")) bad("field 'ray' needs 'origin' and 'direction'");
+        origin = vec3_value(ray["origin"], "ray.origin");
+        direction = vec3_value(ray["direction"], "ray.direction");
+        if (sqrnorm(direction) == 0) bad("field 'ray.direction' must not be zero");
+    }
+    std::lock_guard lock(a->detect_mutex);
+    if (!a->detector->has_result()) throw ConflictError("pick needs a detection: PUT .../detection first");
+    const PickResult r = vertex ? a->detector->pick_vertex(t, *vertex) : a->detector->pick_ray(t, origin, direction);
+    return api::pick_json(r, a->detector->features());
+}
+
+// ---- clips
+
+std::shared_ptr<StoredClip> Services::store_clip(const std::string& owner, Clip clip, std::vector<std::byte> file)
+{
+    auto c = std::make_shared<StoredClip>();
+    c->id = new_id('c');
+    c->owner = owner;
+    c->checksum = static_cast<std::uint32_t>(
+        crc32(0L, reinterpret_cast<const Bytef*>(file.data()), static_cast<uInt>(file.size())));
+    c->file = std::move(file);
+    c->clip = std::make_shared<const Clip>(std::move(clip));
+    std::lock_guard lock(clips_mutex_);
+    clips_[c->id] = c;
+    return c;
+}
+
+std::shared_ptr<const StoredClip> Services::clip(const Principal& p, const std::string& id)
+{
+    std::lock_guard lock(clips_mutex_);
+    const auto it = clips_.find(id);
+    if (it == clips_.end()) throw NotFoundError("no clip '" + id.substr(0, 64) + "'");
+    if (it->second->owner != p.name && !p.admin) throw ForbiddenError("clip '" + id + "' belongs to another user");
+    return it->second;
+}
+
+json Services::create_clip(const Principal& p, const json& body)
+{
+    require_object(body, "the body");
+    refuse_unknown(body, {"animation", "features", "mode", "name"});
+    const std::string anim = required_string(body, "animation");
+    if (!body.contains("features")) bad("field 'features' is required");
+    const json& f = body["features"];
+    if (!f.is_array() || f.empty()) bad("field 'features' must be a non-empty array of feature ids");
+    std::vector<std::uint32_t> ids;
+    for (const json& i : f) ids.push_back(static_cast<std::uint32_t>(integer_value(i, "features[]", 0, 0x7fffffff)));
+    std::string mode = body.contains("mode") ? string_value(body["mode"], "mode") : "copy";
+    if (mode != "copy" && mode != "cut") bad("field 'mode' must be \"copy\" or \"cut\"");
+    std::string name = body.contains("name") ? string_value(body["name"], "name") : "clip";
+    if (name.size() > 256) bad("field 'name' is longer than 256 bytes");
+    const std::shared_ptr<Animation> a = animation(p, anim);
+
+    std::lock_guard dl(a->detect_mutex);
+    if (!a->detector->has_result()) throw ConflictError("copy needs a detection: PUT .../detection first");
+    for (std::uint32_t id : ids)
+        if (!a->detector->find_feature(id)) throw NotFoundError("no feature " + std::to_string(id) + " in animation '" + anim + "'");
+    Clip clip = copy_features(*a->detector, *a->frames, ids, rasterizer());
+    clip.name = name;
+    clip.source_animation = a->name;
+    std::vector<std::byte> file = encode_clip(clip);
+    std::optional<std::uint64_t> revision;
+    if (mode == "cut") {
+        CutEdit cut;
+        std::string label = "cut feature";
+        for (std::uint32_t id : ids) {
+            label += " " + std::to_string(id);
+            const SpaceTimeFeature& feature = a->detector->features()[*a->detector->find_feature(id)];
+            for (std::size_t k = 0; k < feature.components.size(); ++k) {
+                const std::size_t t = feature.start + k;
+                const auto comps = a->detector->components(t);
+                CutEdit::Part part{static_cast<std::uint32_t>(t), feature.frames[k].closed, {}};
+                for (std::size_t v = 0; v < comps.size(); ++v)
+                    if (comps[v] == static_cast<std::int32_t>(feature.components[k])) part.vertices.push_back(static_cast<std::uint32_t>(v));
+                cut.parts.push_back(std::move(part));
+            }
+        }
+        cut.label = label;
+        std::lock_guard el(a->edit_mutex);
+        cut.id = "cut" + std::to_string(a->next_paste++);
+        a->edits->add(std::move(cut), label);
+        announce(*a, a->edits->last_changed_frames(), label);
+        revision = a->revision();
+    }
+    const std::shared_ptr<StoredClip> stored = store_clip(p.name, std::move(clip), std::move(file));
+    json j = api::clip_json(stored->id, *stored->clip);
+    if (revision) j["revision"] = *revision;
+    return j;
+}
+
+json Services::get_clip(const Principal& p, const std::string& id)
+{
+    const auto c = clip(p, id);
+    return api::clip_json(c->id, *c->clip);
+}
+
+json Services::import_clip(const Principal& p, const std::string& bytes)
+{
+    if (bytes.empty()) bad("the body must be a feature file (it is empty)");
+    const std::span<const std::byte> span(reinterpret_cast<const std::byte*>(bytes.data()), bytes.size());
+    Clip clip = decode_clip(span, "upload");
+    const auto stored = store_clip(p.name, std::move(clip), std::vector<std::byte>(span.begin(), span.end()));
+    return api::clip_json(stored->id, *stored->clip);
+}
+
+std::vector<std::byte> Services::stamp_exr(const Principal& p, const std::string& id, const std::string& k,
+                                           const std::string& which)
+{
+    const auto c = clip(p, id);
+    if (k.empty() || k.size() > 9 || !std::all_of(k.begin(), k.end(), [](char ch) { return ch >= '0' && ch <= '9'; }))
+        bad("stamp index '" + k.substr(0, 16) + "' must be a non-negative integer");
+    const std::size_t index = std::stoul(k);
+    std::size_t seen = 0;
+    for (const ClipFeature& f : c->clip->features)
+        for (const ClipFrame& fr : f.frames) {
+            if (fr.kind != RepresentationKind::differential) continue;
+            if (seen++ != index) continue;
+            const StampImage& im = which == "normal" ? fr.differential.normal : fr.differential.displacement;
+            if (im.width == 0) throw NotFoundError("stamp " + k + " of clip '" + id + "' has no " + which + " image");
+            const fs::path tmp = config_.state_dir / "tmp" / (new_id('s') + ".exr");
+            write_stamp_exr(tmp, im);
+            return read_and_remove(tmp);
+        }
+    throw NotFoundError("clip '" + id + "' has " + std::to_string(seen) + " stamps (differential frames); no stamp " + k);
+}
+
+std::vector<std::byte> Services::clip_thumbnail(const Principal& p, const std::string& id)
+{
+    const auto c = clip(p, id);
+    const fs::path tmp = config_.state_dir / "tmp" / (new_id('t') + ".png");
+    write_clip_thumbnail_png(tmp, *c->clip, 256);
+    return read_and_remove(tmp);
+}
+
+// ---- pastes and history
+
+json Services::add_paste(const Principal& p, const std::string& id, const json& body)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    require_object(body, "the body");
+    refuse_unknown(body, paste_fields);
+    const auto c = clip(p, required_string(body, "clip"));
+    PasteParameters params;
+    params.position = c->clip->anchor();
+    params.start_frame = static_cast<float>(c->clip->start());
+    apply_paste_fields(body, params);
+    std::lock_guard lock(a->edit_mutex);
+    const std::string pid = "p" + std::to_string(a->next_paste);
+    const std::string description = "paste " + c->clip->name + " (" + c->id + ") at frame " + std::to_string(params.start_frame);
+    a->edits->add(PasteEdit{ClipReference{c->clip, c->id, c->checksum}, params, pid}, description);
+    ++a->next_paste;
+    a->paste_clips[pid] = c->id;
+    announce(*a, a->edits->last_changed_frames(), description);
+    return {{"id", pid}, {"revision", a->revision()}};
+}
+
+namespace {
+
+std::optional<std::size_t> find_paste(const EditModel& m, const std::string& pid)
+{
+    const auto& edits = m.edits();
+    for (std::size_t i = 0; i < edits.size(); ++i)
+        if (const auto* pe = std::get_if<PasteEdit>(&edits[i]); pe && pe->id == pid) return i;
+    return std::nullopt;
+}
+
+} // namespace
+
+json Services::patch_paste(const Principal& p, const std::string& id, const std::string& pid, const json& body)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    require_object(body, "the body");
+    refuse_unknown(body, paste_fields);
+    std::shared_ptr<const StoredClip> new_clip;
+    if (body.contains("clip")) new_clip = clip(p, string_value(body["clip"], "clip"));
+    std::lock_guard lock(a->edit_mutex);
+    const auto index = find_paste(*a->edits, pid);
+    if (!index) throw NotFoundError("no paste '" + pid.substr(0, 64) + "' in animation '" + id + "'");
+    PasteEdit edit = std::get<PasteEdit>(a->edits->edits()[*index]);
+    apply_paste_fields(body, edit.parameters);
+    if (new_clip) edit.clip = ClipReference{new_clip->clip, new_clip->id, new_clip->checksum};
+    const std::string description = "edit paste " + pid;
+    a->edits->replace(*index, std::move(edit), description);
+    if (new_clip) a->paste_clips[pid] = new_clip->id;
+    announce(*a, a->edits->last_changed_frames(), description);
+    return {{"id", pid}, {"revision", a->revision()}};
+}
+
+json Services::delete_paste(const Principal& p, const std::string& id, const std::string& pid)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->edit_mutex);
+    const auto index = find_paste(*a->edits, pid);
+    if (!index) throw NotFoundError("no paste '" + pid.substr(0, 64) + "' in animation '" + id + "'");
+    const std::string description = "delete paste " + pid;
+    a->edits->remove(*index, description);
+    announce(*a, a->edits->last_changed_frames(), description);
+    return {{"id", pid}, {"revision", a->revision()}};
+}
+
+json Services::list_pastes(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->edit_mutex);
+    json out = json::array();
+    for (const Edit& e : a->edits->edits())
+        if (const auto* pe = std::get_if<PasteEdit>(&e)) out.push_back(paste_json(*pe, pe->clip.file));
+    return out;
+}
+
+json Services::undo(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->edit_mutex);
+    if (!a->edits->can_undo()) throw ConflictError("nothing to undo");
+    a->edits->undo();
+    announce(*a, a->edits->last_changed_frames(), "undo");
+    return {{"revision", a->revision()}, {"frames", a->edits->last_changed_frames()}};
+}
+
+json Services::redo(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->edit_mutex);
+    if (!a->edits->can_redo()) throw ConflictError("nothing to redo");
+    a->edits->redo();
+    announce(*a, a->edits->last_changed_frames(), "redo");
+    return {{"revision", a->revision()}, {"frames", a->edits->last_changed_frames()}};
+}
+
+json Services::history(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->edit_mutex);
+    json entries = json::array();
+    for (const HistoryEntry& e : a->edits->history()) entries.push_back(history_entry_json(e));
+    return {{"revision", a->revision()},
+            {"position", a->edits->history_position()},
+            {"can_undo", a->edits->can_undo()},
+            {"can_redo", a->edits->can_redo()},
+            {"entries", std::move(entries)}};
+}
+
+std::uint64_t Services::get_animation_revision(Animation& a)
+{
+    std::lock_guard lock(a.edit_mutex);
+    return a.ready ? a.revision() : 0;
+}
+
+std::size_t Services::event_count(Animation& a)
+{
+    std::lock_guard lock(a.edit_mutex);
+    return a.events.size();
+}
+
+std::vector<json> Services::wait_events(Animation& a, std::size_t& after, std::chrono::milliseconds timeout)
+{
+    std::unique_lock lock(a.edit_mutex);
+    a.events_changed.wait_for(lock, timeout, [&] { return a.events.size() > after || shutting_down_ || a.deleted; });
+    std::vector<json> out(a.events.begin() + static_cast<std::ptrdiff_t>(std::min(after, a.events.size())), a.events.end());
+    after = a.events.size();
+    return out;
+}
+
+// ---- export
+
+json Services::start_export(const Principal& p, const std::string& id, const json& body)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    require_object(body, "the body");
+    refuse_unknown(body, {"format", "frames", "edited"});
+    const MeshFormat format = parse_format_name(required_string(body, "format"));
+    (void)export_file_name(0, format);  // UsageError for formats without a writer
+    const std::size_t n = a->frames->frame_count();
+    std::size_t first = 0, last = n - 1;
+    if (body.contains("frames")) {
+        const json& f = body["frames"];
+        if (!f.is_array() || f.size() != 2) bad("field 'frames' must be [first, last]");
+        first = static_cast<std::size_t>(integer_value(f[0], "frames[0]", 0, static_cast<std::int64_t>(n) - 1));
+        last = static_cast<std::size_t>(integer_value(f[1], "frames[1]", 0, static_cast<std::int64_t>(n) - 1));
+        if (first > last) bad("field 'frames': first must not exceed last");
+    }
+    const bool edited = body.contains("edited") ? bool_value(body["edited"], "edited") : true;
+    const std::shared_ptr<Job> job = submit(p.name, "export", [a, format, first, last, edited](Job& j) {
+        std::vector<std::pair<std::string, std::vector<std::byte>>> files;
+        for (std::size_t t = first; t <= last; ++t) {
+            if (j.cancel) throw CancelledError();
+            std::shared_ptr<const TriangleMesh> mesh;
+            {
+                // Evaluate under the lock (the model is not thread-safe), encode outside it.
+                std::lock_guard lock(a->edit_mutex);
+                mesh = edited ? a->edits->frame(t) : a->frames->frame(t)->mesh;
+            }
+            files.emplace_back(export_file_name(t, format), encode_mesh(*mesh, format));
+            j.report(double(t - first + 1) / double(last - first + 2));
+        }
+        std::vector<std::byte> zip = make_stored_zip(files);
+        std::lock_guard lock(j.mutex);
+        j.result = {{"frames", last - first + 1}, {"bytes", zip.size()}, {"url", "/api/v1/jobs/" + j.id + "/result"}};
+        j.result_bytes = std::move(zip);
+        j.result_content_type = "application/zip";
+        j.result_file_name = a->name + "-export.zip";
+    });
+    return {{"job", job->id}};
+}
+
+// ---- library
+
+json Services::library_add(const Principal& p, const json& body)
+{
+    require_object(body, "the body");
+    refuse_unknown(body, {"clip", "name", "tags", "visibility"});
+    const auto c = clip(p, required_string(body, "clip"));
+    const std::string name = body.contains("name") ? string_value(body["name"], "name") : c->clip->name;
+    std::vector<std::string> tags;
+    if (body.contains("tags")) {
+        const json& t = body["tags"];
+        if (!t.is_array()) bad("field 'tags' must be an array of strings");
+        for (const json& s : t) tags.push_back(string_value(s, "tags[]"));
+    }
+    Visibility vis = Visibility::private_item;
+    if (body.contains("visibility")) {
+        const std::string v = string_value(body["visibility"], "visibility");
+        if (v == "shared") vis = Visibility::shared;
+        else if (v != "private") bad("field 'visibility' must be \"private\" or \"shared\"");
+    }
+    const fs::path tmp = config_.state_dir / "tmp" / (new_id('t') + ".png");
+    write_clip_thumbnail_png(tmp, *c->clip, 256);
+    const std::vector<std::byte> png = read_and_remove(tmp);
+    return library_item_json(store_->add_item(p.name, name, tags, vis, c->file, png));
+}
+
+json Services::library_list(const Principal& p, const std::string& q, const std::string& tag)
+{
+    json out = json::array();
+    for (const LibraryItem& item : store_->list_items(p.name, {q, tag})) out.push_back(library_item_json(item));
+    return out;
+}
+
+json Services::library_get(const Principal& p, const std::string& id) { return library_item_json(store_->get_item(p.name, id)); }
+
+std::vector<std::byte> Services::library_thumbnail(const Principal& p, const std::string& id)
+{
+    return store_->thumbnail(p.name, id);
+}
+
+void Services::library_delete(const Principal& p, const std::string& id) { store_->delete_item(p.name, id); }
+
+json Services::library_clip(const Principal& p, const std::string& id)
+{
+    std::vector<std::byte> bytes = store_->clip_file(p.name, id);
+    Clip clip = decode_clip(bytes, "library item " + id);
+    const auto stored = store_clip(p.name, std::move(clip), std::move(bytes));
+    return api::clip_json(stored->id, *stored->clip);
+}
+
+} // namespace stsculpt::server

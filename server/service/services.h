@@ -1,0 +1,313 @@
+#pragma once
+/// \file services.h
+/// \brief The server's application state, without HTTP: configuration, the loaded animations
+///        (frames, detection, edits), clips, jobs and the library. Handlers (server/http) only
+///        parse, call these and encode.
+///
+/// Errors: the core's error model (error.h) plus three server ones below. The HTTP layer maps
+/// them in one place: UsageError, InputError -> 400, AuthError -> 401, ForbiddenError -> 403,
+/// NotFoundError -> 404, ConflictError -> 409, anything else -> 500.
+///
+/// Locking: the registries (animations, clips, jobs) have their own mutexes. Each Animation has
+/// two: `detect_mutex` serialises the FeatureDetector (not thread-safe; held for a whole
+/// detection, copy or pick) and `edit_mutex` the EditModel, the revision counters and the event
+/// list (held briefly: a frame evaluation, an edit). Lock order: detect_mutex before edit_mutex.
+/// Input frames come from the FrameStore, which is thread-safe. A request that fails validation
+/// throws before any state is touched, so a malformed request never changes a revision.
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <exception>
+#include <filesystem>
+#include <functional>
+#include <list>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "api/animation_json.h"
+#include "storage/library_store.h"
+#include "stsculpt/edit/edit_model.h"
+#include "stsculpt/features/detection.h"
+#include "stsculpt/representation/clip.h"
+#include "stsculpt/representation/rasterizer.h"
+#include "stsculpt/sequence/frame_store.h"
+
+namespace stsculpt::server {
+
+/// No valid token (HTTP 401).
+class AuthError : public Error {
+public:
+    using Error::Error;
+};
+
+/// The request is valid but the resource's state does not allow it (HTTP 409): an animation still
+/// loading, attributes asked for an edited frame whose vertices are not the input's.
+class ConflictError : public Error {
+public:
+    using Error::Error;
+};
+
+struct ServerConfig {
+    std::string host = "127.0.0.1";
+    int port = 8080;
+    std::filesystem::path data_root;  ///< the only folder animations are read from
+    std::filesystem::path state_dir;  ///< library database and stored clips
+    std::string admin_token;  ///< from --admin-token or STSCULPT_ADMIN_TOKEN; empty: generated
+    std::string library_uri;  ///< empty: SQLite in state_dir; else postgresql://...
+    bool demo = false;  ///< load the bundled sample animation at start
+    std::filesystem::path demo_sequence;  ///< the bundled sample (deploy/demo/splash-flip-32)
+    std::filesystem::path web_root;  ///< web_client/ served at / when it exists
+    unsigned worker_threads = 8;  ///< HTTP workers (--threads)
+    unsigned job_threads = 2;  ///< job workers (--jobs)
+    std::size_t max_body_bytes = std::size_t{256} << 20;
+    std::size_t frame_memory_budget = std::size_t{2} << 30;  ///< per animation
+    std::size_t frame_cache_bytes = std::size_t{256} << 20;  ///< encoded frames (LRU)
+    int read_timeout_s = 30;
+    int write_timeout_s = 60;
+    int keep_alive_max_count = 100;
+    int keep_alive_timeout_s = 5;
+    bool access_log = true;  ///< one line per request on stderr
+    bool print_routes = false;  ///< --print-routes: print the route table and exit
+    bool help = false;  ///< --help
+};
+
+/// The authenticated caller of a request.
+struct Principal {
+    std::string name;
+    bool admin = false;
+};
+
+/// One loaded animation and everything derived from it.
+struct Animation {
+    std::string id;
+    std::string name;
+    std::string owner;
+    std::string source;  ///< relative to the data root, or "procedural:<kind>"
+    std::unique_ptr<FrameStore> frames;
+    std::unique_ptr<FeatureDetector> detector;
+    std::unique_ptr<EditModel> edits;
+    BoundingBox bbox;  ///< of the input frames, once loaded
+    std::vector<api::FrameCounts> frame_info;  ///< per input frame, once loaded
+    std::atomic<bool> ready{false};  ///< false while its loading job runs
+    std::string load_error;  ///< set when loading failed (guarded by edit_mutex)
+
+    std::mutex detect_mutex;  ///< serialises `detector`
+    std::mutex edit_mutex;  ///< serialises `edits` and everything below
+    std::uint64_t detection_revision = 0;  ///< +1 per detection or paint change
+    std::uint64_t next_paste = 1;
+    /// Clip ids of the pastes, by paste id (PasteEdit::id).
+    std::map<std::string, std::string> paste_clips;
+    /// One entry per change, in order: {"revision","frames":[t...],"description"} (SSE).
+    std::vector<nlohmann::json> events;
+    std::condition_variable events_changed;
+    std::atomic<bool> deleted{false};
+
+    /// EditModel revision plus detection changes: increases with every change of any frame's
+    /// bytes or attributes. \pre edit_mutex held, ready.
+    std::uint64_t revision() const { return edits->revision() + detection_revision; }
+};
+
+/// A clip held by the server (copied, cut, imported or taken from the library).
+struct StoredClip {
+    std::string id;
+    std::string owner;
+    std::shared_ptr<const Clip> clip;
+    std::vector<std::byte> file;  ///< its feature-file bytes
+    std::uint32_t checksum = 0;  ///< CRC-32 of `file`
+};
+
+enum class JobState { queued, running, done, failed, cancelled };
+std::string_view job_state_name(JobState state);
+
+struct Job {
+    std::string id;
+    std::string owner;
+    std::string kind;  ///< "load", "detect", "export"
+    std::atomic<JobState> state{JobState::queued};
+    std::atomic<double> progress{0};
+    std::atomic<bool> cancel{false};
+    std::atomic<std::uint64_t> version{0};  ///< +1 on every progress or state change (SSE)
+    std::string error;  ///< when failed
+    std::exception_ptr exception;  ///< when failed: what the work threw (rethrown by sync waits)
+    nlohmann::json result;  ///< when done
+    std::vector<std::byte> result_bytes;  ///< e.g. the export zip
+    std::string result_content_type;
+    std::string result_file_name;
+    mutable std::mutex mutex;  ///< guards error, result, result_bytes
+    std::condition_variable changed;  ///< notified on every progress or state change (SSE)
+
+    bool finished() const
+    {
+        const JobState s = state.load();
+        return s == JobState::done || s == JobState::failed || s == JobState::cancelled;
+    }
+    /// {"id","kind","state","progress","error","result"}.
+    nlohmann::json json() const;
+    /// Sets progress and wakes waiters.
+    void report(double fraction);
+};
+
+/// A frame request, parsed by the handler.
+enum class FrameFormat { draco, ply, obj };
+struct FrameRequest {
+    std::size_t t = 0;
+    bool edited = true;
+    std::vector<std::string> attributes;  ///< each of "curvature", "region", "feature"
+    FrameFormat format = FrameFormat::draco;
+};
+/// An encoded frame, shared with the cache.
+struct EncodedFrame {
+    std::string etag;  ///< quoted, e.g. "\"a1b2-3-12-1-curvature-draco\""
+    std::string content_type;
+    std::string attributes_header;  ///< X-Attributes (Draco: from the encoder; PLY: names)
+    std::uint64_t revision = 0;
+    std::shared_ptr<const std::string> body;
+};
+
+/// Parses "curvature,region,feature" (empty string: none). \throw UsageError for an unknown or
+/// repeated name.
+std::vector<std::string> parse_attribute_list(const std::string& list);
+
+/// A small stored (uncompressed) zip writer: see zip_writer.cpp.
+std::vector<std::byte> make_stored_zip(const std::vector<std::pair<std::string, std::vector<std::byte>>>& files);
+
+class Services {
+public:
+    /// Opens the library store, makes sure the admin exists, starts the job workers and, with
+    /// `demo`, queues the demo animation. \throw UsageError for a bad configuration, Error when
+    /// the store cannot be opened.
+    explicit Services(ServerConfig config);
+    ~Services();
+    Services(const Services&) = delete;
+    Services& operator=(const Services&) = delete;
+
+    const ServerConfig& config() const { return config_; }
+    /// The admin token: given, or generated at this first start; empty when an admin existed
+    /// already and no token was given.
+    const std::string& admin_token() const { return admin_token_; }
+    bool admin_token_generated() const { return admin_token_generated_; }
+    /// Wakes every waiter (SSE) so that the HTTP server can stop; later waits return at once.
+    void shutdown();
+    bool shutting_down() const { return shutting_down_.load(); }
+
+    // ---- users
+    /// \throw AuthError for an empty or unknown token.
+    Principal authenticate(const std::string& token);
+    /// Admin only. Returns {"name","token"}.
+    nlohmann::json create_user(const Principal& p, const nlohmann::json& body);
+
+    // ---- animations
+    /// {"name","source"} or {"name","procedural":{...}} -> {"id","job"}.
+    nlohmann::json create_animation(const Principal& p, const nlohmann::json& body);
+    nlohmann::json list_animations(const Principal& p);
+    nlohmann::json get_animation(const Principal& p, const std::string& id);
+    void delete_animation(const Principal& p, const std::string& id);
+    /// \throw NotFoundError, ForbiddenError; ConflictError when `need_ready` and still loading.
+    std::shared_ptr<Animation> animation(const Principal& p, const std::string& id, bool need_ready = true);
+
+    // ---- frames
+    /// The current ETag for a request (cheap: no evaluation).
+    std::string frame_etag(const Principal& p, const std::string& id, const FrameRequest& r);
+    EncodedFrame read_frame(const Principal& p, const std::string& id, const FrameRequest& r);
+
+    // ---- detection
+    /// Runs detection; returns {"features","revision"} when it finishes within `wait`, else
+    /// {"job"} (the HTTP layer answers 200 or 202).
+    nlohmann::json put_detection(const Principal& p, const std::string& id, const nlohmann::json& body,
+                                 std::chrono::milliseconds wait = std::chrono::milliseconds(3000));
+    nlohmann::json get_detection(const Principal& p, const std::string& id);
+    nlohmann::json paint(const Principal& p, const std::string& id, const nlohmann::json& body);
+    nlohmann::json features(const Principal& p, const std::string& id);
+    nlohmann::json pick(const Principal& p, const std::string& id, const nlohmann::json& body);
+
+    // ---- clips
+    /// {"animation","features","mode"} -> clip_json (+ "revision" for a cut).
+    nlohmann::json create_clip(const Principal& p, const nlohmann::json& body);
+    std::shared_ptr<const StoredClip> clip(const Principal& p, const std::string& id);
+    nlohmann::json get_clip(const Principal& p, const std::string& id);
+    nlohmann::json import_clip(const Principal& p, const std::string& bytes);
+    /// The EXR of stamp k (k-th differential frame in clip order); which: "displacement"|"normal".
+    std::vector<std::byte> stamp_exr(const Principal& p, const std::string& id, const std::string& k,
+                                     const std::string& which);
+    std::vector<std::byte> clip_thumbnail(const Principal& p, const std::string& id);
+
+    // ---- pastes and history
+    nlohmann::json add_paste(const Principal& p, const std::string& id, const nlohmann::json& body);
+    nlohmann::json patch_paste(const Principal& p, const std::string& id, const std::string& pid,
+                               const nlohmann::json& body);
+    nlohmann::json delete_paste(const Principal& p, const std::string& id, const std::string& pid);
+    nlohmann::json list_pastes(const Principal& p, const std::string& id);
+    nlohmann::json undo(const Principal& p, const std::string& id);
+    nlohmann::json redo(const Principal& p, const std::string& id);
+    nlohmann::json history(const Principal& p, const std::string& id);
+    /// Waits up to `timeout` for events after index `after`; returns them (maybe none) and moves
+    /// `after` past them.
+    std::vector<nlohmann::json> wait_events(Animation& a, std::size_t& after, std::chrono::milliseconds timeout);
+    std::size_t event_count(Animation& a);
+    /// The animation's revision now (0 while loading).
+    std::uint64_t get_animation_revision(Animation& a);
+
+    // ---- export
+    nlohmann::json start_export(const Principal& p, const std::string& id, const nlohmann::json& body);
+
+    // ---- jobs
+    std::shared_ptr<Job> job(const Principal& p, const std::string& id);
+    void cancel_job(const Principal& p, const std::string& id);
+
+    // ---- library
+    nlohmann::json library_add(const Principal& p, const nlohmann::json& body);
+    nlohmann::json library_list(const Principal& p, const std::string& q, const std::string& tag);
+    nlohmann::json library_get(const Principal& p, const std::string& id);
+    std::vector<std::byte> library_thumbnail(const Principal& p, const std::string& id);
+    void library_delete(const Principal& p, const std::string& id);
+    nlohmann::json library_clip(const Principal& p, const std::string& id);
+
+private:
+    struct FrameCache;
+    std::shared_ptr<Job> submit(const std::string& owner, const std::string& kind, std::function<void(Job&)> work);
+    void worker_loop();
+    std::string new_id(char prefix);
+    std::shared_ptr<Animation> register_animation(const std::string& owner, const std::string& name,
+                                                  const std::string& source);
+    nlohmann::json load_animation(const std::string& owner, const std::string& name, const std::string& source,
+                                  std::function<std::unique_ptr<FrameStore>(Job&)> open);
+    void announce(Animation& a, std::vector<std::size_t> frames, const std::string& description);
+    std::shared_ptr<StoredClip> store_clip(const std::string& owner, Clip clip, std::vector<std::byte> file);
+    Rasterizer& rasterizer();
+
+    ServerConfig config_;
+    std::filesystem::path data_root_;  ///< canonical
+    std::unique_ptr<LibraryStore> store_;
+    std::string admin_token_;
+    bool admin_token_generated_ = false;
+    std::atomic<bool> shutting_down_{false};
+
+    std::mutex animations_mutex_;
+    std::map<std::string, std::shared_ptr<Animation>> animations_;
+    std::mutex clips_mutex_;
+    std::map<std::string, std::shared_ptr<StoredClip>> clips_;
+
+    std::mutex jobs_mutex_;
+    std::condition_variable jobs_changed_;
+    std::map<std::string, std::shared_ptr<Job>> jobs_;
+    std::deque<std::pair<std::shared_ptr<Job>, std::function<void(Job&)>>> queue_;
+    std::vector<std::thread> workers_;
+
+    std::mutex rasterizer_mutex_;
+    std::unique_ptr<Rasterizer> rasterizer_;
+    std::unique_ptr<FrameCache> cache_;
+    std::mutex id_mutex_;
+    std::uint64_t id_state_;
+};
+
+} // namespace stsculpt::server

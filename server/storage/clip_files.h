@@ -1,0 +1,66 @@
+#pragma once
+/// \file clip_files.h
+/// \brief Content-addressed blobs of the feature library in the state directory:
+///        `clips/<sha256>.stsclip` and `thumbnails/<sha256>.png`.
+///
+/// A blob's name is the SHA-256 of its bytes, so equal clips share one file and a reader can tell a
+/// damaged file from a good one. Writes are atomic (temporary file in the same folder, fsync,
+/// rename, fsync of the folder): after a crash a name holds either nothing or all of its bytes.
+/// Deciding when a blob is unreferenced is the database's job; see blob_reference_mutex().
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <mutex>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace stsculpt::server::storage {
+
+/// The two kinds of blob, each in its own folder with its own extension.
+enum class BlobKind { clip, thumbnail };
+
+class ClipFiles {
+public:
+    /// Creates `state_dir/clips` and `state_dir/thumbnails` when missing and removes temporary
+    /// files that a crashed writer left there more than an hour ago. \throw stsculpt::IoError.
+    explicit ClipFiles(const std::filesystem::path& state_dir);
+
+    /// Writes `bytes` under their SHA-256 (atomically; an existing file of that name is replaced by
+    /// identical bytes) and returns the hex digest. \throw stsculpt::IoError.
+    std::string store(BlobKind kind, std::span<const std::byte> bytes) const;
+
+    /// The blob's bytes. \throw stsculpt::IoError when it is missing, unreadable, or its bytes no
+    /// longer hash to its name (a damaged file is never served). \throw stsculpt::UsageError when
+    /// `sha256` is not 64 lowercase hex characters.
+    std::vector<std::byte> read(BlobKind kind, const std::string& sha256) const;
+
+    /// True when the blob exists with exactly `size` bytes (a cheap check, no hashing).
+    bool present(BlobKind kind, const std::string& sha256, std::uint64_t size) const;
+
+    /// Removes the blob; a missing file is not an error. \throw stsculpt::IoError.
+    void remove(BlobKind kind, const std::string& sha256) const;
+
+    /// Where the blob lives. \throw stsculpt::UsageError for a malformed digest, so that a value read
+    /// from a database can never name a path outside the folder.
+    std::filesystem::path path(BlobKind kind, const std::string& sha256) const;
+
+    /// Number of blobs of this kind (temporary files excluded); for tests and diagnostics.
+    std::size_t count(BlobKind kind) const;
+
+private:
+    std::filesystem::path clips_;
+    std::filesystem::path thumbnails_;
+};
+
+/// True when `text` is 64 lowercase hex characters (the form store() returns).
+bool is_sha256_hex(const std::string& text);
+
+/// Serialises, within this process, "write a blob and commit the row naming it" against "find a blob
+/// unreferenced and delete it". Without it a delete could remove a file between a concurrent add's
+/// write and its commit, leaving a row that names a missing file. (The PostgreSQL store also takes
+/// an advisory lock, for replicas in other processes.)
+std::mutex& blob_reference_mutex();
+
+} // namespace stsculpt::server::storage

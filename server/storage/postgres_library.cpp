@@ -1,0 +1,201 @@
+// PostgreSQL backend of the library store through libpq: every statement goes through
+// PQexecParams with bound text parameters, connections come from the shared pool, and blob
+// reference decisions are serialised across replicas with a session advisory lock.
+#include <libpq-fe.h>
+
+#include <filesystem>
+
+#include "storage/library_store.h"
+#include "storage/sql_library.h"
+
+namespace stsculpt::server {
+namespace {
+using namespace storage;
+
+constexpr int schema_version = 1;
+constexpr std::size_t pool_size = 4;
+// Advisory lock keys, arbitrary but fixed ("stsc" and "blob" in ASCII) so every replica agrees.
+constexpr const char* schema_lock_sql = "SELECT pg_advisory_xact_lock(1937011555)";
+constexpr const char* blob_lock_sql = "SELECT pg_advisory_lock(1651273570)";
+constexpr const char* blob_unlock_sql = "SELECT pg_advisory_unlock(1651273570)";
+
+const char* const schema_sql = R"sql(
+CREATE TABLE IF NOT EXISTS stsculpt_schema (version INTEGER NOT NULL);
+CREATE TABLE IF NOT EXISTS users (
+  name TEXT PRIMARY KEY,
+  token_hash TEXT NOT NULL UNIQUE,
+  admin INTEGER NOT NULL DEFAULT 0 CHECK (admin IN (0, 1)),
+  created_unix BIGINT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS items (
+  seq BIGINT GENERATED ALWAYS AS IDENTITY,
+  id TEXT PRIMARY KEY,
+  owner TEXT NOT NULL REFERENCES users(name),
+  name TEXT NOT NULL CHECK (length(name) > 0),
+  name_folded TEXT NOT NULL,
+  visibility TEXT NOT NULL CHECK (visibility IN ('private', 'shared')),
+  clip_sha256 TEXT NOT NULL,
+  clip_bytes BIGINT NOT NULL,
+  thumbnail_sha256 TEXT NOT NULL DEFAULT '',
+  thumbnail_bytes BIGINT NOT NULL DEFAULT 0,
+  created_unix BIGINT NOT NULL
+);
+CREATE INDEX IF NOT EXISTS items_owner ON items(owner);
+CREATE INDEX IF NOT EXISTS items_clip ON items(clip_sha256);
+CREATE INDEX IF NOT EXISTS items_thumbnail ON items(thumbnail_sha256);
+CREATE TABLE IF NOT EXISTS item_tags (
+  item_id TEXT NOT NULL REFERENCES items(id) ON DELETE CASCADE,
+  position INTEGER NOT NULL,
+  tag TEXT NOT NULL,
+  tag_folded TEXT NOT NULL,
+  PRIMARY KEY (item_id, tag)
+);
+CREATE INDEX IF NOT EXISTS item_tags_tag ON item_tags(tag);
+)sql";
+
+// "relation already exists, skipping" and similar notices are expected; libpq would print them.
+void ignore_notice(void*, const char*) {}
+
+class Result {
+public:
+    explicit Result(PGresult* result) : result_(result) {}
+    ~Result() { PQclear(result_); }
+    Result(const Result&) = delete;
+    Result& operator=(const Result&) = delete;
+    PGresult* get() const { return result_; }
+
+private:
+    PGresult* result_;
+};
+
+class PostgresConnection final : public SqlConnection {
+public:
+    explicit PostgresConnection(const std::string& uri) : conn_(PQconnectdb(uri.c_str())) {
+        if (!conn_ || PQstatus(conn_) != CONNECTION_OK) {
+            const std::string why = conn_ ? PQerrorMessage(conn_) : "out of memory";
+            PQfinish(conn_);
+            throw Error("cannot connect to the library database: " + why);
+        }
+        PQsetNoticeProcessor(conn_, ignore_notice, nullptr);
+    }
+    ~PostgresConnection() override { PQfinish(conn_); }
+    PostgresConnection(const PostgresConnection&) = delete;
+    PostgresConnection& operator=(const PostgresConnection&) = delete;
+
+    /// Runs constant SQL, possibly several statements, without parameters (schema only).
+    void exec_script(const char* sql) {
+        Result result(PQexec(conn_, sql));
+        check(result.get(), "script");
+    }
+
+    std::vector<SqlRow> run(const std::string& sql, std::initializer_list<SqlParam> params) override {
+        std::vector<std::string> texts;
+        texts.reserve(params.size());
+        for (const SqlParam& param : params) {
+            if (const auto* text = std::get_if<std::string>(&param)) {
+                texts.push_back(*text);
+            } else {
+                texts.push_back(std::to_string(std::get<std::int64_t>(param)));
+            }
+        }
+        std::vector<const char*> values;
+        values.reserve(texts.size());
+        for (const std::string& text : texts) values.push_back(text.c_str());
+        // Types are left to the server to infer from the columns; text format in and out.
+        Result result(PQexecParams(conn_, sql.c_str(), static_cast<int>(values.size()), nullptr, values.data(), nullptr,
+                                   nullptr, 0));
+        check(result.get(), "query");
+        std::vector<SqlRow> rows;
+        const int count = PQntuples(result.get());
+        const int columns = PQnfields(result.get());
+        rows.reserve(static_cast<std::size_t>(count));
+        for (int r = 0; r < count; ++r) {
+            SqlRow row(static_cast<std::size_t>(columns));
+            for (int c = 0; c < columns; ++c) {
+                if (!PQgetisnull(result.get(), r, c)) {
+                    row[static_cast<std::size_t>(c)].assign(PQgetvalue(result.get(), r, c),
+                                                            static_cast<std::size_t>(PQgetlength(result.get(), r, c)));
+                }
+            }
+            rows.push_back(std::move(row));
+        }
+        return rows;
+    }
+
+    void begin(bool write) override {
+        // Writers rely on unique constraints and row checks inside the transaction; readers get
+        // one snapshot for an item and its tags.
+        run(write ? "BEGIN" : "BEGIN ISOLATION LEVEL REPEATABLE READ READ ONLY", {});
+    }
+    void commit() override { run("COMMIT", {}); }
+    void rollback() noexcept override {
+        if (PQtransactionStatus(conn_) != PQTRANS_IDLE) {
+            Result ignored(PQexec(conn_, "ROLLBACK"));
+        }
+    }
+    void lock_blobs() override { run(blob_lock_sql, {}); }
+    void unlock_blobs() noexcept override {
+        // If this fails the connection is broken, and closing it releases the lock.
+        Result ignored(PQexec(conn_, blob_unlock_sql));
+    }
+    // PostgreSQL has no cheap whole-database check; the shared referential and file checks run
+    // in SqlLibrary::check_integrity. This confirms the server answers and the schema is ours.
+    bool database_integrity() override {
+        const auto rows = run("SELECT version FROM stsculpt_schema", {});
+        return rows.size() == 1 && rows[0].at(0) == std::to_string(schema_version);
+    }
+    bool healthy() const override {
+        return PQstatus(conn_) == CONNECTION_OK && PQtransactionStatus(conn_) == PQTRANS_IDLE;
+    }
+
+private:
+    void check(PGresult* result, const char* what) {
+        const ExecStatusType status = result ? PQresultStatus(result) : PGRES_FATAL_ERROR;
+        if (status == PGRES_COMMAND_OK || status == PGRES_TUPLES_OK) return;
+        const char* state = result ? PQresultErrorField(result, PG_DIAG_SQLSTATE) : nullptr;
+        const std::string message = std::string("library database (") + what +
+                                    "): " + (result ? PQresultErrorMessage(result) : PQerrorMessage(conn_));
+        // 23505 unique_violation: a name or key that is taken, the caller's problem.
+        if (state && std::string(state) == "23505") throw UsageError(message);
+        throw Error(message);
+    }
+
+    PGconn* conn_;
+};
+
+void create_schema(const std::string& uri) {
+    PostgresConnection db(uri);
+    db.begin(true);
+    try {
+        // Replicas starting together would otherwise race on CREATE TABLE IF NOT EXISTS.
+        db.run(schema_lock_sql, {});
+        db.exec_script(schema_sql);
+        const auto versions = db.run("SELECT version FROM stsculpt_schema", {});
+        if (versions.empty()) {
+            db.run("INSERT INTO stsculpt_schema (version) VALUES ($1)", {std::int64_t{schema_version}});
+        } else if (std::stoi(versions[0].at(0)) > schema_version) {
+            throw Error("library database has schema version " + versions[0][0] + ", newer than this server's " +
+                        std::to_string(schema_version));
+        }
+        db.commit();
+    } catch (...) {
+        db.rollback();
+        throw;
+    }
+}
+
+} // namespace
+
+std::unique_ptr<LibraryStore> open_postgres_library(const std::string& uri, const std::string& state_dir) {
+    if (uri.rfind("postgresql://", 0) != 0 && uri.rfind("postgres://", 0) != 0) {
+        throw UsageError("a PostgreSQL library needs a postgresql:// URI");
+    }
+    std::error_code ec;
+    std::filesystem::create_directories(state_dir, ec);
+    if (ec) throw IoError("cannot create state directory " + state_dir + ": " + ec.message());
+    create_schema(uri);
+    return std::make_unique<SqlLibrary>([uri] { return std::make_unique<PostgresConnection>(uri); }, pool_size,
+                                        state_dir);
+}
+
+} // namespace stsculpt::server

@@ -1,0 +1,206 @@
+// SQLite backend of the library store: one database file in WAL mode (readers never block the
+// writer), a busy timeout instead of immediate SQLITE_BUSY, prepared statements cached per
+// connection, and BEGIN IMMEDIATE for every write so that check-then-write sequences are atomic.
+#include <sqlite3.h>
+
+#include <filesystem>
+#include <unordered_map>
+
+#include "storage/library_store.h"
+#include "storage/sql_library.h"
+
+namespace stsculpt::server {
+namespace {
+using namespace storage;
+
+constexpr int schema_version = 1;
+constexpr int busy_timeout_ms = 10000;
+constexpr std::size_t pool_size = 4;
+
+const char* const schema_sql = R"sql(
+CREATE TABLE IF NOT EXISTS users (
+  name TEXT PRIMARY KEY NOT NULL,
+  token_hash TEXT NOT NULL UNIQUE,
+  admin INTEGER NOT NULL DEFAULT 0 CHECK (admin IN (0, 1)),
+  created_unix INTEGER NOT NULL
+);
+CREATE TABLE IF NOT EXISTS items (
+  seq INTEGER PRIMARY KEY AUTOINCREMENT,
+  id TEXT NOT NULL UNIQUE,
+  owner TEXT NOT NULL REFERENCES users(name),
+  name TEXT NOT NULL CHECK (length(name) > 0),
+  name_folded TEXT NOT NULL,
+  visibility TEXT NOT NULL CHECK (visibility IN ('private', 'shared')),
+  clip_sha256 TEXT NOT NULL,
+  clip_bytes INTEGER NOT NULL,
+  thumbnail_sha256 TEXT NOT NULL DEFAULT '',
+  thumbnail_bytes INTEGER NOT NULL DEFAULT 0,
+  created_unix INTEGER NOT NULL
+);
+CREATE INDEX IF NOT EXISTS items_owner ON items(owner);
+CREATE INDEX IF NOT EXISTS items_clip ON items(clip_sha256);
+CREATE INDEX IF NOT EXISTS items_thumbnail ON items(thumbnail_sha256);
+CREATE TABLE IF NOT EXISTS item_tags (
+  item_id TEXT NOT NULL REFERENCES items(id) ON DELETE CASCADE,
+  position INTEGER NOT NULL,
+  tag TEXT NOT NULL,
+  tag_folded TEXT NOT NULL,
+  PRIMARY KEY (item_id, tag)
+);
+CREATE INDEX IF NOT EXISTS item_tags_tag ON item_tags(tag);
+)sql";
+
+class SqliteConnection final : public SqlConnection {
+public:
+    explicit SqliteConnection(const std::filesystem::path& file) {
+        // NOMUTEX: the pool hands a connection to one thread at a time, so SQLite's own locking
+        // of the handle would be pure overhead.
+        const int rc = sqlite3_open_v2(file.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
+                                       nullptr);
+        if (rc != SQLITE_OK) {
+            const std::string why = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
+            sqlite3_close(db_);
+            throw Error("cannot open library database " + file.string() + ": " + why);
+        }
+        sqlite3_extended_result_codes(db_, 1);
+        sqlite3_busy_timeout(db_, busy_timeout_ms);
+        try {
+            exec("PRAGMA foreign_keys = ON");
+            // FULL: a commit reported to a client survives a power cut, like the fsynced clip files.
+            exec("PRAGMA synchronous = FULL");
+        } catch (...) {
+            sqlite3_close(db_);
+            throw;
+        }
+    }
+    ~SqliteConnection() override {
+        for (auto& [sql, statement] : statements_) sqlite3_finalize(statement);
+        sqlite3_close(db_);
+    }
+    SqliteConnection(const SqliteConnection&) = delete;
+    SqliteConnection& operator=(const SqliteConnection&) = delete;
+
+    /// Runs constant SQL without parameters (pragmas, schema).
+    void exec(const char* sql) {
+        char* message = nullptr;
+        if (sqlite3_exec(db_, sql, nullptr, nullptr, &message) != SQLITE_OK) {
+            const std::string why = message ? message : sqlite3_errmsg(db_);
+            sqlite3_free(message);
+            throw Error(std::string("library database: ") + why);
+        }
+    }
+
+    std::vector<SqlRow> run(const std::string& sql, std::initializer_list<SqlParam> params) override {
+        sqlite3_stmt* statement = prepared(sql);
+        // Reset even when binding or stepping throws, so the cached statement is reusable.
+        struct Reset {
+            sqlite3_stmt* s;
+            ~Reset() {
+                sqlite3_reset(s);
+                sqlite3_clear_bindings(s);
+            }
+        } reset{statement};
+        int index = 1;
+        for (const SqlParam& param : params) {
+            // `$n` is a named parameter to SQLite; a statement may leave some unused.
+            std::string name = "$";
+            name += std::to_string(index++);
+            const int slot = sqlite3_bind_parameter_index(statement, name.c_str());
+            if (slot == 0) continue;
+            int rc = SQLITE_OK;
+            if (const auto* text = std::get_if<std::string>(&param)) {
+                rc = sqlite3_bind_text(statement, slot, text->data(), static_cast<int>(text->size()), SQLITE_TRANSIENT);
+            } else {
+                rc = sqlite3_bind_int64(statement, slot, std::get<std::int64_t>(param));
+            }
+            if (rc != SQLITE_OK) fail("bind", rc);
+        }
+        std::vector<SqlRow> rows;
+        for (;;) {
+            const int rc = sqlite3_step(statement);
+            if (rc == SQLITE_DONE) break;
+            if (rc != SQLITE_ROW) fail("step", rc);
+            const int columns = sqlite3_column_count(statement);
+            SqlRow row(static_cast<std::size_t>(columns));
+            for (int c = 0; c < columns; ++c) {
+                const auto* text = reinterpret_cast<const char*>(sqlite3_column_text(statement, c));
+                if (text) row[static_cast<std::size_t>(c)].assign(text, static_cast<std::size_t>(sqlite3_column_bytes(statement, c)));
+            }
+            rows.push_back(std::move(row));
+        }
+        return rows;
+    }
+
+    void begin(bool write) override { exec(write ? "BEGIN IMMEDIATE" : "BEGIN"); }
+    void commit() override { exec("COMMIT"); }
+    void rollback() noexcept override {
+        if (!sqlite3_get_autocommit(db_)) sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    }
+    // One process owns a SQLite state directory (the server), so a process-wide mutex suffices.
+    void lock_blobs() override { blob_reference_mutex().lock(); }
+    void unlock_blobs() noexcept override { blob_reference_mutex().unlock(); }
+
+    bool database_integrity() override {
+        const auto integrity = run("PRAGMA integrity_check", {});
+        if (integrity.size() != 1 || integrity[0].at(0) != "ok") return false;
+        return run("PRAGMA foreign_key_check", {}).empty();
+    }
+
+    bool healthy() const override { return sqlite3_get_autocommit(db_) != 0; }
+
+private:
+    sqlite3_stmt* prepared(const std::string& sql) {
+        if (auto it = statements_.find(sql); it != statements_.end()) return it->second;
+        sqlite3_stmt* statement = nullptr;
+        const int rc = sqlite3_prepare_v3(db_, sql.c_str(), static_cast<int>(sql.size() + 1), SQLITE_PREPARE_PERSISTENT,
+                                          &statement, nullptr);
+        if (rc != SQLITE_OK) fail("prepare", rc);
+        statements_.emplace(sql, statement);
+        return statement;
+    }
+
+    [[noreturn]] void fail(const char* what, int rc) {
+        const std::string message = std::string("library database (") + what + "): " + sqlite3_errmsg(db_);
+        if (rc == SQLITE_CONSTRAINT_UNIQUE || rc == SQLITE_CONSTRAINT_PRIMARYKEY) throw UsageError(message);
+        throw Error(message);
+    }
+
+    sqlite3* db_ = nullptr;
+    std::unordered_map<std::string, sqlite3_stmt*> statements_;
+};
+
+void create_schema(const std::filesystem::path& file) {
+    SqliteConnection db(file);
+    // WAL is a property of the file, set once; it must be switched outside a transaction.
+    const auto mode = db.run("PRAGMA journal_mode = WAL", {});
+    if (mode.empty() || mode[0].at(0) != "wal") throw Error("library database " + file.string() + " refuses WAL mode");
+    db.begin(true);
+    try {
+        const int version = std::stoi(db.run("PRAGMA user_version", {}).at(0).at(0));
+        if (version > schema_version) {
+            throw Error("library database " + file.string() + " has schema version " + std::to_string(version) +
+                        ", newer than this server's " + std::to_string(schema_version));
+        }
+        db.exec(schema_sql);
+        static_assert(schema_version == 1, "update the user_version pragma with the schema");
+        db.exec("PRAGMA user_version = 1");
+        db.commit();
+    } catch (...) {
+        db.rollback();
+        throw;
+    }
+}
+
+} // namespace
+
+std::unique_ptr<LibraryStore> open_sqlite_library(const std::string& state_dir) {
+    const std::filesystem::path dir(state_dir);
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) throw IoError("cannot create state directory " + state_dir + ": " + ec.message());
+    const std::filesystem::path file = dir / "library.sqlite3";
+    create_schema(file);
+    return std::make_unique<SqlLibrary>([file] { return std::make_unique<SqliteConnection>(file); }, pool_size, dir);
+}
+
+} // namespace stsculpt::server

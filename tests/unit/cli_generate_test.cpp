@@ -1,0 +1,147 @@
+// `stsculpt generate` end to end through cli::run, read back with `stsculpt info --json`: frame
+// counts and per-frame vertex/face counts known by construction of the grids.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <sstream>
+
+#include <unistd.h>
+
+#include "cli/cli.h"
+#include "stsculpt/io/mesh_io.h"
+
+namespace fs = std::filesystem;
+using stsculpt::cli::run;
+
+namespace {
+
+struct CliResult {
+    int code;
+    std::string out, err;
+};
+
+CliResult run_cli(std::vector<std::string> args)
+{
+    std::ostringstream out, err;
+    const int code = run(args, out, err);
+    return {code, out.str(), err.str()};
+}
+
+class TempDir {
+public:
+    TempDir()
+    {
+        path_ = fs::temp_directory_path() /
+                ("stsculpt_cli_generate_" + std::to_string(::getpid()) + "_" + std::to_string(counter_++));
+        fs::remove_all(path_);
+        fs::create_directories(path_);
+    }
+    ~TempDir() { fs::remove_all(path_); }
+    const fs::path& path() const { return path_; }
+
+private:
+    static inline int counter_ = 0;
+    fs::path path_;
+};
+
+nlohmann::json info_json(const fs::path& dir)
+{
+    const CliResult r = run_cli({"info", dir.string(), "--json"});
+    EXPECT_EQ(r.code, 0) << r.err;
+    return nlohmann::json::parse(r.out);
+}
+
+} // namespace
+
+TEST(CliGenerate, PlaneFramesReadBackWithTheirGridCounts)
+{
+    TempDir tmp;
+    const fs::path dir = tmp.path() / "plane";
+    const CliResult r = run_cli({"generate", "plane", "--frames", "3", "--out", dir.string(), "--size", "4",
+                                 "--resolution", "9", "--json"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["frames"], 3);
+    EXPECT_EQ(j["format"], "ply");
+    EXPECT_EQ(j["out"], dir.string());
+    EXPECT_EQ(j["vertices"], 81);
+    EXPECT_EQ(j["faces"], 128);
+    EXPECT_TRUE(fs::exists(dir / "frame_0000.ply"));
+    EXPECT_TRUE(fs::exists(dir / "frame_0002.ply"));
+
+    const auto info = info_json(dir);
+    EXPECT_EQ(info["frames"], 3);
+    ASSERT_EQ(info["frame_info"].size(), 3u);
+    for (const auto& f : info["frame_info"]) {
+        EXPECT_EQ(f["vertices"], 9 * 9);
+        EXPECT_EQ(f["faces"], 2 * 8 * 8);
+    }
+    EXPECT_EQ(info["bbox"]["min"], nlohmann::json::parse("[-2.0, -2.0, 0.0]"));
+    EXPECT_EQ(info["bbox"]["max"], nlohmann::json::parse("[2.0, 2.0, 0.0]"));
+}
+
+TEST(CliGenerate, OceanInEveryFormat)
+{
+    TempDir tmp;
+    for (const std::string format : {"obj", "ply", "bobj"}) {
+        const fs::path dir = tmp.path() / format;
+        const CliResult r = run_cli({"generate", "ocean", "--frames", "2", "--out", dir.string(), "--resolution", "16",
+                                     "--format", format, "--wind-speed", "8", "--wind-direction", "30",
+                                     "--choppiness", "0.5", "--seed", "7", "--fps", "30", "--json"});
+        ASSERT_EQ(r.code, 0) << format << ": " << r.err;
+        EXPECT_FALSE(r.err.empty());  // progress on stderr
+        const auto j = nlohmann::json::parse(r.out);
+        EXPECT_EQ(j["format"], format);
+        EXPECT_EQ(j["vertices"], 17 * 17);
+        EXPECT_EQ(j["faces"], 2 * 16 * 16);
+        const auto info = info_json(dir);
+        EXPECT_EQ(info["frames"], 2);
+        for (const auto& f : info["frame_info"]) {
+            EXPECT_EQ(f["vertices"], 17 * 17) << format;
+            EXPECT_EQ(f["faces"], 2 * 16 * 16) << format;
+        }
+    }
+    EXPECT_TRUE(fs::exists(tmp.path() / "bobj" / "frame_0001.bobj.gz"));
+    EXPECT_TRUE(fs::exists(tmp.path() / "obj" / "frame_0001.obj"));
+}
+
+TEST(CliGenerate, SameSeedSameFilesOtherSeedOtherFiles)
+{
+    TempDir tmp;
+    auto generate = [&](const std::string& name, const std::string& seed) {
+        const CliResult r = run_cli({"generate", "ocean", "--frames", "1", "--out", (tmp.path() / name).string(),
+                                     "--resolution", "8", "--seed", seed});
+        EXPECT_EQ(r.code, 0) << r.err;
+        return stsculpt::read_file_bytes(tmp.path() / name / "frame_0000.ply");
+    };
+    const auto a = generate("a", "3"), b = generate("b", "3"), c = generate("c", "4");
+    EXPECT_EQ(a, b);
+    EXPECT_NE(a, c);
+}
+
+TEST(CliGenerate, UsageErrorsExitTwo)
+{
+    TempDir tmp;
+    const std::string out = (tmp.path() / "x").string();
+    EXPECT_EQ(run_cli({"generate"}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "cube", "--frames", "2", "--out", out}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "plane", "--out", out}).code, 2);                    // no --frames
+    EXPECT_EQ(run_cli({"generate", "plane", "--frames", "2"}).code, 2);                 // no --out
+    EXPECT_EQ(run_cli({"generate", "plane", "--frames", "0", "--out", out}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "plane", "--frames", "2", "--out", out, "--size", "-1"}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "plane", "--frames", "2", "--out", out, "--size", "abc"}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "plane", "--frames", "2", "--out", out, "--resolution", "1"}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "plane", "--frames", "2", "--out", out, "--format", "stl"}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "plane", "--frames", "2", "--out", out, "--seed", "1"}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "ocean", "--frames", "2", "--out", out, "--resolution", "48"}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "ocean", "--frames", "2", "--out", out, "--wind-speed", "0"}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "ocean", "--frames", "2", "--out", out, "--choppiness", "-1"}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "ocean", "--frames", "2", "--out", out, "--fps", "0"}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "ocean", "--frames", "2", "--out", out, "--seed", "-1"}).code, 2);
+    const CliResult bogus = run_cli({"generate", "ocean", "--frames", "2", "--out", out, "--bogus", "1"});
+    EXPECT_EQ(bogus.code, 2);
+    EXPECT_NE(bogus.err.find("--bogus"), std::string::npos);
+    // Nothing was written by a refused command.
+    EXPECT_FALSE(fs::exists(out));
+}

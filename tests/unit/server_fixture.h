@@ -1,0 +1,173 @@
+#pragma once
+// A real stsculpt server in-process on a free localhost port (bind port 0, listen on a thread,
+// stop and join in the destructor), with a temporary data root holding a copy of
+// ../shared/data/splash-flip-32 and a symlink pointing out of it, and a temporary state dir.
+
+#include <httplib.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include <unistd.h>
+
+#include "http/server_app.h"
+#include "test_meshes.h"
+
+namespace stsculpt::test {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+inline constexpr const char* admin_token = "test-admin-token-0123456789";
+
+class TestServer {
+public:
+    explicit TestServer(const std::string& tag, unsigned threads = 8)
+    {
+        setenv("MESA_SHADER_CACHE_DISABLE", "true", 1);
+        root_ = fs::temp_directory_path() / ("stsculpt_srv_" + tag + "_" + std::to_string(::getpid()));
+        fs::remove_all(root_);
+        fs::create_directories(root_ / "data");
+        fs::copy(shared_data("splash-flip-32"), root_ / "data" / "splash-flip-32", fs::copy_options::recursive);
+        fs::create_directory_symlink(shared_data("splash-flip-32").parent_path(), root_ / "data" / "escape");
+        fs::create_directories(root_ / "outside");
+        server::ServerConfig c;
+        c.host = "127.0.0.1";
+        c.port = 0;
+        c.data_root = root_ / "data";
+        c.state_dir = root_ / "state";
+        c.admin_token = admin_token;
+        c.worker_threads = threads;
+        c.job_threads = 2;
+        c.access_log = false;
+        c.web_root.clear();
+        app_ = std::make_unique<server::ServerApp>(c);
+        port_ = app_->bind();
+        thread_ = std::thread([this] { app_->listen(); });
+    }
+    ~TestServer()
+    {
+        app_->stop();
+        thread_.join();
+        app_.reset();
+        std::error_code ec;
+        fs::remove_all(root_, ec);
+    }
+    TestServer(const TestServer&) = delete;
+    TestServer& operator=(const TestServer&) = delete;
+
+    int port() const { return port_; }
+    server::ServerApp& app() { return *app_; }
+    const fs::path& root() const { return root_; }
+
+    /// A client sending `token` (none when empty).
+    std::unique_ptr<httplib::Client> client(const std::string& token = admin_token) const
+    {
+        auto c = std::make_unique<httplib::Client>("127.0.0.1", port_);
+        c->set_read_timeout(60, 0);
+        c->set_connection_timeout(5, 0);
+        if (!token.empty()) c->set_default_headers({{"Authorization", "Bearer " + token}});
+        return c;
+    }
+
+private:
+    fs::path root_;
+    std::unique_ptr<server::ServerApp> app_;
+    int port_ = 0;
+    std::thread thread_;
+};
+
+/// Status and parsed body of a JSON request; fails the test on a transport error.
+struct Reply {
+    int status = 0;
+    json body;
+    std::string raw;
+    std::string content_type;
+    httplib::Headers headers;
+};
+
+inline Reply reply_of(const httplib::Result& r)
+{
+    Reply out;
+    if (!r) {
+        ADD_FAILURE() << "transport error " << static_cast<int>(r.error());
+        return out;
+    }
+    out.status = r->status;
+    out.raw = r->body;
+    out.content_type = r->get_header_value("Content-Type");
+    out.headers = r->headers;
+    if (out.content_type.find("json") != std::string::npos && !r->body.empty()) out.body = json::parse(r->body, nullptr, false);
+    return out;
+}
+
+inline Reply get(httplib::Client& c, const std::string& path, const httplib::Headers& h = {})
+{
+    return reply_of(c.Get(path.c_str(), h));
+}
+inline Reply post(httplib::Client& c, const std::string& path, const std::string& body,
+                  const std::string& type = "application/json")
+{
+    return reply_of(c.Post(path.c_str(), body, type.c_str()));
+}
+inline Reply post(httplib::Client& c, const std::string& path, const json& body) { return post(c, path, body.dump()); }
+inline Reply put(httplib::Client& c, const std::string& path, const json& body)
+{
+    return reply_of(c.Put(path.c_str(), body.dump(), "application/json"));
+}
+inline Reply patch(httplib::Client& c, const std::string& path, const json& body)
+{
+    return reply_of(c.Patch(path.c_str(), body.dump(), "application/json"));
+}
+inline Reply del(httplib::Client& c, const std::string& path) { return reply_of(c.Delete(path.c_str())); }
+
+/// Checks the RFC 9457 problem shape and status.
+inline void expect_problem(const Reply& r, int status, const std::string& context = "")
+{
+    EXPECT_EQ(r.status, status) << context << ": " << r.raw;
+    EXPECT_EQ(r.content_type, "application/problem+json") << context;
+    EXPECT_EQ(r.body.value("status", 0), status) << context;
+    EXPECT_TRUE(r.body.contains("type") && r.body.contains("title") && r.body.contains("detail")) << context << ": " << r.raw;
+}
+
+/// Polls a job until it is finished; returns its last JSON.
+inline json wait_job(httplib::Client& c, const std::string& job, double timeout_s = 60)
+{
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    for (;;) {
+        const Reply r = get(c, "/api/v1/jobs/" + job);
+        EXPECT_EQ(r.status, 200) << r.raw;
+        const std::string s = r.body.value("state", "");
+        if (s == "done" || s == "failed" || s == "cancelled" || r.status != 200) return r.body;
+        if (std::chrono::steady_clock::now() > deadline) {
+            ADD_FAILURE() << "job " << job << " did not finish: " << r.raw;
+            return r.body;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+}
+
+/// Loads the copied splash-flip-32 as `c`'s animation; returns its id.
+inline std::string load_splash(httplib::Client& c, const std::string& name = "splash")
+{
+    const Reply r = post(c, "/api/v1/animations", json{{"name", name}, {"source", "splash-flip-32"}});
+    EXPECT_EQ(r.status, 202) << r.raw;
+    const json job = wait_job(c, r.body.value("job", ""));
+    EXPECT_EQ(job.value("state", ""), "done") << job.dump();
+    return r.body.value("id", "");
+}
+
+/// The revision in a frame ETag "\"<anim>-<revision>-<t>-<edited>-<attrs>-<format>\"".
+inline std::uint64_t etag_revision(const std::string& etag)
+{
+    const auto a = etag.find('-');
+    const auto b = etag.find('-', a + 1);
+    return std::stoull(etag.substr(a + 1, b - a - 1));
+}
+
+} // namespace stsculpt::test

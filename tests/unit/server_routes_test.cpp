@@ -1,0 +1,174 @@
+// The REST server's start-up flags, route table, auth, users, animations (loading, procedural,
+// data-root confinement) and the frame route's validation, through HTTP on a real server.
+#include "server_fixture.h"
+
+#include <set>
+
+#include "http/route_table.h"
+#include "stsculpt/io/mesh_io.h"
+
+using namespace stsculpt;
+using namespace stsculpt::test;
+
+TEST(ServerFlags, ParsesEveryFlagAndRefusesBadOnes)
+{
+    const server::ServerConfig c = server::parse_server_flags(
+        {"--host", "0.0.0.0", "--port", "9000", "--data-root", "/d", "--state-dir", "/s", "--admin-token", "T", "--demo",
+         "--threads", "4", "--jobs", "3", "--library", "postgresql://u@h/db"});
+    EXPECT_EQ(c.host, "0.0.0.0");
+    EXPECT_EQ(c.port, 9000);
+    EXPECT_EQ(c.data_root, "/d");
+    EXPECT_EQ(c.state_dir, "/s");
+    EXPECT_EQ(c.admin_token, "T");
+    EXPECT_TRUE(c.demo);
+    EXPECT_EQ(c.worker_threads, 4u);
+    EXPECT_EQ(c.job_threads, 3u);
+    EXPECT_EQ(c.library_uri, "postgresql://u@h/db");
+    EXPECT_EQ(server::parse_server_flags({"--data-root", "/d", "--state-dir", "/s"}).host, "127.0.0.1");
+    EXPECT_TRUE(server::parse_server_flags({"--print-routes"}).print_routes);
+    EXPECT_THROW(server::parse_server_flags({"--port", "70000", "--data-root", "/d", "--state-dir", "/s"}), UsageError);
+    EXPECT_THROW(server::parse_server_flags({"--port"}), UsageError);
+    EXPECT_THROW(server::parse_server_flags({"--bogus"}), UsageError);
+    EXPECT_THROW(server::parse_server_flags({"--state-dir", "/s"}), UsageError);
+    EXPECT_THROW(server::parse_server_flags({"--data-root", "/d", "--state-dir", "/s", "--library", "mysql://x"}), UsageError);
+}
+
+TEST(ServerRoutes, TableIsWhatIsRegisteredAndUsesSpecNames)
+{
+    TestServer s("routes");
+    std::vector<std::string> table;
+    std::set<std::string> unique;
+    for (const auto& r : server::route_table()) {
+        table.push_back(r.method + " " + r.path);
+        unique.insert(r.method + " " + r.path);
+        EXPECT_EQ(r.path.rfind("/api/v1/", 0), 0u) << r.path;
+        for (std::size_t i = r.path.find('{'); i != std::string::npos; i = r.path.find('{', i + 1)) {
+            const std::string name = r.path.substr(i, r.path.find('}', i) - i + 1);
+            EXPECT_TRUE(name == "{id}" || name == "{t}" || name == "{job}" || name == "{pid}" || name == "{k}") << r.path;
+        }
+    }
+    EXPECT_EQ(unique.size(), table.size());
+    EXPECT_EQ(s.app().registered_routes(), table);
+    for (const char* must : {"GET /api/v1/animations/{id}/frames/{t}", "PATCH /api/v1/animations/{id}/pastes/{pid}",
+                             "GET /api/v1/clips/{id}/stamps/{k}/normal.exr", "GET /api/v1/jobs/{job}/events",
+                             "POST /api/v1/library/{id}/clip"})
+        EXPECT_TRUE(unique.count(must)) << must;
+}
+
+TEST(ServerAuth, TokensUsersAndProblems)
+{
+    TestServer s("auth");
+    auto anon = s.client("");
+    auto admin = s.client();
+    auto wrong = s.client("not-a-token");
+
+    const Reply health = get(*anon, "/api/v1/health");
+    EXPECT_EQ(health.status, 200);
+    EXPECT_EQ(health.body["status"], "ok");
+
+    expect_problem(get(*anon, "/api/v1/me"), 401, "no token");
+    expect_problem(get(*wrong, "/api/v1/me"), 401, "wrong token");
+    expect_problem(get(*anon, "/api/v1/animations"), 401, "no token on a list");
+    expect_problem(get(*anon, "/api/v1/jobs/jx"), 401, "no token on a job");
+
+    const Reply me = get(*admin, "/api/v1/me");
+    ASSERT_EQ(me.status, 200);
+    EXPECT_EQ(me.body["admin"], true);
+    const std::string admin_name = me.body["user"];
+    EXPECT_EQ(get(*anon, std::string("/api/v1/me?token=") + admin_token).body.value("user", ""), admin_name);
+
+    const Reply bob = post(*admin, "/api/v1/users", json{{"name", "bob"}});
+    ASSERT_EQ(bob.status, 201) << bob.raw;
+    EXPECT_EQ(bob.body["name"], "bob");
+    const std::string bob_token = bob.body["token"];
+    auto b = s.client(bob_token);
+    EXPECT_EQ(get(*b, "/api/v1/me").body.value("user", ""), "bob");
+    expect_problem(post(*b, "/api/v1/users", json{{"name", "eve"}}), 403, "non-admin creates a user");
+    expect_problem(post(*admin, "/api/v1/users", json{{"name", 7}}), 400, "wrong type");
+    expect_problem(post(*admin, "/api/v1/users", std::string("{\"name\":")), 400, "bad JSON");
+    expect_problem(post(*admin, "/api/v1/users", json{{"name", "bob"}}), 400, "taken name");
+    expect_problem(get(*admin, "/api/v1/no/such/route"), 404, "unknown route");
+}
+
+TEST(ServerAnimations, LoadListConfineAndProcedural)
+{
+    TestServer s("anim");
+    auto admin = s.client();
+    const std::string bob_token = post(*admin, "/api/v1/users", json{{"name", "bob"}}).body["token"];
+    auto bob = s.client(bob_token);
+
+    const std::string id = load_splash(*admin);
+    const Reply a = get(*admin, "/api/v1/animations/" + id);
+    ASSERT_EQ(a.status, 200) << a.raw;
+    EXPECT_EQ(a.body["frames"], 30);
+    EXPECT_EQ(a.body["frame_info"].size(), 30u);
+    EXPECT_GT(a.body["frame_info"][0]["vertices"].get<int>(), 1000);
+    EXPECT_EQ(a.body["revision"], 0);
+    EXPECT_EQ(a.body["bbox"]["min"].size(), 3u);
+
+    // Listing: own animations; the admin sees all.
+    const std::string bobs = load_splash(*bob, "bob's");
+    EXPECT_EQ(get(*bob, "/api/v1/animations").body.size(), 1u);
+    EXPECT_EQ(get(*admin, "/api/v1/animations").body.size(), 2u);
+    expect_problem(get(*bob, "/api/v1/animations/" + id), 403, "another user's animation");
+    expect_problem(get(*bob, "/api/v1/animations/" + id + "/frames/0"), 403, "another user's frame");
+    expect_problem(del(*bob, "/api/v1/animations/" + id), 403, "deleting another user's animation");
+    expect_problem(get(*admin, "/api/v1/animations/anope"), 404, "unknown id");
+    EXPECT_EQ(get(*admin, "/api/v1/animations/" + bobs).status, 200);
+
+    // Confinement to the data root.
+    expect_problem(post(*admin, "/api/v1/animations", json{{"source", "../outside"}}), 403, "dot-dot");
+    expect_problem(post(*admin, "/api/v1/animations", json{{"source", "/etc"}}), 403, "absolute");
+    expect_problem(post(*admin, "/api/v1/animations", json{{"source", "escape/splash-flip-64"}}), 403, "symlink out");
+    const Reply missing = post(*admin, "/api/v1/animations", json{{"source", "no-such-folder"}});
+    expect_problem(missing, 400, "missing folder");
+    EXPECT_NE(missing.body.value("detail", "").find("no-such-folder"), std::string::npos);
+    expect_problem(post(*admin, "/api/v1/animations", json{{"source", 3}}), 400, "wrong type");
+    expect_problem(post(*admin, "/api/v1/animations", json{{"name", "x"}}), 400, "no source");
+    expect_problem(post(*admin, "/api/v1/animations", json{{"source", "splash-flip-32"}, {"colour", 1}}), 400, "unknown field");
+    expect_problem(post(*admin, "/api/v1/animations", std::string("[1,2")), 400, "bad JSON");
+
+    // A pattern source.
+    const Reply pattern = post(*admin, "/api/v1/animations", json{{"source", "splash-flip-32/fluid_mesh_%04d.bobj.gz"}});
+    ASSERT_EQ(pattern.status, 202) << pattern.raw;
+    EXPECT_EQ(wait_job(*admin, pattern.body["job"])["state"], "done");
+
+    // Procedural targets.
+    const Reply plane = post(*admin, "/api/v1/animations",
+                             json{{"name", "plane"}, {"procedural", {{"kind", "plane"}, {"resolution", 9}, {"frames", 4}}}});
+    ASSERT_EQ(plane.status, 202) << plane.raw;
+    EXPECT_EQ(wait_job(*admin, plane.body["job"])["state"], "done");
+    const Reply pa = get(*admin, "/api/v1/animations/" + plane.body["id"].get<std::string>());
+    EXPECT_EQ(pa.body["frames"], 4);
+    EXPECT_EQ(pa.body["frame_info"][0]["vertices"], 81);
+    const Reply ocean = post(*admin, "/api/v1/animations",
+                             json{{"procedural", {{"kind", "ocean"}, {"resolution", 16}, {"frames", 3}, {"seed", 2}}}});
+    ASSERT_EQ(ocean.status, 202) << ocean.raw;
+    EXPECT_EQ(wait_job(*admin, ocean.body["job"])["state"], "done");
+    expect_problem(post(*admin, "/api/v1/animations", json{{"procedural", {{"kind", "torus"}}}}), 400, "bad kind");
+    expect_problem(post(*admin, "/api/v1/animations", json{{"procedural", {{"kind", "ocean"}, {"resolution", 12}}}}), 400,
+                   "not a power of two");
+    expect_problem(post(*admin, "/api/v1/animations",
+                        json{{"procedural", {{"kind", "plane"}, {"resolution", 4097}, {"frames", 100000}}}}),
+                   400, "too large");
+    expect_problem(post(*admin, "/api/v1/animations", json{{"procedural", {{"kind", "ocean"}, {"depth", -1}}}}), 400,
+                   "bad depth");
+
+    // Frames: validation.
+    expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/30"), 400, "t out of range");
+    expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/-1"), 400, "negative t");
+    expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/x"), 400, "t not a number");
+    expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/0?attributes=colour"), 400, "bad attribute");
+    expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/0?attributes=region,region"), 400, "repeated attribute");
+    expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/0?edited=2"), 400, "bad edited");
+    expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/0?attributes=region"), 409, "no detection yet");
+    const Reply obj = get(*admin, "/api/v1/animations/" + id + "/frames/0", {{"Accept", "model/obj"}});
+    EXPECT_EQ(obj.status, 200);
+    EXPECT_EQ(obj.content_type, "model/obj");
+    const TriangleMesh m = read_mesh(std::as_bytes(std::span(obj.raw.data(), obj.raw.size())), MeshFormat::obj, "obj");
+    EXPECT_EQ(m.vertex_count(), a.body["frame_info"][0]["vertices"].get<std::size_t>());
+
+    // Delete.
+    EXPECT_EQ(del(*admin, "/api/v1/animations/" + bobs).status, 204);
+    expect_problem(get(*bob, "/api/v1/animations/" + bobs), 404, "deleted");
+}

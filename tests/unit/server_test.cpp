@@ -1,0 +1,425 @@
+// The whole editing path through HTTP only, on ../shared/data/splash-flip-32: load, detect,
+// pick, copy, paste twice, read the edited frame as PLY and as Draco and compare them, undo,
+// ETag/304, SSE, export, the library, a cut; then 16 readers against a writer.
+#include "server_fixture.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cstring>
+#include <map>
+#include <mutex>
+#include <set>
+
+#include "api/draco_frame.h"
+#include "stsculpt/io/mesh_io.h"
+#include "stsculpt/representation/feature_file.h"
+
+using namespace stsculpt;
+using namespace stsculpt::test;
+
+namespace {
+
+TriangleMesh parse_ply(const std::string& bytes)
+{
+    return read_mesh(std::as_bytes(std::span(bytes.data(), bytes.size())), MeshFormat::ply, "response");
+}
+
+std::string frame_path(const std::string& id, int t, const std::string& query = "")
+{
+    return "/api/v1/animations/" + id + "/frames/" + std::to_string(t) + (query.empty() ? "" : "?" + query);
+}
+
+/// Loads and detects; returns (animation id, the id of the longest feature, a frame and a vertex in it).
+struct Detected {
+    std::string id;
+    std::uint32_t feature = 0;
+    int frame = 0;
+    std::uint32_t vertex = 0;
+};
+
+Detected load_and_detect(httplib::Client& c)
+{
+    Detected d;
+    d.id = load_splash(c);
+    const Reply det = put(c, "/api/v1/animations/" + d.id + "/detection", json::object());
+    EXPECT_TRUE(det.status == 200 || det.status == 202) << det.raw;
+    if (det.status == 202) {
+        EXPECT_EQ(wait_job(c, det.body["job"])["state"], "done");
+    }
+    const Reply features = get(c, "/api/v1/animations/" + d.id + "/features");
+    EXPECT_EQ(features.status, 200);
+    EXPECT_FALSE(features.body.empty());
+    json longest = features.body[0];
+    for (const json& f : features.body)
+        if (f["end"].get<int>() - f["start"].get<int>() > longest["end"].get<int>() - longest["start"].get<int>()) longest = f;
+    d.feature = longest["id"];
+    d.frame = (longest["start"].get<int>() + longest["end"].get<int>()) / 2;
+    // A vertex of the feature at that frame, found through the frame route's feature attribute.
+    const Reply ply = get(c, frame_path(d.id, d.frame, "edited=0&attributes=feature"), {{"Accept", "application/ply"}});
+    EXPECT_EQ(ply.status, 200);
+    const TriangleMesh m = parse_ply(ply.raw);
+    const VertexAttribute* f = m.find_attribute("feature");
+    EXPECT_NE(f, nullptr);
+    if (f)
+        for (std::size_t v = 0; v < f->values.size(); ++v)
+            if (f->values[v] == static_cast<float>(d.feature)) {
+                d.vertex = static_cast<std::uint32_t>(v);
+                break;
+            }
+    return d;
+}
+
+/// Largest distance from a Draco vertex to its nearest PLY vertex, over a sample.
+float draco_to_ply_distance(const TriangleMesh& draco, const TriangleMesh& ply)
+{
+    float worst = 0;
+    const std::size_t step = std::max<std::size_t>(1, draco.vertex_count() / 400);
+    for (std::size_t i = 0; i < draco.vertex_count(); i += step) {
+        float best = INFINITY;
+        for (const Vec3f& q : ply.positions) best = std::min(best, sqrnorm(q - draco.positions[i]));
+        worst = std::max(worst, std::sqrt(best));
+    }
+    return worst;
+}
+
+/// Reads an SSE stream until `want` events named `name` arrived (or `timeout`); returns their data.
+std::vector<json> read_events(int port, const std::string& path, const std::string& name, std::size_t want,
+                              std::atomic<bool>& connected, double timeout_s = 20)
+{
+    std::vector<json> out;
+    httplib::Client c("127.0.0.1", port);
+    c.set_read_timeout(static_cast<time_t>(timeout_s), 0);
+    std::string buffer;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    c.Get(path.c_str(), {{"Authorization", std::string("Bearer ") + admin_token}}, [&](const char* data, std::size_t n) {
+        buffer.append(data, n);
+        if (buffer.find("\n\n") != std::string::npos) connected = true;
+        for (std::size_t end; (end = buffer.find("\n\n")) != std::string::npos;) {
+            const std::string event = buffer.substr(0, end);
+            buffer.erase(0, end + 2);
+            if (event.find("event: " + name + "\n") == std::string::npos) continue;
+            const auto d = event.find("data: ");
+            out.push_back(json::parse(event.substr(d + 6)));
+        }
+        return out.size() < want && std::chrono::steady_clock::now() < deadline;
+    });
+    return out;
+}
+
+} // namespace
+
+TEST(ServerFlow, LoadDetectPickCopyPasteUndoEtagSseExportLibraryCut)
+{
+    TestServer s("flow");
+    auto c = s.client();
+    const auto t0 = std::chrono::steady_clock::now();
+    const Detected d = load_and_detect(*c);
+    const std::string base = "/api/v1/animations/" + d.id;
+    std::cerr << "load + detect: " << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
+
+    // Detection parameters in force; bad ones are 400 and change nothing.
+    const Reply params = get(*c, base + "/detection");
+    EXPECT_EQ(params.status, 200);
+    EXPECT_EQ(params.body["beta"], 10);
+    const std::uint64_t rev0 = get(*c, base).body["revision"];
+    expect_problem(put(*c, base + "/detection", json{{"beta", "ten"}}), 400, "wrong type");
+    expect_problem(put(*c, base + "/detection", json{{"gamma", 1}, {"typo", 1}}), 400, "unknown field");
+    expect_problem(put(*c, base + "/detection", json{{"lambda", 3}}), 400, "lambda out of range");
+
+    // Pick by vertex and by a ray through that vertex.
+    const Reply pick = post(*c, base + "/pick", json{{"frame", d.frame}, {"vertex", d.vertex}});
+    ASSERT_EQ(pick.status, 200) << pick.raw;
+    EXPECT_EQ(pick.body["feature"], d.feature);
+    expect_problem(post(*c, base + "/pick", json{{"frame", 30}, {"vertex", 0}}), 400, "frame out of range");
+    expect_problem(post(*c, base + "/pick", json{{"frame", 0}, {"vertex", 100000000}}), 400, "vertex out of range");
+    expect_problem(post(*c, base + "/pick", json{{"frame", 0}}), 400, "neither vertex nor ray");
+    expect_problem(post(*c, base + "/pick", json{{"frame", 0}, {"ray", {{"origin", {0, 0, 5}}, {"direction", {0, 0, 0}}}}}),
+                   400, "zero ray");
+    const Reply ray = post(*c, base + "/pick", json{{"frame", 0}, {"ray", {{"origin", {0, 0, 50}}, {"direction", {0, 0, -1}}}}});
+    EXPECT_EQ(ray.status, 200) << ray.raw;
+
+    // Paint: a stroke bumps the revision; a bad one is 400.
+    expect_problem(post(*c, base + "/paint", json{{"frame", 0}, {"vertices", {-1}}}), 400, "negative vertex");
+    expect_problem(post(*c, base + "/paint", json{{"frame", 0}, {"vertices", {0}}, {"mode", "xor"}}), 400, "bad mode");
+    EXPECT_EQ(get(*c, base).body["revision"], rev0);
+    const Reply paint = post(*c, base + "/paint", json{{"frame", 1}, {"vertices", {0, 1, 2}}, {"mode", "remove"}});
+    ASSERT_EQ(paint.status, 200) << paint.raw;
+    EXPECT_EQ(paint.body["revision"], rev0 + 1);
+
+    // Copy.
+    expect_problem(post(*c, "/api/v1/clips", json{{"animation", d.id}, {"features", json::array()}}), 400, "no features");
+    expect_problem(post(*c, "/api/v1/clips", json{{"animation", d.id}, {"features", {2147483647}}}), 404, "unknown feature");
+    expect_problem(post(*c, "/api/v1/clips", json{{"animation", d.id}, {"features", {d.feature}}, {"mode", "move"}}), 400,
+                   "bad mode");
+    const Reply clip = post(*c, "/api/v1/clips", json{{"animation", d.id}, {"features", {d.feature}}, {"mode", "copy"}});
+    ASSERT_EQ(clip.status, 201) << clip.raw;
+    const std::string cid = clip.body["id"];
+    EXPECT_EQ(get(*c, "/api/v1/clips/" + cid).body["id"], cid);
+    expect_problem(get(*c, "/api/v1/clips/cnope"), 404, "unknown clip");
+    const Reply file = get(*c, "/api/v1/clips/" + cid + "/file");
+    ASSERT_EQ(file.status, 200);
+    EXPECT_EQ(file.raw.substr(0, 7), "STSCLIP");
+    const Reply imported = post(*c, "/api/v1/clips/import", file.raw, "application/octet-stream");
+    ASSERT_EQ(imported.status, 201) << imported.raw;
+    EXPECT_EQ(imported.body["frames"], clip.body["frames"]);
+    std::string corrupt = file.raw;
+    corrupt[corrupt.size() / 2] ^= 0x5a;
+    expect_problem(post(*c, "/api/v1/clips/import", corrupt, "application/octet-stream"), 400, "corrupt clip");
+    expect_problem(post(*c, "/api/v1/clips/import", std::string("hello"), "application/octet-stream"), 400, "random bytes");
+    const Reply thumb = get(*c, "/api/v1/clips/" + cid + "/thumbnail.png");
+    EXPECT_EQ(thumb.status, 200);
+    EXPECT_EQ(thumb.raw.substr(1, 3), "PNG");
+    const int differential = clip.body["representations"]["differential"];
+    if (differential > 0) {
+        const Reply exr = get(*c, "/api/v1/clips/" + cid + "/stamps/0/displacement.exr");
+        EXPECT_EQ(exr.status, 200);
+        EXPECT_EQ(static_cast<unsigned char>(exr.raw[0]), 0x76u);  // OpenEXR magic 76 2f 31 01
+        EXPECT_EQ(get(*c, "/api/v1/clips/" + cid + "/stamps/0/normal.exr").status, 200);
+    }
+    expect_problem(get(*c, "/api/v1/clips/" + cid + "/stamps/" + std::to_string(differential) + "/normal.exr"), 404,
+                   "stamp beyond the last");
+    expect_problem(get(*c, "/api/v1/clips/" + cid + "/stamps/x/normal.exr"), 400, "stamp not a number");
+
+    // Paste twice with different transforms; the frame is read as PLY before, between and after.
+    const int t = clip.body["start"].get<int>() + 1;
+    const httplib::Headers ply_accept{{"Accept", "application/ply"}};
+    const std::string input_ply = get(*c, frame_path(d.id, t), ply_accept).raw;
+    expect_problem(post(*c, base + "/pastes", json{{"clip", cid}, {"scale", {0, 1, 1}}}), 400, "zero scale");
+    expect_problem(post(*c, base + "/pastes", json{{"clip", cid}, {"time_scale", -1}}), 400, "negative time scale");
+    expect_problem(post(*c, base + "/pastes", json{{"clip", cid}, {"position", {1, 2}}}), 400, "short position");
+    expect_problem(post(*c, base + "/pastes", json{{"clip", "cnope"}}), 404, "unknown clip");
+    expect_problem(post(*c, base + "/pastes", json{{"position", {0, 0, 0}}}), 400, "no clip");
+    const std::uint64_t before_pastes = get(*c, base).body["revision"];
+    EXPECT_EQ(before_pastes, rev0 + 1) << "malformed requests changed the revision";
+
+    std::atomic<bool> connected{false};
+    std::vector<json> sse;
+    std::thread listener([&] { sse = read_events(s.port(), base + "/events", "revision", 2, connected); });
+    // The stream's first event (hello) arrives once the server holds the stream.
+    while (!connected) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    const Vec3f anchor{clip.body["anchor"][0], clip.body["anchor"][1], clip.body["anchor"][2]};
+    const Reply p1 = post(*c, base + "/pastes",
+                          json{{"clip", cid}, {"position", {anchor.x + 0.3f, anchor.y, anchor.z}}, {"start_frame", t - 1}});
+    ASSERT_EQ(p1.status, 201) << p1.raw;
+    const std::string one_ply = get(*c, frame_path(d.id, t), ply_accept).raw;
+    const Reply p2 = post(*c, base + "/pastes",
+                          json{{"clip", cid},
+                               {"position", {anchor.x, anchor.y, anchor.z}},
+                               {"rotation", {0.7071068, 0, 0, 0.7071068}},
+                               {"scale", 0.8},
+                               {"start_frame", t - 1}});
+    ASSERT_EQ(p2.status, 201) << p2.raw;
+    EXPECT_GT(p2.body["revision"].get<std::uint64_t>(), p1.body["revision"].get<std::uint64_t>());
+    EXPECT_NE(p1.body["id"], p2.body["id"]);
+    listener.join();
+    ASSERT_EQ(sse.size(), 2u);
+    EXPECT_EQ(sse[0]["revision"], p1.body["revision"]);
+    EXPECT_EQ(sse[1]["revision"], p2.body["revision"]);
+    EXPECT_TRUE(std::find(sse[1]["frames"].begin(), sse[1]["frames"].end(), json(t)) != sse[1]["frames"].end());
+
+    const Reply two = get(*c, frame_path(d.id, t), ply_accept);
+    ASSERT_EQ(two.status, 200);
+    EXPECT_EQ(two.content_type, "application/ply");
+    EXPECT_TRUE(two.raw != one_ply) << "the second paste did not change frame " << t;
+    EXPECT_TRUE(one_ply != input_ply) << "the first paste did not change frame " << t;
+    const TriangleMesh ply = parse_ply(two.raw);
+    const Reply draco = get(*c, frame_path(d.id, t));
+    ASSERT_EQ(draco.status, 200);
+    EXPECT_EQ(draco.content_type, "application/vnd.google.draco");
+    const TriangleMesh dm = api::decode_draco_frame(std::vector<std::byte>(reinterpret_cast<const std::byte*>(draco.raw.data()),
+                                                                           reinterpret_cast<const std::byte*>(draco.raw.data()) + draco.raw.size()),
+                                                    draco.headers.count("X-Attributes") ? draco.headers.find("X-Attributes")->second : "");
+    EXPECT_EQ(dm.face_count(), ply.face_count());
+    const BoundingBox box = ply.bounding_box();
+    const float extent = std::max({box.max.x - box.min.x, box.max.y - box.min.y, box.max.z - box.min.z});
+    EXPECT_LE(draco_to_ply_distance(dm, ply), extent / float((1 << 14) - 1) * 1.5f);
+
+    // Pastes listed, patched; history; undo restores the previous bytes, redo the later ones.
+    const Reply pastes = get(*c, base + "/pastes");
+    ASSERT_EQ(pastes.body.size(), 2u);
+    EXPECT_NEAR(pastes.body[1]["scale"][0].get<double>(), 0.8, 1e-6);
+    EXPECT_EQ(pastes.body[0]["clip"], cid);
+    expect_problem(patch(*c, base + "/pastes/pnope", json{{"fade_in", 1}}), 404, "unknown paste");
+    expect_problem(patch(*c, base + "/pastes/" + p2.body["id"].get<std::string>(), json{{"fade_in", -1}}), 400, "negative fade");
+    const Reply patched = patch(*c, base + "/pastes/" + p2.body["id"].get<std::string>(), json{{"fade_in", 2}});
+    ASSERT_EQ(patched.status, 200) << patched.raw;
+    const Reply hist = get(*c, base + "/history");
+    EXPECT_EQ(hist.body["entries"].size(), 3u);
+    ASSERT_EQ(post(*c, base + "/undo", std::string()).status, 200);  // the patch
+    EXPECT_TRUE(get(*c, frame_path(d.id, t), ply_accept).raw == two.raw);
+    ASSERT_EQ(post(*c, base + "/undo", std::string()).status, 200);  // the second paste
+    EXPECT_TRUE(get(*c, frame_path(d.id, t), ply_accept).raw == one_ply);
+    ASSERT_EQ(post(*c, base + "/redo", std::string()).status, 200);
+    EXPECT_TRUE(get(*c, frame_path(d.id, t), ply_accept).raw == two.raw);
+    EXPECT_TRUE(get(*c, frame_path(d.id, t, "edited=0"), ply_accept).raw == input_ply);
+
+    // ETag and 304; a new revision gives a new ETag.
+    const Reply e1 = get(*c, frame_path(d.id, t));
+    const std::string etag = e1.headers.find("ETag")->second;
+    EXPECT_EQ(etag_revision(etag), get(*c, base).body["revision"].get<std::uint64_t>());
+    const auto not_modified = c->Get(frame_path(d.id, t).c_str(), {{"If-None-Match", etag}});
+    ASSERT_TRUE(not_modified);
+    EXPECT_EQ(not_modified->status, 304);
+    EXPECT_TRUE(not_modified->body.empty());
+    ASSERT_EQ(post(*c, base + "/redo", std::string()).status, 200);  // the patch again
+    const auto modified = c->Get(frame_path(d.id, t).c_str(), {{"If-None-Match", etag}});
+    EXPECT_EQ(modified->status, 200);
+    EXPECT_NE(modified->get_header_value("ETag"), etag);
+    expect_problem(post(*c, base + "/redo", std::string()), 409, "nothing to redo");
+
+    // Attributes on an edited frame whose vertex count is the input's.
+    const Reply attrs = get(*c, frame_path(d.id, t, "edited=0&attributes=curvature,region,feature"));
+    EXPECT_EQ(attrs.status, 200);
+    EXPECT_NE(attrs.headers.find("X-Attributes")->second.find("curvature"), std::string::npos);
+
+    // Export as a job, watched over SSE; the result is a zip with one entry per frame.
+    expect_problem(post(*c, base + "/export", json{{"format", "stl"}}), 400, "format without writer");
+    expect_problem(post(*c, base + "/export", json{{"format", "ply"}, {"frames", {5, 2}}}), 400, "reversed range");
+    expect_problem(post(*c, base + "/export", json{{"format", "ply"}, {"frames", {0, 30}}}), 400, "range out of frames");
+    const Reply ex = post(*c, base + "/export", json{{"format", "obj"}, {"frames", {t - 1, t + 1}}, {"edited", true}});
+    ASSERT_EQ(ex.status, 202) << ex.raw;
+    const std::string job = ex.body["job"];
+    std::atomic<bool> job_connected{false};
+    const std::vector<json> ends = read_events(s.port(), "/api/v1/jobs/" + job + "/events", "end", 1, job_connected);
+    ASSERT_EQ(ends.size(), 1u);
+    EXPECT_EQ(ends[0]["state"], "done");
+    const Reply zip = get(*c, "/api/v1/jobs/" + job + "/result");
+    ASSERT_EQ(zip.status, 200);
+    EXPECT_EQ(zip.content_type, "application/zip");
+    ASSERT_GT(zip.raw.size(), 22u);
+    EXPECT_EQ(zip.raw.substr(0, 4), std::string("PK\x03\x04", 4));
+    const std::string eocd = zip.raw.substr(zip.raw.size() - 22);
+    EXPECT_EQ(eocd.substr(0, 4), std::string("PK\x05\x06", 4));
+    EXPECT_EQ(static_cast<unsigned char>(eocd[10]), 3u);  // entries
+    EXPECT_NE(zip.raw.find("frame_" + std::string(4 - std::to_string(t).size(), '0') + std::to_string(t) + ".obj"),
+              std::string::npos);
+    expect_problem(get(*c, "/api/v1/jobs/jnope"), 404, "unknown job");
+
+    // The library: add, list, search, share, thumbnail, make a clip, delete.
+    const std::string bob_token = post(*c, "/api/v1/users", json{{"name", "bob"}}).body["token"];
+    auto bob = s.client(bob_token);
+    expect_problem(get(*bob, base), 403, "bob reads the admin's animation");
+    expect_problem(get(*bob, "/api/v1/clips/" + cid), 403, "bob reads the admin's clip");
+    expect_problem(get(*bob, "/api/v1/jobs/" + job), 403, "bob reads the admin's job");
+    expect_problem(post(*c, "/api/v1/library", json{{"clip", cid}, {"visibility", "public"}}), 400, "bad visibility");
+    const Reply item = post(*c, "/api/v1/library", json{{"clip", cid}, {"name", "crown splash"}, {"tags", {"splash"}}});
+    ASSERT_EQ(item.status, 201) << item.raw;
+    const std::string iid = item.body["id"];
+    EXPECT_EQ(get(*c, "/api/v1/library?q=crown").body.size(), 1u);
+    EXPECT_EQ(get(*c, "/api/v1/library?tag=wave").body.size(), 0u);
+    expect_problem(get(*bob, "/api/v1/library/" + iid), 403, "bob reads a private item");
+    EXPECT_EQ(get(*bob, "/api/v1/library").body.size(), 0u);
+    const Reply shared = post(*c, "/api/v1/library", json{{"clip", cid}, {"name", "shared splash"}, {"visibility", "shared"}});
+    ASSERT_EQ(shared.status, 201);
+    const std::string sid = shared.body["id"];
+    EXPECT_EQ(get(*bob, "/api/v1/library/" + sid).status, 200);
+    EXPECT_EQ(get(*bob, "/api/v1/library/" + sid + "/thumbnail.png").raw.substr(1, 3), "PNG");
+    const Reply bob_clip = post(*bob, "/api/v1/library/" + sid + "/clip", std::string());
+    ASSERT_EQ(bob_clip.status, 201) << bob_clip.raw;
+    EXPECT_EQ(bob_clip.body["frames"], clip.body["frames"]);
+    expect_problem(del(*bob, "/api/v1/library/" + sid), 403, "bob deletes the admin's item");
+    EXPECT_EQ(del(*c, "/api/v1/library/" + iid).status, 204);
+    expect_problem(get(*c, "/api/v1/library/" + iid), 404, "deleted item");
+
+    // A cut: the features leave the edited frames; attributes on a frame whose vertex count changed are 409.
+    const Reply cut = post(*c, "/api/v1/clips", json{{"animation", d.id}, {"features", {d.feature}}, {"mode", "cut"}});
+    ASSERT_EQ(cut.status, 201) << cut.raw;
+    EXPECT_TRUE(cut.body.contains("revision"));
+    const Reply cut_frame = get(*c, frame_path(d.id, d.frame), ply_accept);
+    const Reply input_frame = get(*c, frame_path(d.id, d.frame, "edited=0"), ply_accept);
+    const std::size_t cut_vertices = parse_ply(cut_frame.raw).vertex_count();
+    const std::size_t input_vertices = parse_ply(input_frame.raw).vertex_count();
+    const Reply cut_attrs = get(*c, frame_path(d.id, d.frame, "attributes=region"));
+    if (cut_vertices != input_vertices) {
+        expect_problem(cut_attrs, 409, "attributes of a cut frame");
+        EXPECT_NE(cut_attrs.body["detail"].get<std::string>().find("vertices"), std::string::npos);
+    } else {
+        EXPECT_EQ(cut_attrs.status, 200);
+        EXPECT_TRUE(cut_frame.raw != input_frame.raw);
+    }
+}
+
+TEST(ServerConcurrency, ReadersSeeConsistentRevisionsWhileAWriterPastesAndUndoes)
+{
+    TestServer s("conc", 8);
+    auto c = s.client();
+    const Detected d = load_and_detect(*c);
+    const std::string base = "/api/v1/animations/" + d.id;
+    const Reply clip = post(*c, "/api/v1/clips", json{{"animation", d.id}, {"features", {d.feature}}});
+    ASSERT_EQ(clip.status, 201) << clip.raw;
+    const std::string cid = clip.body["id"];
+    const int t = clip.body["start"].get<int>() + 1;
+
+    // The revisions that exist, and the bytes of frame t at each, recorded by the writer itself
+    // (it reads the frame after each of its changes, alone in its lock order: the truth).
+    std::mutex m;
+    std::set<std::uint64_t> revisions{get(*c, base).body["revision"].get<std::uint64_t>()};
+    std::atomic<bool> done{false};
+    std::map<std::uint64_t, std::string> seen;  // revision -> bytes, as the readers got them
+    std::atomic<int> answers{0}, inconsistent{0}, unknown_revision{0}, failures{0};
+
+    std::thread writer([&] {
+        auto w = s.client();
+        for (int i = 0; i < 6; ++i) {
+            const Reply p = post(*w, base + "/pastes",
+                                 json{{"clip", cid}, {"start_frame", t - 1}, {"position", {0.1 * i, 0.0, 0.0}}});
+            if (p.status != 201) ++failures;
+            {
+                std::lock_guard lock(m);
+                revisions.insert(p.body.value("revision", std::uint64_t{0}));
+            }
+            const Reply u = post(*w, base + "/undo", std::string());
+            if (u.status != 200) ++failures;
+            std::lock_guard lock(m);
+            revisions.insert(u.body.value("revision", std::uint64_t{0}));
+        }
+        done = true;
+    });
+    std::vector<std::thread> readers;
+    for (int r = 0; r < 16; ++r)
+        readers.emplace_back([&, r] {
+            auto rc = s.client();
+            const std::string query = r % 2 ? "" : "format=ply";
+            while (!done) {
+                const auto res = rc->Get(frame_path(d.id, t, query).c_str());
+                if (!res || res->status != 200) {
+                    ++failures;
+                    continue;
+                }
+                ++answers;
+                const std::uint64_t rev = etag_revision(res->get_header_value("ETag"));
+                if (std::to_string(rev) != res->get_header_value("X-Revision")) ++inconsistent;
+                if (r % 2) continue;  // Draco: checked for its revision only
+                std::lock_guard lock(m);
+                const auto [it, inserted] = seen.emplace(rev, res->body);
+                if (!inserted && it->second != res->body) ++inconsistent;
+            }
+        });
+    writer.join();
+    for (auto& th : readers) th.join();
+    EXPECT_EQ(failures, 0);
+    EXPECT_GT(answers, 16);
+    EXPECT_EQ(inconsistent, 0);
+    for (const auto& [rev, bytes] : seen) EXPECT_TRUE(revisions.count(rev)) << "revision " << rev << " never existed";
+    // Bytes match revision: every revision after an undo shows the input frame (no paste left);
+    // every revision after a paste shows that paste. Check the undo ones against the input bytes.
+    const std::string input = get(*c, frame_path(d.id, t, "edited=0"), {{"Accept", "application/ply"}}).raw;
+    const std::uint64_t last = get(*c, base).body["revision"];
+    EXPECT_TRUE(get(*c, frame_path(d.id, t), {{"Accept", "application/ply"}}).raw == input);
+    if (seen.count(last)) {
+        EXPECT_TRUE(seen[last] == input);
+    }
+    std::cerr << answers << " frame answers over " << revisions.size() << " revisions, " << seen.size()
+              << " revisions seen as PLY\n";
+
+    // Malformed requests never change the revision.
+    const std::uint64_t before = get(*c, base).body["revision"];
+    for (const std::string& body : {std::string("{"), std::string("[]"), std::string("{\"clip\":5}"),
+                                    std::string("{\"clip\":\"" + cid + "\",\"rotation\":[0,0,0,0]}"),
+                                    std::string("{\"clip\":\"" + cid + "\",\"trajectory\":{\"x\":[1,2,3]}}")})
+        EXPECT_EQ(post(*c, base + "/pastes", body).status, 400) << body;
+    EXPECT_EQ(post(*c, base + "/paint", std::string("{\"frame\":99,\"vertices\":[1]}")).status, 400);
+    EXPECT_EQ(put(*c, base + "/detection", json{{"morphology", "close"}}).status, 400);
+    EXPECT_NE(patch(*c, base + "/pastes/p1", json{{"scale", "big"}}).status, 200);
+    EXPECT_EQ(get(*c, base).body["revision"], before);
+}
