@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# One command from a fresh machine to the demo: installs what is missing, builds, then runs the main
-# job on the bundled sample (deploy/demo/splash-flip-32, a quarter-resolution Mantaflow splash).
-# Until the REST server lands the main job is the batch CLI: it validates every frame, detects the
-# space-time features, picks one and copies it into a clip file with its stamps.
+# One command from a fresh machine to the demo: installs what is missing, builds, walks the batch
+# CLI through the bundled sample (deploy/demo/splash-flip-32, a quarter-resolution Mantaflow
+# splash: detect, pick, copy a feature, write its stamps), then starts the REST server with that
+# animation loaded on 127.0.0.1 and prints the URL to open. Ctrl-C stops the server.
+# STSCULPT_PORT picks the port (default 8080).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/deploy/build.sh"
@@ -18,5 +19,12 @@ run pick "$demo" --frame 12 --vertex 8000
 run copy "$demo" --frame 12 --vertex 8000 --out "$out/wave.stsclip"
 run clip info "$out/wave.stsclip"
 run clip stamps "$out/wave.stsclip" --out "$out/stamps"
+
+port="${STSCULPT_PORT:-8080}"
+token="$(od -An -N16 -tx1 /dev/urandom | tr -d ' \n')"
 echo
-echo "Open $out/stamps/thumbnail.png to see the copied feature."
+echo "== stsculpt-server --demo on 127.0.0.1:$port"
+echo "Open http://127.0.0.1:$port/api/v1/animations?token=$token"
+echo "(REST API: ../shared/spec/rest-api.md, proto/openapi.yaml; the browser editor is not built yet.)"
+STSCULPT_ADMIN_TOKEN="$token" exec "$root/build/bin/stsculpt-server" --host 127.0.0.1 --port "$port" \
+  --data-root "$root/deploy/demo" --state-dir "$out/state" --demo
