@@ -31,7 +31,7 @@ if(STSCULPT_BUILD_BENCHMARKS)
     add_executable(${bench_name} ${bench_source})
     set_target_properties(${bench_name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
     target_include_directories(${bench_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
-    target_link_libraries(${bench_name} PRIVATE stsculpt_core stsculpt_gl benchmark::benchmark ZLIB::ZLIB OpenMeshCore)
+    target_link_libraries(${bench_name} PRIVATE stsculpt_core stsculpt_gl stsculpt_http benchmark::benchmark ZLIB::ZLIB OpenMeshCore)
     target_compile_definitions(${bench_name} PRIVATE STSCULPT_SHARED_DATA="${STSCULPT_SHARED_DATA}")
   endforeach()
   # draco_bench times server/api/draco_frame.cpp, which lives in stsculpt_api.

@@ -12,6 +12,8 @@
 #include <zlib.h>
 
 #include "api/detection_json.h"
+#include "api/json_reader.h"
+#include "api/paste_json.h"
 #include "stsculpt/error.h"
 #include "stsculpt/io/mesh_io.h"
 #include "stsculpt/representation/feature_file.h"
@@ -54,42 +56,10 @@ std::string hex32(std::uint32_t v)
 
 // ---------------------------------------------------------------- encoding
 
-// A float widens to a double exactly, and nlohmann writes doubles with enough digits to read the
-// same double back, which narrows to the same float.
-json number(float v) { return static_cast<double>(v); }
-json vec3(const Vec3f& v) { return json::array({number(v.x), number(v.y), number(v.z)}); }
-json quat(const Quat& q) { return json::array({number(q.w), number(q.x), number(q.y), number(q.z)}); }
-const char* interpolation_name(Interpolation i) { return i == Interpolation::smooth ? "smooth" : "linear"; }
-
-template <class Curve, class Encode>
-void add_curve(json& keys, const char* name, const Curve& curve, Encode encode)
-{
-    if (curve.empty() && curve.interpolation == Interpolation::linear) return;
-    json list = json::array();
-    for (const auto& k : curve.keys) list.push_back(json::array({number(k.time), encode(k.value)}));
-    keys[name] = {{"interpolation", interpolation_name(curve.interpolation)}, {"keys", std::move(list)}};
-}
-
 json paste_json(const PasteParameters& p, std::size_t clip_index)
 {
-    json trajectory = json::object();
-    for (const auto& [k, v] : p.trajectory) trajectory[std::to_string(k)] = vec3(v);
-    json j = {{"type", "paste"},
-              {"clip", clip_index},
-              {"position", vec3(p.position)},
-              {"rotation", quat(p.rotation)},
-              {"scale", vec3(p.scale)},
-              {"start_frame", number(p.start_frame)},
-              {"time_scale", number(p.time_scale)},
-              {"fade_in", number(p.fade_in)},
-              {"fade_out", number(p.fade_out)},
-              {"trajectory", std::move(trajectory)}};
-    json keys = json::object();
-    add_curve(keys, "position", p.position_curve, vec3);
-    add_curve(keys, "rotation", p.rotation_curve, quat);
-    add_curve(keys, "scale", p.scale_curve, vec3);
-    add_curve(keys, "weight", p.weight_curve, number);
-    if (!keys.empty()) j["keys"] = std::move(keys);
+    json j = {{"type", "paste"}, {"clip", clip_index}};
+    j.update(paste_parameters_json(p));
     return j;
 }
 
@@ -103,159 +73,7 @@ json cut_json(const CutEdit& c)
 
 // ---------------------------------------------------------------- decoding
 
-// Reads one JSON value with every problem reported as an InputError naming the file and the
-// field path ("edits[2].position[1]").
-class Reader {
-public:
-    explicit Reader(const fs::path& file) : source_(file.string()) {}
-
-    [[noreturn]] void fail(const std::string& field, const std::string& problem) const
-    {
-        throw InputError(source_, {}, "field " + field + ": " + problem);
-    }
-
-    // Refuses fields not in `allowed` and requires those in `required`.
-    const json& object(const json& j, const std::string& field, std::initializer_list<const char*> allowed,
-                       std::initializer_list<const char*> required = {}) const
-    {
-        if (!j.is_object()) fail(field, "expected an object");
-        const std::set<std::string> names(allowed.begin(), allowed.end());
-        for (const auto& [k, v] : j.items())
-            if (!names.count(k)) fail(join(field, k), "unknown field");
-        for (const char* r : required)
-            if (!j.contains(r)) fail(join(field, r), "missing");
-        return j;
-    }
-
-    const json& array(const json& j, const std::string& field, std::optional<std::size_t> size = std::nullopt) const
-    {
-        if (!j.is_array()) fail(field, size ? "expected an array of " + std::to_string(*size) + " numbers" : "expected an array");
-        if (size && j.size() != *size) fail(field, "expected an array of " + std::to_string(*size) + " numbers, got " + std::to_string(j.size()) + " elements");
-        return j;
-    }
-
-    float real(const json& j, const std::string& field) const
-    {
-        if (!j.is_number()) fail(field, "expected a number");
-        const double d = j.get<double>();
-        const float f = static_cast<float>(d);
-        if (!std::isfinite(d) || !std::isfinite(f)) fail(field, "not a finite single-precision number");
-        return f;
-    }
-
-    std::uint64_t unsigned_integer(const json& j, const std::string& field, std::uint64_t max) const
-    {
-        if (!j.is_number_integer() || (j.is_number_integer() && !j.is_number_unsigned() && j.get<std::int64_t>() < 0))
-            fail(field, "expected a non-negative integer");
-        const std::uint64_t v = j.get<std::uint64_t>();
-        if (v > max) fail(field, "out of range (at most " + std::to_string(max) + ")");
-        return v;
-    }
-
-    std::string string(const json& j, const std::string& field) const
-    {
-        if (!j.is_string()) fail(field, "expected a string");
-        return j.get<std::string>();
-    }
-
-    bool boolean(const json& j, const std::string& field) const
-    {
-        if (!j.is_boolean()) fail(field, "expected true or false");
-        return j.get<bool>();
-    }
-
-    Vec3f vec3(const json& j, const std::string& field) const
-    {
-        array(j, field, 3);
-        return {real(j[0], field + "[0]"), real(j[1], field + "[1]"), real(j[2], field + "[2]")};
-    }
-
-    Quat quat(const json& j, const std::string& field) const
-    {
-        array(j, field, 4);
-        return {real(j[0], field + "[0]"), real(j[1], field + "[1]"), real(j[2], field + "[2]"), real(j[3], field + "[3]")};
-    }
-
-    static std::string join(const std::string& field, const std::string& name)
-    {
-        return field.empty() ? name : field + "." + name;
-    }
-    static std::string index(const std::string& field, std::size_t i) { return field + "[" + std::to_string(i) + "]"; }
-
-    const std::string& source() const { return source_; }
-
-private:
-    std::string source_;
-};
-
-template <class Curve, class Value>
-Curve read_curve(const Reader& r, const json& j, const std::string& field, Value value)
-{
-    r.object(j, field, {"interpolation", "keys"}, {"keys"});
-    Curve curve;
-    if (j.contains("interpolation")) {
-        const std::string name = r.string(j["interpolation"], field + ".interpolation");
-        if (name == "linear") curve.interpolation = Interpolation::linear;
-        else if (name == "smooth") curve.interpolation = Interpolation::smooth;
-        else r.fail(field + ".interpolation", "expected \"linear\" or \"smooth\", got \"" + name + "\"");
-    }
-    const json& keys = r.array(j["keys"], field + ".keys");
-    for (std::size_t i = 0; i < keys.size(); ++i) {
-        const std::string f = Reader::index(field + ".keys", i);
-        if (!keys[i].is_array() || keys[i].size() != 2) r.fail(f, "expected [time, value]");
-        curve.keys.push_back({r.real(keys[i][0], f + "[0]"), value(keys[i][1], f + "[1]")});
-    }
-    return curve;
-}
-
-PasteParameters read_paste_parameters(const Reader& r, const json& j, const std::string& field)
-{
-    PasteParameters p;
-    if (j.contains("position")) p.position = r.vec3(j["position"], field + ".position");
-    if (j.contains("rotation")) p.rotation = r.quat(j["rotation"], field + ".rotation");
-    if (j.contains("scale")) p.scale = r.vec3(j["scale"], field + ".scale");
-    if (j.contains("start_frame")) p.start_frame = r.real(j["start_frame"], field + ".start_frame");
-    if (j.contains("time_scale")) p.time_scale = r.real(j["time_scale"], field + ".time_scale");
-    if (j.contains("fade_in")) p.fade_in = r.real(j["fade_in"], field + ".fade_in");
-    if (j.contains("fade_out")) p.fade_out = r.real(j["fade_out"], field + ".fade_out");
-    if (j.contains("trajectory")) {
-        const std::string f = field + ".trajectory";
-        const json& t = j["trajectory"];
-        if (!t.is_object()) r.fail(f, "expected an object {\"<clip frame>\": [dx, dy, dz]}");
-        for (const auto& [k, v] : t.items()) {
-            // Canonical decimal only, so that a key reads back as the same string.
-            unsigned long long frame = 0;
-            const bool digits = !k.empty() && k.size() <= 10 && k.find_first_not_of("0123456789") == std::string::npos;
-            if (digits) frame = std::stoull(k);
-            if (!digits || frame > 0xffffffffull || std::to_string(frame) != k)
-                r.fail(f + "." + k, "the key must be a clip frame number (a non-negative integer)");
-            p.trajectory[static_cast<std::uint32_t>(frame)] = r.vec3(v, f + "." + k);
-        }
-    }
-    if (j.contains("keys")) {
-        const std::string f = field + ".keys";
-        const json& keys = r.object(j["keys"], f, {"position", "rotation", "scale", "weight"});
-        auto v3 = [&r](const json& x, const std::string& n) { return r.vec3(x, n); };
-        auto q = [&r](const json& x, const std::string& n) { return r.quat(x, n); };
-        auto fl = [&r](const json& x, const std::string& n) { return r.real(x, n); };
-        if (keys.contains("position")) p.position_curve = read_curve<Vec3Curve>(r, keys["position"], f + ".position", v3);
-        if (keys.contains("rotation")) p.rotation_curve = read_curve<QuatCurve>(r, keys["rotation"], f + ".rotation", q);
-        if (keys.contains("scale")) p.scale_curve = read_curve<Vec3Curve>(r, keys["scale"], f + ".scale", v3);
-        if (keys.contains("weight")) p.weight_curve = read_curve<FloatCurve>(r, keys["weight"], f + ".weight", fl);
-    }
-    // The core's own range checks (zero scale, time_scale <= 0, unsorted keys...), reported as a
-    // problem of this file.
-    try {
-        validate(p);
-        validate(p.position_curve, "keys.position");
-        validate(p.rotation_curve, "keys.rotation");
-        validate(p.scale_curve, "keys.scale");
-        validate(p.weight_curve, "keys.weight");
-    } catch (const UsageError& e) {
-        r.fail(field, e.what());
-    }
-    return p;
-}
+using detail::Reader;
 
 CutEdit read_cut(const Reader& r, const json& j, const std::string& field, std::size_t frames)
 {
@@ -369,7 +187,7 @@ json project_json(const fs::path& target, std::size_t frames, const std::optiona
 
 Project parse_project(const json& j, const fs::path& project_file)
 {
-    const Reader r(project_file);
+    const Reader r(project_file.string());
     r.object(j, "", {"format", "version", "target", "detection", "clips", "edits"}, {"format", "version", "target", "clips", "edits"});
     if (r.string(j["format"], "format") != "stsculpt-project")
         r.fail("format", "expected \"stsculpt-project\", got \"" + j["format"].get<std::string>() + "\"");
@@ -417,15 +235,15 @@ Project parse_project(const json& j, const fs::path& project_file)
         if (!edits[i].contains("type")) r.fail(f + ".type", "missing");
         const std::string type = r.string(edits[i]["type"], f + ".type");
         if (type == "paste") {
-            r.object(edits[i], f,
-                     {"type", "clip", "position", "rotation", "scale", "start_frame", "time_scale", "fade_in", "fade_out",
-                      "trajectory", "keys"},
-                     {"clip"});
+            if (!edits[i].contains("clip")) r.fail(f + ".clip", "missing");
             const std::uint64_t clip = r.unsigned_integer(edits[i]["clip"], f + ".clip", 0xffffffffull);
             if (clip >= clip_files.size())
                 r.fail(f + ".clip", "clip " + std::to_string(clip) + " out of range (the project lists " +
                                         std::to_string(clip_files.size()) + " clips)");
-            p.edits.push_back(PasteEdit{{}, read_paste_parameters(r, edits[i], f)});
+            json fields = edits[i];
+            fields.erase("type");
+            fields.erase("clip");
+            p.edits.push_back(PasteEdit{{}, parse_paste_parameters(fields, PasteParameters{}, r.source(), f)});
             paste_clip.push_back(clip);
         } else if (type == "cut") {
             r.object(edits[i], f, {"type", "label", "parts"}, {"parts"});

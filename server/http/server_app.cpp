@@ -179,6 +179,9 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
     // ---- limits, threads, logging, error handling
     svr.set_payload_max_length(cfg.max_body_bytes);
     svr.set_read_timeout(cfg.read_timeout_s, 0);
+    // Small answers (picks, cached frames) would otherwise wait out the peer's delayed ACK: about
+    // 40 ms each, measured by tests/bench/server_bench.
+    svr.set_tcp_nodelay(true);
     svr.set_write_timeout(cfg.write_timeout_s, 0);
     svr.set_keep_alive_max_count(static_cast<std::size_t>(cfg.keep_alive_max_count));
     svr.set_keep_alive_timeout(cfg.keep_alive_timeout_s);

@@ -14,6 +14,7 @@
 #include "api/clip_json.h"
 #include "api/detection_json.h"
 #include "api/draco_frame.h"
+#include "api/paste_json.h"
 #include "stsculpt/edit/export.h"
 #include "stsculpt/gl/egl_rasterizer.h"
 #include "stsculpt/images/stamp_images.h"
@@ -124,67 +125,25 @@ json history_entry_json(const HistoryEntry& e) { return {{"description", e.descr
 
 json paste_json(const PasteEdit& e, const std::string& clip_id)
 {
-    const PasteParameters& p = e.parameters;
-    json trajectory = json::object();
-    for (const auto& [k, d] : p.trajectory) trajectory[std::to_string(k)] = api::vec3_json(d);
-    return {{"id", e.id},
-            {"clip", clip_id},
-            {"position", api::vec3_json(p.position)},
-            {"rotation", {p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z}},
-            {"scale", api::vec3_json(p.scale)},
-            {"start_frame", p.start_frame},
-            {"time_scale", p.time_scale},
-            {"fade_in", p.fade_in},
-            {"fade_out", p.fade_out},
-            {"trajectory", std::move(trajectory)}};
+    json j = {{"id", e.id}, {"clip", clip_id}};
+    j.update(api::paste_parameters_json(e.parameters));
+    return j;
 }
 
-/// Applies the paste fields present in `body` to `p` (POST and PATCH share it).
-void apply_paste_fields(const json& body, PasteParameters& p)
+/// The paste fields present in `body` (POST and PATCH share it) over `base`; "clip" is the
+/// caller's. A given rotation is normalized (and a near-zero one refused).
+PasteParameters read_paste_fields(const json& body, const PasteParameters& base)
 {
-    if (body.contains("position")) p.position = vec3_value(body["position"], "position");
-    if (body.contains("rotation")) {
-        const json& r = body["rotation"];
-        if (!r.is_array() || r.size() != 4) bad("field 'rotation' must be a quaternion [w, x, y, z]");
-        p.rotation = {static_cast<float>(number_value(r[0], "rotation[0]")), static_cast<float>(number_value(r[1], "rotation[1]")),
-                      static_cast<float>(number_value(r[2], "rotation[2]")), static_cast<float>(number_value(r[3], "rotation[3]"))};
+    json fields = body;
+    fields.erase("clip");
+    PasteParameters p = api::parse_paste_parameters(fields, base, "paste parameters", "");
+    if (fields.contains("rotation")) {
         const Quat q = p.rotation;
         if (q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z < 1e-12f) bad("field 'rotation' must not be the zero quaternion");
         p.rotation = normalized(q);
     }
-    if (body.contains("scale")) {
-        const json& s = body["scale"];
-        if (s.is_number()) {
-            const auto f = static_cast<float>(number_value(s, "scale"));
-            p.scale = {f, f, f};
-        } else {
-            p.scale = vec3_value(s, "scale");
-        }
-    }
-    const auto number = [&](const char* name, float& out) {
-        if (body.contains(name)) out = static_cast<float>(number_value(body[name], name));
-    };
-    number("start_frame", p.start_frame);
-    number("time_scale", p.time_scale);
-    number("fade_in", p.fade_in);
-    number("fade_out", p.fade_out);
-    if (body.contains("trajectory")) {
-        const json& tr = body["trajectory"];
-        if (!tr.is_object()) bad("field 'trajectory' must be an object {\"<clip frame>\": [dx, dy, dz]}");
-        std::map<std::uint32_t, Vec3f> out;
-        for (auto it = tr.begin(); it != tr.end(); ++it) {
-            const std::string& key = it.key();
-            if (key.empty() || key.size() > 9 || !std::all_of(key.begin(), key.end(), [](char c) { return c >= '0' && c <= '9'; }))
-                bad("trajectory key '" + key + "' must be a clip frame number");
-            out[static_cast<std::uint32_t>(std::stoul(key))] = vec3_value(it.value(), "trajectory." + key);
-        }
-        p.trajectory = std::move(out);
-    }
-    validate(p);
+    return p;
 }
-
-const std::set<std::string> paste_fields{"clip", "position", "rotation", "scale", "start_frame", "time_scale",
-                                         "fade_in", "fade_out", "trajectory"};
 
 std::string format_label(FrameFormat f)
 {
@@ -1108,12 +1067,11 @@ json Services::add_paste(const Principal& p, const std::string& id, const json& 
 {
     const std::shared_ptr<Animation> a = animation(p, id);
     require_object(body, "the body");
-    refuse_unknown(body, paste_fields);
     const auto c = clip(p, required_string(body, "clip"));
-    PasteParameters params;
-    params.position = c->clip->anchor();
-    params.start_frame = static_cast<float>(c->clip->start());
-    apply_paste_fields(body, params);
+    PasteParameters defaults;
+    defaults.position = c->clip->anchor();
+    defaults.start_frame = static_cast<float>(c->clip->start());
+    const PasteParameters params = read_paste_fields(body, defaults);
     std::lock_guard lock(a->edit_mutex);
     const std::string pid = "p" + std::to_string(a->next_paste);
     const std::string description = "paste " + c->clip->name + " (" + c->id + ") at frame " + std::to_string(params.start_frame);
@@ -1140,14 +1098,13 @@ json Services::patch_paste(const Principal& p, const std::string& id, const std:
 {
     const std::shared_ptr<Animation> a = animation(p, id);
     require_object(body, "the body");
-    refuse_unknown(body, paste_fields);
     std::shared_ptr<const StoredClip> new_clip;
     if (body.contains("clip")) new_clip = clip(p, string_value(body["clip"], "clip"));
     std::lock_guard lock(a->edit_mutex);
     const auto index = find_paste(*a->edits, pid);
     if (!index) throw NotFoundError("no paste '" + pid.substr(0, 64) + "' in animation '" + id + "'");
     PasteEdit edit = std::get<PasteEdit>(a->edits->edits()[*index]);
-    apply_paste_fields(body, edit.parameters);
+    edit.parameters = read_paste_fields(body, edit.parameters);
     if (new_clip) edit.clip = ClipReference{new_clip->clip, new_clip->id, new_clip->checksum};
     const std::string description = "edit paste " + pid;
     a->edits->replace(*index, std::move(edit), description);

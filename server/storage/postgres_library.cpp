@@ -19,6 +19,8 @@ constexpr const char* schema_lock_sql = "SELECT pg_advisory_xact_lock(1937011555
 constexpr const char* blob_lock_sql = "SELECT pg_advisory_lock(1651273570)";
 constexpr const char* blob_unlock_sql = "SELECT pg_advisory_unlock(1651273570)";
 
+// The users and items tables in this database's types; shared_schema_sql (sql_library.h) adds
+// the rest.
 const char* const schema_sql = R"sql(
 CREATE TABLE IF NOT EXISTS stsculpt_schema (version INTEGER NOT NULL);
 CREATE TABLE IF NOT EXISTS users (
@@ -40,17 +42,6 @@ CREATE TABLE IF NOT EXISTS items (
   thumbnail_bytes BIGINT NOT NULL DEFAULT 0,
   created_unix BIGINT NOT NULL
 );
-CREATE INDEX IF NOT EXISTS items_owner ON items(owner);
-CREATE INDEX IF NOT EXISTS items_clip ON items(clip_sha256);
-CREATE INDEX IF NOT EXISTS items_thumbnail ON items(thumbnail_sha256);
-CREATE TABLE IF NOT EXISTS item_tags (
-  item_id TEXT NOT NULL REFERENCES items(id) ON DELETE CASCADE,
-  position INTEGER NOT NULL,
-  tag TEXT NOT NULL,
-  tag_folded TEXT NOT NULL,
-  PRIMARY KEY (item_id, tag)
-);
-CREATE INDEX IF NOT EXISTS item_tags_tag ON item_tags(tag);
 )sql";
 
 // "relation already exists, skipping" and similar notices are expected; libpq would print them.
@@ -170,6 +161,7 @@ void create_schema(const std::string& uri) {
         // Replicas starting together would otherwise race on CREATE TABLE IF NOT EXISTS.
         db.run(schema_lock_sql, {});
         db.exec_script(schema_sql);
+        db.exec_script(shared_schema_sql);
         const auto versions = db.run("SELECT version FROM stsculpt_schema", {});
         if (versions.empty()) {
             db.run("INSERT INTO stsculpt_schema (version) VALUES ($1)", {std::int64_t{schema_version}});

@@ -101,6 +101,23 @@ private:
     std::size_t open_ = 0;
 };
 
+/// The part of the library schema that both databases write the same way, run after each
+/// backend's own `users` and `items` tables (whose integer column types differ): the item
+/// indexes and the tags table.
+inline constexpr const char* shared_schema_sql = R"sql(
+CREATE INDEX IF NOT EXISTS items_owner ON items(owner);
+CREATE INDEX IF NOT EXISTS items_clip ON items(clip_sha256);
+CREATE INDEX IF NOT EXISTS items_thumbnail ON items(thumbnail_sha256);
+CREATE TABLE IF NOT EXISTS item_tags (
+  item_id TEXT NOT NULL REFERENCES items(id) ON DELETE CASCADE,
+  position INTEGER NOT NULL,
+  tag TEXT NOT NULL,
+  tag_folded TEXT NOT NULL,
+  PRIMARY KEY (item_id, tag)
+);
+CREATE INDEX IF NOT EXISTS item_tags_tag ON item_tags(tag);
+)sql";
+
 /// The name given to the admin user that ensure_admin() creates.
 inline constexpr const char* admin_user_name = "admin";
 

@@ -17,6 +17,8 @@ constexpr int schema_version = 1;
 constexpr int busy_timeout_ms = 10000;
 constexpr std::size_t pool_size = 4;
 
+// The users and items tables in this database's types; shared_schema_sql (sql_library.h) adds
+// the rest.
 const char* const schema_sql = R"sql(
 CREATE TABLE IF NOT EXISTS users (
   name TEXT PRIMARY KEY NOT NULL,
@@ -37,17 +39,6 @@ CREATE TABLE IF NOT EXISTS items (
   thumbnail_bytes INTEGER NOT NULL DEFAULT 0,
   created_unix INTEGER NOT NULL
 );
-CREATE INDEX IF NOT EXISTS items_owner ON items(owner);
-CREATE INDEX IF NOT EXISTS items_clip ON items(clip_sha256);
-CREATE INDEX IF NOT EXISTS items_thumbnail ON items(thumbnail_sha256);
-CREATE TABLE IF NOT EXISTS item_tags (
-  item_id TEXT NOT NULL REFERENCES items(id) ON DELETE CASCADE,
-  position INTEGER NOT NULL,
-  tag TEXT NOT NULL,
-  tag_folded TEXT NOT NULL,
-  PRIMARY KEY (item_id, tag)
-);
-CREATE INDEX IF NOT EXISTS item_tags_tag ON item_tags(tag);
 )sql";
 
 class SqliteConnection final : public SqlConnection {
@@ -182,6 +173,7 @@ void create_schema(const std::filesystem::path& file) {
                         ", newer than this server's " + std::to_string(schema_version));
         }
         db.exec(schema_sql);
+        db.exec(shared_schema_sql);
         static_assert(schema_version == 1, "update the user_version pragma with the schema");
         db.exec("PRAGMA user_version = 1");
         db.commit();

@@ -5,40 +5,21 @@
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
-#include <unistd.h>
-
-#include "cli/cli.h"
+#include "cli_harness.h"
 #include "test_meshes.h"
 
 namespace fs = std::filesystem;
+using stsculpt::test::CliResult;
+using stsculpt::test::run_cli;
 
 namespace {
 
-struct CliResult {
-    int code;
-    std::string out, err;
-};
-
-CliResult run_cli(std::vector<std::string> args)
-{
-    std::ostringstream out, err;
-    const int code = stsculpt::cli::run(args, out, err);
-    return {code, out.str(), err.str()};
-}
-
 class CliClip : public ::testing::Test {
 protected:
-    void SetUp() override
-    {
-        setenv("MESA_SHADER_CACHE_DISABLE", "true", 1);
-        dir_ = fs::temp_directory_path() / ("stsculpt_cli_clip_" + std::to_string(::getpid()));
-        fs::remove_all(dir_);
-        fs::create_directories(dir_);
-    }
-    void TearDown() override { fs::remove_all(dir_); }
-    fs::path dir_;
+    void SetUp() override { setenv("MESA_SHADER_CACHE_DISABLE", "true", 1); }
+    stsculpt::test::TempDir tmp_{"stsculpt_cli_clip_"};
+    const fs::path dir_ = tmp_.path();
     const std::string seq_ = stsculpt::test::shared_data("splash-flip-32").string();
 };
 

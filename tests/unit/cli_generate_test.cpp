@@ -4,46 +4,16 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
-#include <sstream>
 
-#include <unistd.h>
-
-#include "cli/cli.h"
+#include "cli_harness.h"
 #include "stsculpt/io/mesh_io.h"
 
 namespace fs = std::filesystem;
-using stsculpt::cli::run;
+using stsculpt::test::CliResult;
+using stsculpt::test::run_cli;
+using stsculpt::test::TempDir;
 
 namespace {
-
-struct CliResult {
-    int code;
-    std::string out, err;
-};
-
-CliResult run_cli(std::vector<std::string> args)
-{
-    std::ostringstream out, err;
-    const int code = run(args, out, err);
-    return {code, out.str(), err.str()};
-}
-
-class TempDir {
-public:
-    TempDir()
-    {
-        path_ = fs::temp_directory_path() /
-                ("stsculpt_cli_generate_" + std::to_string(::getpid()) + "_" + std::to_string(counter_++));
-        fs::remove_all(path_);
-        fs::create_directories(path_);
-    }
-    ~TempDir() { fs::remove_all(path_); }
-    const fs::path& path() const { return path_; }
-
-private:
-    static inline int counter_ = 0;
-    fs::path path_;
-};
 
 nlohmann::json info_json(const fs::path& dir)
 {

@@ -4,44 +4,15 @@
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
-#include <unistd.h>
-
-#include "cli/cli.h"
+#include "cli_harness.h"
 
 namespace fs = std::filesystem;
-using stsculpt::cli::run;
+using stsculpt::test::CliResult;
+using stsculpt::test::run_cli;
+using stsculpt::test::TempDir;
 
 namespace {
-
-struct CliResult {
-    int code;
-    std::string out, err;
-};
-
-CliResult run_cli(std::vector<std::string> args)
-{
-    std::ostringstream out, err;
-    const int code = run(args, out, err);
-    return {code, out.str(), err.str()};
-}
-
-class TempDir {
-public:
-    TempDir()
-    {
-        path_ = fs::temp_directory_path() / ("stsculpt_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter_++));
-        fs::remove_all(path_);
-        fs::create_directories(path_);
-    }
-    ~TempDir() { fs::remove_all(path_); }
-    const fs::path& path() const { return path_; }
-
-private:
-    static inline int counter_ = 0;
-    fs::path path_;
-};
 
 // An OBJ "strip" of n quads: 2n + 2 vertices and 2n triangles, known by construction.
 void write_strip(const fs::path& file, int quads, float z)

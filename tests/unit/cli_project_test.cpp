@@ -13,11 +13,10 @@
 #include <sstream>
 #include <unordered_map>
 
-#include <unistd.h>
 
 #include "api/project_json.h"
 #include "cli/arguments.h"
-#include "cli/cli.h"
+#include "cli_harness.h"
 #include "stsculpt/error.h"
 #include "stsculpt/io/mesh_io.h"
 #include "stsculpt/representation/feature_file.h"
@@ -26,20 +25,10 @@
 
 namespace fs = std::filesystem;
 using namespace stsculpt;
+using test::CliResult;
+using test::run_cli;
 
 namespace {
-
-struct CliResult {
-    int code;
-    std::string out, err;
-};
-
-CliResult run_cli(std::vector<std::string> args)
-{
-    std::ostringstream out, err;
-    const int code = cli::run(args, out, err);
-    return {code, out.str(), err.str()};
-}
 
 std::string vec(float x, float y, float z)
 {
@@ -115,7 +104,8 @@ struct Footprint {
 // Everything the tests share: the crown clip (and the sequence with it cut out), the plane, the
 // two-paste project and its whole render. Made once: the copy is the slow part.
 struct Scene {
-    fs::path dir;
+    test::TempDir tmp{"stsculpt_cli_project_"};
+    const fs::path dir = tmp.path();
     fs::path clip_file, cut_dir, plane_dir, project, whole;
     Clip clip;
     Vec3f anchor{};
@@ -130,12 +120,6 @@ struct Scene {
     static constexpr float a_x = 0.5f, a_y = -0.1f, a_scale = 1.0f, a_start = 4;
     static constexpr float b_x = -0.55f, b_y = 0.35f, b_scale = 0.6f, b_fade = 80;
     std::string paste_a_out;
-    ~Scene()
-    {
-        std::error_code ignored;
-        if (!dir.empty()) fs::remove_all(dir, ignored);
-    }
-
     Vec3f position(float x, float y, float s) const
     {
         // Height chosen so that the crown's stamps (at the pool surface) land on the plane z = 0.
@@ -155,9 +139,6 @@ void build_scene()
 {
     setenv("MESA_SHADER_CACHE_DISABLE", "true", 1);
     auto s = std::make_unique<Scene>();
-    s->dir = fs::temp_directory_path() / ("stsculpt_cli_project_" + std::to_string(::getpid()));
-    fs::remove_all(s->dir);
-    fs::create_directories(s->dir);
     const std::string seq = test::shared_data("splash-flip-64").string();
 
     // The crown: the feature of the highest vertex of frame 10.

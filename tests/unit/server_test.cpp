@@ -69,6 +69,14 @@ Detected load_and_detect(httplib::Client& c)
     return d;
 }
 
+/// Copies the detected feature into a clip (default mode); returns the clip's JSON, {} on failure.
+json copy_detected(httplib::Client& c, const Detected& d)
+{
+    const Reply clip = post(c, "/api/v1/clips", json{{"animation", d.id}, {"features", {d.feature}}});
+    EXPECT_EQ(clip.status, 201) << clip.raw;
+    return clip.status == 201 ? clip.body : json::object();
+}
+
 /// Largest distance from a Draco vertex to its nearest PLY vertex, over a sample.
 float draco_to_ply_distance(const TriangleMesh& draco, const TriangleMesh& ply)
 {
@@ -345,10 +353,10 @@ TEST(ServerConcurrency, ReadersSeeConsistentRevisionsWhileAWriterPastesAndUndoes
     auto c = s.client();
     const Detected d = load_and_detect(*c);
     const std::string base = "/api/v1/animations/" + d.id;
-    const Reply clip = post(*c, "/api/v1/clips", json{{"animation", d.id}, {"features", {d.feature}}});
-    ASSERT_EQ(clip.status, 201) << clip.raw;
-    const std::string cid = clip.body["id"];
-    const int t = clip.body["start"].get<int>() + 1;
+    const json clip = copy_detected(*c, d);
+    ASSERT_TRUE(clip.contains("id"));
+    const std::string cid = clip["id"];
+    const int t = clip["start"].get<int>() + 1;
 
     // The revisions that exist, and the bytes of frame t at each, recorded by the writer itself
     // (it reads the frame after each of its changes, alone in its lock order: the truth).
@@ -422,4 +430,62 @@ TEST(ServerConcurrency, ReadersSeeConsistentRevisionsWhileAWriterPastesAndUndoes
     EXPECT_EQ(put(*c, base + "/detection", json{{"morphology", "close"}}).status, 400);
     EXPECT_NE(patch(*c, base + "/pastes/p1", json{{"scale", "big"}}).status, 200);
     EXPECT_EQ(get(*c, base).body["revision"], before);
+}
+
+// The paste routes take and return keyframed parameters ("keys", proto/openapi.yaml PasteKeys):
+// a position curve moves the pasted feature where it is keyed away from the constant position.
+TEST(ServerPastes, KeyframedPositionIsAcceptedListedAndMovesTheKeyedFrames)
+{
+    TestServer s("keys");
+    auto c = s.client();
+    const Detected d = load_and_detect(*c);
+    const std::string base = "/api/v1/animations/" + d.id;
+    const json clip = copy_detected(*c, d);
+    ASSERT_TRUE(clip.contains("id"));
+    const std::string cid = clip["id"];
+    ASSERT_GE(clip["frames"].get<int>(), 2);
+    const int t0 = clip["start"].get<int>();  // clip time 0 under the default start_frame
+    const int t1 = t0 + 1;                       // clip time 1
+    const json anchor = clip["anchor"];
+    const json moved = {anchor[0].get<double>() + 2.0, anchor[1], anchor[2]};
+    const json keys = {{"position", {{"interpolation", "linear"}, {"keys", {{0, anchor}, {1, moved}}}}}};
+
+    expect_problem(post(*c, base + "/pastes", json{{"clip", cid}, {"keys", {{"position", {{"keys", {{0, {1, 2}}}}}}}}}), 400,
+                   "short key value");
+    expect_problem(post(*c, base + "/pastes", json{{"clip", cid}, {"keys", {{"speed", {{"keys", json::array()}}}}}}), 400,
+                   "unknown curve");
+    const Reply p = post(*c, base + "/pastes", json{{"clip", cid}, {"keys", keys}});
+    ASSERT_EQ(p.status, 201) << p.raw;
+    const std::string pid = p.body["id"];
+
+    const Reply listed = get(*c, base + "/pastes");
+    ASSERT_EQ(listed.status, 200);
+    ASSERT_EQ(listed.body.size(), 1u);
+    ASSERT_TRUE(listed.body[0].contains("keys")) << listed.raw;
+    const json& position_keys = listed.body[0]["keys"]["position"];
+    EXPECT_EQ(position_keys["interpolation"], "linear");
+    ASSERT_EQ(position_keys["keys"].size(), 2u);
+    EXPECT_EQ(position_keys["keys"][1][0].get<double>(), 1.0);
+    EXPECT_NEAR(position_keys["keys"][1][1][0].get<double>(), moved[0].get<double>(), 1e-5);
+    EXPECT_FALSE(listed.body[0]["keys"].contains("rotation")) << "curves without keys are not listed";
+
+    const httplib::Headers ply{{"Accept", "application/ply"}};
+    const std::string keyed_t0 = get(*c, frame_path(d.id, t0), ply).raw;
+    const std::string keyed_t1 = get(*c, frame_path(d.id, t1), ply).raw;
+    EXPECT_TRUE(keyed_t1 != keyed_t0);
+
+    // The same paste without the curve: at clip time 0 the key equals the constant position (the
+    // anchor), at clip time 1 the key moved the feature 2 units away.
+    const Reply cleared = patch(*c, base + "/pastes/" + pid, json{{"keys", {{"position", {{"keys", json::array()}}}}}});
+    ASSERT_EQ(cleared.status, 200) << cleared.raw;
+    EXPECT_FALSE(get(*c, base + "/pastes").body[0].contains("keys"));
+    EXPECT_TRUE(get(*c, frame_path(d.id, t0), ply).raw == keyed_t0) << "the key at clip time 0 is the constant position";
+    EXPECT_TRUE(get(*c, frame_path(d.id, t1), ply).raw != keyed_t1) << "the key at clip time 1 did not move frame " << t1;
+
+    // A PATCH of other fields keeps the keys.
+    ASSERT_EQ(patch(*c, base + "/pastes/" + pid, json{{"keys", keys}}).status, 200);
+    ASSERT_EQ(patch(*c, base + "/pastes/" + pid, json{{"fade_out", 1}}).status, 200);
+    const Reply after = get(*c, base + "/pastes");
+    EXPECT_EQ(after.body[0]["keys"]["position"]["keys"].size(), 2u);
+    EXPECT_EQ(after.body[0]["fade_out"].get<double>(), 1.0);
 }
