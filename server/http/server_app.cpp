@@ -474,7 +474,7 @@ std::string server_usage()
            "                     start creates one and prints a ready-to-open URL\n"
            "  --demo             load the bundled sample deploy/demo/splash-flip-32 for the admin\n"
            "  --library URI      a PostgreSQL library instead of SQLite in the state dir\n"
-           "  --threads N        HTTP worker threads (default 8); --jobs N job workers (default 2)\n"
+           "  --threads N        HTTP worker threads (default 32); --jobs N job workers (default 2)\n"
            "  --print-routes     print every route as \"METHOD PATH\" and exit\n";
 }
 

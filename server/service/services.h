@@ -67,7 +67,9 @@ struct ServerConfig {
     bool demo = false;  ///< load the bundled sample animation at start
     std::filesystem::path demo_sequence;  ///< the bundled sample (deploy/demo/splash-flip-32)
     std::filesystem::path web_root;  ///< web_client/ served at / when it exists
-    unsigned worker_threads = 8;  ///< HTTP workers (--threads)
+    /// HTTP workers (--threads). cpp-httplib holds one per open keep-alive connection, so this
+    /// bounds the concurrent clients (a browser opens up to six).
+    unsigned worker_threads = 32;
     unsigned job_threads = 2;  ///< job workers (--jobs)
     std::size_t max_body_bytes = std::size_t{256} << 20;
     std::size_t frame_memory_budget = std::size_t{2} << 30;  ///< per animation

@@ -349,7 +349,11 @@ TEST(ServerFlow, LoadDetectPickCopyPasteUndoEtagSseExportLibraryCut)
 
 TEST(ServerConcurrency, ReadersSeeConsistentRevisionsWhileAWriterPastesAndUndoes)
 {
-    TestServer s("conc", 8);
+    // cpp-httplib serves a keep-alive connection on one worker until it closes: 18 connections
+    // (16 readers, the writer, this test) need more workers than that, as a deployment would
+    // size --threads for its clients; with fewer, the last ones queue until a reader's
+    // connection ends and can time out.
+    TestServer s("conc", 24);
     auto c = s.client();
     const Detected d = load_and_detect(*c);
     const std::string base = "/api/v1/animations/" + d.id;
