@@ -10,6 +10,7 @@
 #include <chrono>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -27,19 +28,23 @@ inline constexpr const char* admin_token = "test-admin-token-0123456789";
 
 class TestServer {
 public:
-    explicit TestServer(const std::string& tag, unsigned threads = 8)
+    /// With no `data_root`, the data root is a temporary folder holding a copy of splash-flip-32
+    /// and a symlink escaping it; with one, the server reads that folder as it is.
+    explicit TestServer(const std::string& tag, unsigned threads = 8, const std::optional<fs::path>& data_root = {})
     {
         setenv("MESA_SHADER_CACHE_DISABLE", "true", 1);
         root_ = fs::temp_directory_path() / ("stsculpt_srv_" + tag + "_" + std::to_string(::getpid()));
         fs::remove_all(root_);
-        fs::create_directories(root_ / "data");
-        fs::copy(shared_data("splash-flip-32"), root_ / "data" / "splash-flip-32", fs::copy_options::recursive);
-        fs::create_directory_symlink(shared_data("splash-flip-32").parent_path(), root_ / "data" / "escape");
-        fs::create_directories(root_ / "outside");
+        if (!data_root) {
+            fs::create_directories(root_ / "data");
+            fs::copy(shared_data("splash-flip-32"), root_ / "data" / "splash-flip-32", fs::copy_options::recursive);
+            fs::create_directory_symlink(shared_data("splash-flip-32").parent_path(), root_ / "data" / "escape");
+            fs::create_directories(root_ / "outside");
+        }
         server::ServerConfig c;
         c.host = "127.0.0.1";
         c.port = 0;
-        c.data_root = root_ / "data";
+        c.data_root = data_root ? *data_root : root_ / "data";
         c.state_dir = root_ / "state";
         c.admin_token = admin_token;
         c.worker_threads = threads;

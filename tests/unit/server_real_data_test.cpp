@@ -19,54 +19,6 @@ using namespace stsculpt::test;
 
 namespace {
 
-/// A real server in-process on a free port, reading ../shared/data itself (nothing copied).
-class SharedDataServer {
-public:
-    SharedDataServer()
-    {
-        state_ = fs::temp_directory_path() / ("stsculpt_srv_real_" + std::to_string(::getpid()));
-        fs::remove_all(state_);
-        server::ServerConfig c;
-        c.host = "127.0.0.1";
-        c.port = 0;
-        c.data_root = shared_data();
-        c.state_dir = state_;
-        c.admin_token = admin_token;
-        c.worker_threads = 8;
-        c.job_threads = 2;
-        c.access_log = false;
-        c.web_root.clear();
-        app_ = std::make_unique<server::ServerApp>(c);
-        port_ = app_->bind();
-        thread_ = std::thread([this] { app_->listen(); });
-    }
-    ~SharedDataServer()
-    {
-        app_->stop();
-        thread_.join();
-        app_.reset();
-        std::error_code ec;
-        fs::remove_all(state_, ec);
-    }
-    SharedDataServer(const SharedDataServer&) = delete;
-    SharedDataServer& operator=(const SharedDataServer&) = delete;
-
-    std::unique_ptr<httplib::Client> client(const std::string& token = admin_token) const
-    {
-        auto c = std::make_unique<httplib::Client>("127.0.0.1", port_);
-        c->set_read_timeout(120, 0);
-        c->set_connection_timeout(5, 0);
-        c->set_default_headers({{"Authorization", "Bearer " + token}});
-        return c;
-    }
-
-private:
-    fs::path state_;
-    std::unique_ptr<server::ServerApp> app_;
-    int port_ = 0;
-    std::thread thread_;
-};
-
 TriangleMesh parse_ply(const std::string& bytes)
 {
     return read_mesh(std::as_bytes(std::span(bytes.data(), bytes.size())), MeshFormat::ply, "response");
@@ -131,7 +83,7 @@ TEST(ServerRealData, SplashFeaturePastedThriceOnTheOceanThroughHttp)
 {
     const auto t0 = std::chrono::steady_clock::now();
     auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
-    SharedDataServer s;
+    TestServer s("real", 8, shared_data());  // reads ../shared/data itself, nothing copied
     auto c = s.client();
 
     // Load both sequences (two jobs running side by side), poll them.
