@@ -264,8 +264,10 @@ paths:
                 Draco and PLY responses: the attributes in attribute order after the position,
                 comma-separated, each `name:components:encoding`, where encoding is `float32`
                 (unquantised) or `float32qN` (quantised to N bits by Draco), e.g.
-                `curvature:1:float32q10,region:1:float32,feature:1:float32`. Empty when no
-                attribute was requested.
+                `curvature:1:float32q10,region:1:float32q10`. Empty when no attribute was
+                requested. `feature` is the index of the vertex's feature in
+                `GET /api/v1/animations/{id}/features` (-1 outside every feature); when it is
+                requested every attribute is sent unquantised (`float32`) so indices stay exact.
               schema: { type: string }
             X-Revision:
               description: The animation's revision the frame was evaluated at.

@@ -475,6 +475,9 @@ std::string server_usage()
            "  --demo             load the bundled sample deploy/demo/splash-flip-32 for the admin\n"
            "  --library URI      a PostgreSQL library instead of SQLite in the state dir\n"
            "  --threads N        HTTP worker threads (default 32); --jobs N job workers (default 2)\n"
+           "  --draco-bits N     Draco position quantisation (default 14); --draco-attribute-bits N\n"
+           "                     for curvature and region (default 10, 0 unquantised; feature indices\n"
+           "                     are always exact); --draco-level N compression 0-10 (default 7)\n"
            "  --print-routes     print every route as \"METHOD PATH\" and exit\n";
 }
 
@@ -508,6 +511,9 @@ ServerConfig parse_server_flags(const std::vector<std::string>& args)
         else if (a == "--threads") c.worker_threads = static_cast<unsigned>(integer(a, value(), 1, 1024));
         else if (a == "--jobs") c.job_threads = static_cast<unsigned>(integer(a, value(), 1, 256));
         else if (a == "--web-root") c.web_root = value();
+        else if (a == "--draco-bits") c.draco_position_bits = static_cast<int>(integer(a, value(), 1, 30));
+        else if (a == "--draco-attribute-bits") c.draco_attribute_bits = static_cast<int>(integer(a, value(), 0, 30));
+        else if (a == "--draco-level") c.draco_level = static_cast<int>(integer(a, value(), 0, 10));
         else if (a == "--print-routes") c.print_routes = true;
         else if (a == "--help" || a == "-h") c.help = true;
         else throw UsageError("unknown flag '" + a + "'");

@@ -778,11 +778,11 @@ EncodedFrame Services::read_frame(const Principal& p, const std::string& id, con
                     v.values.resize(m.size());
                     for (std::size_t i = 0; i < m.size(); ++i) v.values[i] = m[i] ? 1.0f : 0.0f;
                 } else {
+                    // The index into GET .../features, or -1: ids are 31-bit hashes that a float
+                    // cannot hold exactly, indices are small integers it holds exactly.
                     const std::vector<std::int32_t> labels = a->detector->feature_labels(r.t);
-                    const auto features = a->detector->features();
                     v.values.resize(labels.size());
-                    for (std::size_t i = 0; i < labels.size(); ++i)
-                        v.values[i] = labels[i] < 0 ? -1.0f : static_cast<float>(features[std::size_t(labels[i])].id);
+                    for (std::size_t i = 0; i < labels.size(); ++i) v.values[i] = static_cast<float>(labels[i]);
                 }
                 attributes.push_back(std::move(v));
             }
@@ -794,7 +794,11 @@ EncodedFrame Services::read_frame(const Principal& p, const std::string& id, con
     case FrameFormat::draco: {
         std::vector<const VertexAttribute*> ptrs;
         for (const VertexAttribute& v : attributes) ptrs.push_back(&v);
-        api::DracoFrame d = api::encode_draco_frame(*mesh, ptrs);
+        api::DracoOptions options{config_.draco_position_bits, config_.draco_attribute_bits, config_.draco_level};
+        // Feature indices must arrive exact: quantising generic attributes would round them.
+        for (const VertexAttribute& v : attributes)
+            if (v.name == "feature") options.attribute_bits = 0;
+        api::DracoFrame d = api::encode_draco_frame(*mesh, ptrs, options);
         body.assign(reinterpret_cast<const char*>(d.bytes.data()), d.bytes.size());
         out.content_type = "application/vnd.google.draco";
         out.attributes_header = d.attributes_header;

@@ -70,6 +70,11 @@ struct ServerConfig {
     /// HTTP workers (--threads). cpp-httplib holds one per open keep-alive connection, so this
     /// bounds the concurrent clients (a browser opens up to six).
     unsigned worker_threads = 32;
+    /// Draco frames: position quantisation bits, generic attribute bits (0: unquantised),
+    /// compression level 0-10 (--draco-bits, --draco-attribute-bits, --draco-level).
+    int draco_position_bits = 14;
+    int draco_attribute_bits = 10;
+    int draco_level = 7;
     unsigned job_threads = 2;  ///< job workers (--jobs)
     std::size_t max_body_bytes = std::size_t{256} << 20;
     std::size_t frame_memory_budget = std::size_t{2} << 30;  ///< per animation

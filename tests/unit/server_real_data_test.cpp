@@ -6,6 +6,7 @@
 // exports a zip, and shares the clip through the library from one user to another.
 #include "server_fixture.h"
 
+#include <optional>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -140,7 +141,14 @@ TEST(ServerRealData, SplashFeaturePastedThriceOnTheOceanThroughHttp)
     }
     ASSERT_FALSE(pick.body["feature"].is_null()) << pick.raw;
     const std::uint32_t feature = pick.body["feature"];
-    EXPECT_EQ(fattr->values[top], static_cast<float>(feature));
+    // The frame route's feature attribute is the feature's index in the features list.
+    const Reply feature_list = get(*c, sbase + "/features");
+    ASSERT_EQ(feature_list.status, 200);
+    std::optional<std::size_t> index;
+    for (std::size_t i = 0; i < feature_list.body.size(); ++i)
+        if (feature_list.body[i]["id"] == feature) index = i;
+    ASSERT_TRUE(index.has_value());
+    EXPECT_EQ(fattr->values[top], static_cast<float>(*index));
     EXPECT_LE(pick.body["start"].get<int>(), pick_frame);
     EXPECT_GE(pick.body["end"].get<int>(), pick_frame);
 

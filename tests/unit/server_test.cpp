@@ -49,12 +49,17 @@ Detected load_and_detect(httplib::Client& c)
     const Reply features = get(c, "/api/v1/animations/" + d.id + "/features");
     EXPECT_EQ(features.status, 200);
     EXPECT_FALSE(features.body.empty());
-    json longest = features.body[0];
-    for (const json& f : features.body)
-        if (f["end"].get<int>() - f["start"].get<int>() > longest["end"].get<int>() - longest["start"].get<int>()) longest = f;
+    std::size_t longest_index = 0;
+    for (std::size_t i = 0; i < features.body.size(); ++i) {
+        const json& f = features.body[i];
+        const json& best = features.body[longest_index];
+        if (f["end"].get<int>() - f["start"].get<int>() > best["end"].get<int>() - best["start"].get<int>()) longest_index = i;
+    }
+    const json longest = features.body[longest_index];
     d.feature = longest["id"];
     d.frame = (longest["start"].get<int>() + longest["end"].get<int>()) / 2;
-    // A vertex of the feature at that frame, found through the frame route's feature attribute.
+    // A vertex of the feature at that frame, found through the frame route's feature attribute
+    // (the feature's index in the features list).
     const Reply ply = get(c, frame_path(d.id, d.frame, "edited=0&attributes=feature"), {{"Accept", "application/ply"}});
     EXPECT_EQ(ply.status, 200);
     const TriangleMesh m = parse_ply(ply.raw);
@@ -62,7 +67,7 @@ Detected load_and_detect(httplib::Client& c)
     EXPECT_NE(f, nullptr);
     if (f)
         for (std::size_t v = 0; v < f->values.size(); ++v)
-            if (f->values[v] == static_cast<float>(d.feature)) {
+            if (f->values[v] == static_cast<float>(longest_index)) {
                 d.vertex = static_cast<std::uint32_t>(v);
                 break;
             }
