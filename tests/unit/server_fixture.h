@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include "http/server_app.h"
+#include "stsculpt/io/mesh_io.h"
 #include "test_meshes.h"
 
 namespace stsculpt::test {
@@ -173,6 +174,17 @@ inline std::uint64_t etag_revision(const std::string& etag)
     const auto a = etag.find('-');
     const auto b = etag.find('-', a + 1);
     return std::stoull(etag.substr(a + 1, b - a - 1));
+}
+
+/// A PLY answer's body as a mesh, read with the project's own reader.
+inline TriangleMesh parse_ply(const std::string& bytes)
+{
+    return read_mesh(std::as_bytes(std::span(bytes.data(), bytes.size())), MeshFormat::ply, "response");
+}
+
+inline std::string frame_path(const std::string& id, int t, const std::string& query = "")
+{
+    return "/api/v1/animations/" + id + "/frames/" + std::to_string(t) + (query.empty() ? "" : "?" + query);
 }
 
 } // namespace stsculpt::test

@@ -20,16 +20,6 @@ using namespace stsculpt::test;
 
 namespace {
 
-TriangleMesh parse_ply(const std::string& bytes)
-{
-    return read_mesh(std::as_bytes(std::span(bytes.data(), bytes.size())), MeshFormat::ply, "response");
-}
-
-std::string frame_path(const std::string& id, int t, const std::string& query = "")
-{
-    return "/api/v1/animations/" + id + "/frames/" + std::to_string(t) + (query.empty() ? "" : "?" + query);
-}
-
 /// Starts loading `source`; returns (animation id, job id).
 std::pair<std::string, std::string> start_load(httplib::Client& c, const std::string& name, const std::string& source)
 {

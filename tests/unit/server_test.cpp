@@ -19,16 +19,6 @@ using namespace stsculpt::test;
 
 namespace {
 
-TriangleMesh parse_ply(const std::string& bytes)
-{
-    return read_mesh(std::as_bytes(std::span(bytes.data(), bytes.size())), MeshFormat::ply, "response");
-}
-
-std::string frame_path(const std::string& id, int t, const std::string& query = "")
-{
-    return "/api/v1/animations/" + id + "/frames/" + std::to_string(t) + (query.empty() ? "" : "?" + query);
-}
-
 /// Loads and detects; returns (animation id, the id of the longest feature, a frame and a vertex in it).
 struct Detected {
     std::string id;
