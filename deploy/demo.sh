@@ -15,8 +15,8 @@ export MESA_SHADER_CACHE_DISABLE=true
 run() { echo; echo "== stsculpt $*"; "$cli" "$@"; }
 run info "$demo"
 run detect "$demo"
-run pick "$demo" --frame 12 --vertex 8000
-run copy "$demo" --frame 12 --vertex 8000 --out "$out/wave.stsclip"
+run pick "$demo" --frame 17 --vertex 10973
+run copy "$demo" --frame 17 --vertex 10973 --out "$out/wave.stsclip"
 run clip info "$out/wave.stsclip"
 run clip stamps "$out/wave.stsclip" --out "$out/stamps"
 

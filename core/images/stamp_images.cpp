@@ -157,6 +157,20 @@ StampImage read_stamp_exr(const fs::path& path)
     return file_order;
 }
 
+namespace {
+
+/// The frame a feature is drawn by: the one with the most surface (a feature's first frame may be
+/// a strip with no triangle, and so an empty stamp).
+const ClipFrame& thumbnail_frame(const ClipFeature& f)
+{
+    const ClipFrame* best = &f.frames.front();
+    for (const ClipFrame& fr : f.frames)
+        if (fr.stats.area > best->stats.area) best = &fr;
+    return *best;
+}
+
+} // namespace
+
 void write_clip_thumbnail_png(const fs::path& path, const Clip& clip, int size)
 {
     if (size < 1 || size > 16384) throw UsageError("write_clip_thumbnail_png: size " + std::to_string(size) + " is outside [1, 16384]");
@@ -166,7 +180,7 @@ void write_clip_thumbnail_png(const fs::path& path, const Clip& clip, int size)
     float z_min = INFINITY, z_max = -INFINITY, max_abs_dn = 0;
     for (const ClipFeature& f : clip.features) {
         if (f.frames.empty()) continue;
-        const ClipFrame& fr = f.frames.front();
+        const ClipFrame& fr = thumbnail_frame(f);
         if (fr.kind == RepresentationKind::mesh) {
             for (const Vec3f& p : fr.mesh.positions) {
                 extent.add(p);
@@ -193,7 +207,7 @@ void write_clip_thumbnail_png(const fs::path& path, const Clip& clip, int size)
 
         for (const ClipFeature& f : clip.features) {
             if (f.frames.empty()) continue;
-            const ClipFrame& fr = f.frames.front();
+            const ClipFrame& fr = thumbnail_frame(f);
             if (fr.kind == RepresentationKind::mesh) {
                 const TriangleMesh& m = fr.mesh;
                 for (const Triangle& t : m.triangles) {

@@ -32,7 +32,7 @@ void write_stamp_exr(const std::filesystem::path& path, const StampImage& image)
 StampImage read_stamp_exr(const std::filesystem::path& path);
 
 /// \brief Writes an 8-bit RGB PNG of `size` x `size` pixels: an orthographic top view (x right,
-///        y up) of the first frame of every feature of the clip, framed to their joint extent.
+///        y up) of the frame with the most surface (largest area) of every feature, framed to their joint extent.
 ///
 /// Mesh frames are drawn as their triangles, coloured from deep to light blue by height (z) over
 /// the clip, with flat shading by the face's slope; differential frames as their supported stamp
