@@ -357,6 +357,8 @@ std::span<const std::int32_t> FeatureDetector::components(std::size_t t) const
     return state_->result(t).components->labels;
 }
 
+const VertexAdjacency& FeatureDetector::adjacency(std::size_t t) const { return *state_->result(t).adjacency; }
+
 std::vector<std::int32_t> FeatureDetector::feature_labels(std::size_t t) const
 {
     const std::vector<std::int32_t>& labels = state_->result(t).components->labels;

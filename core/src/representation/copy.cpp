@@ -50,7 +50,7 @@ Clip copy_features(FeatureDetector& detector, FrameStore& frames, std::span<cons
             const SpaceTimeFeature& f = *features[jobs[j].feature];
             const std::size_t t = f.start + jobs[j].k;
             const std::shared_ptr<const Frame> frame = frames.frame(t);
-            const VertexAdjacency adjacency = vertex_adjacency(*frame->mesh);
+            const VertexAdjacency& adjacency = detector.adjacency(t);
             clip.features[jobs[j].feature].frames[jobs[j].k] =
                 represent_frame_feature(*frame->mesh, adjacency, detector.components(t), std::int32_t(f.components[jobs[j].k]),
                                         f.frames[jobs[j].k], std::uint32_t(t), rasterizer, detector.characteristic_length(),
@@ -74,7 +74,7 @@ std::vector<std::pair<std::size_t, TriangleMesh>> cut_features(FeatureDetector& 
         // Differential parts first (their positions refer to the frame's vertex order), then the
         // closed parts' vertices removed all at once.
         const std::shared_ptr<const Frame> frame = frames.frame(t);
-        const VertexAdjacency adjacency = vertex_adjacency(*frame->mesh);
+        const VertexAdjacency& adjacency = detector.adjacency(t);
         TriangleMesh mesh = *frame->mesh;
         MeshPart removed;
         bool touched = false;

@@ -123,6 +123,9 @@ public:
     std::span<const float> diffused_curvature(std::size_t frame) const;  ///< scale-free, after beta steps
     const VertexMask& region(std::size_t frame) const;  ///< R^t, after morphology and painting
     std::span<const std::int32_t> components(std::size_t frame) const;  ///< per vertex, -1 outside R^t
+    /// The frame's vertex adjacency, as detection computed it (callers reuse it rather than
+    /// building it again).
+    const VertexAdjacency& adjacency(std::size_t frame) const;
     /// Per vertex: the index into features() of the vertex's space-time feature, or -1.
     std::vector<std::int32_t> feature_labels(std::size_t frame) const;
     /// Robust colour-map range of the diffused curvature over the whole sequence.
