@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstring>
 #include <map>
 #include <mutex>
 #include <set>
+#include <thread>
 
 #include "api/draco_frame.h"
 #include "stsculpt/io/mesh_io.h"
@@ -365,9 +367,18 @@ TEST(ServerConcurrency, ReadersSeeConsistentRevisionsWhileAWriterPastesAndUndoes
     std::map<std::uint64_t, std::string> seen;  // revision -> bytes, as the readers got them
     std::atomic<int> answers{0}, inconsistent{0}, unknown_revision{0}, failures{0};
 
+    // The writer waits for the readers to answer a few times between its changes, so the readers
+    // overlap every revision however the scheduler runs the threads (a loaded CI machine can
+    // otherwise let the writer finish before most readers have started).
+    const auto wait_for_answers = [&](int at_least) {
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+        while (answers < at_least && std::chrono::steady_clock::now() < deadline)
+            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    };
     std::thread writer([&] {
         auto w = s.client();
         for (int i = 0; i < 6; ++i) {
+            wait_for_answers(8 * i + 4);
             const Reply p = post(*w, base + "/pastes",
                                  json{{"clip", cid}, {"start_frame", t - 1}, {"position", {0.1 * i, 0.0, 0.0}}});
             if (p.status != 201) ++failures;
@@ -375,6 +386,7 @@ TEST(ServerConcurrency, ReadersSeeConsistentRevisionsWhileAWriterPastesAndUndoes
                 std::lock_guard lock(m);
                 revisions.insert(p.body.value("revision", std::uint64_t{0}));
             }
+            wait_for_answers(8 * i + 8);
             const Reply u = post(*w, base + "/undo", std::string());
             if (u.status != 200) ++failures;
             std::lock_guard lock(m);
@@ -405,7 +417,7 @@ TEST(ServerConcurrency, ReadersSeeConsistentRevisionsWhileAWriterPastesAndUndoes
     writer.join();
     for (auto& th : readers) th.join();
     EXPECT_EQ(failures, 0);
-    EXPECT_GT(answers, 16);
+    EXPECT_GE(answers, 48);  // the writer waited for them
     EXPECT_EQ(inconsistent, 0);
     for (const auto& [rev, bytes] : seen) EXPECT_TRUE(revisions.count(rev)) << "revision " << rev << " never existed";
     // Bytes match revision: every revision after an undo shows the input frame (no paste left);
