@@ -14,6 +14,9 @@ packages=(
   libeigen3-dev libnanoflann-dev libfftw3-dev
   libcpp-httplib-dev libssl-dev libbrotli-dev libdraco-dev draco
   libsqlite3-dev libpq-dev postgresql
+  # deploy/ checks (tests/deploy): systemd-analyze for the units, nginx and openssl for the
+  # reverse proxy in front of two replicas, python3 for its SSE client
+  systemd nginx openssl python3
 )
 
 # Node.js and npm (the web client's packages, browser and contract tests): the machine image ships

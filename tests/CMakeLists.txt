@@ -48,3 +48,12 @@ if(STSCULPT_BUILD_TESTS)
   add_test(NAME openapi_contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/contract/run.sh)
   set_tests_properties(openapi_contract PROPERTIES ENVIRONMENT "STSCULPT_SERVER_BIN=$<TARGET_FILE:stsculpt-server>")
 endif()
+
+# deploy/: the farm job's frame split, the systemd units, the reverse proxy in front of two
+# replicas, the container recipe's runtime packages (tests/deploy/*.sh, each self-contained).
+if(STSCULPT_BUILD_TESTS)
+  foreach(deploy_test farm_split systemd_units)
+    add_test(NAME deploy_${deploy_test} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/${deploy_test}_test.sh)
+    set_tests_properties(deploy_${deploy_test} PROPERTIES ENVIRONMENT "STSCULPT_BIN_DIR=$<TARGET_FILE_DIR:stsculpt-server>")
+  endforeach()
+endif()
