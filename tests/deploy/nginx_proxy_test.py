@@ -230,8 +230,10 @@ def main():
              "-out", work + "/cert.pem"])
         https_port, http_port = free_port(), free_port()
         nginx_config(work, https_port, http_port, replicas)
-        run([nginx, "-t", "-p", work, "-c", work + "/nginx.conf"])
-        proxy = subprocess.Popen([nginx, "-p", work, "-c", work + "/nginx.conf"], stdout=subprocess.DEVNULL,
+        # -e: the error log before the configuration is read (the default is /var/log/nginx's).
+        options = ["-p", work, "-c", work + "/nginx.conf", "-e", work + "/error.log"]
+        run([nginx, "-t"] + options)
+        proxy = subprocess.Popen([nginx] + options, stdout=subprocess.DEVNULL,
                                  stderr=open(work + "/nginx.stderr", "w"))
         client = Client(https_port, work + "/cert.pem")
 
