@@ -1,0 +1,155 @@
+// Streams frames as Draco around the playhead (the plan comes from core/cacheSchedule.js): a
+// bounded number of requests in flight, frames behind the playhead dropped and their geometries
+// disposed, changed frames refetched when a revision announces them.
+
+import * as THREE from 'three';
+import { planCache } from './core/cacheSchedule.js';
+import { parseAttributesHeader, dracoAttributeMaps } from './core/attributes.js';
+import { vertexColors } from './core/colormap.js';
+
+export const FRAME_ATTRIBUTES = ['curvature', 'region', 'feature'];
+
+export class FrameCache {
+	constructor(editor, dracoLoader, { ahead = 32, behind = 4, maxInFlight = 4 } = {}) {
+		this.editor = editor;
+		this.draco = dracoLoader;
+		this.ahead = ahead;
+		this.behind = behind;
+		this.maxInFlight = maxInFlight;
+		this.entries = new Map(); // t -> {geometry, revision}
+		this.inFlight = new Map(); // t -> AbortController
+		this.stale = new Set(); // cached frames a newer revision changed: shown until refetched
+		this.epoch = 0;
+		this.stats = { fetched: 0, decodeMs: [], bytes: 0 };
+
+		const s = editor.signals;
+		s.animationLoaded.add(() => this.reset());
+		s.frameChanged.add(() => this.update());
+		s.revisionChanged.add((change) => this.invalidate(change.frames));
+		s.selectionChanged.add(() => this.recolorAll());
+		s.detectionChanged.add(() => this.recolorAll());
+		s.displayChanged.add(() => this.recolorAll());
+	}
+
+	reset() {
+		for (const c of this.inFlight.values()) c.abort();
+		this.inFlight.clear();
+		for (const e of this.entries.values()) e.geometry.dispose();
+		this.entries.clear();
+		this.stale.clear();
+		this.epoch++;
+		this.editor.signals.cacheChanged.dispatch();
+		this.update();
+	}
+
+	/** The geometry to draw for frame t (a stale one while its refetch runs), or null. */
+	geometry(t) {
+		const e = this.entries.get(t);
+		return e ? e.geometry : null;
+	}
+
+	has(t) {
+		return this.entries.has(t) && !this.stale.has(t);
+	}
+
+	/** Frames changed by a revision (null: all): refetched, the old ones drawn until then. */
+	invalidate(frames) {
+		const list = frames === null || frames === undefined ? [...this.entries.keys()] : frames;
+		for (const t of list) if (this.entries.has(t)) this.stale.add(t);
+		for (const [t, c] of this.inFlight) if (frames === null || frames === undefined || frames.includes(t)) {
+			c.abort();
+			this.inFlight.delete(t);
+		}
+		this.editor.signals.cacheChanged.dispatch();
+		this.update();
+	}
+
+	update() {
+		const editor = this.editor;
+		if (!editor.animationId || editor.frames === 0) return;
+		const cached = [...this.entries.keys()].filter((t) => !this.stale.has(t));
+		const plan = planCache({
+			playhead: editor.frame,
+			frames: editor.frames,
+			loop: editor.loop,
+			ahead: this.ahead,
+			behind: this.behind,
+			maxInFlight: this.maxInFlight,
+			cached,
+			inFlight: this.inFlight.keys(),
+		});
+		for (const t of plan.drop) {
+			if (t === editor.frame) continue;
+			this.entries.get(t).geometry.dispose();
+			this.entries.delete(t);
+			this.stale.delete(t);
+		}
+		for (const t of plan.fetch) this.fetch(t);
+		if (plan.drop.length) editor.signals.cacheChanged.dispatch();
+	}
+
+	async fetch(t) {
+		const editor = this.editor;
+		const controller = new AbortController();
+		this.inFlight.set(t, controller);
+		const epoch = this.epoch;
+		try {
+			const res = await editor.api.frame(editor.animationId, t, editor.detected ? FRAME_ATTRIBUTES : [], { signal: controller.signal });
+			const header = res.headers.get('X-Attributes') ?? '';
+			const revision = Number(res.headers.get('X-Revision') ?? 0);
+			const bytes = await res.arrayBuffer();
+			const start = performance.now();
+			const geometry = await this.decode(bytes, header);
+			this.stats.decodeMs.push(performance.now() - start);
+			this.stats.fetched++;
+			this.stats.bytes += bytes.byteLength;
+			if (controller.signal.aborted || epoch !== this.epoch) {
+				geometry.dispose();
+				return;
+			}
+			const old = this.entries.get(t);
+			if (old) old.geometry.dispose();
+			this.entries.set(t, { geometry, revision });
+			this.stale.delete(t);
+			editor.signals.cacheChanged.dispatch();
+			if (t === editor.frame) editor.signals.renderRequested.dispatch();
+		} catch (error) {
+			if (error && error.name !== 'AbortError' && !controller.signal.aborted) editor.report(error);
+		} finally {
+			if (this.inFlight.get(t) === controller) this.inFlight.delete(t);
+			if (epoch === this.epoch) this.update();
+		}
+	}
+
+	/** Draco bytes to a BufferGeometry with normals, the attributes and display colours. */
+	async decode(bytes, header) {
+		const entries = parseAttributesHeader(header);
+		const { ids, types } = dracoAttributeMaps(entries);
+		const geometry = await new Promise((resolve, reject) => {
+			this.draco.decodeDracoFile(bytes, resolve, ids, types, THREE.LinearSRGBColorSpace, reject).catch(reject);
+		});
+		geometry.computeVertexNormals();
+		const count = geometry.getAttribute('position').count;
+		geometry.setAttribute('color', new THREE.BufferAttribute(new Float32Array(3 * count), 3));
+		this.recolor(geometry);
+		geometry.computeBoundingSphere();
+		return geometry;
+	}
+
+	recolor(geometry) {
+		const editor = this.editor;
+		const arrays = {};
+		for (const name of FRAME_ATTRIBUTES) {
+			const a = geometry.getAttribute(name);
+			if (a) arrays[name] = a.array;
+		}
+		const color = geometry.getAttribute('color');
+		vertexColors(color.count, arrays, { ...editor.display, gamma: editor.detection.gamma, selected: new Set(editor.selection) }, color.array);
+		color.needsUpdate = true;
+	}
+
+	recolorAll() {
+		for (const e of this.entries.values()) this.recolor(e.geometry);
+		this.editor.signals.renderRequested.dispatch();
+	}
+}

@@ -1,0 +1,293 @@
+// The editor's state and its actions (the three.js editor's Editor): the animation, the playhead,
+// detection, features, selection, the current clip, the pastes and the command history. Panels
+// read it and change it only through these methods; every change is announced on `signals`.
+// No DOM and no WebGL, so it runs under node with a fake Api.
+
+import { createSignals, SIGNAL_NAMES } from './Signals.js';
+import { History } from './History.js';
+import { AddPasteCommand, SetPasteCommand, RemovePasteCommand, CutCommand } from '../commands/Commands.js';
+import { wrapFrame, stepFrame } from './timeline.js';
+
+export const DEFAULT_DETECTION = {
+	beta: 10,
+	gamma: 25,
+	lambda: 1,
+	threshold: 'signed',
+	morphology: [{ op: 'close', order: 4 }],
+};
+
+export class Editor {
+	constructor(api) {
+		this.api = api;
+		this.signals = createSignals(SIGNAL_NAMES);
+		this.history = new History();
+		this.animation = null;
+		this.animationId = null;
+		this.revision = 0;
+		this.frame = 0;
+		this.playing = false;
+		this.loop = true;
+		this.fps = 24;
+		this.detection = { ...DEFAULT_DETECTION };
+		this.detected = false;
+		this.features = [];
+		this.selection = [];
+		this.clip = null;
+		this.pastes = [];
+		this.clips = new Map();
+		this.selectedPaste = null;
+		this.display = { mode: 'curvature', showRegion: true };
+		this.serverHistory = null;
+		this.detectionSerial = 0;
+	}
+
+	// ---- errors and progress: panels show them
+	report(error) {
+		const words = error && error.message ? error.message : String(error);
+		this.signals.error.dispatch(words);
+	}
+
+	/** Runs an async action, reporting its failure in words instead of throwing. */
+	async attempt(fn) {
+		try {
+			return await fn();
+		} catch (error) {
+			if (error && error.name === 'AbortError') return undefined;
+			this.report(error);
+			return undefined;
+		}
+	}
+
+	// ---- animation
+	async openAnimation(id) {
+		const animation = await this.api.getAnimation(id);
+		this.animation = animation;
+		this.animationId = id;
+		this.revision = animation.revision;
+		this.frame = 0;
+		this.selection = [];
+		this.selectedPaste = null;
+		this.history.clear();
+		const detection = await this.api.getDetection(id);
+		this.detected = detection.detected;
+		const { detected, ...parameters } = detection;
+		this.detection = parameters;
+		this.signals.animationLoaded.dispatch(animation);
+		this.signals.detectionChanged.dispatch(this.detection);
+		if (!this.detected) await this.setDetection(this.detection);
+		else await this.refreshFeatures();
+		await this.refreshPastes();
+		await this.refreshHistory();
+	}
+
+	/** Loads a sequence from the data root; follows the loading job; resolves to the new id. */
+	async loadAnimation(source, name) {
+		const accepted = await this.api.loadAnimation(source, name);
+		await this.api.followJob(accepted.job, (job) => this.progress(`load ${source}`, job), `load '${source}'`);
+		return accepted.id;
+	}
+
+	progress(label, job) {
+		this.signals.jobProgress.dispatch({ label, progress: job.progress ?? 0, state: job.state });
+	}
+
+	get frames() {
+		return this.animation ? this.animation.frames : 0;
+	}
+
+	// ---- playhead
+	setFrame(t) {
+		const f = wrapFrame(t, this.frames, true);
+		if (f === this.frame) return;
+		this.frame = f;
+		this.signals.frameChanged.dispatch(f);
+	}
+
+	step(delta) {
+		this.setFrame(stepFrame(this.frame, delta, this.frames, this.loop));
+	}
+
+	setPlaying(playing) {
+		this.playing = playing;
+		this.signals.playStateChanged.dispatch(playing);
+	}
+
+	// ---- detection (not undoable on the server: the parameters are state, not edits)
+	/**
+	 * Sets the detection parameters and re-detects. Calls that overlap (a slider moving) are
+	 * resolved in order: only the latest one's result is applied.
+	 */
+	async setDetection(parameters) {
+		const serial = ++this.detectionSerial;
+		this.detection = { ...this.detection, ...parameters };
+		this.signals.detectionChanged.dispatch(this.detection);
+		const body = pickDetectionFields(this.detection);
+		let result = await this.api.putDetection(this.animationId, body);
+		if (result && result.job && result.revision === undefined) {
+			const job = await this.api.followJob(result.job, (j) => this.progress('detect features', j), 'detect features');
+			result = job.result;
+		}
+		if (serial !== this.detectionSerial) return;
+		this.detected = true;
+		this.applyChange({ revision: result.revision, frames: null, description: 'detection' });
+		await this.refreshFeatures();
+	}
+
+	async paint(stroke) {
+		const result = await this.api.paint(this.animationId, stroke);
+		this.applyChange({ revision: result.revision, frames: [stroke.frame], description: 'paint' });
+		await this.refreshFeatures();
+	}
+
+	async refreshFeatures() {
+		this.features = await this.api.features(this.animationId);
+		const ids = new Set(this.features.map((f) => f.id));
+		this.selection = this.selection.filter((id) => ids.has(id));
+		this.signals.featuresChanged.dispatch(this.features);
+		this.signals.selectionChanged.dispatch(this.selection);
+	}
+
+	// ---- selection
+	/** Selects a feature over its whole range; `group` adds it to (or removes it from) the selection. */
+	select(featureId, group = false) {
+		if (featureId === null || featureId === undefined) {
+			if (!group) this.selection = [];
+		} else if (group) {
+			this.selection = this.selection.includes(featureId) ? this.selection.filter((f) => f !== featureId) : [...this.selection, featureId];
+		} else {
+			this.selection = [featureId];
+		}
+		this.signals.selectionChanged.dispatch(this.selection);
+	}
+
+	/** A click: asks the server which feature the ray hits at the current frame. */
+	async pick(ray, group = false) {
+		const result = await this.api.pick(this.animationId, this.frame, ray);
+		this.lastPick = result;
+		this.select(result.feature, group);
+		return result;
+	}
+
+	// ---- clips, pastes: commands
+	setClip(clip) {
+		this.clip = clip;
+		this.clips.set(clip.id, clip);
+		this.signals.clipChanged.dispatch(clip);
+	}
+
+	async copy() {
+		if (this.selection.length === 0) throw new Error('Nothing to copy: click a feature first.');
+		this.setClip(await this.api.createClip(this.animationId, this.selection, 'copy'));
+		this.signals.status.dispatch(`Copied feature ${this.selection.join(', ')} (${this.clip.frames} frames).`);
+	}
+
+	async cut() {
+		if (this.selection.length === 0) throw new Error('Nothing to cut: click a feature first.');
+		await this.execute(new CutCommand(this, [...this.selection]));
+	}
+
+	/**
+	 * Pastes the current clip with its first frame at the playhead, shifted sideways by a third of
+	 * the clip's width so it does not land on its own source.
+	 */
+	async paste(fields = {}) {
+		if (!this.clip) throw new Error('Nothing to paste: copy a feature or take one from the library first.');
+		const c = this.clip;
+		const width = c.bbox && c.bbox.min ? c.bbox.max[0] - c.bbox.min[0] : 0;
+		const position = [c.anchor[0] + Math.max(width, 1e-3) * 0.75, c.anchor[1], c.anchor[2]];
+		await this.execute(new AddPasteCommand(this, { clip: c.id, position, start_frame: this.frame, ...fields }));
+	}
+
+	async setPaste(pasteId, fields) {
+		const current = this.pastes.find((p) => p.id === pasteId);
+		const previous = {};
+		if (current) for (const k of Object.keys(fields)) previous[k] = current[k];
+		await this.execute(new SetPasteCommand(this, pasteId, fields, previous));
+	}
+
+	async removePaste(pasteId) {
+		await this.execute(new RemovePasteCommand(this, pasteId));
+	}
+
+	async execute(command) {
+		await this.history.execute(command);
+		await this.refreshPastes();
+		await this.refreshHistory();
+	}
+
+	/** Undo: the last command of this session, else the server's last change (another session's). */
+	async undo() {
+		const command = await this.history.undo();
+		if (!command) this.applyChange(await this.api.undo(this.animationId), 'undo');
+		await this.refreshPastes();
+		await this.refreshHistory();
+	}
+
+	async redo() {
+		const command = await this.history.redo();
+		if (!command) this.applyChange(await this.api.redo(this.animationId), 'redo');
+		await this.refreshPastes();
+		await this.refreshHistory();
+	}
+
+	selectPaste(pasteId) {
+		this.selectedPaste = pasteId;
+		this.signals.pasteSelected.dispatch(pasteId);
+	}
+
+	async refreshPastes() {
+		this.pastes = await this.api.pastes(this.animationId);
+		for (const p of this.pastes) {
+			if (!this.clips.has(p.clip)) {
+				try {
+					this.clips.set(p.clip, await this.api.getClip(p.clip));
+				} catch {
+					// A clip of another user: the paste is listed but cannot be previewed.
+				}
+			}
+		}
+		if (this.selectedPaste && !this.pastes.some((p) => p.id === this.selectedPaste)) this.selectPaste(null);
+		this.signals.pastesChanged.dispatch(this.pastes);
+	}
+
+	async refreshHistory() {
+		this.serverHistory = await this.api.history(this.animationId);
+		this.signals.historyChanged.dispatch(this.serverHistory);
+	}
+
+	/**
+	 * A change of the animation (ours, or another session's from SSE): new revision, and the frames
+	 * it touched (null: all of them) to refetch.
+	 */
+	applyChange(change, description = '') {
+		if (!change || change.revision === undefined) return;
+		if (change.revision < this.revision) return;
+		this.revision = change.revision;
+		this.signals.revisionChanged.dispatch({ revision: change.revision, frames: change.frames ?? null, description: change.description ?? description });
+	}
+
+	/** Another session's change arrived over SSE. */
+	async remoteChange(change) {
+		if (change.revision <= this.revision) return;
+		this.applyChange(change);
+		await this.attempt(async () => {
+			if (change.description === 'detection' || /detect|paint/.test(change.description ?? '')) await this.refreshFeatures();
+			await this.refreshPastes();
+			await this.refreshHistory();
+		});
+	}
+
+	// ---- export
+	async exportFrames(request) {
+		const accepted = await this.api.exportAnimation(this.animationId, request);
+		const job = await this.api.followJob(accepted.job, (j) => this.progress('export', j), 'export');
+		return job;
+	}
+}
+
+/** The fields of the detection body (PUT refuses unknown ones). */
+export function pickDetectionFields(d) {
+	const out = {};
+	for (const k of ['beta', 'gamma', 'lambda', 'threshold', 'morphology', 'aggregation']) if (d[k] !== undefined) out[k] = d[k];
+	return out;
+}

@@ -1,0 +1,30 @@
+// The `X-Attributes` header of a Draco frame: which generic attributes follow the position, in
+// order, and how each is encoded (proto/openapi.yaml, getFrame). Pure: no DOM.
+
+/**
+ * Parses `curvature:1:float32q10,region:1:float32q10`.
+ * @returns {{name:string, components:number, encoding:string, uniqueId:number}[]} entry k has
+ *   Draco unique id k + 1 (the position is 0).
+ * @throws {Error} naming the entry when one is malformed.
+ */
+export function parseAttributesHeader(header) {
+	if (header == null || header.trim() === '') return [];
+	return header.split(',').map((entry, k) => {
+		const parts = entry.trim().split(':');
+		const components = Number(parts[1]);
+		if (parts.length !== 3 || parts[0] === '' || !Number.isInteger(components) || components < 1 || !/^float32(q\d+)?$/.test(parts[2]))
+			throw new Error(`X-Attributes entry '${entry}' is not name:components:float32[qN]`);
+		return { name: parts[0], components, encoding: parts[2], uniqueId: k + 1 };
+	});
+}
+
+/** The attribute ids and types DRACOLoader.decodeDracoFile needs for these entries. */
+export function dracoAttributeMaps(entries) {
+	const ids = { position: 0 };
+	const types = { position: 'Float32Array' };
+	for (const e of entries) {
+		ids[e.name] = e.uniqueId;
+		types[e.name] = 'Float32Array';
+	}
+	return { ids, types };
+}

@@ -1,0 +1,68 @@
+// The feature library: thumbnails, search, tags, private or shared; save the current clip, or take
+// an item's clip to paste it.
+
+import { el, panel, button } from './ui.js';
+
+export function LibraryPanel(editor) {
+	const query = el('input', { type: 'search', placeholder: 'search name or tag', id: 'library-q' });
+	const tag = el('input', { type: 'text', placeholder: 'tag', id: 'library-tag', size: 8 });
+	const items = el('ul', { class: 'library', id: 'library-items' });
+	const name = el('input', { type: 'text', placeholder: 'name', id: 'library-name' });
+	const tags = el('input', { type: 'text', placeholder: 'tags, comma separated', id: 'library-tags' });
+	const visibility = el('select', { id: 'library-visibility' }, [el('option', { value: 'private', text: 'private' }), el('option', { value: 'shared', text: 'shared' })]);
+
+	let timer = 0;
+	const search = () => {
+		clearTimeout(timer);
+		timer = setTimeout(refresh, 200);
+	};
+	query.addEventListener('input', search);
+	tag.addEventListener('input', search);
+
+	async function refresh() {
+		await editor.attempt(async () => {
+			const list = await editor.api.library(query.value, tag.value);
+			items.replaceChildren(...list.map((item) => el('li', { dataset: { item: item.id } }, [
+				el('img', { src: editor.api.authedUrl(`/library/${item.id}/thumbnail.png`), alt: item.name, width: 64, height: 64, loading: 'lazy' }),
+				el('div', {}, [
+					el('strong', { text: item.name }),
+					el('div', { class: 'tags', text: `${item.visibility} · ${item.owner}${item.tags.length ? ' · ' + item.tags.join(', ') : ''}` }),
+					el('div', { class: 'row' }, [
+						button('paste', () => editor.attempt(async () => {
+							editor.setClip(await editor.api.clipFromLibrary(item.id));
+							await editor.paste();
+						})),
+						button('delete', () => editor.attempt(async () => {
+							await editor.api.deleteLibraryItem(item.id);
+							await refresh();
+						})),
+					]),
+				]),
+			])));
+		});
+	}
+
+	async function save() {
+		if (!editor.clip) return editor.report(new Error('Nothing to save: copy a feature first.'));
+		await editor.attempt(async () => {
+			await editor.api.addToLibrary({
+				clip: editor.clip.id,
+				name: name.value.trim() || editor.clip.name || editor.clip.id,
+				tags: tags.value.split(',').map((t) => t.trim()).filter(Boolean),
+				visibility: visibility.value,
+			});
+			editor.signals.status.dispatch('Saved to the library.');
+			await refresh();
+		});
+	}
+
+	const dom = panel('Library', 'library-panel', [
+		el('div', { class: 'row' }, [query, tag]),
+		items,
+		el('h3', { text: 'Save the current clip' }),
+		el('div', { class: 'row' }, [name, tags, visibility, button('save', save, { id: 'library-save' })]),
+	]);
+	editor.signals.animationLoaded.add(refresh);
+	editor.signals.libraryChanged.add(refresh);
+	return { dom, refresh };
+}

@@ -1,0 +1,107 @@
+// Play, pause, scrub, step, loop, fps; the playhead, the cached frames and the features as bars.
+
+import { el, button, numberField } from './ui.js';
+import { advanceClock, frameAtX, xOfFrame, layoutBars } from '../core/timeline.js';
+
+export function Timeline(editor, cache) {
+	const playButton = button('▶', () => editor.setPlaying(!editor.playing), { id: 'play', title: 'play or pause (space)' });
+	const label = el('span', { id: 'frame-label', text: '0 / 0' });
+	const loop = el('input', { type: 'checkbox', id: 'loop', checked: true, onchange: () => (editor.loop = loop.checked) });
+	const fps = numberField('fps', { value: editor.fps, min: 1, step: 1, id: 'fps' }, (v) => (editor.fps = Math.max(1, v)));
+	const track = el('canvas', { id: 'track', height: 64 });
+	const dom = el('div', { id: 'timeline' }, [
+		el('div', { class: 'controls' }, [
+			button('|◀', () => editor.setFrame(0), { title: 'first frame (home)' }),
+			button('◀', () => editor.step(-1), { title: 'previous frame (left)' }),
+			playButton,
+			button('▶|', () => editor.step(1), { title: 'next frame (right)' }),
+			label,
+			el('label', { class: 'row' }, [loop, el('span', { text: 'loop' })]),
+			fps,
+		]),
+		track,
+	]);
+
+	// ---- playback clock: the playhead waits for a frame that is not decoded yet rather than skip it
+	let last = 0;
+	let carry = 0;
+	function tick(now) {
+		if (!editor.playing) return;
+		const { steps, carryMs } = advanceClock(now - last, carry, editor.fps);
+		last = now;
+		carry = carryMs;
+		if (steps > 0) {
+			const next = editor.frame + 1;
+			if (!editor.loop && next >= editor.frames) {
+				editor.setPlaying(false);
+				return;
+			}
+			const target = next % editor.frames;
+			if (cache.has(target)) editor.setFrame(target);
+			else carry = 0;
+		}
+		requestAnimationFrame(tick);
+	}
+	editor.signals.playStateChanged.add((playing) => {
+		playButton.textContent = playing ? '⏸' : '▶';
+		if (playing) {
+			last = performance.now();
+			carry = 0;
+			requestAnimationFrame(tick);
+		}
+	});
+
+	// ---- scrub
+	let scrubbing = false;
+	const scrubTo = (e) => {
+		const rect = track.getBoundingClientRect();
+		editor.setFrame(frameAtX(e.clientX - rect.left, rect.width, editor.frames));
+	};
+	track.addEventListener('pointerdown', (e) => {
+		scrubbing = true;
+		track.setPointerCapture(e.pointerId);
+		scrubTo(e);
+	});
+	track.addEventListener('pointermove', (e) => scrubbing && scrubTo(e));
+	track.addEventListener('pointerup', () => (scrubbing = false));
+
+	function draw() {
+		const frames = editor.frames;
+		label.textContent = `${editor.frame} / ${Math.max(0, frames - 1)}`;
+		const w = (track.width = Math.max(1, track.clientWidth));
+		const h = track.height;
+		const g = track.getContext('2d');
+		g.fillStyle = '#20242c';
+		g.fillRect(0, 0, w, h);
+		if (frames === 0) return;
+		const cell = w / frames;
+		// cached frames
+		for (let t = 0; t < frames; ++t) {
+			g.fillStyle = cache.has(t) ? '#3d6b4a' : cache.inFlight.has(t) ? '#6b6b3d' : '#2c313b';
+			g.fillRect(xOfFrame(t, w, frames) + 0.5, 2, Math.max(1, cell - 1), 6);
+		}
+		// feature bars
+		const bars = layoutBars(editor.features);
+		const rowH = Math.max(3, Math.min(8, (h - 14) / Math.max(1, bars.rows)));
+		for (const b of bars) {
+			g.fillStyle = editor.selection.includes(b.id) ? '#f226f2' : '#ff8c00';
+			g.fillRect(xOfFrame(b.start, w, frames), 12 + b.row * rowH, (b.end - b.start + 1) * cell, rowH - 1);
+		}
+		// playhead
+		g.fillStyle = '#ffffff';
+		g.fillRect(xOfFrame(editor.frame, w, frames) + cell / 2 - 1, 0, 2, h);
+	}
+
+	let queued = false;
+	const redraw = () => {
+		if (queued) return;
+		queued = true;
+		requestAnimationFrame(() => {
+			queued = false;
+			draw();
+		});
+	};
+	for (const name of ['frameChanged', 'cacheChanged', 'featuresChanged', 'selectionChanged', 'animationLoaded']) editor.signals[name].add(redraw);
+	new ResizeObserver(redraw).observe(track);
+	return { dom };
+}

@@ -1,0 +1,244 @@
+// The 3D view: the current frame's mesh, orbit/pan/zoom, lights that show the liquid's shape,
+// clicks that pick features (or paint), the paste gizmo and the trajectory path. Renders on
+// demand: only when a signal asks for it.
+
+import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { TransformControls } from 'three/addons/controls/TransformControls.js';
+import { trajectoryPath, clipTimeAt, movePathPoint, trajectoryOffset } from '../core/trajectory.js';
+
+export function Viewport(editor, cache, tools) {
+	const dom = document.createElement('div');
+	dom.id = 'viewport';
+
+	const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+	renderer.setPixelRatio(1);
+	renderer.setClearColor(0x1b1f27);
+	dom.appendChild(renderer.domElement);
+
+	const scene = new THREE.Scene();
+	const camera = new THREE.PerspectiveCamera(40, 1, 0.001, 1000);
+	camera.up.set(0, 0, 1); // simulations are z-up
+	camera.position.set(2, -3, 2);
+
+	// A sky/ground hemisphere for the body, a key light for the highlights that show the
+	// curvature of the surface, a rim light from behind for the silhouettes of splashes.
+	scene.add(new THREE.HemisphereLight(0xdfeaff, 0x303844, 1.3));
+	const key = new THREE.DirectionalLight(0xffffff, 2.2);
+	const rim = new THREE.DirectionalLight(0x9fc4ff, 1.2);
+	scene.add(key, key.target, rim, rim.target);
+
+	const material = new THREE.MeshStandardMaterial({ vertexColors: true, roughness: 0.28, metalness: 0.05, side: THREE.DoubleSide });
+	const mesh = new THREE.Mesh(new THREE.BufferGeometry(), material);
+	mesh.frustumCulled = false;
+	scene.add(mesh);
+	let drawnFrame = -1;
+
+	const orbit = new OrbitControls(camera, renderer.domElement);
+	orbit.addEventListener('change', render);
+
+	// ---- paste gizmo: a proxy at the paste's anchor, with the clip's box around it
+	const proxy = new THREE.Object3D();
+	const box = new THREE.Box3Helper(new THREE.Box3(), 0x7fff7f);
+	proxy.add(box);
+	scene.add(proxy);
+	proxy.visible = false;
+	const gizmo = new TransformControls(camera, renderer.domElement);
+	gizmo.setSpace('world');
+	const gizmoHelper = gizmo.getHelper();
+	scene.add(gizmoHelper);
+	gizmo.addEventListener('change', render);
+	let dragStart = null;
+	gizmo.addEventListener('dragging-changed', (e) => {
+		orbit.enabled = !e.value;
+		if (e.value) {
+			dragStart = { position: proxy.position.toArray(), quaternion: proxy.quaternion.clone(), scale: proxy.scale.toArray() };
+			return;
+		}
+		commitGizmo();
+	});
+
+	// ---- trajectory: the path of the selected paste over its clip frames
+	const pathLine = new THREE.Line(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: 0x7fff7f }));
+	const pathPoints = new THREE.Points(new THREE.BufferGeometry(), new THREE.PointsMaterial({ color: 0xffffff, size: 6, sizeAttenuation: false }));
+	pathLine.frustumCulled = pathPoints.frustumCulled = false;
+	scene.add(pathLine, pathPoints);
+
+	function selectedPaste() {
+		return editor.pastes.find((p) => p.id === editor.selectedPaste) ?? null;
+	}
+
+	/** The gizmo follows the paste (or, editing the trajectory, the path point at the playhead). */
+	function placeGizmo() {
+		const paste = selectedPaste();
+		const clip = paste ? editor.clips.get(paste.clip) : null;
+		if (!paste) {
+			gizmo.detach();
+			proxy.visible = false;
+			pathLine.visible = pathPoints.visible = false;
+			render();
+			return;
+		}
+		proxy.visible = true;
+		const k = Math.round(clipTimeAt(paste, editor.frame));
+		const onPath = tools.trajectory && clip && k >= 0 && k < clip.frames;
+		const offset = onPath ? trajectoryOffset(paste.trajectory, k) : [0, 0, 0];
+		proxy.position.set(paste.position[0] + offset[0], paste.position[1] + offset[1], paste.position[2] + offset[2]);
+		const [w, x, y, z] = paste.rotation;
+		proxy.quaternion.set(x, y, z, w);
+		const s = Array.isArray(paste.scale) ? paste.scale : [paste.scale, paste.scale, paste.scale];
+		proxy.scale.set(s[0], s[1], s[2]);
+		if (clip && clip.bbox && clip.bbox.min) {
+			box.box.min.fromArray(clip.bbox.min).sub(new THREE.Vector3().fromArray(clip.anchor));
+			box.box.max.fromArray(clip.bbox.max).sub(new THREE.Vector3().fromArray(clip.anchor));
+		}
+		gizmo.setMode(onPath ? 'translate' : tools.gizmoMode);
+		gizmo.attach(proxy);
+		if (clip) {
+			const path = trajectoryPath(paste, clip.frames).map((p) => new THREE.Vector3().fromArray(p.point));
+			pathLine.geometry.setFromPoints(path);
+			pathPoints.geometry.setFromPoints(path);
+			pathLine.visible = pathPoints.visible = path.length > 1;
+		}
+		render();
+	}
+
+	function commitGizmo() {
+		const paste = selectedPaste();
+		if (!paste || !dragStart) return;
+		const clip = editor.clips.get(paste.clip);
+		const k = Math.round(clipTimeAt(paste, editor.frame));
+		const p = proxy.position.toArray();
+		let fields;
+		if (tools.trajectory && clip && k >= 0 && k < clip.frames) {
+			fields = { trajectory: movePathPoint(paste, clip.frames, k, p) };
+		} else {
+			const q = proxy.quaternion;
+			fields = { position: p, rotation: [q.w, q.x, q.y, q.z], scale: proxy.scale.toArray() };
+		}
+		dragStart = null;
+		editor.attempt(() => editor.setPaste(paste.id, fields));
+	}
+
+	// ---- picking and painting: a click that did not drag
+	let down = null;
+	renderer.domElement.addEventListener('pointerdown', (e) => {
+		down = { x: e.clientX, y: e.clientY };
+	});
+	renderer.domElement.addEventListener('pointerup', (e) => {
+		if (!down || gizmo.dragging || Math.hypot(e.clientX - down.x, e.clientY - down.y) > 4) return;
+		down = null;
+		if (gizmo.axis !== null) return; // a click on the gizmo itself
+		const raycaster = rayAt(e);
+		if (tools.paint) {
+			const hit = raycaster.intersectObject(mesh, false)[0];
+			if (hit) editor.attempt(() => editor.paint({ frame: editor.frame, center: hit.point.toArray(), radius: tools.paintRadius * diagonal(), mode: tools.paintMode }));
+			return;
+		}
+		const ray = { origin: raycaster.ray.origin.toArray(), direction: raycaster.ray.direction.toArray() };
+		editor.attempt(() => editor.pick(ray, e.shiftKey));
+	});
+
+	function rayAt(e) {
+		const rect = renderer.domElement.getBoundingClientRect();
+		const ndc = new THREE.Vector2(((e.clientX - rect.left) / rect.width) * 2 - 1, -((e.clientY - rect.top) / rect.height) * 2 + 1);
+		const raycaster = new THREE.Raycaster();
+		raycaster.setFromCamera(ndc, camera);
+		return raycaster;
+	}
+
+	function diagonal() {
+		const b = editor.animation?.bbox;
+		if (!b || !b.min) return 1;
+		return Math.hypot(b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]);
+	}
+
+	/** Frames the whole animation: its bounding box fills the view from a three-quarter angle. */
+	function frameAll() {
+		const b = editor.animation?.bbox;
+		if (!b || !b.min) return;
+		const min = new THREE.Vector3().fromArray(b.min);
+		const max = new THREE.Vector3().fromArray(b.max);
+		const center = min.clone().add(max).multiplyScalar(0.5);
+		const radius = Math.max(1e-6, max.distanceTo(min) / 2);
+		const distance = radius / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2));
+		camera.position.copy(center).add(new THREE.Vector3(0.55, -1, 0.6).normalize().multiplyScalar(distance));
+		camera.near = distance / 1000;
+		camera.far = distance * 20;
+		camera.updateProjectionMatrix();
+		orbit.target.copy(center);
+		orbit.update();
+		key.position.copy(center).add(new THREE.Vector3(1, -1.5, 2).multiplyScalar(radius * 4));
+		key.target.position.copy(center);
+		rim.position.copy(center).add(new THREE.Vector3(-1.5, 2, 0.8).multiplyScalar(radius * 4));
+		rim.target.position.copy(center);
+		gizmo.size = 1;
+		render();
+	}
+
+	function resize() {
+		const w = Math.max(1, dom.clientWidth);
+		const h = Math.max(1, dom.clientHeight);
+		renderer.setSize(w, h, false);
+		renderer.domElement.style.width = '100%';
+		renderer.domElement.style.height = '100%';
+		camera.aspect = w / h;
+		camera.updateProjectionMatrix();
+		render();
+	}
+
+	let renderQueued = false;
+	function render() {
+		if (renderQueued) return;
+		renderQueued = true;
+		requestAnimationFrame(draw);
+	}
+
+	const drawListeners = [];
+	function draw() {
+		renderQueued = false;
+		const g = cache.geometry(editor.frame);
+		if (g && mesh.geometry !== g) mesh.geometry = g;
+		mesh.visible = !!g;
+		renderer.render(scene, camera);
+		if (g) {
+			drawnFrame = editor.frame;
+			editor.signals.frameDrawn.dispatch(editor.frame);
+			for (const f of drawListeners) f(editor.frame);
+		}
+	}
+
+	const s = editor.signals;
+	s.renderRequested.add(render);
+	s.frameChanged.add(() => {
+		placeGizmo();
+		render();
+	});
+	s.animationLoaded.add(() => {
+		mesh.geometry = new THREE.BufferGeometry();
+		frameAll();
+	});
+	s.pastesChanged.add(placeGizmo);
+	s.pasteSelected.add(placeGizmo);
+	new ResizeObserver(resize).observe(dom);
+
+	return {
+		dom,
+		frameAll,
+		placeGizmo,
+		render,
+		gizmo,
+		get drawnFrame() {
+			return drawnFrame;
+		},
+		/** Window pixel of a world point (for the test hook). */
+		screenOf(point) {
+			const v = new THREE.Vector3().fromArray(point).project(camera);
+			const rect = renderer.domElement.getBoundingClientRect();
+			return { x: rect.left + ((v.x + 1) / 2) * rect.width, y: rect.top + ((1 - v.y) / 2) * rect.height };
+		},
+		proxyPosition: () => proxy.position.toArray(),
+		canvas: renderer.domElement,
+		renderer,
+	};
+}
