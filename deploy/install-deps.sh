@@ -14,6 +14,7 @@ packages=(
   libeigen3-dev libnanoflann-dev libfftw3-dev
   libcpp-httplib-dev libssl-dev libbrotli-dev libdraco-dev draco
   libsqlite3-dev libpq-dev postgresql
+  chromium
 )
 
 # Node.js and npm (the web client's packages, browser and contract tests): the machine image ships

@@ -48,3 +48,13 @@ if(STSCULPT_BUILD_TESTS)
   add_test(NAME openapi_contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/contract/run.sh)
   set_tests_properties(openapi_contract PROPERTIES ENVIRONMENT "STSCULPT_SERVER_BIN=$<TARGET_FILE:stsculpt-server>")
 endif()
+
+# The browser editor (web_client/): node's test runner on its pure modules, and end to end in
+# Debian's chromium headless against a real server with the demo (playwright-core pinned in
+# tests/e2e/package-lock.json, three in web_client/package-lock.json).
+if(STSCULPT_BUILD_TESTS)
+  add_test(NAME web_unit COMMAND node --test ${CMAKE_SOURCE_DIR}/web_client/test/)
+  add_test(NAME web_e2e COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/run.sh)
+  set_tests_properties(web_e2e PROPERTIES TIMEOUT 900
+    ENVIRONMENT "STSCULPT_SERVER_BIN=$<TARGET_FILE:stsculpt-server>")
+endif()

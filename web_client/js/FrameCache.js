@@ -19,6 +19,7 @@ export class FrameCache {
 		this.entries = new Map(); // t -> {geometry, revision}
 		this.inFlight = new Map(); // t -> AbortController
 		this.stale = new Set(); // cached frames a newer revision changed: shown until refetched
+		this.plainAt = new Map(); // t -> revision at which frame t's vertices differ from the input's
 		this.epoch = 0;
 		this.stats = { fetched: 0, decodeMs: [], bytes: 0 };
 
@@ -27,6 +28,7 @@ export class FrameCache {
 		s.frameChanged.add(() => this.update());
 		s.revisionChanged.add((change) => this.invalidate(change.frames));
 		s.selectionChanged.add(() => this.recolorAll());
+		s.featuresChanged.add(() => this.recolorAll());
 		s.detectionChanged.add(() => this.recolorAll());
 		s.displayChanged.add(() => this.recolorAll());
 	}
@@ -94,7 +96,7 @@ export class FrameCache {
 		this.inFlight.set(t, controller);
 		const epoch = this.epoch;
 		try {
-			const res = await editor.api.frame(editor.animationId, t, editor.detected ? FRAME_ATTRIBUTES : [], { signal: controller.signal });
+			const res = await this.request(t, controller.signal);
 			const header = res.headers.get('X-Attributes') ?? '';
 			const revision = Number(res.headers.get('X-Revision') ?? 0);
 			const bytes = await res.arrayBuffer();
@@ -121,6 +123,24 @@ export class FrameCache {
 		}
 	}
 
+	/**
+	 * The edited frame with the detection's attributes. Those describe the input frame's vertices,
+	 * so where a paste or cut changed the vertex count the server refuses them (409): that frame
+	 * is then fetched without attributes (drawn plain) until the next revision.
+	 */
+	async request(t, signal) {
+		const editor = this.editor;
+		const revision = editor.revision;
+		const plain = !editor.detected || this.plainAt.get(t) === revision;
+		try {
+			return await editor.api.frame(editor.animationId, t, plain ? [] : FRAME_ATTRIBUTES, { signal });
+		} catch (error) {
+			if (plain || error.status !== 409) throw error;
+			this.plainAt.set(t, revision);
+			return editor.api.frame(editor.animationId, t, [], { signal });
+		}
+	}
+
 	/** Draco bytes to a BufferGeometry with normals, the attributes and display colours. */
 	async decode(bytes, header) {
 		const entries = parseAttributesHeader(header);
@@ -144,7 +164,10 @@ export class FrameCache {
 			if (a) arrays[name] = a.array;
 		}
 		const color = geometry.getAttribute('color');
-		vertexColors(color.count, arrays, { ...editor.display, gamma: editor.detection.gamma, selected: new Set(editor.selection) }, color.array);
+		// The `feature` attribute holds indices into the feature list, the selection holds ids.
+		const selected = new Set();
+		editor.features.forEach((f, i) => editor.selection.includes(f.id) && selected.add(i));
+		vertexColors(color.count, arrays, { ...editor.display, gamma: editor.detection.gamma, selected }, color.array);
 		color.needsUpdate = true;
 	}
 

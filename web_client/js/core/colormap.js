@@ -39,7 +39,8 @@ export function curvatureSpan(gamma) {
 /**
  * Fills `out` (3 floats per vertex) with each vertex's display colour.
  * @param {object} a per-vertex arrays (any may be missing): curvature, region, feature
- * @param {object} d display: {mode: 'curvature'|'plain', gamma, showRegion, selected: Set<number>}
+ * @param {object} d display: {mode: 'curvature'|'plain', gamma, showRegion, selected: Set of feature
+ *   indices (the values of the `feature` attribute)}
  */
 export function vertexColors(count, a, d, out) {
 	const span = curvatureSpan(d.gamma);

@@ -1,0 +1,249 @@
+// The browser editor end to end: a real stsculpt-server with the demo sample, Debian's chromium
+// headless (SwiftShader WebGL), and the page doing what a user does. Drawing is checked on canvas
+// pixels read back from WebGL, edits on what the server answers. Screenshots: tests/artifacts/e2e/.
+
+import { describe, it, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { mkdirSync } from 'node:fs';
+import path from 'node:path';
+import { repoRoot, scratch, startServer, launchBrowser, readCanvasClasses } from './harness.mjs';
+
+const artifacts = path.join(repoRoot, 'tests/artifacts/e2e');
+const READY_MS = 90000; // three.js, the Draco decoder and a detection on a loaded 2-core machine
+
+describe('browser editor', { timeout: 600000 }, () => {
+	let work, server, browser, page;
+	const pageErrors = [];
+	const shot = (name) => page.screenshot({ path: path.join(artifacts, `${name}.png`) });
+
+	/** Clusters of highlighted pixels: the window point nearest the middle of the largest one. */
+	function clickPoints(read, key) {
+		const pts = read[key];
+		const [gw] = read.grid;
+		const scale = read.rect.width / gw;
+		if (pts.length === 0) return [];
+		const cx = pts.reduce((s, p) => s + p[0], 0) / pts.length;
+		const cy = pts.reduce((s, p) => s + p[1], 0) / pts.length;
+		// Nearest-to-centroid first, then spread out: a ring-shaped region may have a hole in its middle.
+		const sorted = [...pts].sort((a, b) => Math.hypot(a[0] - cx, a[1] - cy) - Math.hypot(b[0] - cx, b[1] - cy));
+		const picks = [];
+		for (let i = 0; i < sorted.length && picks.length < 8; i += Math.max(1, Math.floor(sorted.length / 8))) picks.push(sorted[i]);
+		return picks.map(([x, y]) => ({ x: read.rect.left + (x + 0.5) * scale, y: read.rect.top + (y + 0.5) * scale }));
+	}
+
+	/** Waits until the playhead's frame is decoded at the animation's current revision and drawn. */
+	async function waitFrameCurrent() {
+		await page.waitForFunction(() => {
+			const h = window.__stsculpt;
+			const e = h.cache.entries.get(h.editor.frame);
+			return e && !h.cache.stale.has(h.editor.frame) && e.revision === h.editor.revision && h.viewport.drawnFrame === h.editor.frame;
+		}, null, { timeout: READY_MS });
+		// One more render so the read-back shows that geometry.
+		await page.evaluate(() => new Promise((r) => {
+			window.__stsculpt.viewport.render();
+			requestAnimationFrame(() => requestAnimationFrame(r));
+		}));
+	}
+
+	const blurInputs = () => page.evaluate(() => document.activeElement && document.activeElement.blur());
+
+	before(async () => {
+		mkdirSync(artifacts, { recursive: true });
+		work = scratch();
+		server = await startServer(work);
+		({ page } = browser = await launchBrowser(work));
+		page.on('pageerror', (e) => pageErrors.push(e.message));
+	});
+
+	after(async () => {
+		if (browser) await browser.context.close();
+		if (server) await server.stop();
+		if (work) work.remove();
+	});
+
+	it('opens with the token, shows the demo animation and draws its first frame', async () => {
+		await page.goto(`${server.url}/?token=${server.token}`);
+		await page.waitForFunction(() => window.__stsculpt && window.__stsculpt.ready, null, { timeout: READY_MS });
+		assert.ok(!page.url().includes('token='), 'the token is taken out of the address bar');
+		assert.match(await page.locator('#animation-select option:checked').textContent(), /splash-flip-32/);
+		await waitFrameCurrent();
+		const read = await readCanvasClasses(page);
+		const total = read.grid[0] * read.grid[1];
+		assert.ok(read.counts.background < total * 0.97, `the liquid covers part of the canvas: ${JSON.stringify(read.counts)}`);
+		assert.ok(read.counts.background > total * 0.2, 'and the camera frames it with room around it');
+		await shot('01-opened');
+	});
+
+	it('plays the 30 frames and draws each one (canvas pixels per drawn frame)', async () => {
+		// Each drawn frame: the share of non-background pixels and a hash of a small read-back.
+		await page.evaluate(() => {
+			const h = window.__stsculpt;
+			h.pixelLog = new Map();
+			const c = document.createElement('canvas');
+			c.width = 96;
+			c.height = 60;
+			const g = c.getContext('2d', { willReadFrequently: true });
+			h.editor.signals.frameDrawn.add((t) => {
+				g.drawImage(h.viewport.canvas, 0, 0, c.width, c.height);
+				const d = g.getImageData(0, 0, c.width, c.height).data;
+				let lit = 0, hash = 2166136261;
+				for (let i = 0; i < d.length; i += 4) {
+					if (Math.abs(d[i] - 0x1b) > 6 || Math.abs(d[i + 1] - 0x1f) > 6 || Math.abs(d[i + 2] - 0x27) > 6) lit++;
+					hash = Math.imul(hash ^ (d[i] >> 3), 16777619) ^ (d[i + 1] >> 3);
+				}
+				h.pixelLog.set(t, { lit: lit / (c.width * c.height), hash: hash >>> 0 });
+			});
+		});
+		assert.equal(await page.evaluate(() => window.__stsculpt.editor.frames), 30);
+		await blurInputs();
+		await page.keyboard.press('Space');
+		await page.waitForFunction(() => window.__stsculpt.pixelLog.size >= 30, null, { timeout: READY_MS * 2 });
+		await page.keyboard.press('Space');
+		assert.equal(await page.evaluate(() => window.__stsculpt.editor.playing), false, 'space pauses again');
+		const log = await page.evaluate(() => [...window.__stsculpt.pixelLog.entries()]);
+		assert.equal(log.length, 30);
+		for (const [t, { lit }] of log) assert.ok(lit > 0.02, `frame ${t} draws the liquid (lit share ${lit})`);
+		const distinct = new Set(log.map(([, v]) => v.hash)).size;
+		assert.ok(distinct >= 20, `the liquid moves: ${distinct} distinct images over 30 frames`);
+		const cache = await page.evaluate(() => ({ inFlight: window.__stsculpt.cache.inFlight.size, max: window.__stsculpt.cache.maxInFlight }));
+		assert.ok(cache.inFlight <= cache.max, 'requests in flight stay bounded');
+		await shot('02-played');
+	});
+
+	it('moving γ changes the highlighted region', async () => {
+		// The plain surface colour makes region pixels unambiguous (the curvature map has reds).
+		await page.locator('#show-curvature').uncheck();
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(17));
+		await waitFrameCurrent();
+		const before = await readCanvasClasses(page);
+		const detected = page.waitForResponse((r) => r.url().includes('/detection') && r.request().method() === 'PUT', { timeout: READY_MS });
+		await page.locator('#gamma').fill('8');
+		assert.equal((await detected).status(), 200);
+		await page.waitForFunction(() => window.__stsculpt.editor.detection.gamma === 8 && !document.querySelector('.busy:not([hidden])'), null, { timeout: READY_MS });
+		await waitFrameCurrent();
+		const lower = await readCanvasClasses(page);
+		const highlighted = (r) => r.counts.region + r.counts.selected;
+		assert.ok(highlighted(lower) > highlighted(before) * 1.2 + 20,
+			`a lower γ selects more of the surface: ${highlighted(before)} -> ${highlighted(lower)} highlighted pixels`);
+		await shot('03-gamma-8');
+		await page.locator('#gamma').fill('25');
+		await page.waitForFunction(() => window.__stsculpt.editor.detection.gamma === 25 && !document.querySelector('.busy:not([hidden])'), null, { timeout: READY_MS });
+		await waitFrameCurrent();
+		const back = await readCanvasClasses(page);
+		assert.ok(Math.abs(highlighted(back) - highlighted(before)) <= Math.max(10, 0.05 * highlighted(before)), 'γ back to 25 gives the first region back');
+	});
+
+	let picked;
+	it('clicking the canvas picks a feature; the server reports it and it is highlighted', async () => {
+		const read = await readCanvasClasses(page);
+		const points = clickPoints(read, 'region');
+		assert.ok(points.length > 0, 'frame 17 shows some region to click');
+		for (const p of points) {
+			const response = page.waitForResponse((r) => r.url().endsWith('/pick'), { timeout: READY_MS });
+			await page.mouse.click(p.x, p.y);
+			const body = await (await response).json();
+			if (body.feature !== null) {
+				picked = body;
+				break;
+			}
+		}
+		assert.ok(picked, 'one of the clicks hit a feature');
+		assert.ok(picked.start <= 17 && 17 <= picked.end, `the feature spans the frame clicked: ${JSON.stringify(picked)}`);
+		assert.deepEqual(await page.evaluate(() => window.__stsculpt.editor.selection), [picked.feature]);
+		await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+		const after = await readCanvasClasses(page);
+		assert.ok(after.counts.selected > 10, `the selected feature is drawn highlighted: ${JSON.stringify(after.counts)}`);
+		assert.equal(await page.locator(`#feature-list tr.selected[data-feature="${picked.feature}"]`).count(), 1);
+		await shot('04-picked');
+	});
+
+	let original;
+	it('copy, paste, a gizmo drag moves the paste, undo puts it back', async () => {
+		await blurInputs();
+		const copied = page.waitForResponse((r) => r.url().endsWith('/api/v1/clips') && r.request().method() === 'POST');
+		await page.keyboard.press('Control+c');
+		assert.equal((await copied).status(), 201);
+		const pasted = page.waitForResponse((r) => r.url().endsWith('/pastes') && r.request().method() === 'POST');
+		await page.keyboard.press('Control+v');
+		assert.equal((await pasted).status(), 201);
+		await page.waitForFunction(() => window.__stsculpt.editor.selectedPaste !== null);
+		let list = await server.api('GET', `/animations/${await page.evaluate(() => window.__stsculpt.editor.animationId)}/pastes`);
+		assert.equal(list.status, 200);
+		assert.equal(list.body.length, 1, 'the server has the paste');
+		original = list.body[0].position;
+		await waitFrameCurrent();
+		await shot('05-pasted');
+
+		// Drag the gizmo's centre handle (free move in the view plane) 90 px right and 40 px up.
+		const start = await page.evaluate(() => {
+			const h = window.__stsculpt;
+			return h.viewport.screenOf(h.viewport.proxyPosition());
+		});
+		const patched = page.waitForResponse((r) => r.url().includes('/pastes/') && r.request().method() === 'PATCH', { timeout: READY_MS });
+		await page.mouse.move(start.x, start.y);
+		await page.mouse.move(start.x + 1, start.y);
+		await page.mouse.down();
+		for (let k = 1; k <= 10; ++k) await page.mouse.move(start.x + 9 * k, start.y - 4 * k);
+		await page.mouse.up();
+		assert.equal((await patched).status(), 200);
+		const id = await page.evaluate(() => window.__stsculpt.editor.animationId);
+		list = await server.api('GET', `/animations/${id}/pastes`);
+		const moved = list.body[0].position;
+		const distance = Math.hypot(...moved.map((v, i) => v - original[i]));
+		assert.ok(distance > 1e-3, `the server's paste moved: ${JSON.stringify(original)} -> ${JSON.stringify(moved)}`);
+		await waitFrameCurrent();
+		await shot('06-dragged');
+
+		const undone = page.waitForResponse((r) => r.url().endsWith('/undo'));
+		await blurInputs();
+		await page.keyboard.press('Control+z');
+		assert.equal((await undone).status(), 200);
+		list = await server.api('GET', `/animations/${id}/pastes`);
+		for (let i = 0; i < 3; ++i) assert.ok(Math.abs(list.body[0].position[i] - original[i]) < 1e-9, `undo restores the position: ${JSON.stringify(list.body[0].position)}`);
+		await page.waitForFunction(() => {
+			const h = window.__stsculpt;
+			const p = h.editor.pastes[0];
+			return p && Math.hypot(...h.viewport.proxyPosition().map((v, i) => v - p.position[i])) < 1e-9;
+		});
+		await shot('07-undone');
+	});
+
+	it('a refused request is shown to the user in words', async () => {
+		// Two undos more: the paste goes, then there is nothing left and the server answers 409.
+		await page.keyboard.press('Control+z');
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes.length === 0);
+		const refused = page.waitForResponse((r) => r.url().endsWith('/undo'));
+		await page.keyboard.press('Control+z');
+		assert.equal((await refused).status(), 409);
+		await page.waitForFunction(() => document.querySelector('#message.error'));
+		assert.match(await page.locator('#message').textContent(), /^Could not undo: not possible right now/);
+		await page.keyboard.press('Control+Shift+z');
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes.length === 1);
+	});
+
+	it('the help overlay lists the shortcuts', async () => {
+		await page.keyboard.press('?');
+		assert.equal(await page.locator('#help').isVisible(), true);
+		for (const keys of ['Space', 'Ctrl+Z', 'Ctrl+Shift+Z', 'Ctrl+C', 'Ctrl+X', 'Ctrl+V', 'Delete']) {
+			const listed = await page.locator('#help kbd').allTextContents();
+			assert.ok(listed.includes(keys), `${keys} is listed`);
+		}
+		await shot('08-help');
+		await page.keyboard.press('?');
+		assert.equal(await page.locator('#help').isVisible(), false);
+	});
+
+	it('export finishes with a progress bar and a zip to download', async () => {
+		await page.locator('#export-format').selectOption('ply');
+		await page.locator('#export').click();
+		await page.waitForFunction(() => !document.querySelector('#export-download').hidden, null, { timeout: READY_MS * 2 });
+		assert.equal(await page.locator('#export-progress').evaluate((p) => p.value), 1);
+		const href = await page.locator('#export-download').getAttribute('href');
+		const res = await fetch(new URL(href, server.url));
+		assert.equal(res.status, 200);
+		const bytes = new Uint8Array(await res.arrayBuffer());
+		assert.deepEqual([...bytes.slice(0, 2)], [0x50, 0x4b], 'a zip');
+		await shot('09-exported');
+		assert.deepEqual(pageErrors, [], 'no uncaught error in the page');
+	});
+});
