@@ -244,6 +244,109 @@ describe('browser editor', { timeout: 600000 }, () => {
 		const bytes = new Uint8Array(await res.arrayBuffer());
 		assert.deepEqual([...bytes.slice(0, 2)], [0x50, 0x4b], 'a zip');
 		await shot('09-exported');
+	});
+
+	const animationId = () => page.evaluate(() => window.__stsculpt.editor.animationId);
+	const pasteOnServer = async () => (await server.api('GET', `/animations/${await animationId()}/pastes`)).body[0];
+
+	it('start frame, time scale and fades are PATCHed from the paste panel', async () => {
+		await page.locator('#paste-list li').first().click();
+		for (const [field, id, value] of [['start_frame', '#start-frame', '12'], ['time_scale', '#time-scale', '0.5'], ['fade_in', '#fade-in', '2'], ['fade_out', '#fade-out', '3']]) {
+			const patched = page.waitForResponse((r) => r.url().includes('/pastes/') && r.request().method() === 'PATCH');
+			await page.locator(id).fill(value);
+			await page.locator(id).press('Enter');
+			assert.equal((await patched).status(), 200, field);
+			assert.equal((await pasteOnServer())[field], Number(value), field);
+		}
+	});
+
+	it('a keyframe and a dragged trajectory point reach the server', async () => {
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(16));
+		const keyed = page.waitForResponse((r) => r.url().includes('/pastes/') && r.request().method() === 'PATCH');
+		await page.getByRole('button', { name: 'key position here' }).click();
+		assert.equal((await keyed).status(), 200);
+		const withKey = await pasteOnServer();
+		assert.equal(withKey.keys.position.keys.length, 1);
+		assert.equal(withKey.keys.position.keys[0][0], 2, 'clip time (16 - 12) * 0.5');
+
+		await page.locator('#edit-trajectory').check();
+		const start = await page.evaluate(() => window.__stsculpt.viewport.screenOf(window.__stsculpt.viewport.proxyPosition()));
+		const patched = page.waitForResponse((r) => r.url().includes('/pastes/') && r.request().method() === 'PATCH', { timeout: READY_MS });
+		await page.mouse.move(start.x, start.y);
+		await page.mouse.move(start.x + 1, start.y);
+		await page.mouse.down();
+		for (let k = 1; k <= 8; ++k) await page.mouse.move(start.x, start.y - 6 * k);
+		await page.mouse.up();
+		assert.equal((await patched).status(), 200);
+		const p = await pasteOnServer();
+		assert.ok('2' in p.trajectory, `clip frame 2 is keyed: ${JSON.stringify(p.trajectory)}`);
+		assert.ok(Math.hypot(...p.trajectory['2']) > 1e-3, 'and moved');
+		await shot('10-trajectory');
+		await page.locator('#edit-trajectory').uncheck();
+	});
+
+	it('another session\'s change arrives over SSE and updates the page', async () => {
+		const before = await page.evaluate(() => window.__stsculpt.editor.revision);
+		const p = await pasteOnServer();
+		const res = await server.api('PATCH', `/animations/${await animationId()}/pastes/${p.id}`, { position: [p.position[0], p.position[1], p.position[2] + 0.05] });
+		assert.equal(res.status, 200);
+		await page.waitForFunction((r) => window.__stsculpt.editor.revision === r, res.body.revision, { timeout: READY_MS });
+		assert.ok(res.body.revision > before);
+		// The server keeps positions in single precision.
+		await page.waitForFunction((z) => Math.abs(window.__stsculpt.editor.pastes[0].position[2] - z) < 1e-6, p.position[2] + 0.05);
+	});
+
+	it('the feature file exports, imports, and the library saves, finds and pastes a clip', async () => {
+		const href = await page.locator('#clip-file').getAttribute('href');
+		const file = await fetch(new URL(href, server.url));
+		assert.equal(file.status, 200);
+		const bytes = Buffer.from(await file.arrayBuffer());
+		assert.ok(bytes.length > 100);
+		const imported = page.waitForResponse((r) => r.url().endsWith('/clips/import'));
+		await page.locator('#import-file').setInputFiles({ name: 'feature.stsclip', mimeType: 'application/octet-stream', buffer: bytes });
+		assert.equal((await imported).status(), 201);
+		await page.waitForFunction(() => /imported/i.test(document.querySelector('#message').textContent));
+
+		await page.locator('#library-name').fill('drop from the e2e test');
+		await page.locator('#library-tags').fill('drop, e2e');
+		await page.locator('#library-visibility').selectOption('shared');
+		const saved = page.waitForResponse((r) => r.url().endsWith('/api/v1/library') && r.request().method() === 'POST');
+		await page.locator('#library-save').click();
+		assert.equal((await saved).status(), 201);
+		const item = page.locator('#library-items li').first();
+		await item.waitFor();
+		assert.match(await item.textContent(), /drop from the e2e test.*shared.*drop, e2e/);
+		await page.waitForFunction(() => {
+			const img = document.querySelector('#library-items img');
+			return img && img.complete && img.naturalWidth > 0;
+		}, null, { timeout: READY_MS });
+		await page.locator('#library-q').fill('nothing matches this');
+		await page.waitForFunction(() => document.querySelectorAll('#library-items li').length === 0);
+		await page.locator('#library-q').fill('e2e');
+		await page.waitForFunction(() => document.querySelectorAll('#library-items li').length === 1);
+		const count = (await server.api('GET', `/animations/${await animationId()}/pastes`)).body.length;
+		const pasted = page.waitForResponse((r) => r.url().endsWith('/pastes') && r.request().method() === 'POST');
+		await page.locator('#library-items li button', { hasText: 'paste' }).click();
+		assert.equal((await pasted).status(), 201);
+		assert.equal((await server.api('GET', `/animations/${await animationId()}/pastes`)).body.length, count + 1);
+		await shot('11-library');
+	});
+
+	it('the paint brush paints the clicked surface into the region', async () => {
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(2));
+		await waitFrameCurrent();
+		await page.locator('#paint').check();
+		const read = await readCanvasClasses(page);
+		const points = clickPoints(read, 'surface');
+		const painted = page.waitForResponse((r) => r.url().endsWith('/paint'), { timeout: READY_MS });
+		await page.mouse.click(points[0].x, points[0].y);
+		const res = await painted;
+		assert.equal(res.status(), 200);
+		const body = JSON.parse(res.request().postData());
+		assert.equal(body.frame, 2);
+		assert.equal(body.mode, 'add');
+		assert.ok(body.radius > 0);
+		await page.locator('#paint').uncheck();
 		assert.deepEqual(pageErrors, [], 'no uncaught error in the page');
 	});
 });

@@ -108,6 +108,7 @@ export function readCanvasClasses(page, gridWidth = 320) {
 		const counts = { background: 0, surface: 0, region: 0, selected: 0, other: 0 };
 		const region = [];
 		const selected = [];
+		const surface = [];
 		for (let i = 0; i < gw * gh; ++i) {
 			const r = data[4 * i], gg = data[4 * i + 1], b = data[4 * i + 2];
 			const x = i % gw, y = Math.floor(i / gw);
@@ -115,10 +116,10 @@ export function readCanvasClasses(page, gridWidth = 320) {
 			if (Math.abs(r - 0x1b) < 6 && Math.abs(gg - 0x1f) < 6 && Math.abs(b - 0x27) < 6) counts.background++;
 			else if (r > 100 && b > 100 && gg < 0.6 * Math.min(r, b)) { counts.selected++; selected.push([x, y]); }
 			else if (r > 100 && r > 1.3 * gg && gg > 1.5 * b) { counts.region++; region.push([x, y]); }
-			else if (b >= r) counts.surface++;
+			else if (b >= r) { counts.surface++; surface.push([x, y]); }
 			else counts.other++;
 		}
 		const rect = src.getBoundingClientRect();
-		return { counts, region, selected, grid: [gw, gh], rect: { left: rect.left, top: rect.top, width: rect.width, height: rect.height } };
+		return { counts, region, selected, surface, grid: [gw, gh], rect: { left: rect.left, top: rect.top, width: rect.width, height: rect.height } };
 	}, gridWidth);
 }
