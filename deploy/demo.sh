@@ -24,7 +24,7 @@ port="${STSCULPT_PORT:-8080}"
 token="$(od -An -N16 -tx1 /dev/urandom | tr -d ' \n')"
 echo
 echo "== stsculpt-server --demo on 127.0.0.1:$port"
-echo "Open http://127.0.0.1:$port/api/v1/animations?token=$token"
-echo "(REST API: ../shared/spec/rest-api.md, proto/openapi.yaml; the browser editor is not built yet.)"
+echo "Open the editor: http://127.0.0.1:$port/?token=$token"
+echo "(REST API: ../shared/spec/rest-api.md, proto/openapi.yaml.)"
 STSCULPT_ADMIN_TOKEN="$token" exec "$root/build/bin/stsculpt-server" --host 127.0.0.1 --port "$port" \
   --data-root "$root/deploy/demo" --state-dir "$out/state" --demo

@@ -9,9 +9,9 @@ import path from 'node:path';
 import { repoRoot, scratch, startServer, launchBrowser, readCanvasClasses } from './harness.mjs';
 
 const artifacts = path.join(repoRoot, 'tests/artifacts/e2e');
-const READY_MS = 90000; // three.js, the Draco decoder and a detection on a loaded 2-core machine
+const READY_MS = 120000; // three.js, the Draco decoder and a detection on a loaded 2-core machine
 
-describe('browser editor', { timeout: 600000 }, () => {
+describe('browser editor', { timeout: 840000 }, () => {
 	let work, server, browser, page;
 	const pageErrors = [];
 	const shot = (name) => page.screenshot({ path: path.join(artifacts, `${name}.png`) });
@@ -53,6 +53,9 @@ describe('browser editor', { timeout: 600000 }, () => {
 		server = await startServer(work);
 		({ page } = browser = await launchBrowser(work));
 		page.on('pageerror', (e) => pageErrors.push(e.message));
+		// Every wait, navigation and click is generous: CI is a loaded 2-core machine without a GPU.
+		page.setDefaultTimeout(READY_MS);
+		page.setDefaultNavigationTimeout(READY_MS);
 	});
 
 	after(async () => {

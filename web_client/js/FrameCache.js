@@ -3,17 +3,24 @@
 // disposed, changed frames refetched when a revision announces them.
 
 import * as THREE from 'three';
-import { planCache } from './core/cacheSchedule.js';
+import { planCache, aheadForBudget } from './core/cacheSchedule.js';
 import { parseAttributesHeader, dracoAttributeMaps } from './core/attributes.js';
 import { vertexColors } from './core/colormap.js';
 
 export const FRAME_ATTRIBUTES = ['curvature', 'region', 'feature'];
 
 export class FrameCache {
-	constructor(editor, dracoLoader, { ahead = 32, behind = 4, maxInFlight = 4 } = {}) {
+	/**
+	 * @param {object} o
+	 * @param {number} o.memoryBudgetBytes decoded frames held at most (about): sets the window ahead
+	 * @param {number} o.behind frames kept behind the playhead for stepping back
+	 * @param {number} o.maxInFlight frame requests at once
+	 */
+	constructor(editor, dracoLoader, { memoryBudgetBytes = 512 * 2 ** 20, behind = 4, maxInFlight = 4 } = {}) {
 		this.editor = editor;
 		this.draco = dracoLoader;
-		this.ahead = ahead;
+		this.memoryBudgetBytes = memoryBudgetBytes;
+		this.ahead = 4;
 		this.behind = behind;
 		this.maxInFlight = maxInFlight;
 		this.entries = new Map(); // t -> {geometry, revision}
@@ -34,6 +41,7 @@ export class FrameCache {
 	}
 
 	reset() {
+		this.ahead = aheadForBudget(this.editor.animation?.frame_info ?? [], this.memoryBudgetBytes);
 		for (const c of this.inFlight.values()) c.abort();
 		this.inFlight.clear();
 		for (const e of this.entries.values()) e.geometry.dispose();

@@ -1,9 +1,10 @@
 // Boots the editor: the token (from ?token=, this tab's storage, or a form), the Api, the Editor
 // state, the panels, the keyboard, and the live updates of the open animation (SSE).
 //
-// Test hook: `window.__stsculpt` = {editor, cache, viewport, drawn, ready}. `drawn` is the set of
-// frames the viewport has rendered with their geometry; `ready` becomes true once the first frame
-// of the opened animation is drawn. tests/e2e and tests/bench read it; nothing else does.
+// Test hook: `window.__stsculpt` = {editor, cache, viewport, drawn, ready, firstDrawMs}. `drawn` is
+// the set of frames the viewport has rendered with their geometry; `ready` becomes true once the
+// first frame of the opened animation is drawn, `firstDrawMs` then holds the time since the
+// navigation started. tests/e2e and tests/bench read it; nothing else does.
 
 import { DRACOLoader } from 'three/addons/loaders/DRACOLoader.js';
 import { Api } from './core/Api.js';
@@ -22,7 +23,6 @@ import { StatusBar } from './panels/StatusBar.js';
 import { el, button } from './panels/ui.js';
 
 const TOKEN_KEY = 'stsculpt-token';
-const openedAt = performance.now();
 
 function takeToken() {
 	const url = new URL(location.href);
@@ -118,7 +118,7 @@ async function main() {
 		hook.drawn.add(t);
 		if (!hook.ready) {
 			hook.ready = true;
-			hook.firstDrawMs = performance.now() - openedAt;
+			hook.firstDrawMs = performance.now(); // since the navigation started
 		}
 	});
 

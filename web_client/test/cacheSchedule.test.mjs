@@ -33,3 +33,13 @@ test('looping keeps the frames after the end that wrap to the start', () => {
 	const noLoop = planCache({ ...base, loop: false, playhead: 28, cached: [0, 1, 26, 27, 28] });
 	assert.deepEqual(noLoop.drop, [0, 1]);
 });
+
+test('the window ahead holds every frame that fits the budget, at least the minimum', async () => {
+	const { aheadForBudget, frameBytes } = await import('../js/core/cacheSchedule.js');
+	const info = Array.from({ length: 48 }, () => ({ vertices: 50000, faces: 100000 }));
+	assert.equal(frameBytes(info[0]), 50000 * 48 + 100000 * 12);
+	assert.equal(aheadForBudget(info, 512 * 2 ** 20), 48, '48 frames of 3.6 MB fit in 512 MiB');
+	assert.equal(aheadForBudget(info, 36 * 2 ** 20), 10);
+	assert.equal(aheadForBudget(info, 1), 4, 'never below the minimum');
+	assert.equal(aheadForBudget([], 1), 4);
+});

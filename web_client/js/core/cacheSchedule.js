@@ -50,3 +50,21 @@ export function planCache(s) {
 	const drop = [...cached].filter((f) => !keep.has(f)).sort((a, b) => a - b);
 	return { fetch, drop };
 }
+
+/** Bytes one decoded frame holds: position, normal, colour and three attributes per vertex, an index per face. */
+export function frameBytes(info) {
+	return info.vertices * (3 + 3 + 3 + 3) * 4 + info.faces * 3 * 4;
+}
+
+/**
+ * How many frames ahead the cache may hold within a memory budget: all of them when they fit
+ * (playback after the first pass then never refetches), else as many as the largest frames allow.
+ * @param {{vertices:number, faces:number}[]} frameInfo per frame (GET .../animations/{id})
+ * @returns {number} in [minimum, frameInfo.length] (at least 1)
+ */
+export function aheadForBudget(frameInfo, budgetBytes, minimum = 4) {
+	const n = frameInfo.length;
+	if (n === 0) return Math.max(1, minimum);
+	const largest = Math.max(1, ...frameInfo.map(frameBytes));
+	return Math.min(n, Math.max(minimum, Math.floor(budgetBytes / largest)));
+}

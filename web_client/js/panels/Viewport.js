@@ -11,7 +11,9 @@ export function Viewport(editor, cache, tools) {
 	const dom = document.createElement('div');
 	dom.id = 'viewport';
 
-	const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+	// No MSAA: without a GPU (SwiftShader) it costs more than the rest of the frame. The drawing
+	// buffer is kept so that tests can read back what was drawn.
+	const renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
 	renderer.setPixelRatio(1);
 	renderer.setClearColor(0x1b1f27);
 	dom.appendChild(renderer.domElement);
@@ -28,7 +30,9 @@ export function Viewport(editor, cache, tools) {
 	const rim = new THREE.DirectionalLight(0x9fc4ff, 1.2);
 	scene.add(key, key.target, rim, rim.target);
 
-	const material = new THREE.MeshStandardMaterial({ vertexColors: true, roughness: 0.28, metalness: 0.05, side: THREE.DoubleSide });
+	// Phong's sharp highlights show the liquid's curvature; it is cheaper than the standard
+	// (physically based) material on a software rasteriser.
+	const material = new THREE.MeshPhongMaterial({ vertexColors: true, specular: 0x666666, shininess: 60, side: THREE.DoubleSide });
 	const mesh = new THREE.Mesh(new THREE.BufferGeometry(), material);
 	mesh.frustumCulled = false;
 	scene.add(mesh);
@@ -238,6 +242,24 @@ export function Viewport(editor, cache, tools) {
 			return { x: rect.left + ((v.x + 1) / 2) * rect.width, y: rect.top + ((1 - v.y) / 2) * rect.height };
 		},
 		proxyPosition: () => proxy.position.toArray(),
+		/**
+		 * Milliseconds to upload a geometry never drawn before and draw it once, waited for with a
+		 * one-pixel read-back (for tests/bench/web_client_bench.mjs).
+		 */
+		timeUpload(geometry) {
+			const gl = renderer.getContext();
+			const pixel = new Uint8Array(4);
+			gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+			const previous = mesh.geometry;
+			const start = performance.now();
+			mesh.geometry = geometry;
+			mesh.visible = true;
+			renderer.render(scene, camera);
+			gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+			const ms = performance.now() - start;
+			mesh.geometry = previous;
+			return ms;
+		},
 		canvas: renderer.domElement,
 		renderer,
 	};
