@@ -28,7 +28,7 @@ export class FrameCache {
 		this.stale = new Set(); // cached frames a newer revision changed: shown until refetched
 		this.plainAt = new Map(); // t -> revision at which frame t's vertices differ from the input's
 		this.epoch = 0;
-		this.stats = { fetched: 0, decodeMs: [], bytes: 0 };
+		this.stats = { fetched: 0, bytes: 0 }; // read by the benchmark
 
 		const s = editor.signals;
 		s.animationLoaded.add(() => this.reset());
@@ -66,7 +66,8 @@ export class FrameCache {
 	invalidate(frames) {
 		const list = frames === null || frames === undefined ? [...this.entries.keys()] : frames;
 		for (const t of list) if (this.entries.has(t)) this.stale.add(t);
-		for (const [t, c] of this.inFlight) if (frames === null || frames === undefined || frames.includes(t)) {
+		for (const [t, c] of this.inFlight) {
+			if (frames && !frames.includes(t)) continue;
 			c.abort();
 			this.inFlight.delete(t);
 		}
@@ -108,9 +109,7 @@ export class FrameCache {
 			const header = res.headers.get('X-Attributes') ?? '';
 			const revision = Number(res.headers.get('X-Revision') ?? 0);
 			const bytes = await res.arrayBuffer();
-			const start = performance.now();
 			const geometry = await this.decode(bytes, header);
-			this.stats.decodeMs.push(performance.now() - start);
 			this.stats.fetched++;
 			this.stats.bytes += bytes.byteLength;
 			if (controller.signal.aborted || epoch !== this.epoch) {

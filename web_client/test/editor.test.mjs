@@ -147,3 +147,17 @@ test('a signal listener that throws does not stop the others', () => {
 	console.error = original;
 	assert.deepEqual(seen, [1]);
 });
+
+test('a command whose undo the server refuses stays undoable', async () => {
+	const { History } = await import('../js/core/History.js');
+	const history = new History();
+	let refuse = true;
+	const command = { execute: async () => {}, undo: async () => { if (refuse) throw new Error('refused'); }, redo: async () => {} };
+	await history.execute(command);
+	await assert.rejects(history.undo(), /refused/);
+	assert.deepEqual([history.undos.length, history.redos.length], [1, 0]);
+	refuse = false;
+	assert.equal(await history.undo(), command);
+	assert.deepEqual([history.undos.length, history.redos.length], [0, 1]);
+	assert.equal(await history.undo(), null, 'nothing left here');
+});

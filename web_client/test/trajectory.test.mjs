@@ -1,6 +1,6 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { clipTimeAt, targetFrameOf, trajectoryOffset, trajectoryPath, movePathPoint, setKey, removeKey } from '../js/core/trajectory.js';
+import { clipTimeAt, targetFrameOf, trajectoryOffset, trajectoryPath, movePathPoint, setKey } from '../js/core/trajectory.js';
 
 const paste = { position: [1, 2, 3], start_frame: 10, time_scale: 0.5, trajectory: { 0: [0, 0, 0], 4: [0.4, 0, 0] } };
 
@@ -37,6 +37,4 @@ test('keys are set in time order and replace a key at the same time', () => {
 	c = setKey(c, 0, [0, 0, 0]);
 	c = setKey(c, 5, [2, 0, 0]);
 	assert.deepEqual(c, { interpolation: 'linear', keys: [[0, [0, 0, 0]], [5, [2, 0, 0]]] });
-	assert.deepEqual(removeKey(c, 0).keys, [[5, [2, 0, 0]]]);
-	assert.equal(removeKey(removeKey(c, 0), 5), null);
 });

@@ -163,7 +163,6 @@ export class Editor {
 	/** A click: asks the server which feature the ray hits at the current frame. */
 	async pick(ray, group = false) {
 		const result = await this.api.pick(this.animationId, this.frame, ray);
-		this.lastPick = result;
 		this.select(result.feature, group);
 		return result;
 	}

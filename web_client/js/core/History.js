@@ -16,29 +16,26 @@ export class History {
 	}
 
 	/** Undoes the last command; returns it, or null when there is none here. */
-	async undo() {
-		const command = this.undos.pop();
-		if (!command) return null;
-		try {
-			await command.undo();
-		} catch (error) {
-			this.undos.push(command);
-			throw error;
-		}
-		this.redos.push(command);
-		return command;
+	undo() {
+		return this.move(this.undos, this.redos, (c) => c.undo());
 	}
 
-	async redo() {
-		const command = this.redos.pop();
+	/** Redoes the last undone command; returns it, or null when there is none here. */
+	redo() {
+		return this.move(this.redos, this.undos, (c) => c.redo());
+	}
+
+	/** Runs the top command of `from` and moves it onto `to`; on failure it stays where it was. */
+	async move(from, to, run) {
+		const command = from.pop();
 		if (!command) return null;
 		try {
-			await command.redo();
+			await run(command);
 		} catch (error) {
-			this.redos.push(command);
+			from.push(command);
 			throw error;
 		}
-		this.undos.push(command);
+		to.push(command);
 		return command;
 	}
 

@@ -13,10 +13,6 @@ export class Signal {
 		return () => this.listeners.delete(listener);
 	}
 
-	remove(listener) {
-		this.listeners.delete(listener);
-	}
-
 	/** Calls every listener with the arguments; one that throws does not stop the others. */
 	dispatch(...args) {
 		for (const listener of [...this.listeners]) {
@@ -38,7 +34,6 @@ export function createSignals(names) {
 
 export const SIGNAL_NAMES = [
 	'animationLoaded', // (animation)
-	'animationListChanged', // (list)
 	'frameChanged', // (t)
 	'frameDrawn', // (t)
 	'playStateChanged', // (playing)
@@ -55,6 +50,5 @@ export const SIGNAL_NAMES = [
 	'jobProgress', // ({label, progress, state})
 	'error', // (message in words)
 	'status', // (message)
-	'libraryChanged', // ()
 	'renderRequested', // ()
 ];

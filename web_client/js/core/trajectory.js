@@ -72,9 +72,3 @@ export function setKey(curve, t, value) {
 	keys.sort((a, b) => a[0] - b[0]);
 	return { interpolation: curve?.interpolation ?? 'linear', keys };
 }
-
-/** The curve without its key at time t; null when no key is left (the constant applies again). */
-export function removeKey(curve, t) {
-	const keys = (curve?.keys ?? []).filter(([kt]) => kt !== t);
-	return keys.length === 0 ? null : { interpolation: curve?.interpolation ?? 'linear', keys };
-}

@@ -20,6 +20,7 @@ export function DetectionPanel(editor, tools) {
 	}
 
 	// ---- live detection: at most one PUT in flight, then the newest parameters
+	const busy = el('span', { class: 'busy', text: 'detecting…', hidden: true });
 	let pending = null;
 	let running = false;
 	async function detect(change) {
@@ -35,7 +36,6 @@ export function DetectionPanel(editor, tools) {
 		running = false;
 		busy.hidden = true;
 	}
-	const busy = el('span', { class: 'busy', text: 'detecting…', hidden: true });
 
 	const beta = slider('β diffusion', { min: 0, max: 60, step: 1, value: editor.detection.beta, id: 'beta' }, (v) => detect({ beta: v }));
 	const gamma = slider('γ threshold', { min: -20, max: 120, step: 1, value: editor.detection.gamma, id: 'gamma' }, (v) => {

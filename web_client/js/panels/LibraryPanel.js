@@ -63,6 +63,5 @@ export function LibraryPanel(editor) {
 		el('div', { class: 'row' }, [name, tags, visibility, button('save', save, { id: 'library-save' })]),
 	]);
 	editor.signals.animationLoaded.add(refresh);
-	editor.signals.libraryChanged.add(refresh);
 	return { dom, refresh };
 }

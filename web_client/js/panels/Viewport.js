@@ -52,14 +52,9 @@ export function Viewport(editor, cache, tools) {
 	const gizmoHelper = gizmo.getHelper();
 	scene.add(gizmoHelper);
 	gizmo.addEventListener('change', render);
-	let dragStart = null;
 	gizmo.addEventListener('dragging-changed', (e) => {
 		orbit.enabled = !e.value;
-		if (e.value) {
-			dragStart = { position: proxy.position.toArray(), quaternion: proxy.quaternion.clone(), scale: proxy.scale.toArray() };
-			return;
-		}
-		commitGizmo();
+		if (!e.value) commitGizmo(); // one PATCH (one undo step) per drag, when it ends
 	});
 
 	// ---- trajectory: the path of the selected paste over its clip frames
@@ -109,7 +104,7 @@ export function Viewport(editor, cache, tools) {
 
 	function commitGizmo() {
 		const paste = selectedPaste();
-		if (!paste || !dragStart) return;
+		if (!paste) return;
 		const clip = editor.clips.get(paste.clip);
 		const k = Math.round(clipTimeAt(paste, editor.frame));
 		const p = proxy.position.toArray();
@@ -120,7 +115,6 @@ export function Viewport(editor, cache, tools) {
 			const q = proxy.quaternion;
 			fields = { position: p, rotation: [q.w, q.x, q.y, q.z], scale: proxy.scale.toArray() };
 		}
-		dragStart = null;
 		editor.attempt(() => editor.setPaste(paste.id, fields));
 	}
 
