@@ -260,6 +260,7 @@ describe('browser editor', { timeout: 840000 }, () => {
 			await page.locator(id).press('Enter');
 			assert.equal((await patched).status(), 200, field);
 			assert.equal((await pasteOnServer())[field], Number(value), field);
+			await page.waitForFunction(([f, v]) => window.__stsculpt.editor.pastes[0][f] === v, [field, Number(value)]);
 		}
 	});
 
@@ -271,6 +272,7 @@ describe('browser editor', { timeout: 840000 }, () => {
 		const withKey = await pasteOnServer();
 		assert.equal(withKey.keys.position.keys.length, 1);
 		assert.equal(withKey.keys.position.keys[0][0], 2, 'clip time (16 - 12) * 0.5');
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0].keys?.position);
 
 		await page.locator('#edit-trajectory').check();
 		const start = await page.evaluate(() => window.__stsculpt.viewport.screenOf(window.__stsculpt.viewport.proxyPosition()));
@@ -350,6 +352,27 @@ describe('browser editor', { timeout: 840000 }, () => {
 		assert.equal(body.mode, 'add');
 		assert.ok(body.radius > 0);
 		await page.locator('#paint').uncheck();
+	});
+
+	it('the form loads a sequence from the data root, with progress, and opens it', async () => {
+		const old = await animationId();
+		await page.evaluate(() => {
+			window.__stsculpt.jobLog = [];
+			window.__stsculpt.editor.signals.jobProgress.add((j) => window.__stsculpt.jobLog.push(j));
+		});
+		await page.locator('#load-source').fill('splash-flip-32');
+		await page.locator('#load-form button[type=submit]').click();
+		await page.waitForFunction((o) => {
+			const h = window.__stsculpt;
+			return h.editor.animationId && h.editor.animationId !== o && h.editor.animation.frames === 30;
+		}, old);
+		await waitFrameCurrent();
+		const log = await page.evaluate(() => window.__stsculpt.jobLog);
+		assert.ok(log.some((j) => j.label === 'load splash-flip-32' && j.state === 'done'), 'the loading job was followed to its end');
+		const list = await server.api('GET', '/animations');
+		assert.equal(list.body.length, 2);
+		assert.equal(await page.locator('#animation-select option:not([value=""])').count(), 2);
+		await shot('12-loaded');
 		assert.deepEqual(pageErrors, [], 'no uncaught error in the page');
 	});
 });

@@ -88,10 +88,14 @@ export function PastePanel(editor, tools, viewport) {
 		const p = selected();
 		fields.hidden = !p;
 		if (!p) return;
-		startFrame.input.value = p.start_frame;
-		timeScale.input.value = p.time_scale;
-		fadeIn.input.value = p.fade_in;
-		fadeOut.input.value = p.fade_out;
+		// A field being typed in keeps what the user typed: the list refreshes on every change.
+		const show = (row, value) => {
+			if (document.activeElement !== row.input) row.input.value = value;
+		};
+		show(startFrame, p.start_frame);
+		show(timeScale, p.time_scale);
+		show(fadeIn, p.fade_in);
+		show(fadeOut, p.fade_out);
 		const k = p.keys ?? {};
 		keys.textContent = Object.keys(k).length === 0 ? 'no keyframes' : Object.entries(k).map(([name, curve]) => `${name}: keys at ${curve.keys.map((x) => x[0].toFixed(1)).join(', ')}`).join('; ');
 	}

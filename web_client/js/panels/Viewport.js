@@ -69,6 +69,7 @@ export function Viewport(editor, cache, tools) {
 
 	/** The gizmo follows the paste (or, editing the trajectory, the path point at the playhead). */
 	function placeGizmo() {
+		if (gizmo.dragging) return; // a refresh that lands mid-drag must not move the handle away
 		const paste = selectedPaste();
 		const clip = paste ? editor.clips.get(paste.clip) : null;
 		if (!paste) {
