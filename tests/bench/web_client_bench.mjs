@@ -64,11 +64,12 @@ try {
 			const res = await h.cache.request(t);
 			const header = res.headers.get('X-Attributes') ?? '';
 			const bytes = await res.arrayBuffer();
+			const kbytes = bytes.byteLength / 1024; // before decoding detaches the buffer
 			const start = performance.now();
 			const geometry = await h.cache.decode(bytes, header);
 			const decodeMs = performance.now() - start;
 			const uploadMs = h.viewport.timeUpload(geometry);
-			out.push({ t, vertices: geometry.getAttribute('position').count, kbytes: bytes.byteLength / 1024, decodeMs, uploadMs, attributes: header !== '' });
+			out.push({ t, vertices: geometry.getAttribute('position').count, kbytes, decodeMs, uploadMs, attributes: header !== '' });
 			geometry.dispose();
 		}
 		return out;

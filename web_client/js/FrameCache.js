@@ -109,9 +109,10 @@ export class FrameCache {
 			const header = res.headers.get('X-Attributes') ?? '';
 			const revision = Number(res.headers.get('X-Revision') ?? 0);
 			const bytes = await res.arrayBuffer();
+			// Counted first: decoding hands the buffer to a worker, which detaches it here.
+			this.stats.bytes += bytes.byteLength;
 			const geometry = await this.decode(bytes, header);
 			this.stats.fetched++;
-			this.stats.bytes += bytes.byteLength;
 			if (controller.signal.aborted || epoch !== this.epoch) {
 				geometry.dispose();
 				return;
