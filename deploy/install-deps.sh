@@ -17,6 +17,8 @@ packages=(
   # deploy/ checks (tests/deploy): systemd-analyze for the units, nginx and openssl for the
   # reverse proxy in front of two replicas, python3 for its SSE client
   systemd nginx openssl python3
+  # the browser editor's end-to-end tests (tests/e2e)
+  chromium
 )
 
 # Node.js and npm (the web client's packages, browser and contract tests): the machine image ships

@@ -1,0 +1,378 @@
+// The browser editor end to end: a real stsculpt-server with the demo sample, Debian's chromium
+// headless (SwiftShader WebGL), and the page doing what a user does. Drawing is checked on canvas
+// pixels read back from WebGL, edits on what the server answers. Screenshots: tests/artifacts/e2e/.
+
+import { describe, it, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { mkdirSync } from 'node:fs';
+import path from 'node:path';
+import { repoRoot, scratch, startServer, launchBrowser, readCanvasClasses } from './harness.mjs';
+
+const artifacts = path.join(repoRoot, 'tests/artifacts/e2e');
+const READY_MS = 120000; // three.js, the Draco decoder and a detection on a loaded 2-core machine
+
+describe('browser editor', { timeout: 840000 }, () => {
+	let work, server, browser, page;
+	const pageErrors = [];
+	const shot = (name) => page.screenshot({ path: path.join(artifacts, `${name}.png`) });
+
+	/** Clusters of highlighted pixels: the window point nearest the middle of the largest one. */
+	function clickPoints(read, key) {
+		const pts = read[key];
+		const [gw] = read.grid;
+		const scale = read.rect.width / gw;
+		if (pts.length === 0) return [];
+		const cx = pts.reduce((s, p) => s + p[0], 0) / pts.length;
+		const cy = pts.reduce((s, p) => s + p[1], 0) / pts.length;
+		// Nearest-to-centroid first, then spread out: a ring-shaped region may have a hole in its middle.
+		const sorted = [...pts].sort((a, b) => Math.hypot(a[0] - cx, a[1] - cy) - Math.hypot(b[0] - cx, b[1] - cy));
+		const picks = [];
+		for (let i = 0; i < sorted.length && picks.length < 8; i += Math.max(1, Math.floor(sorted.length / 8))) picks.push(sorted[i]);
+		return picks.map(([x, y]) => ({ x: read.rect.left + (x + 0.5) * scale, y: read.rect.top + (y + 0.5) * scale }));
+	}
+
+	/** Waits until the playhead's frame is decoded at the animation's current revision and drawn. */
+	async function waitFrameCurrent() {
+		await page.waitForFunction(() => {
+			const h = window.__stsculpt;
+			const e = h.cache.entries.get(h.editor.frame);
+			return e && !h.cache.stale.has(h.editor.frame) && e.revision === h.editor.revision && h.viewport.drawnFrame === h.editor.frame;
+		}, null, { timeout: READY_MS });
+		// One more render so the read-back shows that geometry.
+		await page.evaluate(() => new Promise((r) => {
+			window.__stsculpt.viewport.render();
+			requestAnimationFrame(() => requestAnimationFrame(r));
+		}));
+	}
+
+	const blurInputs = () => page.evaluate(() => document.activeElement && document.activeElement.blur());
+
+	before(async () => {
+		mkdirSync(artifacts, { recursive: true });
+		work = scratch();
+		server = await startServer(work);
+		({ page } = browser = await launchBrowser(work));
+		page.on('pageerror', (e) => pageErrors.push(e.message));
+		// Every wait, navigation and click is generous: CI is a loaded 2-core machine without a GPU.
+		page.setDefaultTimeout(READY_MS);
+		page.setDefaultNavigationTimeout(READY_MS);
+	});
+
+	after(async () => {
+		if (browser) await browser.context.close();
+		if (server) await server.stop();
+		if (work) work.remove();
+	});
+
+	it('opens with the token, shows the demo animation and draws its first frame', async () => {
+		await page.goto(`${server.url}/?token=${server.token}`);
+		await page.waitForFunction(() => window.__stsculpt && window.__stsculpt.ready, null, { timeout: READY_MS });
+		assert.ok(!page.url().includes('token='), 'the token is taken out of the address bar');
+		assert.match(await page.locator('#animation-select option:checked').textContent(), /splash-flip-32/);
+		await waitFrameCurrent();
+		const read = await readCanvasClasses(page);
+		const total = read.grid[0] * read.grid[1];
+		assert.ok(read.counts.background < total * 0.97, `the liquid covers part of the canvas: ${JSON.stringify(read.counts)}`);
+		assert.ok(read.counts.background > total * 0.2, 'and the camera frames it with room around it');
+		await shot('01-opened');
+	});
+
+	it('plays the 30 frames and draws each one (canvas pixels per drawn frame)', async () => {
+		// Each drawn frame: the share of non-background pixels and a hash of a small read-back.
+		await page.evaluate(() => {
+			const h = window.__stsculpt;
+			h.pixelLog = new Map();
+			const c = document.createElement('canvas');
+			c.width = 96;
+			c.height = 60;
+			const g = c.getContext('2d', { willReadFrequently: true });
+			h.editor.signals.frameDrawn.add((t) => {
+				g.drawImage(h.viewport.canvas, 0, 0, c.width, c.height);
+				const d = g.getImageData(0, 0, c.width, c.height).data;
+				let lit = 0, hash = 2166136261;
+				for (let i = 0; i < d.length; i += 4) {
+					if (Math.abs(d[i] - 0x1b) > 6 || Math.abs(d[i + 1] - 0x1f) > 6 || Math.abs(d[i + 2] - 0x27) > 6) lit++;
+					hash = Math.imul(hash ^ (d[i] >> 3), 16777619) ^ (d[i + 1] >> 3);
+				}
+				h.pixelLog.set(t, { lit: lit / (c.width * c.height), hash: hash >>> 0 });
+			});
+		});
+		assert.equal(await page.evaluate(() => window.__stsculpt.editor.frames), 30);
+		await blurInputs();
+		await page.keyboard.press('Space');
+		await page.waitForFunction(() => window.__stsculpt.pixelLog.size >= 30, null, { timeout: READY_MS * 2 });
+		await page.keyboard.press('Space');
+		assert.equal(await page.evaluate(() => window.__stsculpt.editor.playing), false, 'space pauses again');
+		const log = await page.evaluate(() => [...window.__stsculpt.pixelLog.entries()]);
+		assert.equal(log.length, 30);
+		for (const [t, { lit }] of log) assert.ok(lit > 0.02, `frame ${t} draws the liquid (lit share ${lit})`);
+		const distinct = new Set(log.map(([, v]) => v.hash)).size;
+		assert.ok(distinct >= 20, `the liquid moves: ${distinct} distinct images over 30 frames`);
+		const cache = await page.evaluate(() => ({ inFlight: window.__stsculpt.cache.inFlight.size, max: window.__stsculpt.cache.maxInFlight }));
+		assert.ok(cache.inFlight <= cache.max, 'requests in flight stay bounded');
+		await shot('02-played');
+	});
+
+	it('moving γ changes the highlighted region', async () => {
+		// The plain surface colour makes region pixels unambiguous (the curvature map has reds).
+		await page.locator('#show-curvature').uncheck();
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(17));
+		await waitFrameCurrent();
+		const before = await readCanvasClasses(page);
+		const detected = page.waitForResponse((r) => r.url().includes('/detection') && r.request().method() === 'PUT', { timeout: READY_MS });
+		await page.locator('#gamma').fill('8');
+		assert.equal((await detected).status(), 200);
+		await page.waitForFunction(() => window.__stsculpt.editor.detection.gamma === 8 && !document.querySelector('.busy:not([hidden])'), null, { timeout: READY_MS });
+		await waitFrameCurrent();
+		const lower = await readCanvasClasses(page);
+		const highlighted = (r) => r.counts.region + r.counts.selected;
+		assert.ok(highlighted(lower) > highlighted(before) * 1.2 + 20,
+			`a lower γ selects more of the surface: ${highlighted(before)} -> ${highlighted(lower)} highlighted pixels`);
+		await shot('03-gamma-8');
+		await page.locator('#gamma').fill('25');
+		await page.waitForFunction(() => window.__stsculpt.editor.detection.gamma === 25 && !document.querySelector('.busy:not([hidden])'), null, { timeout: READY_MS });
+		await waitFrameCurrent();
+		const back = await readCanvasClasses(page);
+		assert.ok(Math.abs(highlighted(back) - highlighted(before)) <= Math.max(10, 0.05 * highlighted(before)), 'γ back to 25 gives the first region back');
+	});
+
+	let picked;
+	it('clicking the canvas picks a feature; the server reports it and it is highlighted', async () => {
+		const read = await readCanvasClasses(page);
+		const points = clickPoints(read, 'region');
+		assert.ok(points.length > 0, 'frame 17 shows some region to click');
+		for (const p of points) {
+			const response = page.waitForResponse((r) => r.url().endsWith('/pick'), { timeout: READY_MS });
+			await page.mouse.click(p.x, p.y);
+			const body = await (await response).json();
+			if (body.feature !== null) {
+				picked = body;
+				break;
+			}
+		}
+		assert.ok(picked, 'one of the clicks hit a feature');
+		assert.ok(picked.start <= 17 && 17 <= picked.end, `the feature spans the frame clicked: ${JSON.stringify(picked)}`);
+		assert.deepEqual(await page.evaluate(() => window.__stsculpt.editor.selection), [picked.feature]);
+		await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+		const after = await readCanvasClasses(page);
+		assert.ok(after.counts.selected > 10, `the selected feature is drawn highlighted: ${JSON.stringify(after.counts)}`);
+		assert.equal(await page.locator(`#feature-list tr.selected[data-feature="${picked.feature}"]`).count(), 1);
+		await shot('04-picked');
+	});
+
+	let original;
+	it('copy, paste, a gizmo drag moves the paste, undo puts it back', async () => {
+		await blurInputs();
+		const copied = page.waitForResponse((r) => r.url().endsWith('/api/v1/clips') && r.request().method() === 'POST');
+		await page.keyboard.press('Control+c');
+		assert.equal((await copied).status(), 201);
+		const pasted = page.waitForResponse((r) => r.url().endsWith('/pastes') && r.request().method() === 'POST');
+		await page.keyboard.press('Control+v');
+		assert.equal((await pasted).status(), 201);
+		await page.waitForFunction(() => window.__stsculpt.editor.selectedPaste !== null);
+		let list = await server.api('GET', `/animations/${await page.evaluate(() => window.__stsculpt.editor.animationId)}/pastes`);
+		assert.equal(list.status, 200);
+		assert.equal(list.body.length, 1, 'the server has the paste');
+		original = list.body[0].position;
+		await waitFrameCurrent();
+		await shot('05-pasted');
+
+		// Drag the gizmo's centre handle (free move in the view plane) 90 px right and 40 px up.
+		const start = await page.evaluate(() => {
+			const h = window.__stsculpt;
+			return h.viewport.screenOf(h.viewport.proxyPosition());
+		});
+		const patched = page.waitForResponse((r) => r.url().includes('/pastes/') && r.request().method() === 'PATCH', { timeout: READY_MS });
+		await page.mouse.move(start.x, start.y);
+		await page.mouse.move(start.x + 1, start.y);
+		await page.mouse.down();
+		for (let k = 1; k <= 10; ++k) await page.mouse.move(start.x + 9 * k, start.y - 4 * k);
+		await page.mouse.up();
+		assert.equal((await patched).status(), 200);
+		const id = await page.evaluate(() => window.__stsculpt.editor.animationId);
+		list = await server.api('GET', `/animations/${id}/pastes`);
+		const moved = list.body[0].position;
+		const distance = Math.hypot(...moved.map((v, i) => v - original[i]));
+		assert.ok(distance > 1e-3, `the server's paste moved: ${JSON.stringify(original)} -> ${JSON.stringify(moved)}`);
+		await waitFrameCurrent();
+		await shot('06-dragged');
+
+		const undone = page.waitForResponse((r) => r.url().endsWith('/undo'));
+		await blurInputs();
+		await page.keyboard.press('Control+z');
+		assert.equal((await undone).status(), 200);
+		list = await server.api('GET', `/animations/${id}/pastes`);
+		for (let i = 0; i < 3; ++i) assert.ok(Math.abs(list.body[0].position[i] - original[i]) < 1e-9, `undo restores the position: ${JSON.stringify(list.body[0].position)}`);
+		await page.waitForFunction(() => {
+			const h = window.__stsculpt;
+			const p = h.editor.pastes[0];
+			return p && Math.hypot(...h.viewport.proxyPosition().map((v, i) => v - p.position[i])) < 1e-9;
+		});
+		await shot('07-undone');
+	});
+
+	it('a refused request is shown to the user in words', async () => {
+		// Two undos more: the paste goes, then there is nothing left and the server answers 409.
+		await page.keyboard.press('Control+z');
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes.length === 0);
+		const refused = page.waitForResponse((r) => r.url().endsWith('/undo'));
+		await page.keyboard.press('Control+z');
+		assert.equal((await refused).status(), 409);
+		await page.waitForFunction(() => document.querySelector('#message.error'));
+		assert.match(await page.locator('#message').textContent(), /^Could not undo: not possible right now/);
+		await page.keyboard.press('Control+Shift+z');
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes.length === 1);
+	});
+
+	it('the help overlay lists the shortcuts', async () => {
+		await page.keyboard.press('?');
+		assert.equal(await page.locator('#help').isVisible(), true);
+		for (const keys of ['Space', 'Ctrl+Z', 'Ctrl+Shift+Z', 'Ctrl+C', 'Ctrl+X', 'Ctrl+V', 'Delete']) {
+			const listed = await page.locator('#help kbd').allTextContents();
+			assert.ok(listed.includes(keys), `${keys} is listed`);
+		}
+		await shot('08-help');
+		await page.keyboard.press('?');
+		assert.equal(await page.locator('#help').isVisible(), false);
+	});
+
+	it('export finishes with a progress bar and a zip to download', async () => {
+		await page.locator('#export-format').selectOption('ply');
+		await page.locator('#export').click();
+		await page.waitForFunction(() => !document.querySelector('#export-download').hidden, null, { timeout: READY_MS * 2 });
+		assert.equal(await page.locator('#export-progress').evaluate((p) => p.value), 1);
+		const href = await page.locator('#export-download').getAttribute('href');
+		const res = await fetch(new URL(href, server.url));
+		assert.equal(res.status, 200);
+		const bytes = new Uint8Array(await res.arrayBuffer());
+		assert.deepEqual([...bytes.slice(0, 2)], [0x50, 0x4b], 'a zip');
+		await shot('09-exported');
+	});
+
+	const animationId = () => page.evaluate(() => window.__stsculpt.editor.animationId);
+	const pasteOnServer = async () => (await server.api('GET', `/animations/${await animationId()}/pastes`)).body[0];
+
+	it('start frame, time scale and fades are PATCHed from the paste panel', async () => {
+		await page.locator('#paste-list li').first().click();
+		for (const [field, id, value] of [['start_frame', '#start-frame', '12'], ['time_scale', '#time-scale', '0.5'], ['fade_in', '#fade-in', '2'], ['fade_out', '#fade-out', '3']]) {
+			const patched = page.waitForResponse((r) => r.url().includes('/pastes/') && r.request().method() === 'PATCH');
+			await page.locator(id).fill(value);
+			await page.locator(id).press('Enter');
+			assert.equal((await patched).status(), 200, field);
+			assert.equal((await pasteOnServer())[field], Number(value), field);
+			await page.waitForFunction(([f, v]) => window.__stsculpt.editor.pastes[0][f] === v, [field, Number(value)]);
+		}
+	});
+
+	it('a keyframe and a dragged trajectory point reach the server', async () => {
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(16));
+		const keyed = page.waitForResponse((r) => r.url().includes('/pastes/') && r.request().method() === 'PATCH');
+		await page.getByRole('button', { name: 'key position here' }).click();
+		assert.equal((await keyed).status(), 200);
+		const withKey = await pasteOnServer();
+		assert.equal(withKey.keys.position.keys.length, 1);
+		assert.equal(withKey.keys.position.keys[0][0], 2, 'clip time (16 - 12) * 0.5');
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0].keys?.position);
+
+		await page.locator('#edit-trajectory').check();
+		const start = await page.evaluate(() => window.__stsculpt.viewport.screenOf(window.__stsculpt.viewport.proxyPosition()));
+		const patched = page.waitForResponse((r) => r.url().includes('/pastes/') && r.request().method() === 'PATCH', { timeout: READY_MS });
+		await page.mouse.move(start.x, start.y);
+		await page.mouse.move(start.x + 1, start.y);
+		await page.mouse.down();
+		for (let k = 1; k <= 8; ++k) await page.mouse.move(start.x, start.y - 6 * k);
+		await page.mouse.up();
+		assert.equal((await patched).status(), 200);
+		const p = await pasteOnServer();
+		assert.ok('2' in p.trajectory, `clip frame 2 is keyed: ${JSON.stringify(p.trajectory)}`);
+		assert.ok(Math.hypot(...p.trajectory['2']) > 1e-3, 'and moved');
+		await shot('10-trajectory');
+		await page.locator('#edit-trajectory').uncheck();
+	});
+
+	it('another session\'s change arrives over SSE and updates the page', async () => {
+		const before = await page.evaluate(() => window.__stsculpt.editor.revision);
+		const p = await pasteOnServer();
+		const res = await server.api('PATCH', `/animations/${await animationId()}/pastes/${p.id}`, { position: [p.position[0], p.position[1], p.position[2] + 0.05] });
+		assert.equal(res.status, 200);
+		await page.waitForFunction((r) => window.__stsculpt.editor.revision === r, res.body.revision, { timeout: READY_MS });
+		assert.ok(res.body.revision > before);
+		// The server keeps positions in single precision.
+		await page.waitForFunction((z) => Math.abs(window.__stsculpt.editor.pastes[0].position[2] - z) < 1e-6, p.position[2] + 0.05);
+	});
+
+	it('the feature file exports, imports, and the library saves, finds and pastes a clip', async () => {
+		const href = await page.locator('#clip-file').getAttribute('href');
+		const file = await fetch(new URL(href, server.url));
+		assert.equal(file.status, 200);
+		const bytes = Buffer.from(await file.arrayBuffer());
+		assert.ok(bytes.length > 100);
+		const imported = page.waitForResponse((r) => r.url().endsWith('/clips/import'));
+		await page.locator('#import-file').setInputFiles({ name: 'feature.stsclip', mimeType: 'application/octet-stream', buffer: bytes });
+		assert.equal((await imported).status(), 201);
+		await page.waitForFunction(() => /imported/i.test(document.querySelector('#message').textContent));
+
+		await page.locator('#library-name').fill('drop from the e2e test');
+		await page.locator('#library-tags').fill('drop, e2e');
+		await page.locator('#library-visibility').selectOption('shared');
+		const saved = page.waitForResponse((r) => r.url().endsWith('/api/v1/library') && r.request().method() === 'POST');
+		await page.locator('#library-save').click();
+		assert.equal((await saved).status(), 201);
+		const item = page.locator('#library-items li').first();
+		await item.waitFor();
+		assert.match(await item.textContent(), /drop from the e2e test.*shared.*drop, e2e/);
+		await page.waitForFunction(() => {
+			const img = document.querySelector('#library-items img');
+			return img && img.complete && img.naturalWidth > 0;
+		}, null, { timeout: READY_MS });
+		await page.locator('#library-q').fill('nothing matches this');
+		await page.waitForFunction(() => document.querySelectorAll('#library-items li').length === 0);
+		await page.locator('#library-q').fill('e2e');
+		await page.waitForFunction(() => document.querySelectorAll('#library-items li').length === 1);
+		const count = (await server.api('GET', `/animations/${await animationId()}/pastes`)).body.length;
+		const pasted = page.waitForResponse((r) => r.url().endsWith('/pastes') && r.request().method() === 'POST');
+		await page.locator('#library-items li button', { hasText: 'paste' }).click();
+		assert.equal((await pasted).status(), 201);
+		assert.equal((await server.api('GET', `/animations/${await animationId()}/pastes`)).body.length, count + 1);
+		await shot('11-library');
+	});
+
+	it('the paint brush paints the clicked surface into the region', async () => {
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(2));
+		await waitFrameCurrent();
+		await page.locator('#paint').check();
+		const read = await readCanvasClasses(page);
+		const points = clickPoints(read, 'surface');
+		const painted = page.waitForResponse((r) => r.url().endsWith('/paint'), { timeout: READY_MS });
+		await page.mouse.click(points[0].x, points[0].y);
+		const res = await painted;
+		assert.equal(res.status(), 200);
+		const body = JSON.parse(res.request().postData());
+		assert.equal(body.frame, 2);
+		assert.equal(body.mode, 'add');
+		assert.ok(body.radius > 0);
+		await page.locator('#paint').uncheck();
+	});
+
+	it('the form loads a sequence from the data root, with progress, and opens it', async () => {
+		const old = await animationId();
+		await page.evaluate(() => {
+			window.__stsculpt.jobLog = [];
+			window.__stsculpt.editor.signals.jobProgress.add((j) => window.__stsculpt.jobLog.push(j));
+		});
+		await page.locator('#load-source').fill('splash-flip-32');
+		await page.locator('#load-form button[type=submit]').click();
+		await page.waitForFunction((o) => {
+			const h = window.__stsculpt;
+			return h.editor.animationId && h.editor.animationId !== o && h.editor.animation.frames === 30;
+		}, old);
+		await waitFrameCurrent();
+		const log = await page.evaluate(() => window.__stsculpt.jobLog);
+		assert.ok(log.some((j) => j.label === 'load splash-flip-32' && j.state === 'done'), 'the loading job was followed to its end');
+		const list = await server.api('GET', '/animations');
+		assert.equal(list.body.length, 2);
+		assert.equal(await page.locator('#animation-select option:not([value=""])').count(), 2);
+		await shot('12-loaded');
+		assert.deepEqual(pageErrors, [], 'no uncaught error in the page');
+	});
+});
