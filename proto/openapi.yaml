@@ -548,6 +548,7 @@ paths:
           content:
             image/x-exr:
               schema: { type: string, format: binary }
+        "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
@@ -566,6 +567,7 @@ paths:
           content:
             image/x-exr:
               schema: { type: string, format: binary }
+        "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
@@ -921,12 +923,14 @@ paths:
       parameters:
         - name: q
           in: query
-          description: Case-insensitive substring of the name or a tag; empty matches all.
-          schema: { type: string }
+          description: >-
+            Case-insensitive substring of the name or a tag; empty matches all. At most 200 bytes
+            of UTF-8 without control characters, else 400.
+          schema: { type: string, maxLength: 200 }
         - name: tag
           in: query
-          description: An exact tag; empty matches all.
-          schema: { type: string }
+          description: An exact tag; empty matches all. At most 64 bytes of UTF-8 without control characters, else 400.
+          schema: { type: string, maxLength: 64 }
       responses:
         "200":
           description: The items.
@@ -1060,7 +1064,10 @@ components:
       name: k
       in: path
       required: true
-      description: Clip frame number, 0-based, below the clip's `frames` (404 otherwise).
+      description: >-
+        Stamp number: the k-th differential (stamped) frame of the clip in clip order, 0-based,
+        below the clip's `representations.differential` (404 otherwise; 400 when not a
+        non-negative integer).
       schema: { type: integer, minimum: 0 }
 
   responses:

@@ -80,7 +80,8 @@ void problem(httplib::Response& res, int status, const std::string& detail)
 {
     res.status = status;
     const json j{{"type", "about:blank"}, {"title", status_title(status)}, {"status", status}, {"detail", detail}};
-    res.set_content(j.dump(), "application/problem+json");
+    // A detail may quote a path segment or query value that is not UTF-8: replaced, not thrown.
+    res.set_content(j.dump(-1, ' ', false, json::error_handler_t::replace), "application/problem+json");
     if (status == 401) res.set_header("WWW-Authenticate", "Bearer");
 }
 

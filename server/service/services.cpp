@@ -1261,8 +1261,45 @@ json Services::library_add(const Principal& p, const json& body)
     return library_item_json(store_->add_item(p.name, name, tags, vis, c->file, png));
 }
 
+namespace {
+
+/// Well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates, at most U+10FFFF).
+bool is_utf8(std::string_view s)
+{
+    for (std::size_t i = 0; i < s.size();) {
+        const auto b = static_cast<unsigned char>(s[i]);
+        const std::size_t n = b < 0x80 ? 1 : (b >> 5) == 0x6 ? 2 : (b >> 4) == 0xe ? 3 : (b >> 3) == 0x1e ? 4 : 0;
+        if (n == 0 || i + n > s.size()) return false;
+        std::uint32_t cp = n == 1 ? b : b & (0x7f >> n);
+        for (std::size_t k = 1; k < n; ++k) {
+            const auto c = static_cast<unsigned char>(s[i + k]);
+            if ((c >> 6) != 0x2) return false;
+            cp = (cp << 6) | (c & 0x3f);
+        }
+        static constexpr std::uint32_t smallest[] = {0, 0, 0x80, 0x800, 0x10000};
+        if (cp < smallest[n] || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) return false;
+        i += n;
+    }
+    return true;
+}
+
+/// A library query parameter: text the names and tags it is compared with could hold.
+void check_query_parameter(const std::string& value, const char* name, std::size_t max_bytes)
+{
+    if (value.size() > max_bytes)
+        bad(std::string("query parameter '") + name + "' is longer than " + std::to_string(max_bytes) + " bytes");
+    if (std::any_of(value.begin(), value.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; }))
+        bad(std::string("query parameter '") + name + "' must not hold control characters");
+    if (!is_utf8(value)) bad(std::string("query parameter '") + name + "' is not UTF-8");
+}
+
+} // namespace
+
 json Services::library_list(const Principal& p, const std::string& q, const std::string& tag)
 {
+    // The bounds of what add_item accepts (item names up to 200 bytes, tags up to 64).
+    check_query_parameter(q, "q", 200);
+    check_query_parameter(tag, "tag", 64);
     json out = json::array();
     for (const LibraryItem& item : store_->list_items(p.name, {q, tag})) out.push_back(library_item_json(item));
     return out;

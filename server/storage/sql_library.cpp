@@ -37,6 +37,18 @@ bool has_control_characters(const std::string& text) {
     });
 }
 
+/// Item ids are URL-safe (new_item_id); anything else names no item. Checked before the query
+/// because PostgreSQL refuses a parameter that is not UTF-8 (a storage fault) where SQLite
+/// finds no row, and both must answer alike.
+void check_item_id(const std::string& id) {
+    const auto url_safe = [](char c) {
+        return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+    };
+    if (id.empty() || id.size() > 64 || !std::all_of(id.begin(), id.end(), url_safe)) {
+        throw NotFoundError("no library item with the id '" + id.substr(0, 64) + "'");
+    }
+}
+
 void check_user_name(const std::string& name) {
     if (name.empty() || name.size() > max_user_name) {
         throw UsageError("user name must have 1 to " + std::to_string(max_user_name) + " characters");
@@ -364,6 +376,7 @@ std::vector<LibraryItem> SqlLibrary::list_items(const std::string& user, const L
 }
 
 SqlLibrary::Row SqlLibrary::load_visible(SqlConnection& db, const std::string& user, const std::string& id) {
+    check_item_id(id);
     Transaction tx(db, false);
     const auto rows = db.run(get_item_sql, {id});
     if (rows.empty()) throw NotFoundError("no library item '" + id + "'");
@@ -406,6 +419,7 @@ std::vector<std::byte> SqlLibrary::thumbnail(const std::string& user, const std:
 }
 
 void SqlLibrary::delete_item(const std::string& user, const std::string& id) {
+    check_item_id(id);
     Lease db = acquire();
     std::string clip_sha;
     std::string thumbnail_sha;

@@ -21,51 +21,6 @@ using namespace stsculpt::test;
 
 namespace {
 
-/// Loads and detects; returns (animation id, the id of the longest feature, a frame and a vertex in it).
-struct Detected {
-    std::string id;
-    std::uint32_t feature = 0;
-    int frame = 0;
-    std::uint32_t vertex = 0;
-};
-
-Detected load_and_detect(httplib::Client& c)
-{
-    Detected d;
-    d.id = load_splash(c);
-    const Reply det = put(c, "/api/v1/animations/" + d.id + "/detection", json::object());
-    EXPECT_TRUE(det.status == 200 || det.status == 202) << det.raw;
-    if (det.status == 202) {
-        EXPECT_EQ(wait_job(c, det.body["job"])["state"], "done");
-    }
-    const Reply features = get(c, "/api/v1/animations/" + d.id + "/features");
-    EXPECT_EQ(features.status, 200);
-    EXPECT_FALSE(features.body.empty());
-    std::size_t longest_index = 0;
-    for (std::size_t i = 0; i < features.body.size(); ++i) {
-        const json& f = features.body[i];
-        const json& best = features.body[longest_index];
-        if (f["end"].get<int>() - f["start"].get<int>() > best["end"].get<int>() - best["start"].get<int>()) longest_index = i;
-    }
-    const json longest = features.body[longest_index];
-    d.feature = longest["id"];
-    d.frame = (longest["start"].get<int>() + longest["end"].get<int>()) / 2;
-    // A vertex of the feature at that frame, found through the frame route's feature attribute
-    // (the feature's index in the features list).
-    const Reply ply = get(c, frame_path(d.id, d.frame, "edited=0&attributes=feature"), {{"Accept", "application/ply"}});
-    EXPECT_EQ(ply.status, 200);
-    const TriangleMesh m = parse_ply(ply.raw);
-    const VertexAttribute* f = m.find_attribute("feature");
-    EXPECT_NE(f, nullptr);
-    if (f)
-        for (std::size_t v = 0; v < f->values.size(); ++v)
-            if (f->values[v] == static_cast<float>(longest_index)) {
-                d.vertex = static_cast<std::uint32_t>(v);
-                break;
-            }
-    return d;
-}
-
 /// Copies the detected feature into a clip (default mode); returns the clip's JSON, {} on failure.
 json copy_detected(httplib::Client& c, const Detected& d)
 {
