@@ -5,7 +5,8 @@
 // here fails the test. Every refused request is checked to leave the server's visible state as it
 // was (listings, revisions, histories, pastes, detection parameters, library, jobs).
 //
-// Users: alice owns everything under test, bob is the other user, both plain users (the admin
+// It runs against both library backends (SQLite, and PostgreSQL through `--library`), which must
+// answer alike. Users: alice owns everything under test, bob is the other user, both plain users (the admin
 // sees every user's items by design, so it cannot stand for "another user").
 #include "server_fixture.h"
 
@@ -15,6 +16,7 @@
 #include <variant>
 
 #include "http/route_table.h"
+#include "pg_cluster.h"
 
 using namespace stsculpt;
 using namespace stsculpt::test;
@@ -653,9 +655,24 @@ void run_probe(World& w, const std::string& route, const Probe& p)
 
 } // namespace
 
-TEST(ServerErrorMatrix, EveryRouteAnswersItsSuccessAndEachApplicableError)
+// The same matrix against both library backends: SQLite in the state dir and PostgreSQL.
+class ServerErrorMatrix : public ::testing::TestWithParam<std::string> {
+protected:
+    static void TearDownTestSuite() { PgCluster::instance().stop(); }
+};
+
+INSTANTIATE_TEST_SUITE_P(Library, ServerErrorMatrix, ::testing::Values("sqlite", "postgres"),
+                         [](const ::testing::TestParamInfo<std::string>& param_info) { return param_info.param; });
+
+TEST_P(ServerErrorMatrix, EveryRouteAnswersItsSuccessAndEachApplicableError)
 {
-    TestServer s("matrix");
+    std::string library_uri;
+    if (GetParam() == "postgres") {
+        const std::string& why = PgCluster::instance().failure();
+        ASSERT_TRUE(why.empty()) << "cannot start the PostgreSQL test cluster: " << why;
+        library_uri = PgCluster::instance().new_database();
+    }
+    TestServer s("matrix_" + GetParam(), 8, {}, [&](server::ServerConfig& c) { c.library_uri = library_uri; });
     World w(s);
     w.clients[Who::admin] = s.client();
     w.clients[Who::anonymous] = s.client("");
