@@ -21,6 +21,8 @@ if(STSCULPT_BUILD_TESTS)
       STSCULPT_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
     gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60)
   endforeach()
+  # server_postgres_test runs the built server binary itself.
+  add_dependencies(server_postgres_test stsculpt-server)
 endif()
 
 if(STSCULPT_BUILD_BENCHMARKS)
