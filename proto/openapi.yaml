@@ -118,6 +118,11 @@ paths:
         resolving outside it is refused (400 or 403). `procedural` generates a plane or a
         Tessendorf ocean to paste onto. Loading runs as a job (`kind` "load"); until it is done the
         animation's other routes answer 409.
+
+        A source with more frame files than the server's `--max-frames` (default 10000) or whose
+        frame files hold more bytes on disk in all than `--max-source-bytes` (default 16 GiB) is
+        refused with 400 before any frame is read; the detail names the limit and its value, e.g.
+        "source 'big-run' has more than 10000 frame files, over the server's limit (--max-frames 10000)".
       requestBody:
         required: true
         content:

@@ -469,6 +469,7 @@ std::string server_usage()
     return "usage: stsculpt-server --data-root DIR --state-dir DIR [--host 127.0.0.1] [--port 8080]\n"
            "                       [--admin-token T] [--demo] [--library postgresql://...]\n"
            "                       [--threads N] [--jobs N] [--web-root DIR] [--print-routes] [--help]\n"
+           "                       [--max-frames N] [--max-source-bytes N[K|M|G]]\n"
            "  --data-root DIR    the only folder animations are read from\n"
            "  --state-dir DIR    the feature library database and stored clips\n"
            "  --admin-token T    the admin's token (or env STSCULPT_ADMIN_TOKEN); without it the first\n"
@@ -479,6 +480,9 @@ std::string server_usage()
            "  --draco-bits N     Draco position quantisation (default 14); --draco-attribute-bits N\n"
            "                     for curvature and region (default 10, 0 unquantised; feature indices\n"
            "                     are always exact); --draco-level N compression 0-10 (default 7)\n"
+           "  --max-frames N     the most frame files one animation source may hold (default 10000)\n"
+           "  --max-source-bytes N[K|M|G]  the most bytes its frame files may hold in all (default 16G);\n"
+           "                     a source over either is refused (400) before a frame is read\n"
            "  --print-routes     print every route as \"METHOD PATH\" and exit\n";
 }
 
@@ -494,6 +498,15 @@ ServerConfig parse_server_flags(const std::vector<std::string>& args)
         if (v.empty() || *end != '\0' || errno != 0 || n < lo || n > hi)
             throw UsageError(flag + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got '" + v + "'");
         return n;
+    };
+    // An integer of bytes with an optional binary suffix K, M, G or T; at least 1, at most 2^60.
+    const auto byte_size = [&integer](const std::string& flag, const std::string& v) {
+        static const std::string suffixes = "KMGT";
+        const std::size_t unit = v.empty() ? std::string::npos : suffixes.find(v.back());
+        const std::string digits = unit == std::string::npos ? v : v.substr(0, v.size() - 1);
+        const int shift = unit == std::string::npos ? 0 : 10 * static_cast<int>(unit + 1);
+        const long n = integer(flag, digits, 1, (1L << (60 - shift)));
+        return static_cast<std::uintmax_t>(n) << shift;
     };
     bool token_given = false;
     for (std::size_t i = 0; i < args.size(); ++i) {
@@ -515,6 +528,8 @@ ServerConfig parse_server_flags(const std::vector<std::string>& args)
         else if (a == "--draco-bits") c.draco_position_bits = static_cast<int>(integer(a, value(), 1, 30));
         else if (a == "--draco-attribute-bits") c.draco_attribute_bits = static_cast<int>(integer(a, value(), 0, 30));
         else if (a == "--draco-level") c.draco_level = static_cast<int>(integer(a, value(), 0, 10));
+        else if (a == "--max-frames") c.source_limits.max_frames = static_cast<std::size_t>(integer(a, value(), 1, 100000000));
+        else if (a == "--max-source-bytes") c.source_limits.max_total_bytes = byte_size(a, value());
         else if (a == "--print-routes") c.print_routes = true;
         else if (a == "--help" || a == "-h") c.help = true;
         else throw UsageError("unknown flag '" + a + "'");

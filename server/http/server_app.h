@@ -49,7 +49,8 @@ private:
 
 /// Parses start-up flags (spec rest-api.md "Server start"):
 /// `--host H --port P --data-root DIR --state-dir DIR [--admin-token T] [--demo]
-///  [--library postgresql://...] [--threads N] [--jobs N] [--web-root DIR] [--print-routes] [--help]`;
+///  [--library postgresql://...] [--threads N] [--jobs N] [--web-root DIR] [--print-routes] [--help]
+///  [--max-frames N] [--max-source-bytes N[K|M|G|T]]`;
 /// STSCULPT_ADMIN_TOKEN when --admin-token is absent. \throw UsageError.
 ServerConfig parse_server_flags(const std::vector<std::string>& args);
 

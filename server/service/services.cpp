@@ -552,7 +552,11 @@ json Services::create_animation(const Principal& p, const json& body)
             bad("source '" + source + "': folder '" + rel.parent_path().string() + "' does not exist under the data root");
         SequenceListing listing;
         try {
-            listing = list_sequence(full.string());
+            listing = list_sequence(full.string(), config_.source_limits);
+        } catch (const SequenceLimitError& e) {
+            const bool frames = e.limit() == SequenceLimitError::Limit::frames;
+            bad("source '" + source + "' has " + e.problem() + ", over the server's limit (" +
+                (frames ? "--max-frames " : "--max-source-bytes ") + std::to_string(e.bound()) + ")");
         } catch (const IoError& e) {
             bad("source '" + source + "' cannot be read");
         } catch (const InputError& e) {

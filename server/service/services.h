@@ -41,6 +41,7 @@
 #include "stsculpt/representation/clip.h"
 #include "stsculpt/representation/rasterizer.h"
 #include "stsculpt/sequence/frame_store.h"
+#include "stsculpt/sequence/sequence.h"
 
 namespace stsculpt::server {
 
@@ -76,6 +77,10 @@ struct ServerConfig {
     int draco_attribute_bits = 10;
     int draco_level = 7;
     unsigned job_threads = 2;  ///< job workers (--jobs)
+    /// What one POST /animations may make the server read (--max-frames, --max-source-bytes): a
+    /// source over either is a 400 before any frame is read. The defaults take the paper's
+    /// sequences (hundreds of frames, a few GB) with room to spare.
+    SequenceLimits source_limits{.max_frames = 10000, .max_total_bytes = std::uintmax_t{16} << 30};
     std::size_t max_body_bytes = std::size_t{256} << 20;
     std::size_t frame_memory_budget = std::size_t{2} << 30;  ///< per animation
     std::size_t frame_cache_bytes = std::size_t{256} << 20;  ///< encoded frames (LRU)

@@ -255,6 +255,31 @@ TEST_F(SequenceFolder, MalformedPatternsAreUsageErrors)
     EXPECT_THROW(list_sequence((root_ / "frame_%04d.txt").string()), UsageError);
 }
 
+TEST_F(SequenceFolder, LimitsOnFramesAndBytesAreInclusiveAndNameTheirBound)
+{
+    for (int i = 1; i <= 3; ++i) touch("f" + std::to_string(i) + ".obj", 5);  // 3 frames, 15 bytes
+    touch("notes.txt", 1000);  // not a frame: counts towards neither limit
+    EXPECT_EQ(list_sequence(root_.string(), {.max_frames = 3, .max_total_bytes = 15}).frames.size(), 3u);
+    try {
+        list_sequence(root_.string(), {.max_frames = 2});
+        ADD_FAILURE() << "no SequenceLimitError for 3 frames over a limit of 2";
+    } catch (const SequenceLimitError& e) {
+        EXPECT_EQ(e.limit(), SequenceLimitError::Limit::frames);
+        EXPECT_EQ(e.bound(), 2u);
+        EXPECT_THAT(e.problem(), HasSubstr("more than 2 frame files"));
+    }
+    try {
+        list_sequence((root_ / "f%d.obj").string(), {.max_total_bytes = 14});
+        ADD_FAILURE() << "no SequenceLimitError for 15 bytes over a limit of 14";
+    } catch (const SequenceLimitError& e) {
+        EXPECT_EQ(e.limit(), SequenceLimitError::Limit::total_bytes);
+        EXPECT_EQ(e.bound(), 14u);
+        EXPECT_THAT(e.problem(), HasSubstr("more than 14 bytes"));
+    }
+    // An InputError, so every caller that maps bad input maps this one too.
+    EXPECT_THROW(list_sequence(root_.string(), {.max_frames = 1}), InputError);
+}
+
 TEST(SequenceRealData, SplashFlip64HasFrames1To48)
 {
     const fs::path folder = stsculpt::test::shared_data("splash-flip-64");

@@ -2,10 +2,12 @@
 // data-root confinement) and the frame route's validation, through HTTP on a real server.
 #include "server_fixture.h"
 
+#include <fstream>
 #include <set>
 
 #include "http/route_table.h"
 #include "stsculpt/io/mesh_io.h"
+#include "stsculpt/sequence/sequence.h"
 
 using namespace stsculpt;
 using namespace stsculpt::test;
@@ -31,6 +33,79 @@ TEST(ServerFlags, ParsesEveryFlagAndRefusesBadOnes)
     EXPECT_THROW(server::parse_server_flags({"--bogus"}), UsageError);
     EXPECT_THROW(server::parse_server_flags({"--state-dir", "/s"}), UsageError);
     EXPECT_THROW(server::parse_server_flags({"--data-root", "/d", "--state-dir", "/s", "--library", "mysql://x"}), UsageError);
+}
+
+TEST(ServerFlags, SourceLimitsHaveDefaultsAndTakeByteSuffixes)
+{
+    const auto with = [](std::vector<std::string> flags) {
+        flags.insert(flags.end(), {"--data-root", "/d", "--state-dir", "/s"});
+        return server::parse_server_flags(flags).source_limits;
+    };
+    const SequenceLimits defaults = with({});
+    EXPECT_EQ(defaults.max_frames, 10000u);
+    EXPECT_EQ(defaults.max_total_bytes, std::uintmax_t{16} << 30);
+    EXPECT_EQ(with({"--max-frames", "30"}).max_frames, 30u);
+    EXPECT_EQ(with({"--max-source-bytes", "1000"}).max_total_bytes, 1000u);
+    EXPECT_EQ(with({"--max-source-bytes", "3K"}).max_total_bytes, 3u * 1024);
+    EXPECT_EQ(with({"--max-source-bytes", "2G"}).max_total_bytes, std::uintmax_t{2} << 30);
+    for (const char* bad : {"0", "-1", "1X", "K", "", "2.5G"})
+        EXPECT_THROW(with({"--max-source-bytes", bad}), UsageError) << bad;
+    EXPECT_THROW(with({"--max-frames", "0"}), UsageError);
+    EXPECT_NE(server::server_usage().find("--max-frames"), std::string::npos);
+    EXPECT_NE(server::server_usage().find("--max-source-bytes"), std::string::npos);
+}
+
+TEST(ServerAnimations, SourceOverAFrameOrByteLimitIsRefusedBeforeAnyFrameIsRead)
+{
+    std::uintmax_t splash_bytes = 0;
+    std::size_t splash_frames = 0;
+    for (const auto& entry : fs::directory_iterator(shared_data("splash-flip-32")))
+        if (entry.path().filename().string().find("fluid_mesh_") == 0) {
+            splash_bytes += entry.file_size();
+            ++splash_frames;
+        }
+    ASSERT_EQ(splash_frames, 30u);
+    TestServer s("limits", 8, {}, [&](server::ServerConfig& c) {
+        c.source_limits = {.max_frames = 29, .max_total_bytes = splash_bytes};
+    });
+    auto c = s.client();
+    const Reply frames = post(*c, "/api/v1/animations", json{{"source", "splash-flip-32"}});
+    expect_problem(frames, 400, "30 frames over --max-frames 29");
+    EXPECT_NE(frames.body.value("detail", "").find("--max-frames 29"), std::string::npos) << frames.raw;
+    EXPECT_NE(frames.body.value("detail", "").find("more than 29 frame files"), std::string::npos) << frames.raw;
+    const Reply pattern = post(*c, "/api/v1/animations", json{{"source", "splash-flip-32/fluid_mesh_%04d.bobj.gz"}});
+    expect_problem(pattern, 400, "a pattern source over the same limit");
+    EXPECT_TRUE(get(*c, "/api/v1/animations").body.empty()) << "a refused source registered an animation";
+
+    // Frame files that do not parse: over the limit the answer is the limit (nothing was read);
+    // within it the load is accepted and its job fails on the first frame.
+    const fs::path junk = s.root() / "data" / "junk";
+    fs::create_directories(junk);
+    for (int i = 0; i < 30; ++i) std::ofstream(junk / ("frame_" + std::to_string(i) + ".obj")) << "not an obj\n";
+    const Reply refused = post(*c, "/api/v1/animations", json{{"source", "junk"}});
+    expect_problem(refused, 400, "junk over the frame limit");
+    EXPECT_NE(refused.body.value("detail", "").find("--max-frames"), std::string::npos) << refused.raw;
+    fs::remove(junk / "frame_29.obj");
+    const Reply accepted = post(*c, "/api/v1/animations", json{{"source", "junk"}});
+    ASSERT_EQ(accepted.status, 202) << accepted.raw;
+    EXPECT_EQ(wait_job(*c, accepted.body["job"])["state"], "failed");
+}
+
+TEST(ServerAnimations, SourceOverTheByteLimitIsRefusedAndOneAtItIsLoaded)
+{
+    std::uintmax_t splash_bytes = 0;
+    for (const auto& entry : fs::directory_iterator(shared_data("splash-flip-32")))
+        if (entry.path().filename().string().find("fluid_mesh_") == 0) splash_bytes += entry.file_size();
+    TestServer s("bytes", 8, {}, [&](server::ServerConfig& c) { c.source_limits.max_total_bytes = splash_bytes - 1; });
+    auto c = s.client();
+    const Reply over = post(*c, "/api/v1/animations", json{{"source", "splash-flip-32"}});
+    expect_problem(over, 400, "one byte over --max-source-bytes");
+    EXPECT_NE(over.body.value("detail", "").find("--max-source-bytes " + std::to_string(splash_bytes - 1)), std::string::npos)
+        << over.raw;
+    TestServer at("bytes_at", 8, {}, [&](server::ServerConfig& cfg) {
+        cfg.source_limits = {.max_frames = 30, .max_total_bytes = splash_bytes};
+    });
+    EXPECT_EQ(load_splash(*at.client()).empty(), false) << "a source exactly at both limits is loaded";
 }
 
 TEST(ServerRoutes, TableIsWhatIsRegisteredAndUsesSpecNames)

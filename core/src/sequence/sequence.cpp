@@ -145,9 +145,10 @@ void require_folder(const fs::path& folder, const std::string& source)
 /// Every regular, non-hidden file of the folder with its frame number, per `number_of`.
 template <class NumberOf>
 std::vector<Candidate> scan_folder(const fs::path& folder, const std::string& source, NumberOf number_of,
-                                   std::string& ignored_example)
+                                   const SequenceLimits& limits, std::string& ignored_example)
 {
     std::vector<Candidate> found;
+    std::uintmax_t total_bytes = 0;
     std::error_code ec;
     fs::directory_iterator it(folder, ec);
     if (ec) throw IoError(source + ": cannot list the folder: " + ec.message());
@@ -166,6 +167,15 @@ std::vector<Candidate> scan_folder(const fs::path& folder, const std::string& so
         std::error_code size_ec;
         const std::uintmax_t size = entry.file_size(size_ec);
         found.push_back({{*number, entry.path(), size_ec ? 0 : size}, *format});
+        // Checked as the files come, so a huge folder is refused without listing all of it.
+        if (found.size() > limits.max_frames)
+            throw SequenceLimitError(source, SequenceLimitError::Limit::frames, limits.max_frames,
+                                     "more than " + std::to_string(limits.max_frames) + " frame files");
+        total_bytes += found.back().file.file_size;
+        if (total_bytes > limits.max_total_bytes || total_bytes < found.back().file.file_size)
+            throw SequenceLimitError(source, SequenceLimitError::Limit::total_bytes, limits.max_total_bytes,
+                                     "more than " + std::to_string(limits.max_total_bytes) +
+                                         " bytes of frame files");
     }
     return found;
 }
@@ -184,7 +194,7 @@ std::optional<std::int64_t> frame_number_of(const std::string& file_name)
     return parse_digits(std::string_view(file_name).substr(begin, end - begin));
 }
 
-SequenceListing list_sequence(const std::string& folder_or_pattern)
+SequenceListing list_sequence(const std::string& folder_or_pattern, const SequenceLimits& limits)
 {
     SequenceListing listing;
     listing.source = folder_or_pattern;
@@ -209,8 +219,8 @@ SequenceListing list_sequence(const std::string& folder_or_pattern)
     std::string ignored_example;
     std::vector<Candidate> found =
         pattern ? scan_folder(folder, folder_or_pattern, [&](const std::string& n) { return pattern->match(n); },
-                              ignored_example)
-                : scan_folder(folder, folder_or_pattern, frame_number_of, ignored_example);
+                              limits, ignored_example)
+                : scan_folder(folder, folder_or_pattern, frame_number_of, limits, ignored_example);
     if (found.empty()) {
         std::string problem = pattern ? "no file matches the pattern" : "the folder holds no numbered mesh frames";
         if (!ignored_example.empty()) problem += " (" + ignored_example + " has no frame number)";
