@@ -505,7 +505,12 @@ ServerConfig parse_server_flags(const std::vector<std::string>& args)
         const std::size_t unit = v.empty() ? std::string::npos : suffixes.find(v.back());
         const std::string digits = unit == std::string::npos ? v : v.substr(0, v.size() - 1);
         const int shift = unit == std::string::npos ? 0 : 10 * static_cast<int>(unit + 1);
-        const long n = integer(flag, digits, 1, (1L << (60 - shift)));
+        long n = 0;
+        try {
+            n = integer(flag, digits, 1, (1L << (60 - shift)));
+        } catch (const UsageError&) {
+            throw UsageError(flag + " must be a number of bytes from 1 to 2^60, with an optional K, M, G or T, got '" + v + "'");
+        }
         return static_cast<std::uintmax_t>(n) << shift;
     };
     bool token_given = false;

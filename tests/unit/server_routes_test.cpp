@@ -50,6 +50,11 @@ TEST(ServerFlags, SourceLimitsHaveDefaultsAndTakeByteSuffixes)
     EXPECT_EQ(with({"--max-source-bytes", "2G"}).max_total_bytes, std::uintmax_t{2} << 30);
     for (const char* bad : {"0", "-1", "1X", "K", "", "2.5G"})
         EXPECT_THROW(with({"--max-source-bytes", bad}), UsageError) << bad;
+    try {
+        with({"--max-source-bytes", "2.5G"});
+    } catch (const UsageError& e) {
+        EXPECT_NE(std::string(e.what()).find("got '2.5G'"), std::string::npos) << e.what();
+    }
     EXPECT_THROW(with({"--max-frames", "0"}), UsageError);
     EXPECT_NE(server::server_usage().find("--max-frames"), std::string::npos);
     EXPECT_NE(server::server_usage().find("--max-source-bytes"), std::string::npos);
