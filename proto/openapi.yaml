@@ -118,6 +118,11 @@ paths:
         resolving outside it is refused (400 or 403). `procedural` generates a plane or a
         Tessendorf ocean to paste onto. Loading runs as a job (`kind` "load"); until it is done the
         animation's other routes answer 409.
+
+        A source with more frame files than the server's `--max-frames` (default 10000) or whose
+        frame files hold more bytes on disk in all than `--max-source-bytes` (default 16 GiB) is
+        refused with 400 before any frame is read; the detail names the limit and its value, e.g.
+        "source 'big-run' has more than 10000 frame files, over the server's limit (--max-frames 10000)".
       requestBody:
         required: true
         content:
@@ -548,6 +553,7 @@ paths:
           content:
             image/x-exr:
               schema: { type: string, format: binary }
+        "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
@@ -566,6 +572,7 @@ paths:
           content:
             image/x-exr:
               schema: { type: string, format: binary }
+        "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
@@ -921,12 +928,14 @@ paths:
       parameters:
         - name: q
           in: query
-          description: Case-insensitive substring of the name or a tag; empty matches all.
-          schema: { type: string }
+          description: >-
+            Case-insensitive substring of the name or a tag; empty matches all. At most 200 bytes
+            of UTF-8 without control characters, else 400.
+          schema: { type: string, maxLength: 200 }
         - name: tag
           in: query
-          description: An exact tag; empty matches all.
-          schema: { type: string }
+          description: An exact tag; empty matches all. At most 64 bytes of UTF-8 without control characters, else 400.
+          schema: { type: string, maxLength: 64 }
       responses:
         "200":
           description: The items.
@@ -1060,7 +1069,10 @@ components:
       name: k
       in: path
       required: true
-      description: Clip frame number, 0-based, below the clip's `frames` (404 otherwise).
+      description: >-
+        Stamp number: the k-th differential (stamped) frame of the clip in clip order, 0-based,
+        below the clip's `representations.differential` (404 otherwise; 400 when not a
+        non-negative integer).
       schema: { type: integer, minimum: 0 }
 
   responses:
