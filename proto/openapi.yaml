@@ -26,6 +26,15 @@ info:
       headers cannot be set (the browser's `EventSource`, an `<img>`), the same token may be passed
       as the query parameter `?token=` (security scheme `tokenQuery`). 401 without a valid token,
       403 for a resource of another user that is not shared, 404 for an id that does not exist.
+    - Failed authentication is rate-limited per client address: after `--auth-fail-limit` wrong
+      tokens (default 20) within `--auth-fail-window` seconds (default 60) of the first, every
+      authenticated request from that address answers `429` (`TooManyRequests`, with
+      `Retry-After`) until the window ends, a correct token included; other addresses are not
+      affected, and a request without a token is not counted. `--auth-fail-limit 0` turns it off.
+    - Limits: a body over the server's limit (256 MiB by default), announced or chunked, answers
+      `413`; a request with more than 100 header fields answers `431`; a header line over 8 KiB
+      or a request target over 8 KiB answers `400`/`414`. Each worker thread (`--threads`) serves
+      one open connection at a time, so give more threads than concurrent clients.
     - Long work (loading, detection over all frames, export) answers `202` with a `JobAccepted`
       body; `GET /api/v1/jobs/{job}` and its Server-Sent Events follow it. A route may answer
       directly (`200`/`201`) when the work is already done.
@@ -81,6 +90,7 @@ paths:
               schema: { $ref: "#/components/schemas/Me" }
               example: { user: admin }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
 
   /api/v1/users:
     post:
@@ -103,6 +113,7 @@ paths:
               example: { name: bob, token: "9f2c1e5b7a3d4c6e8f0a1b2c3d4e5f60718293a4b5c6d7e8f9a0b1c2d3e4f506" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "409": { $ref: "#/components/responses/Conflict" }
 
@@ -137,6 +148,7 @@ paths:
               example: { id: a1, job: j1 }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
     get:
@@ -154,6 +166,7 @@ paths:
               example:
                 - { id: a1, name: splash, source: splash-flip-64, frames: 64, owner: admin, revision: 3, state: ready }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
 
   /api/v1/animations/{id}:
     parameters:
@@ -185,6 +198,7 @@ paths:
                 owner: admin
                 state: ready
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -195,6 +209,7 @@ paths:
       responses:
         "204": { description: Deleted. }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -289,6 +304,7 @@ paths:
               schema: { type: string }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -326,6 +342,7 @@ paths:
               schema: { $ref: "#/components/schemas/JobAccepted" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -348,6 +365,7 @@ paths:
                 morphology: [{ op: close, order: 4 }]
                 aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.3, method: greedy, predict_position: false }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -376,6 +394,7 @@ paths:
               schema: { $ref: "#/components/schemas/DetectionResult" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -403,6 +422,7 @@ paths:
                     - { t: 3, component: 1, vertices: 210, closed: true, center: [0.5, 0.5, 0.8], area: 0.012, volume: 0.0004 }
                     - { t: 4, component: 0, vertices: 198, closed: true, center: [0.5, 0.5, 0.76], area: 0.011, volume: 0.0004 }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -431,6 +451,7 @@ paths:
               example: { feature: 4, vertex: 8000, start: 9, end: 21 }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -461,6 +482,7 @@ paths:
               schema: { $ref: "#/components/schemas/ClipCreated" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -483,6 +505,7 @@ paths:
               schema: { $ref: "#/components/schemas/Clip" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "413": { $ref: "#/components/responses/PayloadTooLarge" }
 
   /api/v1/clips/{id}:
@@ -511,6 +534,7 @@ paths:
                 folded_frames: 0
                 features: [{ id: 4, start: 9, end: 20 }]
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -531,6 +555,7 @@ paths:
             application/octet-stream:
               schema: { type: string, format: binary }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -549,6 +574,7 @@ paths:
             image/x-exr:
               schema: { type: string, format: binary }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -567,6 +593,7 @@ paths:
             image/x-exr:
               schema: { type: string, format: binary }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -584,6 +611,7 @@ paths:
             image/png:
               schema: { type: string, format: binary }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -619,6 +647,7 @@ paths:
               example: { id: p1, revision: 5 }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -635,6 +664,7 @@ paths:
                 type: array
                 items: { $ref: "#/components/schemas/Paste" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -662,6 +692,7 @@ paths:
               schema: { $ref: "#/components/schemas/EditResult" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -676,6 +707,7 @@ paths:
             application/json:
               schema: { $ref: "#/components/schemas/EditResult" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -696,6 +728,7 @@ paths:
               schema: { $ref: "#/components/schemas/RevisionChange" }
               example: { revision: 6, frames: [3, 4, 5] }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -715,6 +748,7 @@ paths:
             application/json:
               schema: { $ref: "#/components/schemas/RevisionChange" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -741,6 +775,7 @@ paths:
                   - { description: "paste crown (c1) at frame 3", revision: 5 }
                   - { description: "edit paste p1", revision: 6 }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -774,6 +809,7 @@ paths:
                 description: "Events whose `data` is a RevisionChange as JSON."
               example: "id: 0\nevent: revision\ndata: {\"revision\":6,\"frames\":[3,4,5],\"description\":\"undo\"}\n\n"
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -803,6 +839,7 @@ paths:
               example: { job: j7 }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -823,6 +860,7 @@ paths:
               schema: { $ref: "#/components/schemas/Job" }
               example: { id: j7, kind: export, state: running, progress: 0.4, error: null, result: null }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
     delete:
@@ -840,6 +878,7 @@ paths:
             application/json:
               schema: { $ref: "#/components/schemas/Job" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -865,6 +904,7 @@ paths:
                 description: "Events whose `data` is a Job as JSON."
               example: "event: progress\ndata: {\"id\":\"j7\",\"kind\":\"export\",\"state\":\"running\",\"progress\":0.5,\"error\":null,\"result\":null}\n\n"
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -888,6 +928,7 @@ paths:
             application/zip:
               schema: { type: string, format: binary }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -912,6 +953,7 @@ paths:
               schema: { $ref: "#/components/schemas/LibraryItem" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
     get:
@@ -937,6 +979,7 @@ paths:
                 items: { $ref: "#/components/schemas/LibraryItem" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
 
   /api/v1/library/{id}:
     parameters:
@@ -961,6 +1004,7 @@ paths:
                 clip_bytes: 482113
                 created: 1767225600
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
     delete:
@@ -970,6 +1014,7 @@ paths:
       responses:
         "204": { description: Deleted. }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -987,6 +1032,7 @@ paths:
             image/png:
               schema: { type: string, format: binary }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -1004,6 +1050,7 @@ paths:
             application/json:
               schema: { $ref: "#/components/schemas/Clip" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -1102,6 +1149,20 @@ components:
       content:
         application/problem+json:
           schema: { $ref: "#/components/schemas/Problem" }
+    TooManyRequests:
+      description: Too many failed authentications from this client address; retry after the given seconds.
+      headers:
+        Retry-After:
+          description: Whole seconds until the address is served again.
+          schema: { type: integer, minimum: 1 }
+      content:
+        application/problem+json:
+          schema: { $ref: "#/components/schemas/Problem" }
+          example:
+            type: about:blank
+            title: Too Many Requests
+            status: 429
+            detail: "too many failed authentications from this address; retry in 42 s"
 
   schemas:
     Problem:

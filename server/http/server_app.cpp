@@ -1,6 +1,7 @@
 #include "http/server_app.h"
 
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <thread>
 #include <cstdlib>
@@ -12,6 +13,7 @@
 
 #include <httplib.h>
 
+#include "http/auth_rate_limiter.h"
 #include "http/route_table.h"
 #include "stsculpt/error.h"
 
@@ -71,6 +73,8 @@ const char* status_title(int status)
     case 405: return "Method Not Allowed";
     case 409: return "Conflict";
     case 413: return "Payload Too Large";
+    case 429: return "Too Many Requests";
+    case 431: return "Request Header Fields Too Large";
     case 500: return "Internal Server Error";
     default: return status >= 500 ? "Server Error" : "Client Error";
     }
@@ -91,6 +95,9 @@ void map_exception(const httplib::Request& req, httplib::Response& res, std::exc
         std::rethrow_exception(ep);
     } catch (const AuthError& e) {
         problem(res, 401, e.what());
+    } catch (const TooManyRequestsError& e) {
+        problem(res, 429, e.what());
+        res.set_header("Retry-After", std::to_string(e.retry_after().count()));
     } catch (const ForbiddenError& e) {
         problem(res, 403, e.what());
     } catch (const NotFoundError& e) {
@@ -154,11 +161,50 @@ bool sse_write(httplib::DataSink& sink, const std::string& text)
     return sink.is_writable() && sink.write(text.data(), text.size());
 }
 
+/// A handler whose body is read through httplib's content reader, keeping at most `limit` bytes.
+/// httplib 0.11.4 applies its payload limit to a Content-Length only: a chunked body would grow in
+/// memory without bound before any handler ran. Past the limit the rest is still read and dropped,
+/// so that the connection stays in step (the next request starts where this body ends; answering
+/// early would make httplib parse the unread body as requests), and the answer is 413.
+httplib::Server::HandlerWithContentReader with_bounded_body(httplib::Server::Handler handler, std::size_t limit)
+{
+    return [handler = std::move(handler), limit](const httplib::Request& req, httplib::Response& res,
+                                                 const httplib::ContentReader& reader) {
+        std::string body;
+        bool too_large = false;
+        const httplib::ContentReceiver keep = [&](const char* data, std::size_t n) {
+            if (too_large || n > limit - body.size()) {
+                too_large = true;
+                std::string().swap(body);
+            } else {
+                body.append(data, n);
+            }
+            return true;
+        };
+        // Multipart bodies are read whole as bytes too (no route takes a form) and then judged as such.
+        const bool complete = req.is_multipart_form_data()
+                                  ? reader([](const httplib::MultipartFormData&) { return true; }, keep)
+                                  : reader(keep);
+        if (too_large || res.status == 413)
+            return problem(res, 413, "the body is larger than this server's limit of " + std::to_string(limit) + " bytes");
+        if (!complete) return problem(res, 400, "the request body could not be read");
+        httplib::Request with_body = req;  // its matches still point into req.path, which outlives it
+        with_body.body = std::move(body);
+        handler(with_body, res);
+    };
+}
+
 } // namespace
 
 struct ServerApp::State {
-    explicit State(ServerConfig c) : services(std::move(c)) {}
+    explicit State(ServerConfig c)
+        : services(std::move(c)),
+          auth_limiter({.max_failures = services.config().auth_failure_limit,
+                        .window = std::chrono::seconds(services.config().auth_failure_window_s)})
+    {
+    }
     Services services;
+    AuthRateLimiter auth_limiter;
     httplib::Server server;
     std::map<std::string, Handler> handlers;  ///< "METHOD PATH" -> handler
     std::vector<std::string> registered;
@@ -398,10 +444,26 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
         st.registered.push_back(key);
         const bool needs_auth = route.path != "/api/v1/health";
         Handler handler = it->second;
-        const httplib::Server::Handler wrapped = [&sv, handler, needs_auth](const httplib::Request& req, httplib::Response& res) {
+        AuthRateLimiter& limiter = st.auth_limiter;
+        const std::size_t max_headers = cfg.max_header_count;
+        const httplib::Server::Handler wrapped = [&sv, &limiter, handler, needs_auth, max_headers](const httplib::Request& req,
+                                                                                                   httplib::Response& res) {
             try {
+                // Checked here, after any body was read, so that the connection stays in step.
+                if (req.headers.size() > max_headers)
+                    return problem(res, 431, "more than " + std::to_string(max_headers) + " header fields");
                 Context c{req, res, {}, {}};
-                if (needs_auth) c.who = sv.authenticate(bearer_token(req));
+                if (needs_auth) {
+                    limiter.check(req.remote_addr);
+                    const std::string token = bearer_token(req);
+                    try {
+                        c.who = sv.authenticate(token);
+                    } catch (const AuthError&) {
+                        // A missing token is no guess (a browser's first request); a wrong one is.
+                        if (!token.empty()) limiter.record_failure(req.remote_addr);
+                        throw;
+                    }
+                }
                 for (std::size_t i = 1; i < req.matches.size(); ++i) c.params.push_back(req.matches[i].str());  // req.path is decoded already
                 handler(c);
             } catch (...) {
@@ -410,12 +472,23 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
         };
         const std::string pattern = template_regex(route.path);
         if (route.method == "GET") svr.Get(pattern, wrapped);
-        else if (route.method == "POST") svr.Post(pattern, wrapped);
-        else if (route.method == "PUT") svr.Put(pattern, wrapped);
-        else if (route.method == "PATCH") svr.Patch(pattern, wrapped);
-        else if (route.method == "DELETE") svr.Delete(pattern, wrapped);
-        else throw Error("internal: unknown method " + route.method);
+        else if (route.method == "POST") svr.Post(pattern, with_bounded_body(wrapped, cfg.max_body_bytes));
+        else if (route.method == "PUT") svr.Put(pattern, with_bounded_body(wrapped, cfg.max_body_bytes));
+        else if (route.method == "PATCH") svr.Patch(pattern, with_bounded_body(wrapped, cfg.max_body_bytes));
+        else if (route.method == "DELETE") {
+            // httplib takes the plain handler for a DELETE without a body, the reader one otherwise.
+            svr.Delete(pattern, wrapped);
+            svr.Delete(pattern, with_bounded_body(wrapped, cfg.max_body_bytes));
+        } else throw Error("internal: unknown method " + route.method);
     }
+    // Last, so that they match only what no route does: httplib would read such a body unbounded
+    // before answering 404.
+    const auto no_route = with_bounded_body([](const httplib::Request&, httplib::Response& res) { problem(res, 404, "no such route"); },
+                                            cfg.max_body_bytes);
+    svr.Post(".*", no_route);
+    svr.Put(".*", no_route);
+    svr.Patch(".*", no_route);
+    svr.Delete(".*", no_route);
     if (!unused.empty()) throw Error("internal: handler without a route-table entry: " + *unused.begin());
 }
 
@@ -467,17 +540,23 @@ std::string server_usage()
 {
     return "usage: stsculpt-server --data-root DIR --state-dir DIR [--host 127.0.0.1] [--port 8080]\n"
            "                       [--admin-token T] [--demo] [--library postgresql://...]\n"
-           "                       [--threads N] [--jobs N] [--web-root DIR] [--print-routes] [--help]\n"
+           "                       [--threads N] [--jobs N] [--web-root DIR] [--auth-fail-limit N]\n"
+           "                       [--auth-fail-window S] [--print-routes] [--help]\n"
            "  --data-root DIR    the only folder animations are read from\n"
            "  --state-dir DIR    the feature library database and stored clips\n"
            "  --admin-token T    the admin's token (or env STSCULPT_ADMIN_TOKEN); without it the first\n"
            "                     start creates one and prints a ready-to-open URL\n"
            "  --demo             load the bundled sample deploy/demo/splash-flip-32 for the admin\n"
            "  --library URI      a PostgreSQL library instead of SQLite in the state dir\n"
-           "  --threads N        HTTP worker threads (default 32); --jobs N job workers (default 2)\n"
+           "  --threads N        HTTP worker threads (default 32); --jobs N job workers (default 2).\n"
+           "                     Each open keep-alive connection holds one worker, so give more\n"
+           "                     threads than concurrent clients (a browser opens up to six)\n"
            "  --draco-bits N     Draco position quantisation (default 14); --draco-attribute-bits N\n"
            "                     for curvature and region (default 10, 0 unquantised; feature indices\n"
            "                     are always exact); --draco-level N compression 0-10 (default 7)\n"
+           "  --auth-fail-limit N  failed authentications per client address and window before\n"
+           "                     that address is answered 429 until the window ends (default 20,\n"
+           "                     0 no limit); --auth-fail-window S the window in seconds (default 60)\n"
            "  --print-routes     print every route as \"METHOD PATH\" and exit\n";
 }
 
@@ -514,6 +593,8 @@ ServerConfig parse_server_flags(const std::vector<std::string>& args)
         else if (a == "--draco-bits") c.draco_position_bits = static_cast<int>(integer(a, value(), 1, 30));
         else if (a == "--draco-attribute-bits") c.draco_attribute_bits = static_cast<int>(integer(a, value(), 0, 30));
         else if (a == "--draco-level") c.draco_level = static_cast<int>(integer(a, value(), 0, 10));
+        else if (a == "--auth-fail-limit") c.auth_failure_limit = static_cast<unsigned>(integer(a, value(), 0, 1000000));
+        else if (a == "--auth-fail-window") c.auth_failure_window_s = static_cast<int>(integer(a, value(), 1, 86400));
         else if (a == "--print-routes") c.print_routes = true;
         else if (a == "--help" || a == "-h") c.help = true;
         else throw UsageError("unknown flag '" + a + "'");

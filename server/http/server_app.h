@@ -4,7 +4,8 @@
 ///        access log, one error mapping, auth, and every route family registered.
 ///
 /// Error mapping (the one place): UsageError, InputError, malformed JSON -> 400; AuthError -> 401;
-/// ForbiddenError -> 403; NotFoundError -> 404; ConflictError -> 409; anything else -> 500 with a
+/// ForbiddenError -> 403; NotFoundError -> 404; ConflictError -> 409; TooManyRequestsError -> 429
+/// with Retry-After (http/auth_rate_limiter.h); anything else -> 500 with a
 /// generic detail (the real message goes to the log). Every error body is
 /// `application/problem+json` {"type","title","status","detail"}.
 
@@ -49,7 +50,8 @@ private:
 
 /// Parses start-up flags (spec rest-api.md "Server start"):
 /// `--host H --port P --data-root DIR --state-dir DIR [--admin-token T] [--demo]
-///  [--library postgresql://...] [--threads N] [--jobs N] [--web-root DIR] [--print-routes] [--help]`;
+///  [--library postgresql://...] [--threads N] [--jobs N] [--web-root DIR] [--auth-fail-limit N]
+///  [--auth-fail-window S] [--print-routes] [--help]`;
 /// STSCULPT_ADMIN_TOKEN when --admin-token is absent. \throw UsageError.
 ServerConfig parse_server_flags(const std::vector<std::string>& args);
 

@@ -83,6 +83,13 @@ struct ServerConfig {
     int write_timeout_s = 60;
     int keep_alive_max_count = 100;
     int keep_alive_timeout_s = 5;
+    /// Requests with more header fields are refused (431): cpp-httplib 0.11.4 bounds each header
+    /// line (8 KiB) but not their number.
+    std::size_t max_header_count = 100;
+    /// Failed authentications per client address and window before that address gets 429 until
+    /// the window ends (--auth-fail-limit, 0: no limit; --auth-fail-window seconds).
+    unsigned auth_failure_limit = 20;
+    int auth_failure_window_s = 60;
     bool access_log = true;  ///< one line per request on stderr
     bool print_routes = false;  ///< --print-routes: print the route table and exit
     bool help = false;  ///< --help

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -30,8 +31,10 @@ inline constexpr const char* admin_token = "test-admin-token-0123456789";
 class TestServer {
 public:
     /// With no `data_root`, the data root is a temporary folder holding a copy of splash-flip-32
-    /// and a symlink escaping it; with one, the server reads that folder as it is.
-    explicit TestServer(const std::string& tag, unsigned threads = 8, const std::optional<fs::path>& data_root = {})
+    /// and a symlink escaping it; with one, the server reads that folder as it is. `configure`
+    /// may change the configuration (limits, timeouts) before the server starts.
+    explicit TestServer(const std::string& tag, unsigned threads = 8, const std::optional<fs::path>& data_root = {},
+                        const std::function<void(server::ServerConfig&)>& configure = {})
     {
         setenv("MESA_SHADER_CACHE_DISABLE", "true", 1);
         root_ = fs::temp_directory_path() / ("stsculpt_srv_" + tag + "_" + std::to_string(::getpid()));
@@ -52,6 +55,7 @@ public:
         c.job_threads = 2;
         c.access_log = false;
         c.web_root.clear();
+        if (configure) configure(c);
         app_ = std::make_unique<server::ServerApp>(c);
         port_ = app_->bind();
         thread_ = std::thread([this] { app_->listen(); });
