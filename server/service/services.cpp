@@ -23,6 +23,7 @@
 #include "stsculpt/representation/copy.h"
 #include "stsculpt/representation/feature_file.h"
 #include "stsculpt/sequence/sequence.h"
+#include "storage/clip_files.h"
 
 namespace stsculpt::server {
 
@@ -276,6 +277,10 @@ Services::Services(ServerConfig config) : config_(std::move(config))
 
     store_ = config_.library_uri.empty() ? open_sqlite_library(config_.state_dir.string())
                                          : open_postgres_library(config_.library_uri, config_.state_dir.string());
+    // Scratch files (thumbnails, stamps) of a process that was killed; with SQLite this process owns
+    // the state directory (the store locks it), with PostgreSQL replicas may share it.
+    storage::remove_old_files(config_.state_dir / "tmp", "",
+                              config_.library_uri.empty() ? std::chrono::seconds(0) : storage::stale_temporaries_after);
     const std::optional<std::string> created = store_->ensure_admin(config_.admin_token);
     if (!config_.admin_token.empty()) {
         admin_token_ = config_.admin_token;

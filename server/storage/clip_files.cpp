@@ -42,21 +42,19 @@ void write_all_and_sync(int fd, std::span<const std::byte> bytes, const fs::path
     if (::fsync(fd) != 0) throw IoError("fsync of " + path.string() + " failed: " + errno_text());
 }
 
-void remove_stale_temporaries(const fs::path& dir) {
-    // A writer that crashed between creating and renaming its temporary leaves it behind; an hour is
-    // far longer than any write takes, so a live writer's file is never touched.
-    const auto cutoff = fs::file_time_type::clock::now() - std::chrono::hours(1);
+} // namespace
+
+void remove_old_files(const fs::path& dir, const std::string& prefix, std::chrono::seconds older_than) {
+    const auto cutoff = fs::file_time_type::clock::now() - older_than;
     std::error_code ec;
     for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
-        const std::string name = it->path().filename().string();
-        if (name.rfind(temp_prefix, 0) != 0) continue;
-        std::error_code time_ec;
-        const auto written = fs::last_write_time(it->path(), time_ec);
-        if (!time_ec && written < cutoff) fs::remove(it->path(), time_ec);
+        if (it->path().filename().string().rfind(prefix, 0) != 0) continue;
+        std::error_code file_ec;
+        if (!it->is_regular_file(file_ec)) continue;
+        const auto written = fs::last_write_time(it->path(), file_ec);
+        if (!file_ec && (older_than.count() == 0 || written < cutoff)) fs::remove(it->path(), file_ec);
     }
 }
-
-} // namespace
 
 bool is_sha256_hex(const std::string& text) {
     if (text.size() != 64) return false;
@@ -71,12 +69,15 @@ std::mutex& blob_reference_mutex() {
     return mutex;
 }
 
-ClipFiles::ClipFiles(const fs::path& state_dir) : clips_(state_dir / "clips"), thumbnails_(state_dir / "thumbnails") {
+ClipFiles::ClipFiles(const fs::path& state_dir, std::chrono::seconds stale_after)
+    : clips_(state_dir / "clips"), thumbnails_(state_dir / "thumbnails") {
     for (const fs::path& dir : {clips_, thumbnails_}) {
         std::error_code ec;
         fs::create_directories(dir, ec);
         if (ec) throw IoError("cannot create " + dir.string() + ": " + ec.message());
-        remove_stale_temporaries(dir);
+        // A writer killed between creating its temporary and renaming it leaves the temporary
+        // behind (never a partial file under a digest name: those appear only by rename).
+        remove_old_files(dir, temp_prefix, stale_after);
     }
 }
 

@@ -8,6 +8,7 @@
 /// rename, fsync of the folder): after a crash a name holds either nothing or all of its bytes.
 /// Deciding when a blob is unreferenced is the database's job; see blob_reference_mutex().
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -23,9 +24,11 @@ enum class BlobKind { clip, thumbnail };
 
 class ClipFiles {
 public:
-    /// Creates `state_dir/clips` and `state_dir/thumbnails` when missing and removes temporary
-    /// files that a crashed writer left there more than an hour ago. \throw stsculpt::IoError.
-    explicit ClipFiles(const std::filesystem::path& state_dir);
+    /// Creates `state_dir/clips` and `state_dir/thumbnails` when missing and removes the temporary
+    /// files a crashed writer left there that are older than `stale_after`: zero (all of them)
+    /// when this process alone writes the folder, longer than any write takes when other
+    /// processes may be writing it too (see stale_temporaries_after()). \throw stsculpt::IoError.
+    explicit ClipFiles(const std::filesystem::path& state_dir, std::chrono::seconds stale_after);
 
     /// Writes `bytes` under their SHA-256 (atomically; an existing file of that name is replaced by
     /// identical bytes) and returns the hex digest. \throw stsculpt::IoError.
@@ -56,6 +59,17 @@ private:
 
 /// True when `text` is 64 lowercase hex characters (the form store() returns).
 bool is_sha256_hex(const std::string& text);
+
+/// How old a file left behind in a shared state directory (PostgreSQL replicas) must be before a
+/// starting server removes it: an hour, far longer than any write, so that a live writer's file in
+/// another process is never touched. A state directory that one process owns (SQLite, which locks
+/// it) is cleaned of every such file.
+inline constexpr std::chrono::seconds stale_temporaries_after{std::chrono::hours(1)};
+
+/// Removes the regular files in `dir` whose names start with `prefix` (every file for an empty
+/// prefix) and that were last written more than `older_than` ago; errors are ignored (a file that
+/// cannot be removed now is tried again at the next start).
+void remove_old_files(const std::filesystem::path& dir, const std::string& prefix, std::chrono::seconds older_than);
 
 /// Serialises, within this process, "write a blob and commit the row naming it" against "find a blob
 /// unreferenced and delete it". Without it a delete could remove a file between a concurrent add's

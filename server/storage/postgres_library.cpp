@@ -187,7 +187,7 @@ std::unique_ptr<LibraryStore> open_postgres_library(const std::string& uri, cons
     if (ec) throw IoError("cannot create state directory " + state_dir + ": " + ec.message());
     create_schema(uri);
     return std::make_unique<SqlLibrary>([uri] { return std::make_unique<PostgresConnection>(uri); }, pool_size,
-                                        state_dir);
+                                        state_dir, stale_temporaries_after);
 }
 
 } // namespace stsculpt::server

@@ -181,8 +181,10 @@ SqlLibrary::Row SqlLibrary::read_row(const SqlRow& r) {
     return row;
 }
 
-SqlLibrary::SqlLibrary(SqlConnector connector, std::size_t max_connections, const std::filesystem::path& state_dir)
-    : connector_(std::move(connector)), max_connections_(std::max<std::size_t>(1, max_connections)), files_(state_dir) {
+SqlLibrary::SqlLibrary(SqlConnector connector, std::size_t max_connections, const std::filesystem::path& state_dir,
+                       std::chrono::seconds stale_temporaries)
+    : connector_(std::move(connector)), max_connections_(std::max<std::size_t>(1, max_connections)),
+      files_(state_dir, stale_temporaries) {
     // Open one connection now so that a bad URI or an unreadable database fails at start-up.
     Lease first = acquire();
 }

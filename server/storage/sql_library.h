@@ -57,10 +57,12 @@ public:
 using SqlConnector = std::function<std::unique_ptr<SqlConnection>()>;
 
 /// The shared implementation of LibraryStore. Connections come from a small pool (at most
-/// `max_connections` open at once; a caller waits for a free one), created on demand.
+/// `max_connections` open at once; a caller waits for a free one), created on demand. Temporary
+/// blob files older than `stale_temporaries` are removed at construction (see ClipFiles).
 class SqlLibrary final : public LibraryStore {
 public:
-    SqlLibrary(SqlConnector connector, std::size_t max_connections, const std::filesystem::path& state_dir);
+    SqlLibrary(SqlConnector connector, std::size_t max_connections, const std::filesystem::path& state_dir,
+               std::chrono::seconds stale_temporaries);
     ~SqlLibrary() override;
 
     std::optional<std::string> ensure_admin(const std::string& token) override;

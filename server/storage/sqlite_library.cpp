@@ -3,6 +3,12 @@
 // connection, and BEGIN IMMEDIATE for every write so that check-then-write sequences are atomic.
 #include <sqlite3.h>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <unordered_map>
 
@@ -160,6 +166,33 @@ private:
     std::unordered_map<std::string, sqlite3_stmt*> statements_;
 };
 
+/// An exclusive flock on `state_dir/library.lock`, held while the store is open. The blob lock
+/// (blob_reference_mutex) and the start-up removal of every leftover temporary both rely on one
+/// process owning a SQLite state directory; a second server on the same folder is refused instead
+/// of silently breaking them. The kernel drops the lock when the process dies, kill -9 included.
+class StateDirLock {
+public:
+    explicit StateDirLock(const std::filesystem::path& file) {
+        fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+        if (fd_ < 0) throw IoError("cannot open " + file.string() + ": " + std::strerror(errno));
+        if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+            const int why = errno;
+            ::close(fd_);
+            if (why == EWOULDBLOCK) {
+                throw Error("state directory " + file.parent_path().string() +
+                            " is in use by another stsculpt-server (it holds " + file.filename().string() + ")");
+            }
+            throw IoError("cannot lock " + file.string() + ": " + std::strerror(why));
+        }
+    }
+    ~StateDirLock() { ::close(fd_); }
+    StateDirLock(const StateDirLock&) = delete;
+    StateDirLock& operator=(const StateDirLock&) = delete;
+
+private:
+    int fd_ = -1;
+};
+
 void create_schema(const std::filesystem::path& file) {
     SqliteConnection db(file);
     // WAL is a property of the file, set once; it must be switched outside a transaction.
@@ -190,9 +223,12 @@ std::unique_ptr<LibraryStore> open_sqlite_library(const std::string& state_dir) 
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
     if (ec) throw IoError("cannot create state directory " + state_dir + ": " + ec.message());
+    // Held by the connector, which lives as long as the store.
+    auto lock = std::make_shared<StateDirLock>(dir / "library.lock");
     const std::filesystem::path file = dir / "library.sqlite3";
     create_schema(file);
-    return std::make_unique<SqlLibrary>([file] { return std::make_unique<SqliteConnection>(file); }, pool_size, dir);
+    return std::make_unique<SqlLibrary>([file, lock] { return std::make_unique<SqliteConnection>(file); }, pool_size, dir,
+                                        std::chrono::seconds(0));
 }
 
 } // namespace stsculpt::server

@@ -24,6 +24,7 @@
 #include <thread>
 #include <vector>
 
+#include "storage/clip_files.h"
 #include "storage/library_store.h"
 
 namespace fs = std::filesystem;
@@ -562,3 +563,46 @@ INSTANTIATE_TEST_SUITE_P(Backends, LibraryStoreTest, ::testing::Values("sqlite",
                          [](const ::testing::TestParamInfo<std::string>& param_info) { return param_info.param; });
 
 } // namespace
+
+namespace {
+
+void touch(const fs::path& file) { std::ofstream(file) << "partial"; }
+
+} // namespace
+
+// A writer killed between creating its temporary and renaming it leaves the temporary behind. A
+// SQLite state directory belongs to one process, so a restart removes every one; a PostgreSQL
+// state directory may be shared by replicas, so a fresh temporary (maybe a live writer's) stays.
+TEST(LibraryStoreStart, SqliteRemovesEveryLeftoverTemporaryAndRefusesASecondOwner) {
+    const std::string dir = make_temp_dir("stsculpt-lib-start");
+    {
+        auto store = open_sqlite_library(dir);
+        EXPECT_THROW(open_sqlite_library(dir), Error) << "a second store on the same state directory";
+    }
+    touch(fs::path(dir) / "clips" / ".tmp-0123abcd");
+    touch(fs::path(dir) / "thumbnails" / ".tmp-4567ef01");
+    touch(fs::path(dir) / "clips" / "unrelated.txt");
+    {
+        auto store = open_sqlite_library(dir);
+        EXPECT_FALSE(fs::exists(fs::path(dir) / "clips" / ".tmp-0123abcd"));
+        EXPECT_FALSE(fs::exists(fs::path(dir) / "thumbnails" / ".tmp-4567ef01"));
+        EXPECT_TRUE(fs::exists(fs::path(dir) / "clips" / "unrelated.txt")) << "only temporaries are removed";
+        EXPECT_TRUE(store->check_integrity());
+    }
+    fs::remove_all(dir);
+}
+
+TEST(LibraryStoreStart, OldFilesAreRemovedByAgeAndPrefix) {
+    const fs::path dir = make_temp_dir("stsculpt-old-files");
+    touch(dir / ".tmp-old");
+    touch(dir / ".tmp-new");
+    touch(dir / "kept");
+    fs::last_write_time(dir / ".tmp-old", fs::file_time_type::clock::now() - std::chrono::hours(2));
+    server::storage::remove_old_files(dir, ".tmp-", server::storage::stale_temporaries_after);
+    EXPECT_FALSE(fs::exists(dir / ".tmp-old"));
+    EXPECT_TRUE(fs::exists(dir / ".tmp-new")) << "younger than the hour: maybe a live writer's in another replica";
+    EXPECT_TRUE(fs::exists(dir / "kept"));
+    server::storage::remove_old_files(dir, "", std::chrono::seconds(0));
+    EXPECT_TRUE(fs::is_empty(dir));
+    fs::remove_all(dir);
+}
