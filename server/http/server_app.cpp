@@ -12,6 +12,7 @@
 #include <set>
 
 #include <httplib.h>
+#include <sys/socket.h>
 
 #include "http/auth_rate_limiter.h"
 #include "http/route_table.h"
@@ -194,6 +195,15 @@ httplib::Server::HandlerWithContentReader with_bounded_body(httplib::Server::Han
     };
 }
 
+/// httplib::Server whose listening socket queues more than five connections: 0.11.4 listens with
+/// the compiled-in backlog CPPHTTPLIB_LISTEN_BACKLOG = 5, so a burst of clients connecting at once
+/// (a page load, many scripts) overflows the kernel's accept queue and some connects fail or
+/// stall for a SYN retransmission. Linux updates the backlog of a socket that listens already.
+class WideBacklogServer : public httplib::Server {
+public:
+    void widen_backlog(int backlog) { ::listen(svr_sock_, backlog); }
+};
+
 } // namespace
 
 struct ServerApp::State {
@@ -205,7 +215,7 @@ struct ServerApp::State {
     }
     Services services;
     AuthRateLimiter auth_limiter;
-    httplib::Server server;
+    WideBacklogServer server;
     std::map<std::string, Handler> handlers;  ///< "METHOD PATH" -> handler
     std::vector<std::string> registered;
     int port = 0;
@@ -508,6 +518,7 @@ int ServerApp::bind()
         if (!st.server.bind_to_port(cfg.host, cfg.port)) throw Error("cannot bind " + cfg.host + ":" + std::to_string(cfg.port));
         st.port = cfg.port;
     }
+    st.server.widen_backlog(SOMAXCONN);
     return st.port;
 }
 
