@@ -5,6 +5,10 @@
 // bit-identical; every acknowledged delete (a 204) stays deleted; items whose request was cut off
 // are either whole or absent; no temporary or partial file is left in the blob folders, and every
 // content-addressed file hashes to its name. STSCULPT_CRASH_ROUNDS sets the rounds (default 20).
+// The same rounds run against the SQLite library and against a PostgreSQL library in a throwaway
+// cluster (pg_cluster.h; only stsculpt-server is killed). With PostgreSQL the state directory may
+// be shared by replicas, so a starting server removes only temporaries older than an hour: there
+// the check is that temporaries never carry a digest name (nothing ever serves them).
 //
 // Clips themselves (POST /clips, /clips/import) are session state held in memory, like loaded
 // animations: a restart forgets them by design, and an old clip id then answers 404.
@@ -32,6 +36,8 @@
 #include <sstream>
 #include <thread>
 
+#include "pg_cluster.h"
+#include "storage/library_store.h"
 #include "stsculpt/representation/feature_file.h"
 
 extern char** environ;
@@ -50,13 +56,7 @@ int env_int(const char* name, int fallback)
     return v && *v ? std::atoi(v) : fallback;
 }
 
-std::string read_text(const fs::path& file)
-{
-    std::ifstream in(file, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
+using stsculpt::test::read_text;
 
 /// SHA-256 through OpenSSL's one-shot EVP_Digest, not through the server's own hashing code.
 std::string sha256(const std::string& bytes)
@@ -98,11 +98,13 @@ std::string sqlite_integrity(const fs::path& file)
 /// stsculpt-server as a child process on a free port (it prints the port it bound).
 class ServerProcess {
 public:
-    ServerProcess(const fs::path& data_root, const fs::path& state_dir, const fs::path& log)
+    /// `library`: empty for SQLite in the state directory, else a postgresql:// URI.
+    ServerProcess(const fs::path& data_root, const fs::path& state_dir, const std::string& library, const fs::path& log)
     {
-        const std::vector<std::string> args{std::string(STSCULPT_BIN_DIR) + "/stsculpt-server",
-                                            "--host", "127.0.0.1", "--port", "0", "--data-root", data_root.string(),
-                                            "--state-dir", state_dir.string(), "--admin-token", token, "--threads", "8"};
+        std::vector<std::string> args{std::string(STSCULPT_BIN_DIR) + "/stsculpt-server",
+                                      "--host", "127.0.0.1", "--port", "0", "--data-root", data_root.string(),
+                                      "--state-dir", state_dir.string(), "--admin-token", token, "--threads", "8"};
+        if (!library.empty()) args.insert(args.end(), {"--library", library});
         std::vector<char*> argv;
         for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
         argv.push_back(nullptr);
@@ -249,18 +251,28 @@ void write_until_killed(int port, Ledger& ledger, const stsculpt::Clip& base, un
 
 /// Everything the header promises, checked against a freshly restarted server. Items whose
 /// request was cut off are adopted into the ledger as whatever state they were found in.
-void check_after_restart(int port, const fs::path& state_dir, Ledger& ledger, int round)
+void check_after_restart(int port, const fs::path& state_dir, const std::string& library, Ledger& ledger, int round)
 {
     const std::string where = "after restart " + std::to_string(round);
-    EXPECT_EQ(sqlite_integrity(state_dir / "library.sqlite3"), "ok") << where;
+    const bool sole_owner = library.empty();
+    if (sole_owner) {
+        EXPECT_EQ(sqlite_integrity(state_dir / "library.sqlite3"), "ok") << where;
+    } else {
+        // The store's own check (rows referring to users and items, every blob present with its
+        // size), through a second connection beside the running server.
+        EXPECT_TRUE(stsculpt::server::open_postgres_library(library, state_dir.string())->check_integrity()) << where;
+    }
 
     for (const char* folder : {"clips", "thumbnails"})
         for (const auto& entry : fs::directory_iterator(state_dir / folder)) {
             const std::string file = entry.path().filename().string();
-            EXPECT_NE(file.rfind(".tmp", 0), 0u) << where << ": temporary file left in " << folder << ": " << file;
+            if (file.rfind(".tmp-", 0) == 0) {
+                EXPECT_FALSE(sole_owner) << where << ": temporary file left in " << folder << ": " << file;
+                continue;
+            }
             EXPECT_EQ(sha256(read_text(entry.path())), file.substr(0, file.find('.'))) << where << ": " << folder << "/" << file;
         }
-    if (fs::exists(state_dir / "tmp"))
+    if (sole_owner && fs::exists(state_dir / "tmp"))
         for (const auto& entry : fs::directory_iterator(state_dir / "tmp"))
             ADD_FAILURE() << where << ": scratch file left: " << entry.path();
 
@@ -319,10 +331,21 @@ int leftover_temporaries(const fs::path& state_dir)
 
 } // namespace
 
-TEST(ServerCrash, KilledDuringLibraryWritesAndUploadsLosesNothingAcknowledged)
+class ServerCrash : public ::testing::TestWithParam<std::string> {
+protected:
+    static void TearDownTestSuite() { stsculpt::test::PgCluster::instance().stop(); }
+};
+
+TEST_P(ServerCrash, KilledDuringLibraryWritesAndUploadsLosesNothingAcknowledged)
 {
     setenv("MESA_SHADER_CACHE_DISABLE", "true", 1);
-    const fs::path root = fs::temp_directory_path() / ("stsculpt_crash_" + std::to_string(::getpid()));
+    std::string library;
+    if (GetParam() == "postgres") {
+        const std::string& why = stsculpt::test::PgCluster::instance().failure();
+        ASSERT_TRUE(why.empty()) << "cannot start the PostgreSQL test cluster: " << why;
+        library = stsculpt::test::PgCluster::instance().new_database();
+    }
+    const fs::path root = fs::temp_directory_path() / ("stsculpt_crash_" + GetParam() + "_" + std::to_string(::getpid()));
     fs::remove_all(root);
     fs::create_directories(root / "data");
     const fs::path state = root / "state";
@@ -336,9 +359,11 @@ TEST(ServerCrash, KilledDuringLibraryWritesAndUploadsLosesNothingAcknowledged)
     int passed = 0;
     int cut_writes = 0;
     for (int round = 1; round <= rounds && !::testing::Test::HasFatalFailure(); ++round) {
-        auto server = std::make_unique<ServerProcess>(root / "data", state, root / ("server-" + std::to_string(round) + ".log"));
-        if (round > 1) check_after_restart(server->port(), state, ledger, round - 1);
+        auto server =
+            std::make_unique<ServerProcess>(root / "data", state, library, root / ("server-" + std::to_string(round) + ".log"));
+        if (round > 1) check_after_restart(server->port(), state, library, ledger, round - 1);
         if (::testing::Test::HasFailure()) break;
+        const int left_before = leftover_temporaries(state);
         {
             std::lock_guard lock(ledger.mutex);
             ledger.acknowledged_this_round = 0;
@@ -355,17 +380,20 @@ TEST(ServerCrash, KilledDuringLibraryWritesAndUploadsLosesNothingAcknowledged)
         std::this_thread::sleep_for(std::chrono::microseconds(rng() % 20000));
         server->kill9();
         for (std::thread& w : writers) w.join();
-        if (leftover_temporaries(state) > 0) ++cut_writes;
+        if (leftover_temporaries(state) > left_before) ++cut_writes;
         ++passed;
     }
     {
-        ServerProcess last(root / "data", state, root / "server-last.log");
-        check_after_restart(last.port(), state, ledger, rounds);
+        ServerProcess last(root / "data", state, library, root / "server-last.log");
+        check_after_restart(last.port(), state, library, ledger, rounds);
     }
     std::lock_guard lock(ledger.mutex);
-    std::cout << "[ crash    ] " << passed << " kill -9 rounds, " << ledger.present.size() << " items kept, "
+    std::cout << "[ crash    ] " << GetParam() << ": " << passed << " kill -9 rounds, " << ledger.present.size() << " items kept, "
               << ledger.deleted.size() << " deleted, " << ledger.next_name << " adds sent (clip files of "
               << clip_variant(base, 0).size() << " bytes); " << cut_writes << " kills left a temporary file behind\n";
     EXPECT_EQ(passed, rounds);
     if (!::testing::Test::HasFailure()) fs::remove_all(root);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, ServerCrash, ::testing::Values("sqlite", "postgres"),
+                         [](const ::testing::TestParamInfo<std::string>& param_info) { return param_info.param; });
