@@ -172,6 +172,16 @@ inline std::string load_splash(httplib::Client& c, const std::string& name = "sp
     return r.body.value("id", "");
 }
 
+/// Runs detection with the default parameters on animation `id` and waits until it is done.
+inline void detect_with_defaults(httplib::Client& c, const std::string& id)
+{
+    const Reply det = put(c, "/api/v1/animations/" + id + "/detection", json::object());
+    EXPECT_TRUE(det.status == 200 || det.status == 202) << det.raw;
+    if (det.status == 202) {
+        EXPECT_EQ(wait_job(c, det.body["job"])["state"], "done");
+    }
+}
+
 /// The revision in a frame ETag "\"<anim>-<revision>-<t>-<edited>-<attrs>-<format>\"".
 inline std::uint64_t etag_revision(const std::string& etag)
 {

@@ -55,11 +55,7 @@ Target prepare(httplib::Client& c, int n)
 {
     Target t;
     t.id = load_splash(c, "load-" + std::to_string(n));
-    const Reply det = put(c, "/api/v1/animations/" + t.id + "/detection", json::object());
-    EXPECT_TRUE(det.status == 200 || det.status == 202) << det.raw;
-    if (det.status == 202) {
-        EXPECT_EQ(wait_job(c, det.body["job"])["state"], "done");
-    }
+    detect_with_defaults(c, t.id);
     const Reply features = get(c, "/api/v1/animations/" + t.id + "/features");
     EXPECT_EQ(features.status, 200);
     std::uint32_t longest = 0;

@@ -33,11 +33,7 @@ Detected load_and_detect(httplib::Client& c)
 {
     Detected d;
     d.id = load_splash(c);
-    const Reply det = put(c, "/api/v1/animations/" + d.id + "/detection", json::object());
-    EXPECT_TRUE(det.status == 200 || det.status == 202) << det.raw;
-    if (det.status == 202) {
-        EXPECT_EQ(wait_job(c, det.body["job"])["state"], "done");
-    }
+    detect_with_defaults(c, d.id);
     const Reply features = get(c, "/api/v1/animations/" + d.id + "/features");
     EXPECT_EQ(features.status, 200);
     EXPECT_FALSE(features.body.empty());
