@@ -21,6 +21,8 @@ if(STSCULPT_BUILD_TESTS)
       STSCULPT_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
     gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60)
   endforeach()
+  # server_crash_test starts (and kills -9) the real stsculpt-server binary.
+  add_dependencies(server_crash_test stsculpt-server)
 endif()
 
 if(STSCULPT_BUILD_BENCHMARKS)

@@ -363,3 +363,23 @@ TEST(ServerSecurity, FailedAuthenticationIsRateLimitedPerAddressAndResetsAfterTh
     std::this_thread::sleep_for(std::chrono::seconds(retry_after) + std::chrono::milliseconds(100));
     EXPECT_EQ(ask("127.0.0.2", admin_token).status, 200) << "still blocked after Retry-After";
 }
+
+TEST(ServerSecurity, RateLimitFlagsParseAndRefuseBadValues)
+{
+    const std::vector<std::string> base{"--data-root", "/d", "--state-dir", "/s"};
+    const auto parse = [&](std::vector<std::string> extra) {
+        extra.insert(extra.end(), base.begin(), base.end());
+        return server::parse_server_flags(extra);
+    };
+    const server::ServerConfig defaults = parse({});
+    EXPECT_EQ(defaults.auth_failure_limit, 20u);
+    EXPECT_EQ(defaults.auth_failure_window_s, 60);
+    const server::ServerConfig c = parse({"--auth-fail-limit", "5", "--auth-fail-window", "300"});
+    EXPECT_EQ(c.auth_failure_limit, 5u);
+    EXPECT_EQ(c.auth_failure_window_s, 300);
+    EXPECT_EQ(parse({"--auth-fail-limit", "0"}).auth_failure_limit, 0u) << "0 turns the limit off";
+    EXPECT_THROW(parse({"--auth-fail-limit", "-1"}), UsageError);
+    EXPECT_THROW(parse({"--auth-fail-window", "0"}), UsageError);
+    EXPECT_THROW(parse({"--auth-fail-window"}), UsageError);
+    EXPECT_NE(server::server_usage().find("--auth-fail-limit"), std::string::npos);
+}
