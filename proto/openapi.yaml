@@ -26,6 +26,15 @@ info:
       headers cannot be set (the browser's `EventSource`, an `<img>`), the same token may be passed
       as the query parameter `?token=` (security scheme `tokenQuery`). 401 without a valid token,
       403 for a resource of another user that is not shared, 404 for an id that does not exist.
+    - Failed authentication is rate-limited per client address: after `--auth-fail-limit` wrong
+      tokens (default 20) within `--auth-fail-window` seconds (default 60) of the first, every
+      authenticated request from that address answers `429` (`TooManyRequests`, with
+      `Retry-After`) until the window ends, a correct token included; other addresses are not
+      affected, and a request without a token is not counted. `--auth-fail-limit 0` turns it off.
+    - Limits: a body over the server's limit (256 MiB by default), announced or chunked, answers
+      `413`; a request with more than 100 header fields answers `431`; a header line over 8 KiB
+      or a request target over 8 KiB answers `400`/`414`. Each worker thread (`--threads`) serves
+      one open connection at a time, so give more threads than concurrent clients.
     - Long work (loading, detection over all frames, export) answers `202` with a `JobAccepted`
       body; `GET /api/v1/jobs/{job}` and its Server-Sent Events follow it. A route may answer
       directly (`200`/`201`) when the work is already done.
@@ -81,6 +90,7 @@ paths:
               schema: { $ref: "#/components/schemas/Me" }
               example: { user: admin }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
 
   /api/v1/users:
     post:
@@ -103,6 +113,7 @@ paths:
               example: { name: bob, token: "9f2c1e5b7a3d4c6e8f0a1b2c3d4e5f60718293a4b5c6d7e8f9a0b1c2d3e4f506" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "409": { $ref: "#/components/responses/Conflict" }
 
@@ -142,6 +153,7 @@ paths:
               example: { id: a1, job: j1 }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
     get:
@@ -159,6 +171,7 @@ paths:
               example:
                 - { id: a1, name: splash, source: splash-flip-64, frames: 64, owner: admin, revision: 3, state: ready }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
 
   /api/v1/animations/{id}:
     parameters:
@@ -190,6 +203,7 @@ paths:
                 owner: admin
                 state: ready
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -200,6 +214,7 @@ paths:
       responses:
         "204": { description: Deleted. }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -294,6 +309,7 @@ paths:
               schema: { type: string }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -331,6 +347,7 @@ paths:
               schema: { $ref: "#/components/schemas/JobAccepted" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -353,6 +370,7 @@ paths:
                 morphology: [{ op: close, order: 4 }]
                 aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.3, method: greedy, predict_position: false }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -381,6 +399,7 @@ paths:
               schema: { $ref: "#/components/schemas/DetectionResult" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -408,6 +427,7 @@ paths:
                     - { t: 3, component: 1, vertices: 210, closed: true, center: [0.5, 0.5, 0.8], area: 0.012, volume: 0.0004 }
                     - { t: 4, component: 0, vertices: 198, closed: true, center: [0.5, 0.5, 0.76], area: 0.011, volume: 0.0004 }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -436,6 +456,7 @@ paths:
               example: { feature: 4, vertex: 8000, start: 9, end: 21 }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -466,6 +487,7 @@ paths:
               schema: { $ref: "#/components/schemas/ClipCreated" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -488,6 +510,7 @@ paths:
               schema: { $ref: "#/components/schemas/Clip" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "413": { $ref: "#/components/responses/PayloadTooLarge" }
 
   /api/v1/clips/{id}:
@@ -516,6 +539,7 @@ paths:
                 folded_frames: 0
                 features: [{ id: 4, start: 9, end: 20 }]
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -536,6 +560,7 @@ paths:
             application/octet-stream:
               schema: { type: string, format: binary }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -555,6 +580,7 @@ paths:
               schema: { type: string, format: binary }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -574,6 +600,7 @@ paths:
               schema: { type: string, format: binary }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -591,6 +618,7 @@ paths:
             image/png:
               schema: { type: string, format: binary }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -626,6 +654,7 @@ paths:
               example: { id: p1, revision: 5 }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -642,6 +671,7 @@ paths:
                 type: array
                 items: { $ref: "#/components/schemas/Paste" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -669,6 +699,7 @@ paths:
               schema: { $ref: "#/components/schemas/EditResult" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -683,6 +714,7 @@ paths:
             application/json:
               schema: { $ref: "#/components/schemas/EditResult" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -703,6 +735,7 @@ paths:
               schema: { $ref: "#/components/schemas/RevisionChange" }
               example: { revision: 6, frames: [3, 4, 5] }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -722,6 +755,7 @@ paths:
             application/json:
               schema: { $ref: "#/components/schemas/RevisionChange" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -748,6 +782,7 @@ paths:
                   - { description: "paste crown (c1) at frame 3", revision: 5 }
                   - { description: "edit paste p1", revision: 6 }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -781,6 +816,7 @@ paths:
                 description: "Events whose `data` is a RevisionChange as JSON."
               example: "id: 0\nevent: revision\ndata: {\"revision\":6,\"frames\":[3,4,5],\"description\":\"undo\"}\n\n"
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -810,6 +846,7 @@ paths:
               example: { job: j7 }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -830,6 +867,7 @@ paths:
               schema: { $ref: "#/components/schemas/Job" }
               example: { id: j7, kind: export, state: running, progress: 0.4, error: null, result: null }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
     delete:
@@ -847,6 +885,7 @@ paths:
             application/json:
               schema: { $ref: "#/components/schemas/Job" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -872,6 +911,7 @@ paths:
                 description: "Events whose `data` is a Job as JSON."
               example: "event: progress\ndata: {\"id\":\"j7\",\"kind\":\"export\",\"state\":\"running\",\"progress\":0.5,\"error\":null,\"result\":null}\n\n"
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -895,6 +935,7 @@ paths:
             application/zip:
               schema: { type: string, format: binary }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
@@ -919,6 +960,7 @@ paths:
               schema: { $ref: "#/components/schemas/LibraryItem" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
     get:
@@ -946,6 +988,7 @@ paths:
                 items: { $ref: "#/components/schemas/LibraryItem" }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
 
   /api/v1/library/{id}:
     parameters:
@@ -970,6 +1013,7 @@ paths:
                 clip_bytes: 482113
                 created: 1767225600
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
     delete:
@@ -979,6 +1023,7 @@ paths:
       responses:
         "204": { description: Deleted. }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -996,6 +1041,7 @@ paths:
             image/png:
               schema: { type: string, format: binary }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -1013,6 +1059,7 @@ paths:
             application/json:
               schema: { $ref: "#/components/schemas/Clip" }
         "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
 
@@ -1114,6 +1161,20 @@ components:
       content:
         application/problem+json:
           schema: { $ref: "#/components/schemas/Problem" }
+    TooManyRequests:
+      description: Too many failed authentications from this client address; retry after the given seconds.
+      headers:
+        Retry-After:
+          description: Whole seconds until the address is served again.
+          schema: { type: integer, minimum: 1 }
+      content:
+        application/problem+json:
+          schema: { $ref: "#/components/schemas/Problem" }
+          example:
+            type: about:blank
+            title: Too Many Requests
+            status: 429
+            detail: "too many failed authentications from this address; retry in 42 s"
 
   schemas:
     Problem:

@@ -23,6 +23,8 @@ if(STSCULPT_BUILD_TESTS)
   endforeach()
   # server_postgres_test runs the built server binary itself.
   add_dependencies(server_postgres_test stsculpt-server)
+  # server_crash_test starts (and kills -9) the real stsculpt-server binary.
+  add_dependencies(server_crash_test stsculpt-server)
 endif()
 
 if(STSCULPT_BUILD_BENCHMARKS)
