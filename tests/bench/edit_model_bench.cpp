@@ -1,5 +1,6 @@
 // The edit model on a 50k-vertex target: one edited frame with 1 and with 5 overlapping pastes of
-// the crown of splash-flip-64 (evaluated from scratch each time), and a whole-sequence export.
+// the crown of splash-flip-64, evaluated from scratch and again after a paste moved (a gizmo drag),
+// and a whole-sequence export.
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -71,6 +72,26 @@ void BM_EditedFrame(benchmark::State& state)
     state.counters["vertices"] = 225.0 * 225.0;
 }
 BENCHMARK(BM_EditedFrame)->Arg(1)->Arg(5)->Unit(benchmark::kMillisecond);
+
+/// The interactive case: a gizmo drag moves the first paste and the same frame is evaluated again.
+void BM_EditedFrameAfterDrag(benchmark::State& state)
+{
+    const int pastes = int(state.range(0));
+    FrameStore long_store("plane", plane(8));
+    EditModel model(long_store);
+    add_pastes(model, pastes);
+    benchmark::DoNotOptimize(model.frame(4));
+    PasteEdit dragged = std::get<PasteEdit>(model.edits()[0]);
+    const Vec3f start = dragged.parameters.position;
+    int step = 0;
+    for (auto _ : state) {
+        dragged.parameters.position = start + Vec3f{0.002f * float(++step % 8), 0, 0};
+        model.replace(0, dragged);
+        benchmark::DoNotOptimize(model.frame(4));
+    }
+    state.counters["vertices"] = 225.0 * 225.0;
+}
+BENCHMARK(BM_EditedFrameAfterDrag)->Arg(1)->Arg(5)->Unit(benchmark::kMillisecond);
 
 void BM_ExportWholeSequence(benchmark::State& state)
 {

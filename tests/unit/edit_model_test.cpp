@@ -341,6 +341,90 @@ TEST(EditModel, CutThenPasteInPlaceReproducesTheInput)
     EXPECT_LT(worst, 0.01f * 3.5f * sigma * 2.0f);
 }
 
+TEST(EditModel, AMovedPasteReusesThePreparedTargetAndGivesTheFrameEvaluatedFromScratch)
+{
+    const auto clip = bump_clip(1);
+    FrameStore store("plane", flat_sequence(1));
+    EditModel model(store);
+    PasteParameters a, b;
+    a.position = clip->anchor();
+    b.position = clip->anchor() + Vec3f{0.2f, 0.1f, 0};
+    model.add(paste_of(clip, a));
+    model.add(paste_of(clip, b));  // overlapping, so both insertions run on the reused target
+    model.frame(0);
+    EXPECT_EQ(model.stats().targets_prepared, 1u);
+
+    PasteParameters moved = a;
+    moved.position += Vec3f{0.07f, -0.05f, 0};  // a gizmo drag
+    model.replace(0, paste_of(clip, moved));
+    const std::vector<Vec3f> reused = model.frame(0)->positions;
+    EXPECT_EQ(model.stats().targets_prepared, 1u);
+    EXPECT_EQ(model.stats().targets_reused, 1u);
+
+    EditModel fresh(store);
+    fresh.add(paste_of(clip, moved));
+    fresh.add(paste_of(clip, b));
+    EXPECT_TRUE(fresh.frame(0)->positions == reused);
+    EXPECT_GT(max_difference(*model.frame(0), test::flat_grid(n, size)), 0.1f);
+}
+
+TEST(EditModel, ACutOrANewInputFrameInvalidatesThePreparedTarget)
+{
+    const auto clip = bump_clip(1);
+    FrameStore store("plane", flat_sequence(1));
+    EditModel model(store);
+    PasteParameters p;
+    p.position = clip->anchor();
+    model.add(paste_of(clip, p));
+    const std::vector<Vec3f> pasted = model.frame(0)->positions;
+
+    // A closed cut of the first rows deletes vertices: the paste must land on the cut frame.
+    CutEdit cut;
+    CutEdit::Part part{0, true, {}};
+    for (std::uint32_t v = 0; v < std::uint32_t(3 * n); ++v) part.vertices.push_back(v);
+    cut.parts = {part};
+    model.add(cut);
+    const std::vector<Vec3f> cut_and_pasted = model.frame(0)->positions;
+    EXPECT_EQ(model.stats().targets_prepared, 2u);
+    EXPECT_EQ(cut_and_pasted.size(), std::size_t(n * n - 3 * n));
+    EditModel fresh(store);
+    fresh.add(paste_of(clip, p));
+    fresh.add(cut);
+    EXPECT_TRUE(fresh.frame(0)->positions == cut_and_pasted);
+
+    model.undo();
+    EXPECT_TRUE(model.frame(0)->positions == pasted);
+    EXPECT_EQ(model.stats().targets_prepared, 3u);
+
+    // A new input geometry (the store's revision moves on): prepared again from the new frame.
+    store.replace_frame(0, test::grid(n, size, [](float x, float) { return 0.05f * x; }));
+    model.replace(0, paste_of(clip, p));  // drops the evaluated frame
+    const std::vector<Vec3f> on_new_input = model.frame(0)->positions;
+    EXPECT_EQ(model.stats().targets_prepared, 4u);
+    EditModel on_new_store(store);
+    on_new_store.add(paste_of(clip, p));
+    EXPECT_TRUE(on_new_store.frame(0)->positions == on_new_input);
+}
+
+TEST(EditModel, PreparedTargetsOverTheBudgetAreDroppedLeastRecentlyUsedFirst)
+{
+    const auto clip = bump_clip(2);
+    FrameStore store("plane", flat_sequence(2));
+    EditModel model(store, {.prepared_target_budget_bytes = 1});  // room for the last one only
+    PasteParameters p;
+    p.position = clip->anchor();
+    model.add(paste_of(clip, p));
+    model.frame(0);
+    model.frame(1);
+    EXPECT_EQ(model.stats().targets_prepared, 2u);
+    p.position += Vec3f{0.05f, 0, 0};
+    model.replace(0, paste_of(clip, p));
+    model.frame(1);
+    EXPECT_EQ(model.stats().targets_reused, 1u);
+    model.frame(0);
+    EXPECT_EQ(model.stats().targets_prepared, 3u);
+}
+
 TEST(EditModel, InvalidEditsAreRefusedAndChangeNothing)
 {
     const auto clip = bump_clip(1);

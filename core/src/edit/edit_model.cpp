@@ -163,11 +163,21 @@ struct Change {
     std::optional<Edit> before, after;
 };
 
+/// A frame's input prepared for pastes: the frame after its cuts and the insertion index over it.
+struct PreparedTarget {
+    std::uint64_t input_revision = 0;  ///< the input frame's revision it was prepared from
+    std::shared_ptr<const TriangleMesh> base;  ///< the input frame after its cuts
+    std::shared_ptr<const InsertionTarget::Index> index;
+    std::size_t bytes = 0;
+    std::uint64_t last_use = 0;
+};
+
 } // namespace
 
 struct EditModel::State {
-    explicit State(FrameStore& s) : input(s) {}
+    State(FrameStore& s, EditModelOptions o) : input(s), options(o) {}
     FrameStore& input;
+    EditModelOptions options;
     std::vector<Edit> edits;
     std::uint64_t revision = 0;
     std::vector<Change> changes;
@@ -176,6 +186,9 @@ struct EditModel::State {
     std::unordered_map<std::size_t, std::shared_ptr<const TriangleMesh>> cache;
     std::vector<std::size_t> last_changed;
     Stats stats;
+    std::unordered_map<std::size_t, PreparedTarget> prepared;  ///< by frame
+    std::size_t prepared_bytes = 0;
+    std::uint64_t use_clock = 0;
 
     void validate_edit(const Edit& edit) const
     {
@@ -203,6 +216,9 @@ struct EditModel::State {
         else
             edits[c.index] = *to;
         for (std::size_t t : touched) cache.erase(t);
+        // A cut changes the frames' base; a paste leaves it (the point of keeping it).
+        if ((from && std::holds_alternative<CutEdit>(*from)) || (to && std::holds_alternative<CutEdit>(*to)))
+            for (std::size_t t : touched) forget_prepared(t);
         last_changed.assign(touched.begin(), touched.end());
         ++revision;
     }
@@ -217,6 +233,44 @@ struct EditModel::State {
         position = changes.size();
     }
 
+    void forget_prepared(std::size_t t)
+    {
+        const auto it = prepared.find(t);
+        if (it == prepared.end()) return;
+        prepared_bytes -= it->second.bytes;
+        prepared.erase(it);
+    }
+
+    /// Frame t after its cuts, with an insertion target over it: the prepared one when it is still
+    /// valid, else prepared now and kept (evicting the least recently used others over budget).
+    InsertionTarget prepare_target(std::size_t t, const Frame& frame, const std::vector<const CutEdit::Part*>& parts)
+    {
+        const auto it = prepared.find(t);
+        if (it != prepared.end() && it->second.input_revision == frame.revision) {
+            it->second.last_use = ++use_clock;
+            ++stats.targets_reused;
+            return InsertionTarget(*it->second.base, it->second.index);
+        }
+        forget_prepared(t);
+        PreparedTarget entry;
+        entry.input_revision = frame.revision;
+        entry.base = parts.empty() ? frame.mesh : std::make_shared<const TriangleMesh>(apply_cuts(*frame.mesh, parts, t));
+        InsertionTarget target(*entry.base);
+        entry.index = target.index();
+        entry.bytes = entry.base->memory_bytes() + target.index_memory_bytes();
+        entry.last_use = ++use_clock;
+        ++stats.targets_prepared;
+        while (!prepared.empty() && prepared_bytes + entry.bytes > options.prepared_target_budget_bytes) {
+            const auto oldest = std::min_element(prepared.begin(), prepared.end(), [](const auto& a, const auto& b) {
+                return a.second.last_use < b.second.last_use;
+            });
+            forget_prepared(oldest->first);
+        }
+        prepared_bytes += entry.bytes;
+        prepared.emplace(t, std::move(entry));
+        return target;
+    }
+
     std::shared_ptr<const TriangleMesh> evaluate(std::size_t t)
     {
         const std::shared_ptr<const Frame> frame = input.frame(t);
@@ -225,7 +279,6 @@ struct EditModel::State {
             if (const auto* cut = std::get_if<CutEdit>(&e))
                 for (const CutEdit::Part& part : cut->parts)
                     if (part.frame == t) parts.push_back(&part);
-        TriangleMesh base = apply_cuts(*frame->mesh, parts, t);
 
         std::vector<std::pair<const ClipFrame*, PasteSample>> differential;
         std::vector<std::pair<const ClipFrame*, Placement>> meshes;
@@ -244,11 +297,12 @@ struct EditModel::State {
                 }
             }
         }
-        if (differential.empty() && meshes.empty()) return std::make_shared<const TriangleMesh>(std::move(base));
+        if (differential.empty() && meshes.empty())
+            return std::make_shared<const TriangleMesh>(apply_cuts(*frame->mesh, parts, t));
 
         // Overlapping pastes add: every displacement is measured against the same base frame. The
         // first one is applied as it is, so that a single paste is bit for bit the insertion.
-        InsertionTarget target(std::move(base));
+        InsertionTarget target = prepare_target(t, *frame, parts);
         if (!differential.empty()) {
             const std::vector<Vec3f> start = target.mesh().positions;
             insert_clip_frame(target, *differential[0].first, differential[0].second.placement,
@@ -268,7 +322,7 @@ struct EditModel::State {
     }
 };
 
-EditModel::EditModel(FrameStore& input) : state_(std::make_unique<State>(input)) {}
+EditModel::EditModel(FrameStore& input, EditModelOptions options) : state_(std::make_unique<State>(input, options)) {}
 EditModel::~EditModel() = default;
 
 std::size_t EditModel::frame_count() const { return state_->input.frame_count(); }

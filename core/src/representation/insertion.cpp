@@ -53,36 +53,57 @@ std::vector<Vec3f> area_weighted_normals(const std::vector<Vec3f>& positions, co
 } // namespace
 
 struct InsertionTarget::Index {
+    explicit Index(const TriangleMesh& mesh)
+        : adjacency(vertex_adjacency(mesh)), points(mesh.positions), cloud{&points},
+          tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16))  // builds the tree
+    {
+        memory_bytes = (adjacency.offsets.size() + adjacency.neighbors.size()) * sizeof(std::uint32_t) +
+                       points.size() * sizeof(Vec3f) + tree.usedMemory(tree);
+    }
+    Index(const Index&) = delete;  // the tree refers to `cloud`, which refers to `points`
+    Index& operator=(const Index&) = delete;
+
+    VertexAdjacency adjacency;
     std::vector<Vec3f> points;
     PointCloud cloud;
-    std::unique_ptr<KdTree> tree;
+    KdTree tree;
+    std::size_t memory_bytes = 0;
 };
 
-InsertionTarget::InsertionTarget(TriangleMesh mesh) : mesh_(std::move(mesh)) { rebuild(); }
+InsertionTarget::InsertionTarget(TriangleMesh mesh) : mesh_(std::move(mesh)), index_(std::make_shared<const Index>(mesh_)) {}
+InsertionTarget::InsertionTarget(TriangleMesh mesh, std::shared_ptr<const Index> index)
+    : mesh_(std::move(mesh)), index_(std::move(index))
+{
+}
 InsertionTarget::~InsertionTarget() = default;
 InsertionTarget::InsertionTarget(InsertionTarget&&) noexcept = default;
 InsertionTarget& InsertionTarget::operator=(InsertionTarget&&) noexcept = default;
 
-void InsertionTarget::rebuild()
+const InsertionTarget::Index& InsertionTarget::built_index() const
 {
-    adjacency_ = vertex_adjacency(mesh_);
-    index_ = std::make_unique<Index>();
-    index_->points = mesh_.positions;
-    index_->cloud.points = &index_->points;
-    index_->tree = std::make_unique<KdTree>(3, index_->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
-    if (!index_->points.empty()) index_->tree->buildIndex();
+    if (!index_) index_ = std::make_shared<const Index>(mesh_);
+    return *index_;
 }
+
+const VertexAdjacency& InsertionTarget::adjacency() const { return built_index().adjacency; }
+std::shared_ptr<const InsertionTarget::Index> InsertionTarget::index() const
+{
+    built_index();
+    return index_;
+}
+std::size_t InsertionTarget::index_memory_bytes() const { return built_index().memory_bytes; }
 
 std::uint32_t InsertionTarget::nearest_vertex(const Vec3f& p) const
 {
-    if (index_->points.empty()) throw UsageError("the target frame has no vertices");
-    std::uint32_t index = 0;
+    const Index& index = built_index();
+    if (index.points.empty()) throw UsageError("the target frame has no vertices");
+    std::uint32_t nearest = 0;
     float distance = 0;
     nanoflann::KNNResultSet<float, std::uint32_t> result(1);
-    result.init(&index, &distance);
+    result.init(&nearest, &distance);
     const float query[3] = {p.x, p.y, p.z};
-    index_->tree->findNeighbors(result, query, nanoflann::SearchParams());
-    return index;
+    index.tree.findNeighbors(result, query, nanoflann::SearchParams());
+    return nearest;
 }
 
 void InsertionTarget::append(const TriangleMesh& piece)
@@ -92,7 +113,7 @@ void InsertionTarget::append(const TriangleMesh& piece)
     for (const Triangle& t : piece.triangles) mesh_.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
     // Per-vertex attributes of the target would no longer have one value per vertex.
     mesh_.attributes.clear();
-    rebuild();
+    index_.reset();
 }
 
 InsertionReport insert_differential(InsertionTarget& target, const DifferentialRepresentation& stamp,

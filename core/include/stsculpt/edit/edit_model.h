@@ -9,6 +9,11 @@
 /// edits touch (before and after the change). Every change bumps the revision; undo and redo are
 /// changes too, and give back bit-identical frames.
 ///
+/// Frames that pastes touch also keep their prepared insertion target (the input frame after its
+/// cuts, with its adjacency and k-d tree) under a memory budget, so that evaluating such a frame
+/// again after a paste's parameters changed (a gizmo drag) does not rebuild it. It is reused while
+/// the input frame's revision and the frame's cuts are unchanged.
+///
 /// Not thread-safe: the caller serialises (the server holds one lock per animation).
 
 #include <cstdint>
@@ -104,10 +109,16 @@ struct HistoryEntry {
     std::uint64_t revision = 0;  ///< the revision after this change
 };
 
+struct EditModelOptions {
+    /// Bytes of prepared insertion targets kept (least recently used ones go first; the one just
+    /// used always stays). About 5 MB per 50k-vertex frame.
+    std::size_t prepared_target_budget_bytes = std::size_t{256} << 20;
+};
+
 class EditModel {
 public:
     /// \pre `input` outlives the model.
-    explicit EditModel(FrameStore& input);
+    explicit EditModel(FrameStore& input, EditModelOptions options = {});
     ~EditModel();
     EditModel(const EditModel&) = delete;
     EditModel& operator=(const EditModel&) = delete;
@@ -143,6 +154,8 @@ public:
     struct Stats {
         std::uint64_t evaluations = 0;  ///< frames evaluated (cache misses)
         std::uint64_t cache_hits = 0;
+        std::uint64_t targets_prepared = 0;  ///< insertion targets built (cuts applied, index built)
+        std::uint64_t targets_reused = 0;  ///< evaluations that reused a prepared target
     };
     Stats stats() const;
 

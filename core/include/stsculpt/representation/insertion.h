@@ -44,30 +44,43 @@ struct Placement {
     bool is_identity() const { return translation == Vec3f{} && rotation == Quat{} && scale == Vec3f{1, 1, 1}; }
 };
 
-/// A target frame prepared for insertions: its adjacency and a k-d tree over its positions.
-/// Positions may be changed by insertions; the index keeps the positions it was built from, which is
-/// what nearest-vertex lookups of later pastes into the same evaluated frame should use.
+/// A target frame prepared for insertions: its adjacency and a k-d tree over its positions (the
+/// index). Positions may be changed by insertions; the index keeps the positions it was built from,
+/// which is what nearest-vertex lookups of later pastes into the same evaluated frame should use.
+/// The index is immutable once built and can be shared: a target constructed from the same mesh
+/// with an earlier target's index() skips building it (an edited frame evaluated again).
+/// Not thread-safe while an append() is pending (see append()).
 class InsertionTarget {
 public:
+    struct Index;
+
+    /// Builds the index of `mesh`.
     explicit InsertionTarget(TriangleMesh mesh);
+    /// Reuses `index`. \pre index is not null and was built from a mesh identical to `mesh`
+    /// (the index() of a target constructed from it, before any append).
+    InsertionTarget(TriangleMesh mesh, std::shared_ptr<const Index> index);
     ~InsertionTarget();
     InsertionTarget(InsertionTarget&&) noexcept;
     InsertionTarget& operator=(InsertionTarget&&) noexcept;
 
     TriangleMesh& mesh() { return mesh_; }
     const TriangleMesh& mesh() const { return mesh_; }
-    const VertexAdjacency& adjacency() const { return adjacency_; }
+    const VertexAdjacency& adjacency() const;
     /// The vertex nearest to p (in the positions the index was built from). \pre the mesh has vertices.
     std::uint32_t nearest_vertex(const Vec3f& p) const;
-    /// Appends a mesh (a mesh representation); rebuilds adjacency and index.
+    /// The index, for sharing with later targets over the same mesh.
+    std::shared_ptr<const Index> index() const;
+    /// Bytes the index holds (adjacency, k-d tree and its copy of the positions).
+    std::size_t index_memory_bytes() const;
+    /// Appends a mesh (a mesh representation). The index is rebuilt when next needed (adjacency(),
+    /// nearest_vertex(), index()), from the mesh as it is then, so that a series of appends with
+    /// no lookup in between (the mesh pastes of a frame) builds it at most once.
     void append(const TriangleMesh& piece);
 
 private:
-    void rebuild();
+    const Index& built_index() const;
     TriangleMesh mesh_;
-    VertexAdjacency adjacency_;
-    struct Index;
-    std::unique_ptr<Index> index_;
+    mutable std::shared_ptr<const Index> index_;  ///< null after append() until next needed
 };
 
 struct InsertionReport {
