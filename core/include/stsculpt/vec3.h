@@ -83,10 +83,13 @@ struct BoundingBox {
     Vec3f max{-INFINITY, -INFINITY, -INFINITY};
 
     bool empty() const { return min.x > max.x; }
+    /// A NaN coordinate is ignored (as std::fmin/fmax would), so min and max never become NaN.
     void add(const Vec3f& p)
     {
-        min = {std::fmin(min.x, p.x), std::fmin(min.y, p.y), std::fmin(min.z, p.z)};
-        max = {std::fmax(max.x, p.x), std::fmax(max.y, p.y), std::fmax(max.z, p.z)};
+        // Comparisons rather than std::fmin/fmax: the same results while min and max are not NaN,
+        // and they compile to min/max instructions instead of library calls.
+        min = {p.x < min.x ? p.x : min.x, p.y < min.y ? p.y : min.y, p.z < min.z ? p.z : min.z};
+        max = {p.x > max.x ? p.x : max.x, p.y > max.y ? p.y : max.y, p.z > max.z ? p.z : max.z};
     }
     void add(const BoundingBox& b)
     {

@@ -194,10 +194,10 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
     std::vector<FrameFeatures> next_features = s.frame_features;
     next_features.resize(n);
 
-    // Progress over both passes: n steps each, then one for aggregation.
+    // Progress: one step per frame, then one for aggregation.
     std::mutex progress_mutex;
     std::size_t steps_done = 0;
-    const std::size_t steps_total = 2 * n + 1;
+    const std::size_t steps_total = n + 1;
     auto step = [&](std::size_t, std::size_t) {
         if (!control.on_progress) return;
         std::lock_guard lock(progress_mutex);
@@ -218,38 +218,27 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
         if (!(l > 0) || !std::isfinite(l)) l = 1.0f;  // a single point: no scale to normalise by
     }
 
-    // Pass A: geometry-dependent work (adjacency, raw curvature) for frames that are new or whose
-    // geometry changed. A frame that is not resident was never replaced (replaced frames are
-    // pinned), so its revision is unchanged.
+    // One pass over the frames, each frame's steps one after another while its mesh and adjacency
+    // are in cache: geometry-dependent work (adjacency, raw curvature) for frames that are new or
+    // whose geometry changed, then diffusion, region, components and statistics, each only when
+    // what it depends on changed. A frame that is not resident was never replaced (replaced frames
+    // are pinned), so its revision is unchanged.
     std::vector<std::uint8_t> new_raw(n, 0);
-    parallel_for(
-        n,
-        [&](std::size_t t) {
-            FrameResult& r = next[t];
-            std::shared_ptr<const Frame> frame;
-            if (!r.computed) {
-                frame = s.store.frame(t);
-            } else {
-                frame = s.store.resident_frame(t);
-                if (!frame || frame->revision == r.revision) return;
-            }
-            const TriangleMesh& mesh = *frame->mesh;
-            r.adjacency = std::make_shared<const VertexAdjacency>(vertex_adjacency(mesh));
-            r.raw = std::make_shared<const std::vector<float>>(vertex_curvature(mesh, {.length_scale = l}));
-            r.revision = frame->revision;
-            r.computed = true;
-            new_raw[t] = 1;
-            s.count(&DetectorStats::curvature_frames);
-        },
-        pass_control);
-
-    // Pass B: scale-free curvature, diffusion, region, components and statistics, each only when
-    // what it depends on changed.
     std::vector<std::uint8_t> region_changed(n, 0);
     parallel_for(
         n,
         [&](std::size_t t) {
             FrameResult& r = next[t];
+            std::shared_ptr<const Frame> frame = r.computed ? s.store.resident_frame(t) : s.store.frame(t);
+            if (frame && (!r.computed || frame->revision != r.revision)) {
+                const TriangleMesh& mesh = *frame->mesh;
+                r.adjacency = std::make_shared<const VertexAdjacency>(vertex_adjacency(mesh));
+                r.raw = std::make_shared<const std::vector<float>>(vertex_curvature(mesh, {.length_scale = l}));
+                r.revision = frame->revision;
+                r.computed = true;
+                new_raw[t] = 1;
+                s.count(&DetectorStats::curvature_frames);
+            }
             const bool diffuse = new_raw[t] || r.diffused_beta != p.beta || r.diffused_lambda != p.lambda;
             if (diffuse) {
                 r.diffused = std::make_shared<const std::vector<float>>(
@@ -279,14 +268,14 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
     }
     if (control.cancel && control.cancel->load()) throw CancelledError();
 
-    std::vector<std::vector<float>> diffused;
+    std::vector<std::span<const float>> diffused;
     const bool color_range_stale = !s.has_result || std::any_of(new_raw.begin(), new_raw.end(), [](auto c) { return c; }) ||
                                    p.beta != s.parameters.beta || p.lambda != s.parameters.lambda;
     CurvatureColorRange range = s.color_range;
     if (color_range_stale) {
         diffused.reserve(n);
-        for (const FrameResult& r : next) diffused.push_back(*r.diffused);
-        range = curvature_color_range(std::span<const std::vector<float>>(diffused));
+        for (const FrameResult& r : next) diffused.emplace_back(*r.diffused);
+        range = curvature_color_range(std::span<const std::span<const float>>(diffused));
     }
     step(0, 0);
 

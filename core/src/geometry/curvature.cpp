@@ -111,7 +111,10 @@ void vertex_curvature(const TriangleMesh& mesh, std::vector<float>& curvature,
         throw UsageError("curvature: max_cotangent must be positive");
 
     const std::size_t n = mesh.vertex_count();
-    std::vector<VertexSums> sums(n);
+    // Kept per thread: over a sequence, fresh pages for each frame's sums cost more in page faults
+    // than the zeroing.
+    thread_local std::vector<VertexSums> sums;
+    sums.assign(n, VertexSums{});
     const bool zero_boundary = options.boundary == BoundaryCurvature::zero;
     if (zero_boundary)
         accumulate_faces<true>(mesh, options.max_cotangent, sums);
@@ -150,15 +153,18 @@ std::vector<float> diffuse_curvature(std::span<const float> values, const Vertex
     if (!(options.lambda > 0.0f && options.lambda <= 1.0f))
         throw UsageError("curvature diffusion: lambda must be in (0, 1]");
 
-    std::vector<float> current(values.begin(), values.end());
-    std::vector<float> next(values.size());
+    std::vector<float> result(values.begin(), values.end());
+    // The steps alternate between the result and a scratch buffer kept per thread (see
+    // vertex_curvature); an odd number of steps ends in the scratch and is copied back.
+    thread_local std::vector<float> scratch;
+    scratch.resize(values.size());
     const std::uint32_t* offsets = adjacency.offsets.data();
     const std::uint32_t* neighbors = adjacency.neighbors.data();
     const float lambda = options.lambda;
     const std::size_t n = values.size();
+    float* in = result.data();
+    float* out = scratch.data();
     for (int it = 0; it < options.iterations; ++it) {
-        const float* in = current.data();
-        float* out = next.data();
         for (std::size_t v = 0; v < n; ++v) {
             const std::uint32_t first = offsets[v], last = offsets[v + 1];
             if (first == last) {
@@ -170,9 +176,10 @@ std::vector<float> diffuse_curvature(std::span<const float> values, const Vertex
             const float mean = sum / static_cast<float>(last - first);
             out[v] = in[v] + lambda * (mean - in[v]);
         }
-        current.swap(next);
+        std::swap(in, out);
     }
-    return current;
+    if (in != result.data()) std::copy(in, in + n, result.data());
+    return result;
 }
 
 std::vector<std::uint8_t> curvature_region(std::span<const float> values,
@@ -189,6 +196,13 @@ std::vector<std::uint8_t> curvature_region(std::span<const float> values,
 }
 
 CurvatureColorRange curvature_color_range(std::span<const std::vector<float>> arrays,
+                                          const ColorRangeOptions& options)
+{
+    const std::vector<std::span<const float>> views(arrays.begin(), arrays.end());
+    return curvature_color_range(std::span<const std::span<const float>>(views), options);
+}
+
+CurvatureColorRange curvature_color_range(std::span<const std::span<const float>> arrays,
                                           const ColorRangeOptions& options)
 {
     if (!(options.percentile >= 0.0f && options.percentile <= 50.0f))
@@ -219,8 +233,7 @@ CurvatureColorRange curvature_color_range(std::span<const std::vector<float>> ar
 
 CurvatureColorRange curvature_color_range(std::span<const float> values, const ColorRangeOptions& options)
 {
-    const std::vector<float> one(values.begin(), values.end());
-    return curvature_color_range(std::span<const std::vector<float>>(&one, 1), options);
+    return curvature_color_range(std::span<const std::span<const float>>(&values, 1), options);
 }
 
 } // namespace stsculpt

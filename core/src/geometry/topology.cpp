@@ -21,28 +21,70 @@ VertexFaces vertex_faces(const TriangleMesh& mesh)
 
 VertexAdjacency vertex_adjacency(const TriangleMesh& mesh)
 {
-    // Gathered per vertex from its incident faces: rows are written in order (no scattered
-    // writes), a neighbour already in the row is skipped (a manifold interior vertex sees each
-    // neighbour twice; rows are about six long, so a scan beats any set), then the row is sorted.
-    const VertexFaces incident = vertex_faces(mesh);
+    // Each corner scatters its two triangle neighbours into its vertex's slice of a scratch array
+    // (a counting sort: rows fill without any per-vertex search or face list); each row of
+    // candidates (about twelve) is then deduplicated and sorted. The scratch is kept per thread:
+    // fresh pages cost a fault each, more than the whole scatter, when a sequence's frames are
+    // processed one after another.
+    thread_local std::vector<std::uint32_t> start, cursor, candidates, last_row;
     const std::size_t n = mesh.vertex_count();
-    VertexAdjacency result;
-    result.offsets.assign(n + 1, 0);
-    result.neighbors.reserve(incident.faces.size() + n);
-    std::vector<std::uint32_t> row(64);
-    for (std::uint32_t v = 0; v < n; ++v) {
-        const auto faces = incident.faces_of(v);
-        if (row.size() < 2 * faces.size()) row.resize(2 * faces.size());
-        std::uint32_t* first = row.data();
-        std::uint32_t* last = first;
-        for (std::uint32_t f : faces)
-            for (std::uint32_t w : mesh.triangles[f])
-                if (w != v && std::find(first, last, w) == last) *last++ = w;
-        std::sort(first, last);
-        result.neighbors.insert(result.neighbors.end(), first, last);
-        result.offsets[v + 1] = static_cast<std::uint32_t>(result.neighbors.size());
+    start.assign(n + 1, 0);
+    for (const Triangle& t : mesh.triangles)
+        for (std::uint32_t v : t) start[v + 1] += 2;
+    for (std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
+    candidates.resize(start[n]);
+    cursor.assign(start.begin(), start.end() - 1);
+    std::uint32_t* c = candidates.data();
+    for (const Triangle& t : mesh.triangles) {
+        const std::uint32_t a = t[0], b = t[1], d = t[2];
+        std::uint32_t* pa = c + cursor[a];
+        pa[0] = b;
+        pa[1] = d;
+        cursor[a] += 2;
+        std::uint32_t* pb = c + cursor[b];
+        pb[0] = d;
+        pb[1] = a;
+        cursor[b] += 2;
+        std::uint32_t* pd = c + cursor[d];
+        pd[0] = a;
+        pd[1] = b;
+        cursor[d] += 2;
     }
-    result.neighbors.shrink_to_fit();
+
+    // Deduplicated, sorted and compacted in place towards the front of the scratch: the compacted
+    // rows end at or before the current row's start, so writing never overtakes reading. A
+    // neighbour already in the row is recognised by last_row[w] == v, without a branch (each
+    // neighbour of a manifold vertex comes twice, so a branch would be a coin toss); seeding
+    // last_row[v] = v drops v itself, which a degenerate face (a repeated corner) would list.
+    // The rows left (about six) are sorted by insertion.
+    last_row.assign(n, ~std::uint32_t{0});
+    std::uint32_t* seen = last_row.data();
+    VertexAdjacency result;
+    result.offsets.resize(n + 1);
+    result.offsets[0] = 0;
+    std::uint32_t written = 0;
+    for (std::uint32_t v = 0; v < n; ++v) {
+        const std::uint32_t* in = c + start[v];
+        const std::uint32_t* end = c + start[v + 1];
+        std::uint32_t* first = c + written;
+        std::uint32_t* last = first;
+        seen[v] = v;
+        for (; in < end; ++in) {
+            const std::uint32_t w = *in;
+            *last = w;
+            last += seen[w] != v ? 1 : 0;
+            seen[w] = v;
+        }
+        for (std::uint32_t* i = first + 1; i < last; ++i) {
+            const std::uint32_t x = *i;
+            std::uint32_t* j = i;
+            for (; j > first && *(j - 1) > x; --j) *j = *(j - 1);
+            *j = x;
+        }
+        written = static_cast<std::uint32_t>(last - c);
+        result.offsets[v + 1] = written;
+    }
+    result.neighbors.assign(c, c + written);
     return result;
 }
 

@@ -105,7 +105,8 @@ struct CurvatureDiffusionOptions {
 /// the range [min, max] never widens. Vertices without neighbours keep their value.
 ///
 /// \pre `values` is finite (non-finite values spread to their neighbours' results).
-/// \post result.size() == values.size(). O(iterations (V + E)) time, two buffers of V floats.
+/// \post result.size() == values.size(). O(iterations (V + E)) time, two buffers of V floats (the
+///       second kept per calling thread between calls, as vertex_curvature's sums are).
 /// \throw UsageError when values.size() != adjacency.vertex_count(), iterations < 0, or lambda is
 ///        not in (0, 1].
 std::vector<float> diffuse_curvature(std::span<const float> values, const VertexAdjacency& adjacency,
@@ -165,6 +166,9 @@ struct ColorRangeOptions {
 ///       low <= high in both ranges.
 /// \throw UsageError when percentile is not in [0, 50] or max_samples is 0.
 CurvatureColorRange curvature_color_range(std::span<const std::vector<float>> arrays,
+                                          const ColorRangeOptions& options = {});
+/// \brief The same over views of the arrays (a caller holding its arrays elsewhere copies none).
+CurvatureColorRange curvature_color_range(std::span<const std::span<const float>> arrays,
                                           const ColorRangeOptions& options = {});
 /// \brief The same for one array.
 CurvatureColorRange curvature_color_range(std::span<const float> values,

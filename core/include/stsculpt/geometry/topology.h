@@ -37,7 +37,9 @@ struct VertexFaces {
     }
 };
 
-/// \pre the mesh's indices are in range (TriangleMesh invariant). O(V + F) time.
+/// \pre the mesh's indices are in range (TriangleMesh invariant). O(V + F) time. vertex_adjacency
+///      keeps a scratch of about 6 F + 2 V integers per calling thread between calls, so that a
+///      sequence's frames reuse it instead of faulting in fresh pages for each.
 VertexAdjacency vertex_adjacency(const TriangleMesh& mesh);
 VertexFaces vertex_faces(const TriangleMesh& mesh);
 
