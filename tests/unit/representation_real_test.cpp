@@ -1,10 +1,11 @@
 // Edit fidelity on the real splash (../shared/data/splash-flip-64): a feature cut from its frames
-// and inserted back where and when it was. A closed droplet comes back exactly; the crown (an open
-// feature) within 1% of L(F) in symmetric Hausdorff distance (hausdorff.h) wherever its stamp
-// does not fold.
+// and inserted back where and when it was. A closed droplet comes back exactly; the crown and the
+// jet (open features) within 1% of L(F) in symmetric Hausdorff distance (hausdorff.h) on every
+// frame, with the per-frame choice between the stamp and the stitched mesh.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "stsculpt/features/detection.h"
@@ -39,11 +40,12 @@ protected:
         float hausdorff = 0;  ///< restored vs input, symmetric Hausdorff, relative to L(F)
         float fold = 0;  ///< the stamp's fold_fraction
         RepresentationKind kind = RepresentationKind::mesh;
+        float stamp_error = -1;  ///< as measured at copy time
     };
 
-    static float largest_distance(const TriangleMesh& a, const TriangleMesh& b)
+    static float largest_distance(const TriangleMesh& a, const TriangleMesh& b, bool same_vertices)
     {
-        if (a.vertex_count() == b.vertex_count()) {
+        if (same_vertices) {
             float worst = 0;
             for (std::size_t v = 0; v < a.vertex_count(); ++v) worst = std::max(worst, distance(a.positions[v], b.positions[v]));
             return worst;
@@ -57,7 +59,7 @@ protected:
     }
 
     /// Cuts frame feature (t, component) and inserts its representation back in place.
-    static RoundTrip round_trip(std::size_t t, std::int32_t component)
+    static RoundTrip round_trip(std::size_t t, std::int32_t component, const StampOptions& options = {})
     {
         const TriangleMesh& frame = *store_->frame(t)->mesh;
         const VertexAdjacency adjacency = vertex_adjacency(frame);
@@ -65,17 +67,43 @@ protected:
         const SpaceTimeFeature& f = detector_->features()[std::size_t(detector_->aggregation().feature_of[t][std::size_t(component)])];
         auto raster = cpu_rasterizer();
         const ClipFrame clip = represent_frame_feature(frame, adjacency, labels, component, f.frames[t - f.start],
-                                                       std::uint32_t(t), *raster, detector_->characteristic_length());
+                                                       std::uint32_t(t), *raster, detector_->characteristic_length(), options);
         const MeshPart part = extract_part(frame, adjacency, labels, component);
         const TriangleMesh cut = cut_part(frame, part, clip.kind);
         InsertionTarget target(cut);
-        insert_clip_frame(target, clip, {});
+        const InsertionReport report = insert_clip_frame(target, clip, {});
+        if (clip.kind == RepresentationKind::stitched_mesh)
+            std::printf("  stitched: %zu loops, region %zu, removed %zu, appended %zu, loops stitched %zu open %zu, copy-time error %.3f%%\n",
+                        clip.boundary_loops.size(), report.region_vertices, report.removed_vertices, report.moved_vertices,
+                        report.stitched_loops, report.open_loops, 100 * clip.round_trip_error);
+        EXPECT_NO_THROW(validate(target.mesh(), "restored frame"));
         const float length = std::max(clip.bbox.diagonal(), 1e-30f);
-        return {largest_distance(target.mesh(), frame) / length, largest_distance(cut, frame) / length,
+        const bool same_vertices = clip.kind == RepresentationKind::differential;
+        return {largest_distance(target.mesh(), frame, same_vertices) / length, largest_distance(cut, frame, clip.kind != RepresentationKind::mesh) / length,
                 (clip.kind == RepresentationKind::differential ? test::symmetric_hausdorff_of_moved(target.mesh(), frame)
                                                                : test::symmetric_hausdorff(target.mesh(), frame)) /
                     length,
-                clip.differential.fold_fraction, clip.kind};
+                clip.differential.fold_fraction, clip.kind, clip.stamp_error};
+    }
+
+    /// Every open frame of feature f cut and inserted back, with the per-frame choice and with the
+    /// stamp alone (the paper's representation), printed for the README.
+    static std::vector<RoundTrip> round_trip_feature(const SpaceTimeFeature& f, const char* name)
+    {
+        StampOptions stamp_only;
+        stamp_only.fidelity_threshold = INFINITY;
+        std::vector<RoundTrip> result;
+        for (std::uint32_t t = f.start; t <= f.end; ++t) {
+            if (f.frames[t - f.start].closed) continue;
+            const auto component = std::int32_t(f.components[t - f.start]);
+            const RoundTrip r = round_trip(t, component);
+            const RoundTrip before = round_trip(t, component, stamp_only);
+            std::printf("%s frame %u: %s, Hausdorff %.3f%% of L(F), per vertex %.3f%% (stamp alone %.2f%%, its per-vertex error %.2f%%), fold %.3f\n",
+                        name, t, to_string(r.kind), 100 * r.hausdorff, 100 * r.error, 100 * before.hausdorff, 100 * r.stamp_error, r.fold);
+            EXPECT_LE(r.hausdorff, before.hausdorff + 1e-6f) << name << " frame " << t << ": the choice is never worse than the stamp";
+            result.push_back(r);
+        }
+        return result;
     }
 
     static inline FrameStore* store_ = nullptr;
@@ -84,45 +112,67 @@ protected:
 
 } // namespace
 
-TEST_F(SplashRoundTrip, CrownComesBackCloseToTheInputWhereItDoesNotFold)
+TEST_F(SplashRoundTrip, CrownComesBackWithin1PercentOnEveryFrame)
 {
     // The crown (frame 10, four frames after the drop lands): the liquid is one piece and its
-    // highest vertex is on the feature (see detection_real_test). Every frame of the feature is cut
-    // and inserted back. Where the stamp is one-to-one (no fold), the symmetric Hausdorff distance
-    // to the input is within 1% of L(F); where it folds (the frames around impact, where the
-    // crown's wall overhangs the pool) the stamp keeps the top layer and the frame is only asked
-    // to come back closer than the cut left it. The median over the one-to-one frames is within
-    // 1% of L(F); single frames reach about 2.8% where the pool around the crown's base lies under
-    // its leaning wall (the surface around S folds in projection although S' does not), see the
-    // README, "Representation fidelity".
+    // highest vertex is on the feature (see detection_real_test). Every open frame of the feature
+    // is cut and inserted back. The stamp alone misses by up to about 5% of L(F) where the crown's
+    // wall folds over the pool or the pool around its base lies under its leaning wall; those
+    // frames are stitched meshes, so that every frame comes back within 1% of L(F) (the issue's
+    // fidelity target), and the stamp is kept where its own round trip is within that.
     const TriangleMesh& probe = *store_->frame(10)->mesh;
     std::uint32_t top = 0;
     for (std::uint32_t v = 0; v < probe.vertex_count(); ++v)
         if (probe.positions[v].z > probe.positions[top].z) top = v;
     const PickResult pick = detector_->pick_vertex(10, top);
     ASSERT_TRUE(pick.feature.has_value());
-    const SpaceTimeFeature& f = detector_->features()[*pick.feature];
-    std::vector<float> unfolded;
-    std::size_t folded = 0;
-    for (std::uint32_t t = f.start; t <= f.end; ++t) {
-        if (f.frames[t - f.start].closed) continue;
-        const RoundTrip r = round_trip(t, std::int32_t(f.components[t - f.start]));
-        if (!(r.cut_error >= 0.02f)) continue;  // too small or flat a part to tell insertion from none
-        EXPECT_EQ(r.kind, RepresentationKind::differential);
-        std::printf("crown frame %u: Hausdorff %.2f%% of L(F) (per vertex %.2f%%, cut %.2f%%), fold %.3f\n", t,
-                    100 * r.hausdorff, 100 * r.error, 100 * r.cut_error, r.fold);
-        EXPECT_LT(r.error, r.cut_error) << "frame " << t;
-        if (r.fold == 0)
-            unfolded.push_back(r.hausdorff);
-        else
-            ++folded;
+    const std::vector<RoundTrip> frames = round_trip_feature(detector_->features()[*pick.feature], "crown");
+    ASSERT_GE(frames.size(), 20u);
+    std::size_t stamps = 0, stitched = 0;
+    for (const RoundTrip& r : frames) {
+        EXPECT_LE(r.hausdorff, 0.01f);
+        EXPECT_NE(r.kind, RepresentationKind::mesh);
+        // A component with no triangle of its own (a strip one vertex wide, late in the feature)
+        // has nothing to stamp or stitch: empty, unmeasured, and the frame comes back as it was.
+        if (r.kind == RepresentationKind::differential && r.stamp_error < 0) continue;
+        EXPECT_GE(r.stamp_error, 0.0f);
+        stitched += r.kind == RepresentationKind::stitched_mesh;
+        if (r.kind == RepresentationKind::differential) {
+            ++stamps;
+            // The copy-time measure bounds the round trip's Hausdorff distance.
+            EXPECT_LE(r.stamp_error, 0.01f);
+            EXPECT_LE(r.hausdorff, r.stamp_error + 1e-6f);
+        }
     }
-    ASSERT_GE(unfolded.size(), 5u);
-    std::sort(unfolded.begin(), unfolded.end());
-    EXPECT_LE(unfolded[unfolded.size() / 2], 0.01f) << "median Hausdorff distance of the one-to-one frames";
-    EXPECT_LE(unfolded.back(), 0.03f);
-    std::printf("%zu unfolded and %zu folded crown frames; median %.2f%%\n", unfolded.size(), folded,
-                100 * unfolded[unfolded.size() / 2]);
+    // Both occur: the stamp is kept where its own round trip is within 1% of L(F) (3 frames), the
+    // stitched mesh takes the others (29 of the 32 with triangles).
+    EXPECT_GE(stamps, 1u);
+    EXPECT_GE(stitched, 20u);
+}
+
+TEST_F(SplashRoundTrip, JetComesBackWithin1PercentOnEveryFrame)
+{
+    // The Worthington jet (detection_real_test): the open feature holding the highest vertex of
+    // frame 26 not on a closed piece. A height-field stamp collapses the column; stitched meshes
+    // keep it.
+    const std::size_t t = 26;
+    const TriangleMesh& probe = *store_->frame(t)->mesh;
+    std::vector<std::uint32_t> order(probe.vertex_count());
+    for (std::uint32_t v = 0; v < order.size(); ++v) order[v] = v;
+    std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return probe.positions[a].z > probe.positions[b].z; });
+    const SpaceTimeFeature* jet = nullptr;
+    for (std::uint32_t v : order) {
+        const PickResult pick = detector_->pick_vertex(t, v);
+        if (!pick.feature) continue;
+        const SpaceTimeFeature& f = detector_->features()[*pick.feature];
+        if (f.frames[t - f.start].closed) continue;
+        jet = &f;
+        break;
+    }
+    ASSERT_NE(jet, nullptr);
+    const std::vector<RoundTrip> frames = round_trip_feature(*jet, "jet");
+    ASSERT_GE(frames.size(), 8u);
+    for (const RoundTrip& r : frames) EXPECT_LE(r.hausdorff, 0.01f);
 }
 
 TEST_F(SplashRoundTrip, ClosedDropletComesBackExactly)

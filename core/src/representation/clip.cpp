@@ -5,6 +5,16 @@
 
 namespace stsculpt {
 
+const char* to_string(RepresentationKind kind)
+{
+    switch (kind) {
+    case RepresentationKind::mesh: return "mesh";
+    case RepresentationKind::differential: return "differential";
+    case RepresentationKind::stitched_mesh: return "stitched_mesh";
+    }
+    return "unknown";
+}
+
 std::uint32_t Clip::start() const
 {
     std::uint32_t s = std::numeric_limits<std::uint32_t>::max();

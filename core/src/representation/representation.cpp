@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "stsculpt/error.h"
+#include "stsculpt/representation/insertion.h"
 
 namespace stsculpt {
 
@@ -268,7 +269,20 @@ ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacen
     if (part.mesh.triangles.empty()) return result;
     const std::vector<Vec3f> smoothed = smooth_interior(part.mesh, part.fixed);
     result.differential = build_differential(part, smoothed, rasterizer, characteristic_length, options);
-    return result;
+    if (!(options.fidelity_threshold < INFINITY)) return result;
+    result.stamp_error = result.round_trip_error = round_trip_error(frame, part, result);
+    if (!(result.stamp_error > options.fidelity_threshold)) return result;
+
+    ClipFrame stitched;
+    stitched.source_frame = source_frame;
+    stitched.stats = stats;
+    stitched.bbox = result.bbox;
+    stitched.kind = RepresentationKind::stitched_mesh;
+    stitched.boundary_loops = boundary_loops(part.mesh);
+    stitched.mesh = part.mesh;
+    stitched.stamp_error = result.stamp_error;
+    stitched.round_trip_error = round_trip_error(frame, part, stitched);
+    return stitched.round_trip_error < result.stamp_error ? stitched : result;
 }
 
 } // namespace stsculpt

@@ -66,7 +66,14 @@ struct DifferentialRepresentation {
     friend bool operator==(const DifferentialRepresentation&, const DifferentialRepresentation&) = default;
 };
 
-enum class RepresentationKind : std::uint8_t { mesh = 0, differential = 1 };
+/// mesh: a closed part copied as it is (paper 5.1). differential: the stamp (paper 5.1).
+/// stitched_mesh: our fallback for an open part that the stamp cannot reproduce (a fold, an
+/// overhang, a jet): S itself kept as a mesh with its boundary loops; insertion removes the target
+/// region the loops enclose and zips S's loops to the hole's (insert_stitched_mesh, insertion.h).
+enum class RepresentationKind : std::uint8_t { mesh = 0, differential = 1, stitched_mesh = 2 };
+
+/// "mesh", "differential", "stitched_mesh".
+const char* to_string(RepresentationKind kind);
 
 /// One frame of one copied feature.
 struct ClipFrame {
@@ -74,8 +81,20 @@ struct ClipFrame {
     RepresentationKind kind = RepresentationKind::mesh;
     FrameFeatureStats stats;
     BoundingBox bbox;  ///< of S in source coordinates
-    TriangleMesh mesh;  ///< kind == mesh: the independent mesh M(F^t) in source coordinates
+    /// kind == mesh: the independent mesh M(F^t); kind == stitched_mesh: the part S. Source coordinates.
+    TriangleMesh mesh;
+    /// kind == stitched_mesh: S's boundary loops, each a closed cycle of indices into `mesh`
+    /// following the direction of S's boundary edges (as S's triangles orient them).
+    std::vector<std::vector<std::uint32_t>> boundary_loops;
     DifferentialRepresentation differential;  ///< kind == differential
+    /// Open parts, measured at copy time on the input frame cut then inserted back in place: the
+    /// largest per-vertex distance to the input relative to L(F) (bbox.diagonal()), an upper bound
+    /// of that round trip's symmetric Hausdorff distance. `stamp_error` with the differential
+    /// representation, `round_trip_error` with the one chosen (`kind`): the stitched mesh is chosen
+    /// where the stamp's error exceeds StampOptions::fidelity_threshold and the stitched mesh does
+    /// better. Negative when not measured (closed parts, files written before version 1.1).
+    float stamp_error = -1;
+    float round_trip_error = -1;
 };
 
 /// One copied space-time feature.

@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <vector>
 
 #include "stsculpt/representation/clip.h"
 #include "stsculpt/representation/representation.h"
@@ -61,6 +62,8 @@ public:
     std::uint32_t nearest_vertex(const Vec3f& p) const;
     /// Appends a mesh (a mesh representation); rebuilds adjacency and index.
     void append(const TriangleMesh& piece);
+    /// Replaces the mesh (an insertion that changed its topology); rebuilds adjacency and index.
+    void replace_mesh(TriangleMesh mesh);
 
 private:
     void rebuild();
@@ -74,6 +77,10 @@ struct InsertionReport {
     std::size_t region_vertices = 0;  ///< |Pi|
     std::size_t moved_vertices = 0;  ///< vertices whose position changed
     float max_displacement = 0;
+    // Stitched meshes only:
+    std::size_t removed_vertices = 0;  ///< target vertices taken out under the part
+    std::size_t stitched_loops = 0;  ///< boundary loops of the part zipped to a loop of the hole (or welded whole)
+    std::size_t open_loops = 0;  ///< boundary loops left open: no hole loop to zip them to, not welded whole
 };
 
 /// Inserts a differential representation, placed, with its displacement multiplied by `weight`
@@ -86,13 +93,49 @@ InsertionReport insert_differential(InsertionTarget& target, const DifferentialR
 /// inserted by copying"). Per-vertex attributes of the piece are dropped.
 void insert_mesh(InsertionTarget& target, const TriangleMesh& piece, const Placement& placement);
 
-/// Inserts one clip frame of either kind. \param feature_length as above (ignored for meshes).
+/// Inserts a stitched mesh representation: the part S, placed, replaces the target region that its
+/// boundary loops enclose, and each of its loops is zipped to a loop of the hole left behind.
+///  1. The placed loops are projected on their mean plane (centre: the loops' centroid; normal: the
+///     sum of S's triangle normals, which equals the loops' vector area); the box is the loops'
+///     extent in that plane and L(S)/2 along the normal.
+///  2. Anchors: the target vertex nearest to each loop vertex. The region taken out: the target
+///     vertices, not anchors, inside the box whose projection falls inside the loops (even-odd
+///     rule), connected over the target's edges to a neighbour of an anchor; every triangle
+///     touching one goes, and so does a triangle of anchors alone whose centroid projects inside.
+///  3. The hole's boundary (edges of removed triangles whose other side stays) is chained into
+///     loops; each loop of S is matched to the hole loop nearest to it (centroids, greedily).
+///  4. Zipping: a loop vertex of S within 1e-5 L(S) of its anchor on the matched hole loop is
+///     welded to it (for a loop that no hole loop matches, to an anchor that stays: a loop along
+///     the target's own open boundary, as where the input mesh is open); the two loops, walked the same way round from their closest pair of vertices,
+///     are joined by a triangle strip that advances along whichever loop is behind in arc-length
+///     fraction; triangles that welding made degenerate are dropped. Cut and inserted back where
+///     it was, every loop vertex welds and the input comes back exactly.
+/// Target vertices that are not taken out keep their positions and their order (the ones removed
+/// are compacted away); S's vertices are appended. Per-vertex attributes are dropped.
+/// \pre every loop index < part.vertex_count(). 	hrow UsageError for an empty target.
+InsertionReport insert_stitched_mesh(InsertionTarget& target, const TriangleMesh& part,
+                                     std::span<const std::vector<std::uint32_t>> boundary_loops, const Placement& placement);
+
+/// The boundary loops of a mesh with boundary: its edges used by one triangle, directed as that
+/// triangle orients them, chained into simple closed cycles (a walk through a vertex where loops
+/// touch is split there). Loops of fewer than 3 vertices are dropped.
+std::vector<std::vector<std::uint32_t>> boundary_loops(const TriangleMesh& mesh);
+
+/// The round trip of an open part's representation (ClipFrame::stamp_error): `part` cut out of
+/// `frame` (cut_part), `representation` inserted back in place, and the largest distance from an
+/// input vertex to where it ended up (or, for one no longer in the result, to the nearest result
+/// vertex), relative to L(F). \pre representation.kind is differential or stitched_mesh and was
+/// built from this part of this frame.
+float round_trip_error(const TriangleMesh& frame, const MeshPart& part, const ClipFrame& representation);
+
+/// Inserts one clip frame of any kind. \param feature_length as above (ignored for meshes).
+/// A stitched mesh, like a mesh, cannot fade: it is present at any weight > 0.
 InsertionReport insert_clip_frame(InsertionTarget& target, const ClipFrame& frame, const Placement& placement,
                                   float weight = 1.0f);
 
 /// Cuts a frame feature out of its frame (paper section 6, "cut"): a closed part's vertices and
 /// triangles are deleted (the remaining vertices keep their order), a part with a boundary has its
-/// free vertices moved to S' (smooth_interior). Returns the new frame; the input is untouched, so it
+/// free vertices moved to S' (smooth_interior), for either of its representations. Returns the new frame; the input is untouched, so it
 /// stays recoverable.
 TriangleMesh cut_part(const TriangleMesh& frame, const MeshPart& part, RepresentationKind kind);
 

@@ -62,6 +62,11 @@ struct StampOptions {
     std::uint32_t max_resolution = 512;
     /// Share of overlapping projected area above which a frame is reported as folded.
     float fold_report_threshold = 0.01f;
+    /// The per-frame choice of represent_frame_feature: the stamp's round trip error on its own
+    /// frame (ClipFrame::stamp_error, relative to L(F)) above which the stitched mesh is used
+    /// instead (the fidelity target: 1% of L(F)). Infinity keeps every open part a stamp
+    /// and skips the measurement.
+    float fidelity_threshold = 0.01f;
 };
 
 /// The differential representation of a part with a boundary: S' (smooth_interior), its local
@@ -82,7 +87,10 @@ std::array<std::uint32_t, 2> stamp_resolution(const TriangleMesh& smoothed, cons
 void sample_bilinear(const StampImage& image, const LocalFrame& frame, float u, float v, float* out);
 
 /// One frame feature as a clip frame: the mesh representation when it is closed, else the
-/// differential one (with empty stamps when no triangle lies in the component).
+/// differential one (with empty stamps when no triangle lies in the component), measured by
+/// cutting it from `frame` and inserting it back in place (round_trip_error, insertion.h); where
+/// that error exceeds options.fidelity_threshold, the stitched mesh (S and its boundary loops)
+/// if its own round trip is better. Both errors are kept in the clip frame.
 ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacency& adjacency,
                                   std::span<const std::int32_t> labels, std::int32_t component,
                                   const FrameFeatureStats& stats, std::uint32_t source_frame,
