@@ -204,6 +204,26 @@ ClipFrame differential_frame(std::uint32_t source_frame, std::uint32_t w, std::u
     return fr;
 }
 
+/// A stitched mesh frame (version 1.1): an open square of two triangles, its one boundary loop,
+/// and the errors measured at copy time.
+ClipFrame stitched_frame(std::uint32_t source_frame)
+{
+    ClipFrame fr;
+    fr.source_frame = source_frame;
+    fr.kind = RepresentationKind::stitched_mesh;
+    fr.mesh.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0.25f}, {0, 1, 0}};
+    fr.mesh.triangles = {{0, 1, 2}, {0, 2, 3}};
+    fr.boundary_loops = {{0, 1, 2, 3}};
+    fr.stats = {4, 40, false, {0.5f, 0.5f, 0.0625f}, 1.0f, 0};
+    fr.bbox = fr.mesh.bounding_box();
+    fr.stamp_error = 0.0375f;
+    fr.round_trip_error = 0;
+    return fr;
+}
+
+/// mixed_clip() with a stitched frame: what a 1.1 writer sets the required flag bit 16 for.
+Clip stitched_clip();
+
 Clip mixed_clip()
 {
     Clip c;
@@ -214,6 +234,14 @@ Clip mixed_clip()
     a.frames = {mesh_frame(3, 0), differential_frame(4, 10, 8, false), differential_frame(5, 6, 5, true)};
     ClipFeature b{9, 4, 4, {mesh_frame(4, 2.0f)}};
     c.features = {a, b};
+    return c;
+}
+
+Clip stitched_clip()
+{
+    Clip c = mixed_clip();
+    c.features.push_back({12, 20, 21, {stitched_frame(20), differential_frame(21, 4, 3, false)}});
+    c.features.back().frames[1].stamp_error = c.features.back().frames[1].round_trip_error = 0.005f;
     return c;
 }
 
@@ -287,6 +315,9 @@ std::string diff_frame(const ClipFrame& a, const ClipFrame& b)
     STS_DIFF(diff_image(p.displacement, q.displacement, "displacement"));
     STS_DIFF(diff_image(p.normal, q.normal, "normal image"));
     STS_DIFF(diff_image(p.support, q.support, "support"));
+    if (a.boundary_loops != b.boundary_loops) return "boundary_loops";
+    STS_DIFF(diff_floats(&a.stamp_error, &b.stamp_error, 1, "stamp_error"));
+    STS_DIFF(diff_floats(&a.round_trip_error, &b.round_trip_error, 1, "round_trip_error"));
     return {};
 }
 
@@ -396,8 +427,8 @@ TEST(FeatureFile, HeaderLayoutFollowsTheSpec)
     ASSERT_GT(b.size(), 40u);
     EXPECT_EQ(std::memcmp(b.data(), "STSCLIP\0", 8), 0);
     EXPECT_EQ(get<std::uint16_t>(b, 8), 1);
-    EXPECT_EQ(get<std::uint16_t>(b, 10), 0);
-    EXPECT_EQ(get<std::uint32_t>(b, 12), 0u);
+    EXPECT_EQ(get<std::uint16_t>(b, 10), 1);
+    EXPECT_EQ(get<std::uint32_t>(b, 12), 0u);  // no stitched frame
     EXPECT_EQ(get<std::uint64_t>(b, 16), b.size() - 28);
     EXPECT_EQ(get<std::uint32_t>(b, 24), spec_crc(b));
     const std::vector<Section> s = split_sections(b);
@@ -427,7 +458,9 @@ TEST(FeatureFile, HeaderLayoutFollowsTheSpec)
     EXPECT_EQ(get<std::uint64_t>(m, 116), 4u);
     const std::size_t attrs = 124 + 4 * 12;
     EXPECT_EQ(get<std::uint32_t>(m, attrs), 2u);
-    EXPECT_EQ(m.size(), attrs + 4 + (4 + 9 + 4 + 16) + (4 + 6 + 4 + 48));
+    EXPECT_EQ(m.size(), attrs + 4 + (4 + 9 + 4 + 16) + (4 + 6 + 4 + 48) + 8);
+    EXPECT_EQ(get<float>(m, m.size() - 8), -1.0f);  // stamp_error: not measured (a closed part)
+    EXPECT_EQ(get<float>(m, m.size() - 4), -1.0f);  // round_trip_error
     // The sparse differential frame is compressed, the noisy one raw (the writer keeps the smaller).
     const Bytes& d = s[3].payload;
     EXPECT_EQ(std::to_integer<int>(d[4]), 1);
@@ -451,8 +484,8 @@ TEST(FeatureFile, HeaderLayoutFollowsTheSpec)
 TEST(FeatureFile, TheSpecsWorkedExampleIsByteExact)
 {
     // proto/feature-file.md, "Worked example", copied byte for byte.
-    const unsigned char spec[] = {0x53, 0x54, 0x53, 0x43, 0x4C, 0x49, 0x50, 0x00, 0x01, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
-                                  0x00, 0x1D, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xA8, 0x38, 0x0C, 0xC2, 0x4D, 0x45,
+    const unsigned char spec[] = {0x53, 0x54, 0x53, 0x43, 0x4C, 0x49, 0x50, 0x00, 0x01, 0x00, 0x01, 0x00, 0x00, 0x00, 0x00,
+                                  0x00, 0x1D, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x53, 0xCE, 0x1F, 0x85, 0x4D, 0x45,
                                   0x54, 0x41, 0x11, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x61,
                                   0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x80, 0x3F, 0x00, 0x00, 0x00, 0x00};
     Clip c;
@@ -460,7 +493,7 @@ TEST(FeatureFile, TheSpecsWorkedExampleIsByteExact)
     c.source_characteristic_length = 1;
     const Bytes expected(reinterpret_cast<const std::byte*>(spec), reinterpret_cast<const std::byte*>(spec) + sizeof spec);
     EXPECT_EQ(encode_clip(c), expected);
-    EXPECT_EQ(spec_crc(expected), 0xC20C38A8u);
+    EXPECT_EQ(spec_crc(expected), 0x851FCE53u);
     EXPECT_EQ(diff_clip(decode_clip(expected, "spec"), c), "");
 }
 
@@ -645,9 +678,60 @@ Bytes newer_minor_file(std::uint16_t minor, std::uint32_t flags)
 
 TEST(FeatureFileVersions, NewerMinorVersionSectionsAndFieldsAreSkipped)
 {
-    const Clip back = decode_clip(newer_minor_file(1, 0x0001), "v1.1");
+    const Clip back = decode_clip(newer_minor_file(2, 0x0001), "v1.2");
     EXPECT_EQ(diff_clip(back, mixed_clip()), "");
     EXPECT_EQ(diff_clip(decode_clip(newer_minor_file(7, 0), "v1.7"), mixed_clip()), "");
+}
+
+TEST(FeatureFileVersions, TheSameAdditionsInAVersion1_1FileAreRefused)
+{
+    EXPECT_NE(expect_input_error(newer_minor_file(1, 0)).problem().find("unknown section tag 'XTRA'"), std::string::npos);
+    EXPECT_NE(expect_input_error(assemble(1, 1, 1, split_sections(encode_clip(mixed_clip())))).problem().find("flags"),
+              std::string::npos);
+}
+
+TEST(FeatureFileVersions, StitchedFramesRoundTripAndSetTheRequiredFlag)
+{
+    const Clip c = stitched_clip();
+    expect_round_trip(c);
+    const Bytes b = encode_clip(c);
+    EXPECT_EQ(get<std::uint32_t>(b, 12), 0x00010000u);
+    // The stitched FRAM: 60 fixed bytes, the mesh (4 vertices, 2 triangles, no attribute), one loop
+    // of 4, then stamp_error and round_trip_error.
+    const std::vector<Section> s = split_sections(b);
+    const Bytes& f = s[s.size() - 2].payload;
+    EXPECT_EQ(std::to_integer<int>(f[4]), 2);
+    const std::size_t loops = 60 + 8 + 4 * 12 + 8 + 2 * 12 + 4;
+    EXPECT_EQ(get<std::uint32_t>(f, loops), 1u);
+    EXPECT_EQ(get<std::uint32_t>(f, loops + 4), 4u);
+    EXPECT_EQ(get<std::uint32_t>(f, loops + 8 + 3 * 4), 3u);
+    EXPECT_EQ(get<float>(f, loops + 8 + 4 * 4), 0.0375f);
+    EXPECT_EQ(f.size(), loops + 8 + 4 * 4 + 8);
+}
+
+TEST(FeatureFileVersions, StitchedFramesAreRefusedWithoutTheFlagOrInA1_0File)
+{
+    std::vector<Section> s = split_sections(encode_clip(stitched_clip()));
+    // The same bytes without the flag: the frame's kind is refused, at its offset.
+    const InputError e = expect_input_error(assemble(1, 1, 0, s));
+    EXPECT_NE(e.problem().find("kind 2"), std::string::npos) << e.what();
+    // Labelled 1.0: the flag is refused (1.0 defines none), as a 1.0 reader refuses the file.
+    EXPECT_NE(expect_input_error(assemble(1, 0, 0x00010000, s)).problem().find("flags"), std::string::npos);
+    // A loop index out of range, behind a valid checksum.
+    Bytes& f = s[s.size() - 2].payload;
+    set(f, 60 + 8 + 4 * 12 + 8 + 2 * 12 + 4 + 8, std::uint32_t{4});
+    const InputError range = expect_input_error(assemble(1, 1, 0x00010000, s));
+    EXPECT_NE(range.problem().find("references vertex 4"), std::string::npos) << range.what();
+}
+
+TEST(FeatureFileVersions, EveryTruncatedStitchedBodyIsRefused)
+{
+    const Bytes full = encode_clip(stitched_clip());
+    for (std::size_t len = 28; len < full.size(); ++len) {
+        Bytes cut(full.begin(), full.begin() + std::ptrdiff_t(len));
+        fix_header(cut);
+        expect_input_error(cut);
+    }
 }
 
 TEST(FeatureFileVersions, TheSameAdditionsInAVersion1_0FileAreRefused)
@@ -663,7 +747,7 @@ TEST(FeatureFileVersions, TheSameAdditionsInAVersion1_0FileAreRefused)
 
 TEST(FeatureFileVersions, RequiredFlagBitsAreRefusedEvenInNewerMinors)
 {
-    const InputError e = expect_input_error(newer_minor_file(3, 0x00010000));
+    const InputError e = expect_input_error(newer_minor_file(3, 0x00020000));  // bit 16 is 1.1's
     EXPECT_EQ(e.location().value, 12u);
     EXPECT_NE(e.problem().find("required flag"), std::string::npos) << e.what();
 }

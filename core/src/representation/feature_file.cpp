@@ -37,6 +37,9 @@ constexpr Tag tag_feat = {'F', 'E', 'A', 'T'};
 constexpr Tag tag_fram = {'F', 'R', 'A', 'M'};
 // Flag bits 16-31 mark features a reader must understand; bits 0-15 may be ignored.
 constexpr std::uint32_t required_flag_mask = 0xffff0000u;
+// Version 1.1, required: the file holds stitched mesh frames (kind 2), which 1.0 readers cannot read.
+constexpr std::uint32_t flag_stitched_frames = 0x00010000u;
+constexpr std::uint32_t known_flags = flag_stitched_frames;
 
 enum class TexelEncoding : std::uint8_t { raw = 0, shuffled_zlib = 1 };
 
@@ -124,10 +127,15 @@ private:
         finite(fr.stats.volume, "stats.volume");
         for (int i = 0; i < 3; ++i)
             if (std::isnan(fr.bbox.min[i]) || std::isnan(fr.bbox.max[i])) fail("the bounding box holds a NaN");
+        finite(fr.stamp_error, "stamp_error");
+        finite(fr.round_trip_error, "round_trip_error");
         if (fr.kind == RepresentationKind::mesh) {
             check(fr.mesh);
         } else if (fr.kind == RepresentationKind::differential) {
             check(fr.differential);
+        } else if (fr.kind == RepresentationKind::stitched_mesh) {
+            check(fr.mesh);
+            check_loops(fr.boundary_loops, fr.mesh.vertex_count());
         } else {
             fail("unknown representation kind " + std::to_string(static_cast<int>(fr.kind)));
         }
@@ -155,6 +163,19 @@ private:
             count(attr.values.size(), "attribute value");
             for (float v : attr.values) finite(v, "an attribute value");
         }
+    }
+
+    void check_loops(const std::vector<std::vector<std::uint32_t>>& loops, std::size_t vertices) const
+    {
+        count(loops.size(), "boundary loop");
+        std::size_t total = 0;
+        for (std::size_t l = 0; l < loops.size(); ++l) {
+            if (loops[l].size() < 3) fail("boundary loop " + std::to_string(l) + " has fewer than 3 vertices");
+            total += loops[l].size();
+            for (std::uint32_t v : loops[l])
+                if (v >= vertices) fail("boundary loop " + std::to_string(l) + " references vertex " + std::to_string(v));
+        }
+        count(total, "boundary loop index");
     }
 
     void check(const DifferentialRepresentation& d) const
@@ -290,7 +311,7 @@ public:
         put(fr.stats.volume);
         put(fr.bbox.min);
         put(fr.bbox.max);
-        if (fr.kind == RepresentationKind::mesh) {
+        if (fr.kind != RepresentationKind::differential) {
             const TriangleMesh& m = fr.mesh;
             put(static_cast<std::uint64_t>(m.positions.size()));
             put_words(m.positions.data(), m.positions.size() * 3);
@@ -301,6 +322,13 @@ public:
                 put_string(a.name);
                 put(static_cast<std::uint32_t>(a.components));
                 put_words(a.values.data(), a.values.size());
+            }
+            if (fr.kind == RepresentationKind::stitched_mesh) {
+                put(static_cast<std::uint32_t>(fr.boundary_loops.size()));
+                for (const std::vector<std::uint32_t>& loop : fr.boundary_loops) {
+                    put(static_cast<std::uint32_t>(loop.size()));
+                    put_words(loop.data(), loop.size());
+                }
             }
         } else {
             const DifferentialRepresentation& d = fr.differential;
@@ -315,6 +343,9 @@ public:
             put_image(d.normal);
             put_image(d.support);
         }
+        // Version 1.1 fields.
+        put(fr.stamp_error);
+        put(fr.round_trip_error);
         end_section(at);
     }
 };
@@ -389,6 +420,7 @@ private:
     std::string_view source_;
     std::uint16_t minor_ = 0;
     bool newer_minor_ = false;
+    bool stitched_allowed_ = false;
 
     [[noreturn]] void fail(std::size_t offset, std::string problem) const
     {
@@ -429,10 +461,15 @@ private:
             std::snprintf(text, sizeof text, " (stored %08x, computed %08x)", stored_crc, crc);
             fail(crc_offset, std::string("checksum mismatch") + text);
         }
-        if (!newer_minor_ && flags != 0)
-            fail(12, "flags " + std::to_string(flags) + " set in a version 1." + std::to_string(minor_) + " file (none are defined)");
-        if (flags & required_flag_mask)
-            fail(12, "the file needs features this reader does not know (required flag bits " + std::to_string(flags & required_flag_mask) + ")");
+        // Version 1.0 defines no flag, 1.1 the required bit 16 (stitched mesh frames).
+        const std::uint32_t defined = minor_ == 0 ? 0u : known_flags;
+        if (!newer_minor_ && (flags & ~defined) != 0)
+            fail(12, "flags " + std::to_string(flags) + " set in a version 1." + std::to_string(minor_) + " file (" +
+                         (minor_ == 0 ? std::string("none are defined") : "only " + std::to_string(known_flags) + " is defined") + ")");
+        if (flags & required_flag_mask & ~known_flags)
+            fail(12, "the file needs features this reader does not know (required flag bits " +
+                         std::to_string(flags & required_flag_mask & ~known_flags) + ")");
+        stitched_allowed_ = (flags & flag_stitched_frames) != 0;
         return static_cast<std::size_t>(body_length);
     }
 
@@ -545,7 +582,9 @@ private:
         fr.source_frame = p.read<std::uint32_t>("source_frame");
         const std::size_t kind_at = p.offset();
         const auto kind = p.read<std::uint8_t>("the representation kind");
-        if (kind > 1) p.fail_at(kind_at, "unknown representation kind " + std::to_string(kind));
+        if (kind > 2) p.fail_at(kind_at, "unknown representation kind " + std::to_string(kind));
+        if (kind == 2 && !stitched_allowed_)
+            p.fail_at(kind_at, "a stitched mesh frame (kind 2) in a file whose flags do not declare them (bit 16)");
         fr.kind = static_cast<RepresentationKind>(kind);
         const auto closed = p.read<std::uint8_t>("stats.closed");
         if (closed > 1) p.fail_at(kind_at + 1, "stats.closed is " + std::to_string(closed) + ", not 0 or 1");
@@ -559,10 +598,16 @@ private:
         // An empty box is stored as its +-infinity sentinel, so only NaN is refused here.
         fr.bbox.min = read_vec(p, "bbox.min", true);
         fr.bbox.max = read_vec(p, "bbox.max", true);
-        if (fr.kind == RepresentationKind::mesh)
-            read_mesh(p, fr.mesh);
-        else
+        if (fr.kind == RepresentationKind::differential) {
             read_differential(p, fr.differential);
+        } else {
+            read_mesh(p, fr.mesh);
+            if (fr.kind == RepresentationKind::stitched_mesh) read_loops(p, fr.boundary_loops, fr.mesh.vertex_count());
+        }
+        if (minor_ >= 1) {
+            fr.stamp_error = read_finite(p, "stamp_error");
+            fr.round_trip_error = read_finite(p, "round_trip_error");
+        }
         end_payload(p, "FRAM");
         return fr;
     }
@@ -620,6 +665,36 @@ private:
                 if (!std::isfinite(attr.values[i]))
                     p.fail_at(values_at + 4 * i, "attribute '" + attr.name + "' value " + std::to_string(i) + " is not finite");
             m.attributes.push_back(std::move(attr));
+        }
+    }
+
+    void read_loops(ByteReader& p, std::vector<std::vector<std::uint32_t>>& loops, std::size_t vertices) const
+    {
+        const std::size_t count_at = p.offset();
+        const auto count = p.read<std::uint32_t>("the boundary loop count");
+        // Each loop takes at least 4 + 3 * 4 bytes: the count cannot make the decoder allocate more
+        // than the section backs.
+        if (count > p.remaining() / 16)
+            p.fail_at(count_at, "truncated: " + std::to_string(count) + " boundary loops need at least " +
+                                    std::to_string(std::uint64_t(count) * 16) + " bytes, only " + std::to_string(p.remaining()) +
+                                    " remain in the section");
+        loops.resize(count);
+        for (std::uint32_t l = 0; l < count; ++l) {
+            const std::size_t at = p.offset();
+            const auto n = p.read<std::uint32_t>("a boundary loop length");
+            if (n < 3) p.fail_at(at, "boundary loop " + std::to_string(l) + " has " + std::to_string(n) + " vertices (at least 3)");
+            if (n > p.remaining() / 4)
+                p.fail_at(at, "truncated: boundary loop " + std::to_string(l) + " needs " + std::to_string(std::uint64_t(n) * 4) +
+                                  " bytes, only " + std::to_string(p.remaining()) + " remain in the section");
+            const std::size_t indices_at = p.offset();
+            loops[l].resize(n);
+            copy_words(loops[l].data(), p.here(), n);
+            p.skip(std::size_t(n) * 4, "boundary loop indices");
+            for (std::uint32_t k = 0; k < n; ++k)
+                if (loops[l][k] >= vertices)
+                    p.fail_at(indices_at + 4 * k, "boundary loop " + std::to_string(l) + " references vertex " +
+                                                      std::to_string(loops[l][k]) + " but the mesh has " + std::to_string(vertices) +
+                                                      " vertices");
         }
     }
 
@@ -730,7 +805,10 @@ std::vector<std::byte> encode_clip(const Clip& clip)
     w.put_bytes(file_magic.data(), file_magic.size());
     w.put(clip_file_major_version);
     w.put(clip_file_minor_version);
-    w.put(std::uint32_t{0});  // flags: none defined in 1.0
+    bool stitched = false;
+    for (const ClipFeature& f : clip.features)
+        for (const ClipFrame& fr : f.frames) stitched = stitched || fr.kind == RepresentationKind::stitched_mesh;
+    w.put(stitched ? flag_stitched_frames : std::uint32_t{0});
     w.put(std::uint64_t{0});  // body length, patched below
     w.put(std::uint32_t{0});  // CRC, patched below
 
