@@ -507,9 +507,9 @@ paths:
                 end: 20
                 anchor: [0.5, 0.5, 0.3]
                 bbox: { min: [0.3, 0.3, 0.2], max: [0.7, 0.7, 0.6] }
-                representations: { mesh: 5, differential: 7 }
+                representations: { mesh: 5, differential: 6, stitched_mesh: 1 }
                 folded_frames: 0
-                features: [{ id: 4, start: 9, end: 20 }]
+                features: [{ id: 4, start: 9, end: 20, frames: [{ frame: 9, kind: mesh, stamp_error: null, round_trip_error: null }, { frame: 10, kind: stitched_mesh, stamp_error: 0.021, round_trip_error: 0 }] }]
         "401": { $ref: "#/components/responses/Unauthorized" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
@@ -1516,11 +1516,30 @@ components:
 
     ClipFeature:
       type: object
-      required: [id, start, end]
+      required: [id, start, end, frames]
       properties:
         id: { type: integer, minimum: 0, description: The source feature's id. }
         start: { type: integer, minimum: 0 }
         end: { type: integer, minimum: 0 }
+        frames:
+          type: array
+          description: One entry per frame of the feature, in order.
+          items: { $ref: "#/components/schemas/ClipFrameInfo" }
+
+    ClipFrameInfo:
+      type: object
+      description: |
+        How one frame of a copied feature is stored, and its round trip measured at copy time: the
+        frame cut from its source and inserted back in place, the largest distance from a source
+        vertex to where it ended up, relative to L(F) (null for closed parts and for clips from
+        version 1.0 files). An open part is stored as a stitched mesh where the stamp's error
+        exceeds 1% of L(F) and the stitched mesh does better.
+      required: [frame, kind, stamp_error, round_trip_error]
+      properties:
+        frame: { type: integer, minimum: 0, description: Source frame. }
+        kind: { type: string, enum: [mesh, differential, stitched_mesh] }
+        stamp_error: { type: number, nullable: true, minimum: 0, description: The differential representation's round trip error. }
+        round_trip_error: { type: number, nullable: true, minimum: 0, description: The stored representation's round trip error. }
 
     Clip:
       type: object
@@ -1541,11 +1560,12 @@ components:
         bbox: { $ref: "#/components/schemas/BBox" }
         representations:
           type: object
-          description: Frames stored as a mesh and as a differential (stamp) representation.
-          required: [mesh, differential]
+          description: Frames stored as a mesh, as a differential (stamp) representation and as a stitched mesh (an open part the stamp cannot reproduce within 1% of L(F)).
+          required: [mesh, differential, stitched_mesh]
           properties:
             mesh: { type: integer, minimum: 0 }
             differential: { type: integer, minimum: 0 }
+            stitched_mesh: { type: integer, minimum: 0 }
         folded_frames: { type: integer, minimum: 0, description: Frames whose stamps fold over. }
         features:
           type: array

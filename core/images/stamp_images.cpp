@@ -181,7 +181,7 @@ void write_clip_thumbnail_png(const fs::path& path, const Clip& clip, int size)
     for (const ClipFeature& f : clip.features) {
         if (f.frames.empty()) continue;
         const ClipFrame& fr = thumbnail_frame(f);
-        if (fr.kind == RepresentationKind::mesh) {
+        if (fr.kind != RepresentationKind::differential) {  // a mesh or the stitched part S
             for (const Vec3f& p : fr.mesh.positions) {
                 extent.add(p);
                 z_min = std::min(z_min, p.z);
@@ -208,7 +208,7 @@ void write_clip_thumbnail_png(const fs::path& path, const Clip& clip, int size)
         for (const ClipFeature& f : clip.features) {
             if (f.frames.empty()) continue;
             const ClipFrame& fr = thumbnail_frame(f);
-            if (fr.kind == RepresentationKind::mesh) {
+            if (fr.kind != RepresentationKind::differential) {
                 const TriangleMesh& m = fr.mesh;
                 for (const Triangle& t : m.triangles) {
                     if (t[0] >= m.positions.size() || t[1] >= m.positions.size() || t[2] >= m.positions.size()) continue;

@@ -70,8 +70,8 @@ int copy_command(const std::vector<std::string>& args, std::ostream& out, std::o
         return exit_ok;
     }
     out << "feature " << id << ": frames " << clip.start() << "-" << clip.end() << ", "
-        << clip.count(RepresentationKind::mesh) << " mesh and " << clip.count(RepresentationKind::differential)
-        << " differential frames -> " << clip_path << "\n";
+        << clip.count(RepresentationKind::mesh) << " mesh, " << clip.count(RepresentationKind::differential)
+        << " differential and " << clip.count(RepresentationKind::stitched_mesh) << " stitched mesh frames -> " << clip_path << "\n";
     return exit_ok;
 }
 
@@ -90,8 +90,15 @@ int clip_command(const std::vector<std::string>& args, std::ostream& out, std::o
         }
         out << a.positionals()[0] << ": " << clip.features.size() << " feature(s) from " << clip.source_animation
             << ", source frames " << clip.start() << "-" << clip.end() << " (" << clip.frame_count() << " frames), "
-            << clip.count(RepresentationKind::mesh) << " mesh and " << clip.count(RepresentationKind::differential)
-            << " differential; anchor " << j["anchor"].dump() << "\n";
+            << clip.count(RepresentationKind::mesh) << " mesh, " << clip.count(RepresentationKind::differential)
+            << " differential and " << clip.count(RepresentationKind::stitched_mesh) << " stitched mesh; anchor "
+            << j["anchor"].dump() << "\n";
+        // Per open frame: its representation and the round trip measured at copy time.
+        for (const ClipFeature& f : clip.features)
+            for (const ClipFrame& fr : f.frames)
+                if (fr.stamp_error >= 0)
+                    out << "  feature " << f.source_feature_id << " frame " << fr.source_frame << ": " << to_string(fr.kind)
+                        << ", round trip " << 100 * fr.round_trip_error << "% of L(F) (stamp " << 100 * fr.stamp_error << "%)\n";
         return exit_ok;
     }
     if (args[0] == "stamps") {

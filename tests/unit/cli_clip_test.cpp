@@ -51,7 +51,23 @@ TEST_F(CliClip, DetectCopyInfoStampsAndCut)
     EXPECT_EQ(j["frames"], frames);
     EXPECT_EQ(j["start"], longest["start"]);
     EXPECT_EQ(j["end"], longest["end"]);
-    EXPECT_EQ(j["representations"]["mesh"].get<int>() + j["representations"]["differential"].get<int>(), frames);
+    EXPECT_EQ(j["representations"]["mesh"].get<int>() + j["representations"]["differential"].get<int>() +
+                  j["representations"]["stitched_mesh"].get<int>(),
+              frames);
+    // Per frame: its representation, and for open parts the round trip measured at copy time
+    // (the stored representation's never worse than the stamp's).
+    ASSERT_EQ(j["features"].size(), 1u);
+    ASSERT_EQ(int(j["features"][0]["frames"].size()), frames);
+    int stitched = 0;
+    for (const auto& fr : j["features"][0]["frames"]) {
+        stitched += fr["kind"] == "stitched_mesh";
+        if (fr["kind"] == "mesh") {
+            EXPECT_TRUE(fr["stamp_error"].is_null());
+        } else if (!fr["stamp_error"].is_null()) {
+            EXPECT_LE(fr["round_trip_error"].get<double>(), fr["stamp_error"].get<double>());
+        }
+    }
+    EXPECT_EQ(j["representations"]["stitched_mesh"], stitched);
     int closed = 0;
     for (const auto& f : longest["frames"]) closed += f["closed"].get<bool>();
     EXPECT_EQ(j["representations"]["mesh"], closed);

@@ -132,7 +132,8 @@ std::optional<PasteSample> sample_paste(const PasteEdit& paste, std::size_t t)
     sample.placement.scale = p.scale_curve.empty() ? p.scale : p.scale_curve.at(clip_time);
 
     // Source frame shown, and the two neighbouring frames of each feature blended linearly;
-    // mesh representations cannot be blended without correspondences: the nearest frame shows.
+    // mesh and stitched mesh representations cannot be blended without correspondences: the
+    // nearest frame shows.
     const float source = float(clip.start()) + clip_time;
     for (std::size_t fi = 0; fi < clip.features.size(); ++fi) {
         const ClipFeature& f = clip.features[fi];
@@ -143,7 +144,7 @@ std::optional<PasteSample> sample_paste(const PasteEdit& paste, std::size_t t)
         const std::size_t k1 = std::min(k0 + 1, f.frames.size() - 1);
         const std::size_t nearest = a < 0.5f ? k0 : k1;
         auto add = [&](std::size_t k, float blend) {
-            if (f.frames[k].kind == RepresentationKind::mesh) {
+            if (f.frames[k].kind != RepresentationKind::differential) {
                 if (k == nearest) sample.layers.push_back({fi, k, weight});
             } else if (blend > 0) {
                 sample.layers.push_back({fi, k, blend * weight});
@@ -236,7 +237,7 @@ struct EditModel::State {
             if (!sample) continue;
             for (const PasteSample::Layer& layer : sample->layers) {
                 const ClipFrame& cf = paste->clip.clip->features[layer.feature].frames[layer.frame];
-                if (cf.kind == RepresentationKind::mesh) {
+                if (cf.kind != RepresentationKind::differential) {
                     if (layer.weight > 0) meshes.push_back({&cf, sample->placement});
                 } else {
                     PasteSample one{{layer}, sample->placement};
@@ -263,7 +264,12 @@ struct EditModel::State {
             }
             target.mesh().positions = std::move(result);
         }
-        for (const auto& [cf, placement] : meshes) insert_mesh(target, cf->mesh, placement);
+        // Then the pieces that change the topology: stitched meshes first, so that their holes are
+        // cut in the target and not in a droplet pasted beside them.
+        for (const auto& [cf, placement] : meshes)
+            if (cf->kind == RepresentationKind::stitched_mesh) insert_clip_frame(target, *cf, placement);
+        for (const auto& [cf, placement] : meshes)
+            if (cf->kind == RepresentationKind::mesh) insert_mesh(target, cf->mesh, placement);
         return std::make_shared<const TriangleMesh>(std::move(target.mesh()));
     }
 };

@@ -4,7 +4,8 @@
 ///        cuts and pastes with their parameters, evaluated per frame, cached, undoable.
 ///
 /// An edited frame is its input frame with, in stack order, every cut that touches it applied,
-/// then every paste inserted (pastes add: overlapping displacements sum). Each evaluated frame is
+/// then every paste inserted (pastes add: overlapping displacements sum; then stitched meshes,
+/// then meshes). Each evaluated frame is
 /// cached under the model's revision, and a change invalidates exactly the frames the changed
 /// edits touch (before and after the change). Every change bumps the revision; undo and redo are
 /// changes too, and give back bit-identical frames.
@@ -86,7 +87,8 @@ using Edit = std::variant<PasteEdit, CutEdit>;
 std::vector<std::size_t> frames_touched(const Edit& edit, std::size_t frame_count);
 
 /// The placement and weight of a paste at target frame t, and the one or two clip frames it
-/// shows there (retiming: two neighbouring frames blended linearly).
+/// shows there (retiming: two neighbouring differential frames blended linearly; a mesh or
+/// stitched mesh frame shows only where it is the nearest frame, at the paste's weight).
 struct PasteSample {
     struct Layer {
         std::size_t feature = 0;  ///< index into clip.features
