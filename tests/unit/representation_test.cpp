@@ -2,12 +2,14 @@
 // a Gaussian bump on a plane, inserted on a flat plane; cut and insert back in place.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "stsculpt/error.h"
 #include "stsculpt/features/segmentation.h"
 #include "stsculpt/representation/insertion.h"
 #include "stsculpt/representation/representation.h"
+#include "hausdorff.h"
 #include "test_meshes.h"
 
 using namespace stsculpt;
@@ -214,4 +216,135 @@ TEST(Placement, InverseAndRotation)
     const Vec3f rotated = r.rotate(normalized(Vec3f{1, 2, 3}));
     EXPECT_NEAR(distance(rotated, normalized(Vec3f{-2, 0.5f, 1})), 0.0f, 1e-5f);
     EXPECT_NEAR(distance(rotation_between({0, 0, 1}, {0, 0, -1}).rotate({0, 0, 1}), {0, 0, -1}), 0.0f, 1e-5f);
+}
+
+// ---- the stitched mesh fallback ---------------------------------------------------------------
+
+namespace {
+
+/// The bump with its sides pushed outward in proportion to its height, r -> r (1 + 4 bump / h):
+/// beyond r = sigma the radius shrinks again as it rises, so the sides overhang the plane. (The
+/// stamp holds vector displacements from the flat S', so it can follow such an overhang given
+/// texels enough; represent() gives it 8 a side, which it cannot, so that the per-frame choice
+/// falls back to the stitched mesh.)
+struct Mushroom {
+    TriangleMesh mesh;
+    VertexAdjacency adjacency;
+    std::vector<std::int32_t> labels;
+    Mushroom()
+    {
+        mesh = bump_plane();
+        labels = disc_labels(mesh, 3.5f * sigma);  // on the plane's own (x, y), before the warp
+        for (Vec3f& p : mesh.positions) {
+            const float k = 1 + 4 * p.z / h;
+            p = {p.x * k, p.y * k, p.z};
+        }
+        adjacency = vertex_adjacency(mesh);
+    }
+    ClipFrame represent() const
+    {
+        auto raster = cpu_rasterizer();
+        StampOptions coarse;
+        coarse.max_resolution = 8;
+        return represent_frame_feature(mesh, adjacency, labels, 0, {}, 0, *raster, 2.83f, coarse);
+    }
+};
+
+/// Every vertex of `before` that is farther than `margin` (in x, y) from the box is in `after` at
+/// the same place.
+void expect_kept_outside(const TriangleMesh& before, const TriangleMesh& after, const BoundingBox& box, float margin)
+{
+    InsertionTarget index(after);
+    std::size_t checked = 0;
+    for (const Vec3f& p : before.positions) {
+        const float dx = std::max({box.min.x - p.x, p.x - box.max.x, 0.0f});
+        const float dy = std::max({box.min.y - p.y, p.y - box.max.y, 0.0f});
+        if (std::hypot(dx, dy) <= margin) continue;
+        ASSERT_EQ(after.positions[index.nearest_vertex(p)], p) << "a vertex outside the pasted box plus one ring changed";
+        ++checked;
+    }
+    EXPECT_GT(checked, before.vertex_count() / 4);
+}
+
+} // namespace
+
+TEST(StitchedMesh, AnOverhangIsStitchedAndComesBackExactly)
+{
+    const Mushroom m;
+    const ClipFrame fr = m.represent();
+    ASSERT_EQ(fr.kind, RepresentationKind::stitched_mesh) << fr.stamp_error << " " << fr.round_trip_error;
+    EXPECT_GT(fr.stamp_error, 0.01f) << "8 texels a side cannot hold the overhang";
+    EXPECT_EQ(fr.round_trip_error, 0.0f);
+    ASSERT_EQ(fr.boundary_loops.size(), 1u);
+    const MeshPart part = extract_part(m.mesh, m.adjacency, m.labels, 0);
+    EXPECT_EQ(fr.mesh.positions, part.mesh.positions);
+    // Every loop vertex is on the part's border (fixed), and the loop follows boundary edges.
+    for (std::uint32_t v : fr.boundary_loops[0]) EXPECT_TRUE(part.fixed[v]);
+
+    const TriangleMesh cut = cut_part(m.mesh, part, fr.kind);
+    InsertionTarget target(cut);
+    const InsertionReport report = insert_clip_frame(target, fr, {});
+    EXPECT_EQ(report.stitched_loops, 1u);
+    EXPECT_EQ(report.open_loops, 0u);
+    const TriangleMesh& out = target.mesh();
+    validate(out, "restored");
+    EXPECT_EQ(out.vertex_count(), m.mesh.vertex_count());
+    EXPECT_EQ(out.triangles.size(), m.mesh.triangles.size());
+    EXPECT_EQ(test::boundary_edge_count(out), test::boundary_edge_count(m.mesh)) << "no crack, no gap";
+    EXPECT_LE(test::symmetric_hausdorff(out, m.mesh), 1e-5f * fr.bbox.diagonal());
+}
+
+TEST(StitchedMesh, PastedElsewhereWithTransformsItIsWatertightAndConfined)
+{
+    const Mushroom m;
+    const ClipFrame fr = m.represent();
+    ASSERT_EQ(fr.kind, RepresentationKind::stitched_mesh);
+    const TriangleMesh flat = test::flat_grid(121, 3.0f);
+    const float spacing = 3.0f / 120;
+    const Vec3f pivot = fr.stats.center;
+    struct Case {
+        const char* name;
+        Vec3f translation;
+        Quat rotation;
+        Vec3f scale;
+    };
+    const float c = std::cos(0.2618f), s = std::sin(0.2618f);  // 30 degrees, halved
+    const Case cases[] = {
+        {"translated", {0.5f, -0.4f, 0}, {}, {1, 1, 1}},
+        {"rotated about z", {-0.3f, 0.2f, 0}, {c, 0, 0, s}, {1, 1, 1}},
+        {"tilted 10 degrees", {0.1f, 0.1f, 0}, normalized(Quat{std::cos(0.0873f), std::sin(0.0873f), 0, 0}), {1, 1, 1}},
+        {"scaled by 2", {0, 0, 0}, {}, {2, 2, 2}},
+        {"scaled non-uniformly", {0.2f, 0, 0}, {}, {1.5f, 0.7f, 1.2f}},
+        {"mirrored", {0, 0.3f, 0}, {}, {-1, 1, 1}},
+        {"lifted above the plane", {0, 0, 0.05f}, {}, {0.6f, 0.6f, 0.6f}},
+    };
+    for (const Case& k : cases) {
+        SCOPED_TRACE(k.name);
+        Placement placement{pivot, k.translation, k.rotation, k.scale};
+        InsertionTarget target(flat);
+        const InsertionReport report = insert_clip_frame(target, fr, placement);
+        const TriangleMesh& out = target.mesh();
+        validate(out, k.name);  // indices in range, positions finite
+        EXPECT_EQ(report.open_loops, 0u);
+        EXPECT_EQ(report.stitched_loops, 1u);
+        EXPECT_GT(report.removed_vertices, 10u);
+        // Watertight where the input was: the plane's own border is the only boundary left.
+        EXPECT_EQ(test::boundary_edge_count(out), test::boundary_edge_count(flat));
+        // No two triangles of the result hold the same directed edge (a consistent orientation).
+        std::vector<std::uint64_t> directed;
+        for (const Triangle& t : out.triangles)
+            for (int e = 0; e < 3; ++e) directed.push_back(std::uint64_t(t[e]) << 32 | t[(e + 1) % 3]);
+        std::sort(directed.begin(), directed.end());
+        EXPECT_EQ(std::adjacent_find(directed.begin(), directed.end()), directed.end());
+        // Nothing moves beyond the placed part's extent, widened by its tilt (the region is taken
+        // along the loops' normal, up to L/2 from their plane) and one ring.
+        BoundingBox box;
+        Vec3f area{};
+        for (const Vec3f& p : fr.mesh.positions) box.add(placement.apply(p));
+        for (const Triangle& t : fr.mesh.triangles)
+            area += cross(placement.apply(fr.mesh.positions[t[1]]) - placement.apply(fr.mesh.positions[t[0]]),
+                          placement.apply(fr.mesh.positions[t[2]]) - placement.apply(fr.mesh.positions[t[0]]));
+        const float tilt = std::sqrt(std::max(0.0f, 1 - normalized(area).z * normalized(area).z));
+        expect_kept_outside(flat, out, box, 0.5f * box.diagonal() * tilt + 2 * spacing);
+    }
 }

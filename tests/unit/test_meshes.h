@@ -1,6 +1,7 @@
 #pragma once
 // Analytic meshes with known answers, and paths to real data, shared by the unit tests.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -79,6 +80,27 @@ TriangleMesh grid(int n, float size, Height height)
 inline TriangleMesh flat_grid(int n, float size)
 {
     return grid(n, size, [](float, float) { return 0.0f; });
+}
+
+/// Edges used by exactly one triangle (undirected): a crack or an open border. Counted here from
+/// the triangle list, independently of the library.
+inline std::size_t boundary_edge_count(const TriangleMesh& m)
+{
+    std::vector<std::uint64_t> edges;
+    for (const Triangle& t : m.triangles)
+        for (int c = 0; c < 3; ++c) {
+            const std::uint64_t a = t[c], b = t[(c + 1) % 3];
+            edges.push_back(a < b ? (a << 32 | b) : (b << 32 | a));
+        }
+    std::sort(edges.begin(), edges.end());
+    std::size_t once = 0;
+    for (std::size_t i = 0; i < edges.size();) {
+        std::size_t j = i;
+        while (j < edges.size() && edges[j] == edges[i]) ++j;
+        once += j - i == 1;
+        i = j;
+    }
+    return once;
 }
 
 } // namespace stsculpt::test
