@@ -1,8 +1,9 @@
 // Copy, cut and paste of a real feature: the crown of ../shared/data/splash-flip-64, stamped with
 // the CPU reference and with headless EGL (compared texel by texel), cut from its frames, and
-// pasted on a flat plane and on ../shared/data/ocean-tessendorf.
+// pasted on a flat plane and on ../shared/data/ocean-tessendorf, as stamps and as stitched meshes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -34,9 +35,11 @@ protected:
         crown_ = detector_->features()[*detector_->pick_vertex(10, top).feature].id;
         auto cpu = cpu_rasterizer();
         clip_ = new Clip(copy_features(*detector_, *store_, std::vector<std::uint32_t>{crown_}, *cpu));
+        stamps_ = new Clip(copy_features(*detector_, *store_, std::vector<std::uint32_t>{crown_}, *cpu, stamp_only()));
     }
     static void TearDownTestSuite()
     {
+        delete stamps_;
         delete clip_;
         delete detector_;
         delete store_;
@@ -47,7 +50,15 @@ protected:
     static inline FrameStore* store_ = nullptr;
     static inline FeatureDetector* detector_ = nullptr;
     static inline std::uint32_t crown_ = 0;
-    static inline Clip* clip_ = nullptr;
+    static inline Clip* clip_ = nullptr;  ///< with the per-frame choice (stamps and stitched meshes)
+    static inline Clip* stamps_ = nullptr;  ///< every open frame a stamp (the paper's representation)
+
+    static StampOptions stamp_only()
+    {
+        StampOptions o;
+        o.fidelity_threshold = INFINITY;
+        return o;
+    }
 };
 
 /// Vertices that moved between two frames with the same vertex order.
@@ -100,11 +111,16 @@ TEST_F(CrownClip, ClipHoldsEveryFrameOfTheFeature)
     std::size_t closed = 0;
     for (std::size_t k = 0; k < c.frames.size(); ++k) {
         EXPECT_EQ(c.frames[k].source_frame, f.start + k);
-        EXPECT_EQ(c.frames[k].kind, f.frames[k].closed ? RepresentationKind::mesh : RepresentationKind::differential);
+        if (f.frames[k].closed)
+            EXPECT_EQ(c.frames[k].kind, RepresentationKind::mesh);
+        else
+            EXPECT_NE(c.frames[k].kind, RepresentationKind::mesh);
+        EXPECT_EQ(stamps_->features[0].frames[k].kind, f.frames[k].closed ? RepresentationKind::mesh : RepresentationKind::differential);
         closed += f.frames[k].closed;
     }
     EXPECT_EQ(clip_->count(RepresentationKind::mesh), closed);
-    EXPECT_EQ(clip_->count(RepresentationKind::differential), f.frames.size() - closed);
+    EXPECT_EQ(clip_->count(RepresentationKind::differential) + clip_->count(RepresentationKind::stitched_mesh), f.frames.size() - closed);
+    EXPECT_GT(clip_->count(RepresentationKind::stitched_mesh), 0u);
     EXPECT_EQ(clip_->anchor(), f.frames[0].center);
     const BoundingBox box = clip_->bbox();
     for (const ClipFrame& fr : c.frames) {
@@ -119,11 +135,11 @@ TEST_F(CrownClip, EglAndCpuStampsAgree)
     std::unique_ptr<Rasterizer> egl;
     ASSERT_NO_THROW(egl = egl_rasterizer()) << "headless EGL (Mesa) must initialise on this machine";
     const SpaceTimeFeature& f = crown();
-    const Clip gpu = copy_features(*detector_, *store_, std::vector<std::uint32_t>{f.id}, *egl);
+    const Clip gpu = copy_features(*detector_, *store_, std::vector<std::uint32_t>{f.id}, *egl, stamp_only());
     std::size_t compared = 0, covered = 0, coverage_differs = 0;
     float largest_difference = 0, range = 0;
     for (std::size_t k = 0; k < f.frames.size(); ++k) {
-        const ClipFrame& a = clip_->features[0].frames[k];
+        const ClipFrame& a = stamps_->features[0].frames[k];
         const ClipFrame& b = gpu.features[0].frames[k];
         ASSERT_EQ(a.kind, b.kind);
         if (a.kind != RepresentationKind::differential) continue;
@@ -184,7 +200,7 @@ TEST_F(CrownClip, PasteOnAFlatPlane)
 {
     // The crown's largest differential frame, pasted at the plane's centre at its own size.
     const ClipFrame* largest = nullptr;
-    for (const ClipFrame& fr : clip_->features[0].frames)
+    for (const ClipFrame& fr : stamps_->features[0].frames)
         if (fr.kind == RepresentationKind::differential &&
             (!largest || fr.differential.support.texels.size() > largest->differential.support.texels.size()))
             largest = &fr;
@@ -213,7 +229,7 @@ TEST_F(CrownClip, PasteOnTheOcean)
     FrameStore ocean(list_sequence(test::shared_data("ocean-tessendorf").string()));
     const TriangleMesh& frame = *ocean.frame(10)->mesh;
     const ClipFrame* fr = nullptr;
-    for (const ClipFrame& c : clip_->features[0].frames)
+    for (const ClipFrame& c : stamps_->features[0].frames)
         if (c.kind == RepresentationKind::differential && c.source_frame == 10) fr = &c;
     ASSERT_NE(fr, nullptr);
     // Scaled by 8 (the data README: splash features want 5-10x on the ocean), rotated 30 degrees
@@ -233,4 +249,66 @@ TEST_F(CrownClip, PasteOnTheOcean)
     // Rotations preserve lengths: no vertex moves further than the scaled stamp's largest displacement.
     EXPECT_LE(report.max_displacement, 8 * stamp_peak * 1.001f);
     EXPECT_GT(report.max_displacement, 0.5f * 8 * stamp_peak);
+}
+
+/// Checks a stitched paste: valid, finite, no crack (the target's own border is the only boundary
+/// left), and every target vertex farther than `margin` from the placed part's box (in x, y) kept.
+void expect_stitch_confined(const TriangleMesh& before, const TriangleMesh& after, const ClipFrame& fr,
+                            const Placement& placement, const InsertionReport& report, float margin)
+{
+    EXPECT_NO_THROW(validate(after, "pasted frame"));
+    std::printf("stitched frame %u: %zu loops, region %zu, removed %zu, appended %zu, %zu hole loops capped\n", fr.source_frame,
+                fr.boundary_loops.size(), report.region_vertices, report.removed_vertices, report.moved_vertices, report.capped_holes);
+    EXPECT_EQ(report.open_loops, 0u);
+    EXPECT_EQ(report.stitched_loops, fr.boundary_loops.size());
+    EXPECT_EQ(test::boundary_edge_count(after), test::boundary_edge_count(before));
+    BoundingBox box;
+    for (const Vec3f& p : fr.mesh.positions) box.add(placement.apply(p));
+    InsertionTarget index(after);
+    for (const Vec3f& p : before.positions) {
+        const float dx = std::max({box.min.x - p.x, p.x - box.max.x, 0.0f});
+        const float dy = std::max({box.min.y - p.y, p.y - box.max.y, 0.0f});
+        if (std::hypot(dx, dy) > margin) ASSERT_EQ(after.positions[index.nearest_vertex(p)], p);
+    }
+}
+
+const ClipFrame* largest_stitched(const Clip& clip)
+{
+    const ClipFrame* best = nullptr;
+    for (const ClipFrame& fr : clip.features[0].frames)
+        if (fr.kind == RepresentationKind::stitched_mesh && (!best || fr.mesh.vertex_count() > best->mesh.vertex_count())) best = &fr;
+    return best;
+}
+
+TEST_F(CrownClip, StitchedFramePastedOnAFlatPlaneAndOnTheOcean)
+{
+    const ClipFrame* fr = largest_stitched(*clip_);
+    ASSERT_NE(fr, nullptr);
+    ASSERT_FALSE(fr->boundary_loops.empty());
+    {
+        // On a plane, at its own size, its centre on the plane.
+        const TriangleMesh plane = test::flat_grid(401, 2.0f);
+        Placement placement;
+        placement.pivot = fr->stats.center;
+        placement.translation = -fr->stats.center;
+        placement.rotation = normalized(Quat{std::cos(0.3f), 0, 0, std::sin(0.3f)});
+        InsertionTarget target(plane);
+        const InsertionReport report = insert_clip_frame(target, *fr, placement);
+        EXPECT_GT(report.removed_vertices, 10u);
+        expect_stitch_confined(plane, target.mesh(), *fr, placement, report, 0.5f * fr->bbox.diagonal() * 0.2f + 0.01f);
+    }
+    {
+        // On the ocean as the stamps are: scaled by 8, rotated 30 degrees about z, at (2, -3).
+        FrameStore ocean(list_sequence(test::shared_data("ocean-tessendorf").string()));
+        const TriangleMesh& frame = *ocean.frame(10)->mesh;
+        Placement placement;
+        placement.pivot = fr->stats.center;
+        placement.scale = {8, 8, 8};
+        placement.rotation = normalized(Quat{std::cos(0.2618f), 0, 0, std::sin(0.2618f)});
+        placement.translation = Vec3f{2, -3, 0.2f} - fr->stats.center;
+        InsertionTarget target(frame);
+        const InsertionReport report = insert_clip_frame(target, *fr, placement);
+        EXPECT_GT(report.removed_vertices, 10u);
+        expect_stitch_confined(frame, target.mesh(), *fr, placement, report, 8 * fr->bbox.diagonal() * 0.5f);
+    }
 }

@@ -586,6 +586,18 @@ InsertionReport stitch(InsertionTarget& target, const TriangleMesh& part, std::s
             }
         }
     }
+    // A hole loop that no loop of S matched (the region taken out has more boundary loops than S,
+    // e.g. S's small inner loops enclose no target vertex) is capped by a fan about its centroid,
+    // so that no crack is left where the target was closed.
+    for (std::size_t j = 0; j < holes.size(); ++j) {
+        if (hole_taken[j]) continue;
+        const auto& hole = holes[j];
+        const auto centre = static_cast<std::uint32_t>(result.positions.size());
+        result.positions.push_back(centroid(hole, [&](std::uint32_t v) { return mesh.positions[v]; }));
+        for (std::size_t k = 0; k < hole.size(); ++k)
+            add(m.target_to_result[hole[k]], m.target_to_result[hole[(k + 1) % hole.size()]], centre);
+        ++report.capped_holes;
+    }
     target.replace_mesh(std::move(result));
     return report;
 }

@@ -81,6 +81,7 @@ struct InsertionReport {
     std::size_t removed_vertices = 0;  ///< target vertices taken out under the part
     std::size_t stitched_loops = 0;  ///< boundary loops of the part zipped to a loop of the hole (or welded whole)
     std::size_t open_loops = 0;  ///< boundary loops left open: no hole loop to zip them to, not welded whole
+    std::size_t capped_holes = 0;  ///< hole loops no loop of the part matched, closed by a fan
 };
 
 /// Inserts a differential representation, placed, with its displacement multiplied by `weight`
@@ -110,6 +111,8 @@ void insert_mesh(InsertionTarget& target, const TriangleMesh& piece, const Place
 ///     are joined by a triangle strip that advances along whichever loop is behind in arc-length
 ///     fraction; triangles that welding made degenerate are dropped. Cut and inserted back where
 ///     it was, every loop vertex welds and the input comes back exactly.
+///  5. A hole loop that no loop of S matched is capped by a fan about its centroid (one vertex
+///     added), so that the result has no crack where the target was closed.
 /// Target vertices that are not taken out keep their positions and their order (the ones removed
 /// are compacted away); S's vertices are appended. Per-vertex attributes are dropped.
 /// \pre every loop index < part.vertex_count(). 	hrow UsageError for an empty target.
