@@ -1,3 +1,4 @@
+#include <cmath>
 #include <filesystem>
 
 #include "api/clip_json.h"
@@ -19,7 +20,7 @@ namespace fs = std::filesystem;
 
 int copy_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err)
 {
-    const Arguments a = Arguments::parse(args, {"cut", "json"}, {"feature", "frame", "vertex", "params", "out", "cut-out"});
+    const Arguments a = Arguments::parse(args, {"cut", "json", "stamps-only"}, {"feature", "frame", "vertex", "params", "out", "cut-out"});
     if (a.positionals().size() != 1) throw UsageError("expected one SEQ argument (a folder or a printf pattern)");
     const std::string clip_path = a.required("out");
     if (a.has("feature") == (a.has("frame") || a.has("vertex")))
@@ -46,7 +47,11 @@ int copy_command(const std::vector<std::string>& args, std::ostream& out, std::o
     const std::unique_ptr<Rasterizer> rasterizer = default_rasterizer(&chosen);
     err << "stamps: " << chosen << "\n";
     ProgressPrinter progress(err, "representing frames");
-    Clip clip = copy_features(d.detector, d.store, std::vector<std::uint32_t>{id}, *rasterizer, {},
+    // --stamps-only: every open frame a stamp, as in the paper, without the per-frame fallback to a
+    // stitched mesh where the stamp misses by more than 1% of L(F).
+    StampOptions options;
+    if (a.has("stamps-only")) options.fidelity_threshold = INFINITY;
+    Clip clip = copy_features(d.detector, d.store, std::vector<std::uint32_t>{id}, *rasterizer, options,
                               {.on_progress = progress.callback()});
     clip.name = fs::path(clip_path).stem().string();
     write_clip_file(clip_path, clip);

@@ -148,8 +148,9 @@ void build_scene()
         if (frame10.positions[i].z > frame10.positions[top].z) top = i;
     s->clip_file = s->dir / "crown.stsclip";
     s->cut_dir = s->dir / "cut";
+    // Stamps only: the scene below measures the crown as the plane's displacement.
     const CliResult copy = run_cli({"copy", seq, "--frame", "10", "--vertex", std::to_string(top), "--out", s->clip_file.string(),
-                                    "--cut", "--cut-out", s->cut_dir.string()});
+                                    "--cut", "--cut-out", s->cut_dir.string(), "--stamps-only"});
     ASSERT_EQ(copy.code, 0) << copy.err;
     s->clip = read_clip_file(s->clip_file);
     s->anchor = s->clip.anchor();

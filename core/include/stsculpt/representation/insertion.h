@@ -99,23 +99,29 @@ void insert_mesh(InsertionTarget& target, const TriangleMesh& piece, const Place
 ///  1. The placed loops are projected on their mean plane (centre: the loops' centroid; normal: the
 ///     sum of S's triangle normals, which equals the loops' vector area); the box is the loops'
 ///     extent in that plane and L(S)/2 along the normal.
-///  2. Anchors: the target vertex nearest to each loop vertex. The region taken out: the target
-///     vertices, not anchors, inside the box whose projection falls inside the loops (even-odd
-///     rule), connected over the target's edges to a neighbour of an anchor; every triangle
-///     touching one goes, and so does a triangle of anchors alone whose centroid projects inside.
+///  2. Anchors: the target vertex nearest to each loop vertex, chained along each loop by shortest
+///     target edge paths into a barrier. S lies to the left of its loops, so a target triangle
+///     holding a barrier edge in the loop's direction votes for the piece of its third vertex, one
+///     holding it backwards against. Taken out: the pieces of the box that the barrier cuts off
+///     (they never reach out of it) and that win their vote (a part cut and put back where it was
+///     is found exactly, however it folds); where there is none (the barrier leaks), the target
+///     vertices inside the loops' projection (even-odd rule), grown from the barrier through such
+///     vertices. Every triangle touching them goes, and so does a triangle of barrier vertices on
+///     S's side.
 ///  3. The hole's boundary (edges of removed triangles whose other side stays) is chained into
 ///     loops; each loop of S is matched to the hole loop nearest to it (centroids, greedily).
 ///  4. Zipping: a loop vertex of S within 1e-5 L(S) of its anchor on the matched hole loop is
 ///     welded to it (for a loop that no hole loop matches, to an anchor that stays: a loop along
-///     the target's own open boundary, as where the input mesh is open); the two loops, walked the same way round from their closest pair of vertices,
-///     are joined by a triangle strip that advances along whichever loop is behind in arc-length
-///     fraction; triangles that welding made degenerate are dropped. Cut and inserted back where
+///     the target's own open boundary, as where the input mesh is open); the two loops, walked
+///     the same way round from their closest pair of vertices, are joined by a triangle strip
+///     that advances along whichever loop is behind in arc-length fraction; triangles that
+///     welding made degenerate are dropped. Cut and inserted back where
 ///     it was, every loop vertex welds and the input comes back exactly.
 ///  5. A hole loop that no loop of S matched is capped by a fan about its centroid (one vertex
 ///     added), so that the result has no crack where the target was closed.
 /// Target vertices that are not taken out keep their positions and their order (the ones removed
 /// are compacted away); S's vertices are appended. Per-vertex attributes are dropped.
-/// \pre every loop index < part.vertex_count(). 	hrow UsageError for an empty target.
+/// \pre every loop index < part.vertex_count(). \throw UsageError for an empty target.
 InsertionReport insert_stitched_mesh(InsertionTarget& target, const TriangleMesh& part,
                                      std::span<const std::vector<std::uint32_t>> boundary_loops, const Placement& placement);
 
