@@ -1,3 +1,4 @@
+#include <cmath>
 #include <filesystem>
 
 #include "api/clip_json.h"
@@ -19,7 +20,7 @@ namespace fs = std::filesystem;
 
 int copy_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err)
 {
-    const Arguments a = Arguments::parse(args, {"cut", "json"}, {"feature", "frame", "vertex", "params", "out", "cut-out"});
+    const Arguments a = Arguments::parse(args, {"cut", "json", "stamps-only"}, {"feature", "frame", "vertex", "params", "out", "cut-out"});
     if (a.positionals().size() != 1) throw UsageError("expected one SEQ argument (a folder or a printf pattern)");
     const std::string clip_path = a.required("out");
     if (a.has("feature") == (a.has("frame") || a.has("vertex")))
@@ -46,7 +47,11 @@ int copy_command(const std::vector<std::string>& args, std::ostream& out, std::o
     const std::unique_ptr<Rasterizer> rasterizer = default_rasterizer(&chosen);
     err << "stamps: " << chosen << "\n";
     ProgressPrinter progress(err, "representing frames");
-    Clip clip = copy_features(d.detector, d.store, std::vector<std::uint32_t>{id}, *rasterizer, {},
+    // --stamps-only: every open frame a stamp, as in the paper, without the per-frame fallback to a
+    // stitched mesh where the stamp misses by more than 1% of L(F).
+    StampOptions options;
+    if (a.has("stamps-only")) options.fidelity_threshold = INFINITY;
+    Clip clip = copy_features(d.detector, d.store, std::vector<std::uint32_t>{id}, *rasterizer, options,
                               {.on_progress = progress.callback()});
     clip.name = fs::path(clip_path).stem().string();
     write_clip_file(clip_path, clip);
@@ -70,8 +75,8 @@ int copy_command(const std::vector<std::string>& args, std::ostream& out, std::o
         return exit_ok;
     }
     out << "feature " << id << ": frames " << clip.start() << "-" << clip.end() << ", "
-        << clip.count(RepresentationKind::mesh) << " mesh and " << clip.count(RepresentationKind::differential)
-        << " differential frames -> " << clip_path << "\n";
+        << clip.count(RepresentationKind::mesh) << " mesh, " << clip.count(RepresentationKind::differential)
+        << " differential and " << clip.count(RepresentationKind::stitched_mesh) << " stitched mesh frames -> " << clip_path << "\n";
     return exit_ok;
 }
 
@@ -90,8 +95,15 @@ int clip_command(const std::vector<std::string>& args, std::ostream& out, std::o
         }
         out << a.positionals()[0] << ": " << clip.features.size() << " feature(s) from " << clip.source_animation
             << ", source frames " << clip.start() << "-" << clip.end() << " (" << clip.frame_count() << " frames), "
-            << clip.count(RepresentationKind::mesh) << " mesh and " << clip.count(RepresentationKind::differential)
-            << " differential; anchor " << j["anchor"].dump() << "\n";
+            << clip.count(RepresentationKind::mesh) << " mesh, " << clip.count(RepresentationKind::differential)
+            << " differential and " << clip.count(RepresentationKind::stitched_mesh) << " stitched mesh; anchor "
+            << j["anchor"].dump() << "\n";
+        // Per open frame: its representation and the round trip measured at copy time.
+        for (const ClipFeature& f : clip.features)
+            for (const ClipFrame& fr : f.frames)
+                if (fr.stamp_error >= 0)
+                    out << "  feature " << f.source_feature_id << " frame " << fr.source_frame << ": " << to_string(fr.kind)
+                        << ", round trip " << 100 * fr.round_trip_error << "% of L(F) (stamp " << 100 * fr.stamp_error << "%)\n";
         return exit_ok;
     }
     if (args[0] == "stamps") {
