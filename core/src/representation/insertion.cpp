@@ -121,7 +121,7 @@ void InsertionTarget::append(const TriangleMesh& piece)
 void InsertionTarget::replace_mesh(TriangleMesh mesh)
 {
     mesh_ = std::move(mesh);
-    rebuild();
+    index_.reset();
 }
 
 InsertionReport insert_differential(InsertionTarget& target, const DifferentialRepresentation& stamp,

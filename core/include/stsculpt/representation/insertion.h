@@ -77,7 +77,7 @@ public:
     /// nearest_vertex(), index()), from the mesh as it is then, so that a series of appends with
     /// no lookup in between (the mesh pastes of a frame) builds it at most once.
     void append(const TriangleMesh& piece);
-    /// Replaces the mesh (an insertion that changed its topology); rebuilds adjacency and index.
+    /// Replaces the mesh (an insertion that changed its topology); adjacency and index are rebuilt when next needed.
     void replace_mesh(TriangleMesh mesh);
 
 private:
