@@ -15,6 +15,7 @@
 #include "api/detection_json.h"
 #include "api/draco_frame.h"
 #include "api/paste_json.h"
+#include "service/requests.h"
 #include "stsculpt/edit/export.h"
 #include "stsculpt/gl/egl_rasterizer.h"
 #include "stsculpt/images/stamp_images.h"
@@ -30,77 +31,10 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 // ------------------------------------------------------------------------------------------------
-// JSON input: every field is checked for type and range before anything changes.
 
 namespace {
 
 [[noreturn]] void bad(const std::string& message) { throw UsageError(message); }
-
-void require_object(const json& body, const std::string& what)
-{
-    if (!body.is_object()) bad(what + " must be a JSON object");
-}
-
-void refuse_unknown(const json& object, const std::set<std::string>& known, const std::string& where = "")
-{
-    for (auto it = object.begin(); it != object.end(); ++it)
-        if (!known.count(it.key())) bad("unknown field '" + where + it.key() + "'");
-}
-
-std::string string_value(const json& v, const std::string& name)
-{
-    if (!v.is_string()) bad("field '" + name + "' must be a string");
-    return v.get<std::string>();
-}
-
-double number_value(const json& v, const std::string& name)
-{
-    if (!v.is_number()) bad("field '" + name + "' must be a number");
-    const double d = v.get<double>();
-    if (!std::isfinite(d) || std::fabs(d) > 3.0e38) bad("field '" + name + "' must be finite");
-    return d;
-}
-
-std::int64_t integer_value(const json& v, const std::string& name, std::int64_t min, std::int64_t max)
-{
-    if (!v.is_number_integer()) bad("field '" + name + "' must be an integer");
-    if (v.is_number_unsigned() && v.get<std::uint64_t>() > static_cast<std::uint64_t>(max))
-        bad("field '" + name + "' must be in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
-    const std::int64_t i = v.get<std::int64_t>();
-    if (i < min || i > max)
-        bad("field '" + name + "' must be in [" + std::to_string(min) + ", " + std::to_string(max) + "], got " +
-            std::to_string(i));
-    return i;
-}
-
-bool bool_value(const json& v, const std::string& name)
-{
-    if (!v.is_boolean()) bad("field '" + name + "' must be true or false");
-    return v.get<bool>();
-}
-
-Vec3f vec3_value(const json& v, const std::string& name)
-{
-    if (!v.is_array() || v.size() != 3) bad("field '" + name + "' must be an array of 3 numbers");
-    return {static_cast<float>(number_value(v[0], name + "[0]")), static_cast<float>(number_value(v[1], name + "[1]")),
-            static_cast<float>(number_value(v[2], name + "[2]"))};
-}
-
-std::size_t frame_value(const json& body, const std::string& name, std::size_t frame_count)
-{
-    if (!body.contains(name)) bad("field '" + name + "' is required");
-    const std::int64_t t = integer_value(body.at(name), name, 0, std::numeric_limits<std::int32_t>::max());
-    if (static_cast<std::size_t>(t) >= frame_count)
-        bad("frame " + std::to_string(t) + " is out of range: the animation has " + std::to_string(frame_count) +
-            " frames (0-based)");
-    return static_cast<std::size_t>(t);
-}
-
-std::string required_string(const json& body, const std::string& name)
-{
-    if (!body.contains(name)) bad("field '" + name + "' is required");
-    return string_value(body.at(name), name);
-}
 
 /// a is within root (both canonical or weakly canonical), component by component.
 bool within(const fs::path& a, const fs::path& root)
@@ -121,6 +55,12 @@ std::vector<std::byte> read_and_remove(const fs::path& file)
     return bytes;
 }
 
+/// The vertex counts the paint and pick bodies are checked against. \pre a is ready.
+VertexCountOf vertex_count_of(const Animation& a)
+{
+    return [&a](std::size_t t) { return a.frames->frame(t)->mesh->vertex_count(); };
+}
+
 json history_entry_json(const HistoryEntry& e) { return {{"description", e.description}, {"revision", e.revision}}; }
 
 json paste_json(const PasteEdit& e, const std::string& clip_id)
@@ -128,21 +68,6 @@ json paste_json(const PasteEdit& e, const std::string& clip_id)
     json j = {{"id", e.id}, {"clip", clip_id}};
     j.update(api::paste_parameters_json(e.parameters));
     return j;
-}
-
-/// The paste fields present in `body` (POST and PATCH share it) over `base`; "clip" is the
-/// caller's. A given rotation is normalized (and a near-zero one refused).
-PasteParameters read_paste_fields(const json& body, const PasteParameters& base)
-{
-    json fields = body;
-    fields.erase("clip");
-    PasteParameters p = api::parse_paste_parameters(fields, base, "paste parameters", "");
-    if (fields.contains("rotation")) {
-        const Quat q = p.rotation;
-        if (q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z < 1e-12f) bad("field 'rotation' must not be the zero quaternion");
-        p.rotation = normalized(q);
-    }
-    return p;
 }
 
 std::string format_label(FrameFormat f)
@@ -462,9 +387,7 @@ Principal Services::authenticate(const std::string& token)
 json Services::create_user(const Principal& p, const json& body)
 {
     if (!p.admin) throw ForbiddenError("only the admin creates users");
-    require_object(body, "the body");
-    refuse_unknown(body, {"name"});
-    const std::string name = required_string(body, "name");
+    const std::string name = parse_user_request(body).name;
     const std::string token = store_->create_user(name);
     return {{"name", name}, {"token", token}};
 }
@@ -527,18 +450,12 @@ json Services::load_animation(const std::string& owner, const std::string& name,
 
 json Services::create_animation(const Principal& p, const json& body)
 {
-    require_object(body, "the body");
-    refuse_unknown(body, {"name", "source", "procedural"});
-    const bool has_source = body.contains("source"), has_procedural = body.contains("procedural");
-    if (has_source == has_procedural) bad("give exactly one of 'source' (a folder or pattern) and 'procedural'");
-    std::string name = body.contains("name") ? string_value(body["name"], "name") : std::string();
-    if (name.size() > 256) bad("field 'name' is longer than 256 bytes");
+    AnimationRequest r = parse_animation_request(body);
+    std::string& name = r.name;
     const std::size_t budget = config_.frame_memory_budget;
 
-    if (has_source) {
-        const std::string source = string_value(body["source"], "source");
-        if (source.empty() || source.size() > 4096 || source.find('\0') != std::string::npos)
-            bad("field 'source' must be a non-empty path relative to the data root");
+    if (const std::string* given = std::get_if<std::string>(&r.what)) {
+        const std::string& source = *given;
         const fs::path rel(source);
         if (rel.is_absolute()) throw ForbiddenError("source '" + source + "' must be relative to the data root");
         // weakly_canonical resolves every existing component, symlinks included, so a link that
@@ -569,69 +486,20 @@ json Services::create_animation(const Principal& p, const json& body)
             return std::make_unique<FrameStore>(listing, FrameStoreOptions{.memory_budget_bytes = budget});
         });
     }
-
-    const json& proc = body["procedural"];
-    require_object(proc, "field 'procedural'");
-    const std::string kind = required_string(proc, "kind");
-    // A bound on the whole sequence (each generator bounds its own parameters, not their product).
-    constexpr double max_vertex_frames = 64.0 * 1024 * 1024;
-    const auto num = [&](const char* f, float& out) {
-        if (proc.contains(f)) out = static_cast<float>(number_value(proc[f], std::string("procedural.") + f));
-    };
-    const auto integer = [&](const char* f, int& out, int lo, int hi) {
-        if (proc.contains(f)) out = static_cast<int>(integer_value(proc[f], std::string("procedural.") + f, lo, hi));
-    };
-    if (kind == "plane") {
-        refuse_unknown(proc, {"kind", "size", "resolution", "frames"}, "procedural.");
-        PlaneOptions o;
-        num("size", o.size);
-        integer("resolution", o.resolution, 2, 4097);
-        integer("frames", o.frames, 1, 100000);
-        if (!(std::isfinite(o.size) && o.size > 0)) bad("field 'procedural.size' must be > 0");
-        if (double(o.resolution) * o.resolution * o.frames > max_vertex_frames)
-            bad("procedural plane too large: resolution^2 * frames must be at most 67108864");
+    if (const PlaneOptions* plane = std::get_if<PlaneOptions>(&r.what)) {
         if (name.empty()) name = "plane";
-        return load_animation(p.name, name, "procedural:plane", [o, budget](Job& j) {
+        return load_animation(p.name, name, "procedural:plane", [o = *plane, budget](Job& j) {
             ProgressControl c{.on_progress = [&j](std::size_t d, std::size_t n) { j.report(0.5 * double(d) / double(n)); },
                               .cancel = &j.cancel};
             return std::make_unique<FrameStore>("plane", generate_plane(o, c), FrameStoreOptions{.memory_budget_bytes = budget});
         });
     }
-    if (kind == "ocean") {
-        refuse_unknown(proc, {"kind", "size", "resolution", "frames", "fps", "wind_speed", "wind_direction_degrees",
-                              "choppiness", "amplitude", "small_wave_cutoff", "depth", "seed"},
-                       "procedural.");
-        OceanOptions o;
-        num("size", o.size);
-        integer("resolution", o.resolution, 4, 2048);
-        integer("frames", o.frames, 1, 100000);
-        num("fps", o.fps);
-        num("wind_speed", o.wind_speed);
-        num("wind_direction_degrees", o.wind_direction_degrees);
-        num("choppiness", o.choppiness);
-        num("amplitude", o.amplitude);
-        num("small_wave_cutoff", o.small_wave_cutoff);
-        num("depth", o.depth);
-        if (proc.contains("seed"))
-            o.seed = static_cast<std::uint32_t>(integer_value(proc["seed"], "procedural.seed", 0, 0xffffffffLL));
-        if ((o.resolution & (o.resolution - 1)) != 0) bad("field 'procedural.resolution' must be a power of two");
-        if (double(o.resolution + 1) * (o.resolution + 1) * o.frames > max_vertex_frames)
-            bad("procedural ocean too large: (resolution + 1)^2 * frames must be at most 67108864");
-        {
-            // Validates every other parameter now (a 4 x 4 grid, one frame: microseconds), so that
-            // a bad value is a 400 rather than a failed job.
-            OceanOptions check = o;
-            check.resolution = 4;
-            (void)ocean_frame(check, 0);
-        }
-        if (name.empty()) name = "ocean";
-        return load_animation(p.name, name, "procedural:ocean", [o, budget](Job& j) {
-            ProgressControl c{.on_progress = [&j](std::size_t d, std::size_t n) { j.report(0.5 * double(d) / double(n)); },
-                              .cancel = &j.cancel};
-            return std::make_unique<FrameStore>("ocean", generate_ocean(o, c), FrameStoreOptions{.memory_budget_bytes = budget});
-        });
-    }
-    bad("field 'procedural.kind' must be \"plane\" or \"ocean\"");
+    if (name.empty()) name = "ocean";
+    return load_animation(p.name, name, "procedural:ocean", [o = std::get<OceanOptions>(r.what), budget](Job& j) {
+        ProgressControl c{.on_progress = [&j](std::size_t d, std::size_t n) { j.report(0.5 * double(d) / double(n)); },
+                          .cancel = &j.cancel};
+        return std::make_unique<FrameStore>("ocean", generate_ocean(o, c), FrameStoreOptions{.memory_budget_bytes = budget});
+    });
 }
 
 std::shared_ptr<Animation> Services::animation(const Principal& p, const std::string& id, bool need_ready)
@@ -873,30 +741,7 @@ json Services::get_detection(const Principal& p, const std::string& id)
 json Services::paint(const Principal& p, const std::string& id, const json& body)
 {
     const std::shared_ptr<Animation> a = animation(p, id);
-    require_object(body, "the body");
-    refuse_unknown(body, {"frame", "vertices", "center", "radius", "mode"});
-    const std::size_t t = frame_value(body, "frame", a->frames->frame_count());
-    PaintStroke stroke;
-    if (body.contains("mode")) {
-        const std::string mode = string_value(body["mode"], "mode");
-        if (mode == "add") stroke.mode = PaintMode::add;
-        else if (mode == "remove") stroke.mode = PaintMode::remove;
-        else bad("field 'mode' must be \"add\" or \"remove\"");
-    }
-    const std::size_t vertex_count = a->frames->frame(t)->mesh->vertex_count();
-    if (body.contains("vertices") == body.contains("center")) bad("give either 'vertices' or 'center' and 'radius'");
-    if (body.contains("vertices")) {
-        const json& v = body["vertices"];
-        if (!v.is_array()) bad("field 'vertices' must be an array of vertex indices");
-        for (const json& i : v)
-            stroke.vertices.push_back(static_cast<std::uint32_t>(
-                integer_value(i, "vertices[]", 0, static_cast<std::int64_t>(vertex_count) - 1)));
-    } else {
-        stroke.center = vec3_value(body["center"], "center");
-        if (!body.contains("radius")) bad("field 'radius' is required with 'center'");
-        stroke.radius = static_cast<float>(number_value(body["radius"], "radius"));
-        if (!(stroke.radius > 0)) bad("field 'radius' must be > 0");
-    }
+    const auto [t, stroke] = parse_paint_request(body, a->frames->frame_count(), vertex_count_of(*a));
     std::lock_guard dl(a->detect_mutex);
     if (!a->detector->has_result()) throw ConflictError("paint needs a detection: PUT .../detection first");
     a->detector->paint(t, stroke);
@@ -919,27 +764,11 @@ json Services::features(const Principal& p, const std::string& id)
 json Services::pick(const Principal& p, const std::string& id, const json& body)
 {
     const std::shared_ptr<Animation> a = animation(p, id);
-    require_object(body, "the body");
-    refuse_unknown(body, {"frame", "vertex", "ray"});
-    const std::size_t t = frame_value(body, "frame", a->frames->frame_count());
-    if (body.contains("vertex") == body.contains("ray")) bad("give either 'vertex' or 'ray'");
-    std::optional<std::uint32_t> vertex;
-    Vec3f origin, direction;
-    if (body.contains("vertex")) {
-        const std::size_t n = a->frames->frame(t)->mesh->vertex_count();
-        vertex = static_cast<std::uint32_t>(integer_value(body["vertex"], "vertex", 0, static_cast<std::int64_t>(n) - 1));
-    } else {
-        const json& ray = body["ray"];
-        require_object(ray, "field 'ray'");
-        refuse_unknown(ray, {"origin", "direction"}, "ray.");
-        if (!ray.contains("origin") || !ray.contains("direction")) bad("field 'ray' needs 'origin' and 'direction'");
-        origin = vec3_value(ray["origin"], "ray.origin");
-        direction = vec3_value(ray["direction"], "ray.direction");
-        if (sqrnorm(direction) == 0) bad("field 'ray.direction' must not be zero");
-    }
+    const PickRequest q = parse_pick_request(body, a->frames->frame_count(), vertex_count_of(*a));
     std::lock_guard lock(a->detect_mutex);
     if (!a->detector->has_result()) throw ConflictError("pick needs a detection: PUT .../detection first");
-    const PickResult r = vertex ? a->detector->pick_vertex(t, *vertex) : a->detector->pick_ray(t, origin, direction);
+    const PickResult r = q.vertex ? a->detector->pick_vertex(q.frame, *q.vertex)
+                                  : a->detector->pick_ray(q.frame, q.origin, q.direction);
     return api::pick_json(r, a->detector->features());
 }
 
@@ -970,18 +799,9 @@ std::shared_ptr<const StoredClip> Services::clip(const Principal& p, const std::
 
 json Services::create_clip(const Principal& p, const json& body)
 {
-    require_object(body, "the body");
-    refuse_unknown(body, {"animation", "features", "mode", "name"});
-    const std::string anim = required_string(body, "animation");
-    if (!body.contains("features")) bad("field 'features' is required");
-    const json& f = body["features"];
-    if (!f.is_array() || f.empty()) bad("field 'features' must be a non-empty array of feature ids");
-    std::vector<std::uint32_t> ids;
-    for (const json& i : f) ids.push_back(static_cast<std::uint32_t>(integer_value(i, "features[]", 0, 0x7fffffff)));
-    std::string mode = body.contains("mode") ? string_value(body["mode"], "mode") : "copy";
-    if (mode != "copy" && mode != "cut") bad("field 'mode' must be \"copy\" or \"cut\"");
-    std::string name = body.contains("name") ? string_value(body["name"], "name") : "clip";
-    if (name.size() > 256) bad("field 'name' is longer than 256 bytes");
+    const ClipRequest r = parse_clip_request(body);
+    const std::string& anim = r.animation;
+    const std::vector<std::uint32_t>& ids = r.features;
     const std::shared_ptr<Animation> a = animation(p, anim);
 
     std::lock_guard dl(a->detect_mutex);
@@ -989,11 +809,11 @@ json Services::create_clip(const Principal& p, const json& body)
     for (std::uint32_t id : ids)
         if (!a->detector->find_feature(id)) throw NotFoundError("no feature " + std::to_string(id) + " in animation '" + anim + "'");
     Clip clip = copy_features(*a->detector, *a->frames, ids, rasterizer());
-    clip.name = name;
+    clip.name = r.name;
     clip.source_animation = a->name;
     std::vector<std::byte> file = encode_clip(clip);
     std::optional<std::uint64_t> revision;
-    if (mode == "cut") {
+    if (r.cut) {
         CutEdit cut;
         std::string label = "cut feature";
         for (std::uint32_t id : ids) {
@@ -1070,12 +890,11 @@ std::vector<std::byte> Services::clip_thumbnail(const Principal& p, const std::s
 json Services::add_paste(const Principal& p, const std::string& id, const json& body)
 {
     const std::shared_ptr<Animation> a = animation(p, id);
-    require_object(body, "the body");
-    const auto c = clip(p, required_string(body, "clip"));
+    const auto c = clip(p, *parse_paste_clip(body, true));
     PasteParameters defaults;
     defaults.position = c->clip->anchor();
     defaults.start_frame = static_cast<float>(c->clip->start());
-    const PasteParameters params = read_paste_fields(body, defaults);
+    const PasteParameters params = parse_paste_fields(body, defaults);
     std::lock_guard lock(a->edit_mutex);
     const std::string pid = "p" + std::to_string(a->next_paste);
     const std::string description = "paste " + c->clip->name + " (" + c->id + ") at frame " + std::to_string(params.start_frame);
@@ -1101,14 +920,13 @@ std::optional<std::size_t> find_paste(const EditModel& m, const std::string& pid
 json Services::patch_paste(const Principal& p, const std::string& id, const std::string& pid, const json& body)
 {
     const std::shared_ptr<Animation> a = animation(p, id);
-    require_object(body, "the body");
     std::shared_ptr<const StoredClip> new_clip;
-    if (body.contains("clip")) new_clip = clip(p, string_value(body["clip"], "clip"));
+    if (const auto given = parse_paste_clip(body, false)) new_clip = clip(p, *given);
     std::lock_guard lock(a->edit_mutex);
     const auto index = find_paste(*a->edits, pid);
     if (!index) throw NotFoundError("no paste '" + pid.substr(0, 64) + "' in animation '" + id + "'");
     PasteEdit edit = std::get<PasteEdit>(a->edits->edits()[*index]);
-    edit.parameters = read_paste_fields(body, edit.parameters);
+    edit.parameters = parse_paste_fields(body, edit.parameters);
     if (new_clip) edit.clip = ClipReference{new_clip->clip, new_clip->id, new_clip->checksum};
     const std::string description = "edit paste " + pid;
     a->edits->replace(*index, std::move(edit), description);
@@ -1198,20 +1016,7 @@ std::vector<json> Services::wait_events(Animation& a, std::size_t& after, std::c
 json Services::start_export(const Principal& p, const std::string& id, const json& body)
 {
     const std::shared_ptr<Animation> a = animation(p, id);
-    require_object(body, "the body");
-    refuse_unknown(body, {"format", "frames", "edited"});
-    const MeshFormat format = parse_format_name(required_string(body, "format"));
-    (void)export_file_name(0, format);  // UsageError for formats without a writer
-    const std::size_t n = a->frames->frame_count();
-    std::size_t first = 0, last = n - 1;
-    if (body.contains("frames")) {
-        const json& f = body["frames"];
-        if (!f.is_array() || f.size() != 2) bad("field 'frames' must be [first, last]");
-        first = static_cast<std::size_t>(integer_value(f[0], "frames[0]", 0, static_cast<std::int64_t>(n) - 1));
-        last = static_cast<std::size_t>(integer_value(f[1], "frames[1]", 0, static_cast<std::int64_t>(n) - 1));
-        if (first > last) bad("field 'frames': first must not exceed last");
-    }
-    const bool edited = body.contains("edited") ? bool_value(body["edited"], "edited") : true;
+    const auto [format, first, last, edited] = parse_export_request(body, a->frames->frame_count());
     const std::shared_ptr<Job> job = submit(p.name, "export", [a, format, first, last, edited](Job& j) {
         std::vector<std::pair<std::string, std::vector<std::byte>>> files;
         for (std::size_t t = first; t <= last; ++t) {
@@ -1239,26 +1044,12 @@ json Services::start_export(const Principal& p, const std::string& id, const jso
 
 json Services::library_add(const Principal& p, const json& body)
 {
-    require_object(body, "the body");
-    refuse_unknown(body, {"clip", "name", "tags", "visibility"});
-    const auto c = clip(p, required_string(body, "clip"));
-    const std::string name = body.contains("name") ? string_value(body["name"], "name") : c->clip->name;
-    std::vector<std::string> tags;
-    if (body.contains("tags")) {
-        const json& t = body["tags"];
-        if (!t.is_array()) bad("field 'tags' must be an array of strings");
-        for (const json& s : t) tags.push_back(string_value(s, "tags[]"));
-    }
-    Visibility vis = Visibility::private_item;
-    if (body.contains("visibility")) {
-        const std::string v = string_value(body["visibility"], "visibility");
-        if (v == "shared") vis = Visibility::shared;
-        else if (v != "private") bad("field 'visibility' must be \"private\" or \"shared\"");
-    }
+    const LibraryAddRequest r = parse_library_add_request(body);
+    const auto c = clip(p, r.clip);
     const fs::path tmp = config_.state_dir / "tmp" / (new_id('t') + ".png");
     write_clip_thumbnail_png(tmp, *c->clip, 256);
     const std::vector<std::byte> png = read_and_remove(tmp);
-    return library_item_json(store_->add_item(p.name, name, tags, vis, c->file, png));
+    return library_item_json(store_->add_item(p.name, r.name.value_or(c->clip->name), r.tags, r.visibility, c->file, png));
 }
 
 json Services::library_list(const Principal& p, const std::string& q, const std::string& tag)
