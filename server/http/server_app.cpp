@@ -80,7 +80,9 @@ void problem(httplib::Response& res, int status, const std::string& detail)
 {
     res.status = status;
     const json j{{"type", "about:blank"}, {"title", status_title(status)}, {"status", status}, {"detail", detail}};
-    res.set_content(j.dump(), "application/problem+json");
+    // Messages quote request bytes (path ids, cut at a byte count) that need not be UTF-8: those
+    // become U+FFFD rather than an encoder exception that would replace this answer.
+    res.set_content(j.dump(-1, ' ', false, json::error_handler_t::replace), "application/problem+json");
     if (status == 401) res.set_header("WWW-Authenticate", "Bearer");
 }
 

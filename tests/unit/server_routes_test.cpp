@@ -172,3 +172,21 @@ TEST(ServerAnimations, LoadListConfineAndProcedural)
     EXPECT_EQ(del(*admin, "/api/v1/animations/" + bobs).status, 204);
     expect_problem(get(*bob, "/api/v1/animations/" + bobs), 404, "deleted");
 }
+
+// Found while writing the request-body fuzz targets: an error message quoting bytes that are not
+// UTF-8 (an id from the URL path, or one cut at 64 bytes inside a character) made the problem+json
+// encoder throw, and the request was answered 400 "malformed JSON value: invalid UTF-8 byte"
+// instead of its own status and message.
+TEST(ServerProblems, MessagesQuotingBytesThatAreNotUtf8StillAnswerAProblem)
+{
+    TestServer s("utf8");
+    auto admin = s.client();
+    const Reply raw_byte = get(*admin, "/api/v1/clips/c%FF%FE");
+    expect_problem(raw_byte, 404, "an id that is not UTF-8");
+    EXPECT_NE(raw_byte.body.value("detail", "").find("no clip 'c"), std::string::npos) << raw_byte.raw;
+    // 63 ASCII bytes then a 2-byte character: the 64-byte cut in the message splits the character.
+    const std::string long_id = std::string(63, 'c') + "%C3%A9";
+    expect_problem(get(*admin, "/api/v1/clips/" + long_id), 404, "an id cut inside a character");
+    // The server still answers.
+    EXPECT_EQ(get(*admin, "/api/v1/health").status, 200);
+}
