@@ -14,6 +14,10 @@ packages=(
   libeigen3-dev libnanoflann-dev libfftw3-dev
   libcpp-httplib-dev libssl-dev libbrotli-dev libdraco-dev draco
   libsqlite3-dev libpq-dev postgresql
+  # Fuzzing (tests/fuzz/run.sh): clang with libFuzzer and its sanitizer runtimes; llvm-symbolizer
+  # (package llvm) turns sanitizer reports into file:line stacks. gcc's ASan, UBSan and TSan
+  # runtimes (tests/run.sh) come with build-essential.
+  clang libclang-rt-dev llvm
 )
 
 # Node.js and npm (the web client's packages, browser and contract tests): the machine image ships

@@ -48,3 +48,8 @@ if(STSCULPT_BUILD_TESTS)
   add_test(NAME openapi_contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/contract/run.sh)
   set_tests_properties(openapi_contract PROPERTIES ENVIRONMENT "STSCULPT_SERVER_BIN=$<TARGET_FILE:stsculpt-server>")
 endif()
+
+# Fuzz targets (tests/fuzz; tests/fuzz/run.sh builds and runs them): -DSTSCULPT_BUILD_FUZZERS=ON.
+if(STSCULPT_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

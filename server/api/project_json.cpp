@@ -13,6 +13,7 @@
 
 #include "api/detection_json.h"
 #include "api/json_reader.h"
+#include "api/json_text.h"
 #include "api/paste_json.h"
 #include "stsculpt/error.h"
 #include "stsculpt/io/mesh_io.h"
@@ -272,12 +273,8 @@ Project parse_project(const json& j, const fs::path& project_file)
 Project read_project(const fs::path& project_file)
 {
     const std::vector<std::byte> bytes = read_file_bytes(project_file);
-    json j;
-    try {
-        j = json::parse(reinterpret_cast<const char*>(bytes.data()), reinterpret_cast<const char*>(bytes.data()) + bytes.size());
-    } catch (const json::parse_error& e) {
-        throw InputError(project_file.string(), InputLocation::byte(e.byte), std::string("not valid JSON: ") + e.what());
-    }
+    const json j = parse_json_text(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()),
+                                   project_file.string());
     return parse_project(j, project_file);
 }
 

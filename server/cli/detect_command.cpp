@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "api/detection_json.h"
+#include "api/json_text.h"
 #include "cli/arguments.h"
 #include "cli/cli.h"
 #include "cli/commands.h"
@@ -21,13 +22,8 @@ DetectionParameters load_detection_parameters(const Arguments& a)
     const auto path = a.value("params");
     if (!path) return {};
     const std::vector<std::byte> bytes = read_file_bytes(*path);
-    const std::string text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-    nlohmann::json body;
-    try {
-        body = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-        throw InputError(*path, InputLocation::byte(e.byte), "not valid JSON");
-    }
+    const nlohmann::json body =
+        api::parse_json_text(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), *path);
     return api::parse_detection_parameters(body, *path);
 }
 

@@ -12,6 +12,7 @@
 
 #include <httplib.h>
 
+#include "api/json_text.h"
 #include "http/route_table.h"
 #include "stsculpt/error.h"
 
@@ -37,15 +38,11 @@ struct Context {
     std::vector<std::string> params;
 
     const std::string& param(std::size_t i) const { return params.at(i); }
-    /// The body as JSON. \throw UsageError when it does not parse.
+    /// The body as JSON. \throw UsageError when empty, InputError when it does not parse.
     json body() const
     {
         if (req.body.empty()) throw UsageError("the request needs a JSON body");
-        try {
-            return json::parse(req.body);
-        } catch (const json::parse_error& e) {
-            throw UsageError(std::string("the body is not valid JSON: byte ") + std::to_string(e.byte));
-        }
+        return api::parse_json_text(req.body, "the body");
     }
     void send(const json& j, int status = 200)
     {

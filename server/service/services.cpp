@@ -1016,7 +1016,10 @@ std::vector<json> Services::wait_events(Animation& a, std::size_t& after, std::c
 json Services::start_export(const Principal& p, const std::string& id, const json& body)
 {
     const std::shared_ptr<Animation> a = animation(p, id);
-    const auto [format, first, last, edited] = parse_export_request(body, a->frames->frame_count());
+    const ExportRequest r = parse_export_request(body, a->frames->frame_count());
+    const MeshFormat format = r.format;
+    const std::size_t first = r.first, last = r.last;
+    const bool edited = r.edited;
     const std::shared_ptr<Job> job = submit(p.name, "export", [a, format, first, last, edited](Job& j) {
         std::vector<std::pair<std::string, std::vector<std::byte>>> files;
         for (std::size_t t = first; t <= last; ++t) {
