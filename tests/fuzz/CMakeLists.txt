@@ -1,10 +1,9 @@
 # Fuzz targets: one program per decoder and per request-body parser, each defining
 # LLVMFuzzerTestOneInput. With clang they link libFuzzer (-fsanitize=fuzzer; tests/fuzz/run.sh
 # fuzzes them); with another compiler they link replay_main.cpp, which runs each given input once.
-# Either way CTest replays each target's seed corpus (tests/fuzz/corpus/<target>) and its kept
-# crash inputs (tests/fuzz/regressions/<target>), so a sanitizer build checks them all.
+# Either way CTest replays each target's seed corpus (tests/fuzz/corpus/<target>), so a sanitizer
+# build checks them all. Each finding's input is a unit test of its own (tests/unit).
 set(STSCULPT_FUZZ_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
-set(STSCULPT_FUZZ_REGRESSIONS ${CMAKE_CURRENT_SOURCE_DIR}/regressions)
 
 if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   add_library(stsculpt_fuzz_driver INTERFACE)
@@ -24,7 +23,7 @@ function(stsculpt_add_fuzzer name source libraries)
   target_link_libraries(${name} PRIVATE ${libraries} stsculpt_fuzz_driver stsculpt_warnings)
   target_compile_definitions(${name} PRIVATE ${ARGN} STSCULPT_TEST_DATA="${STSCULPT_TEST_DATA}")
   set(inputs)
-  foreach(folder ${STSCULPT_FUZZ_CORPUS}/${name} ${STSCULPT_FUZZ_EXTRA_SEEDS_${name}} ${STSCULPT_FUZZ_REGRESSIONS}/${name})
+  foreach(folder ${STSCULPT_FUZZ_CORPUS}/${name} ${STSCULPT_FUZZ_EXTRA_SEEDS_${name}})
     if(IS_DIRECTORY ${folder})
       list(APPEND inputs ${folder})
     endif()

@@ -6,7 +6,6 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -18,20 +17,26 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path project_folder()
-{
-    static const fs::path folder = [] {
-        const fs::path f = fs::temp_directory_path() / ("stsculpt_project_fuzz_" + std::to_string(::getpid()));
-        fs::create_directories(f);
-        fs::copy_file(fs::path(STSCULPT_TEST_DATA) / "clips" / "v1_0_small.stsclip", f / "clip.stsclip",
+/// The private folder, removed when the process exits.
+struct ProjectFolder {
+    fs::path path = fs::temp_directory_path() / ("stsculpt_project_fuzz_" + std::to_string(::getpid()));
+    ProjectFolder()
+    {
+        fs::create_directories(path);
+        fs::copy_file(fs::path(STSCULPT_TEST_DATA) / "clips" / "v1_0_small.stsclip", path / "clip.stsclip",
                       fs::copy_options::overwrite_existing);
-        std::atexit([] {
-            std::error_code ec;
-            fs::remove_all(project_folder(), ec);
-        });
-        return f;
-    }();
-    return folder;
+    }
+    ~ProjectFolder()
+    {
+        std::error_code ec;
+        fs::remove_all(path, ec);
+    }
+};
+
+const fs::path& project_folder()
+{
+    static const ProjectFolder folder;
+    return folder.path;
 }
 
 } // namespace

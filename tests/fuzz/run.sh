@@ -1,25 +1,16 @@
 #!/usr/bin/env bash
 # Fuzzing: builds every fuzz target (tests/fuzz/*_fuzz.cpp) with clang, libFuzzer, ASan and UBSan
-# into build-fuzz/ and fuzzes each for SECONDS seconds, from its committed seeds
-# (tests/fuzz/corpus/<target>, plus the clip test vector for fuzz_clip_file) into a working corpus
-# build-fuzz/corpus/<target>. Crash inputs land in build-fuzz/artifacts/<target>/; the run fails
-# when any target found one. Prints the executions per target at the end.
+# in build-asan/ (the build of tests/run.sh's asan stage: tests/sanitizers/build.sh asan) and
+# fuzzes each for SECONDS seconds, from its committed seeds (tests/fuzz/corpus/<target>, plus the
+# clip test vector for fuzz_clip_file) into a working corpus build-asan/fuzz-corpus/<target>.
+# Crash inputs land in build-asan/fuzz-artifacts/<target>/; the run fails when any target found
+# one. Prints the executions per target at the end.
 # Usage: tests/fuzz/run.sh [SECONDS (default 60)] [TARGET...]   (default: every target)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 seconds="${1:-60}"
 [ "$#" -gt 0 ] && shift
-build="$root/build-fuzz"
-
-"$root/deploy/install-deps.sh"
-launcher=()
-if command -v ccache > /dev/null 2>&1; then
-  launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-fi
-cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-  -DSTSCULPT_BUILD_FUZZERS=ON -DSTSCULPT_SANITIZE=address,undefined \
-  -DSTSCULPT_BUILD_TESTS=OFF -DSTSCULPT_BUILD_BENCHMARKS=OFF "${launcher[@]}" > "$build-configure.log" 2>&1 \
-  || { cat "$build-configure.log"; exit 1; }
+build="${STSCULPT_FUZZ_BUILD:-$root/build-asan}"
 
 if [ "$#" -gt 0 ]; then
   targets=("$@")
@@ -28,15 +19,16 @@ else
            fuzz_detection_body fuzz_users_body fuzz_animations_body fuzz_paint_body fuzz_pick_body fuzz_clips_body
            fuzz_pastes_body fuzz_export_body fuzz_library_body)
 fi
-cmake --build "$build" -j "$(nproc 2>/dev/null || echo 2)" --target "${targets[@]}"
+source "$root/tests/sanitizers/env.sh"
+if [ -z "${STSCULPT_FUZZ_BUILD:-}" ]; then  # STSCULPT_FUZZ_BUILD: fuzz targets already built there
+  "$root/tests/sanitizers/build.sh" asan --target "${targets[@]}"
+fi
 
-export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:abort_on_error=1:symbolize=1"
-export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 failed=()
 summary=()
 for t in "${targets[@]}"; do
-  work="$build/corpus/$t"
-  artifacts="$build/artifacts/$t"
+  work="$build/fuzz-corpus/$t"
+  artifacts="$build/fuzz-artifacts/$t"
   mkdir -p "$work" "$artifacts"
   seeds=()
   [ -d "$root/tests/fuzz/corpus/$t" ] && seeds+=("$root/tests/fuzz/corpus/$t")
@@ -46,7 +38,7 @@ for t in "${targets[@]}"; do
   case "$t" in
     *_body | fuzz_project_file) flags+=(-dict="$root/tests/fuzz/json.dict") ;;
   esac
-  log="$build/$t.log"
+  log="$build/fuzz-$t.log"
   echo "== $t: $seconds s"
   if "$build/fuzz/$t" "${flags[@]}" "$work" "${seeds[@]}" > "$log" 2>&1; then
     status=ok
