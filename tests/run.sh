@@ -3,16 +3,17 @@
 # (tests and benchmarks) and runs the whole suite with CTest. Real-data tests read ../shared/data
 # beside the checkout (override with STSCULPT_SHARED_DATA).
 #
-# Stages, in order, each failing the run when it fails (STSCULPT_TEST_STAGES picks some, e.g. "main"):
+# Stages, in order, each failing the run when it fails. STSCULPT_TEST_STAGES picks them (default
+# "main"; "main asan tsan" for all three):
 #   main  build/       Release: every test (extra arguments go to this stage's ctest)
-#   asan  build-asan/  ASan + UBSan (clang, halt on error): every unit and integration test, and
-#                      every fuzz target (tests/fuzz) replaying its seed corpus; tests/fuzz/run.sh
-#                      fuzzes in the same build
-#   tsan  build-tsan/  TSan: the server tests (concurrency, jobs, SSE)
+#   asan  build-asan/  ASan + UBSan (gcc, halt on error): every unit and integration test, and
+#                      every fuzz target (tests/fuzz) replaying its seed corpus
+#   tsan  build-tsan/  TSan (gcc): the server tests (concurrency, jobs, SSE)
+# (tests/sanitizers/build.sh configures both; tests/fuzz/run.sh fuzzes with clang in build-fuzz/.)
 # Suppressions for uninstrumented libraries: tests/sanitizers/*.supp (each entry says why).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-stages="${STSCULPT_TEST_STAGES:-main asan tsan}"
+stages="${STSCULPT_TEST_STAGES:-main}"
 jobs="$(nproc 2>/dev/null || echo 2)"
 export MESA_SHADER_CACHE_DISABLE=true
 
@@ -27,8 +28,8 @@ fi
 supp="$root/tests/sanitizers"
 if [[ " $stages " == *" asan "* ]]; then
   stage asan
-  # The sanitizer options live in tests/sanitizers/env.sh (shared with tests/fuzz/run.sh); set
-  # before building too, since gtest_discover_tests runs each test program at build time.
+  # The sanitizer options (tests/sanitizers/env.sh, shared with tests/fuzz/run.sh) are set before
+  # building too, since gtest_discover_tests runs each test program at build time.
   source "$supp/env.sh"
   "$supp/build.sh" asan
   (cd "$root/build-asan" && ctest --output-on-failure -j "$jobs" --timeout 1200)

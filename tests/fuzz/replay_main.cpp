@@ -3,6 +3,7 @@
 // build replays the seed corpora and the crash inputs kept as regression files.
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>

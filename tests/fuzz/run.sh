@@ -1,16 +1,16 @@
 #!/usr/bin/env bash
 # Fuzzing: builds every fuzz target (tests/fuzz/*_fuzz.cpp) with clang, libFuzzer, ASan and UBSan
-# in build-asan/ (the build of tests/run.sh's asan stage: tests/sanitizers/build.sh asan) and
-# fuzzes each for SECONDS seconds, from its committed seeds (tests/fuzz/corpus/<target>, plus the
-# clip test vector for fuzz_clip_file) into a working corpus build-asan/fuzz-corpus/<target>.
-# Crash inputs land in build-asan/fuzz-artifacts/<target>/; the run fails when any target found
-# one. Prints the executions per target at the end.
+# into build-fuzz/ (tests/sanitizers/build.sh fuzz) and fuzzes each for SECONDS seconds, from its
+# committed seeds (tests/fuzz/corpus/<target>, plus the clip test vector for fuzz_clip_file) into a
+# working corpus build-fuzz/fuzz-corpus/<target>. Crash inputs land in
+# build-fuzz/fuzz-artifacts/<target>/; the run fails when any target found one. Prints the
+# executions per target at the end.
 # Usage: tests/fuzz/run.sh [SECONDS (default 60)] [TARGET...]   (default: every target)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 seconds="${1:-60}"
 [ "$#" -gt 0 ] && shift
-build="${STSCULPT_FUZZ_BUILD:-$root/build-asan}"
+build="$root/build-fuzz"
 
 if [ "$#" -gt 0 ]; then
   targets=("$@")
@@ -20,9 +20,7 @@ else
            fuzz_pastes_body fuzz_export_body fuzz_library_body)
 fi
 source "$root/tests/sanitizers/env.sh"
-if [ -z "${STSCULPT_FUZZ_BUILD:-}" ]; then  # STSCULPT_FUZZ_BUILD: fuzz targets already built there
-  "$root/tests/sanitizers/build.sh" asan --target "${targets[@]}"
-fi
+"$root/tests/sanitizers/build.sh" fuzz --target "${targets[@]}"
 
 failed=()
 summary=()
