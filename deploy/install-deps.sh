@@ -19,6 +19,10 @@ packages=(
   systemd nginx openssl python3
   # the browser editor's end-to-end tests (tests/e2e)
   chromium
+  # Fuzzing (tests/fuzz/run.sh): clang with libFuzzer and its sanitizer runtimes; llvm-symbolizer
+  # (package llvm) turns sanitizer reports into file:line stacks. gcc's ASan, UBSan and TSan
+  # runtimes (tests/run.sh) come with build-essential.
+  clang libclang-rt-dev llvm
 )
 
 # Node.js and npm (the web client's packages, browser and contract tests): the machine image ships

@@ -79,3 +79,8 @@ if(STSCULPT_BUILD_TESTS)
   set_tests_properties(web_e2e PROPERTIES TIMEOUT 900
     ENVIRONMENT "STSCULPT_SERVER_BIN=$<TARGET_FILE:stsculpt-server>")
 endif()
+
+# Fuzz targets (tests/fuzz; tests/fuzz/run.sh builds and runs them): -DSTSCULPT_BUILD_FUZZERS=ON.
+if(STSCULPT_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

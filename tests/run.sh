@@ -2,9 +2,43 @@
 # One command from a fresh machine to a full test run: installs what is missing, builds everything
 # (tests and benchmarks) and runs the whole suite with CTest. Real-data tests read ../shared/data
 # beside the checkout (override with STSCULPT_SHARED_DATA).
+#
+# Stages, in order, each failing the run when it fails. STSCULPT_TEST_STAGES picks them (default
+# "main"; "main asan tsan" for all three):
+#   main  build/       Release: every test (extra arguments go to this stage's ctest)
+#   asan  build-asan/  ASan + UBSan (gcc, halt on error): every unit and integration test, and
+#                      every fuzz target (tests/fuzz) replaying its seed corpus
+#   tsan  build-tsan/  TSan (gcc): the server tests (concurrency, jobs, SSE)
+# (tests/sanitizers/build.sh configures both; tests/fuzz/run.sh fuzzes with clang in build-fuzz/.)
+# Suppressions for uninstrumented libraries: tests/sanitizers/*.supp (each entry says why).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-"$root/deploy/build.sh" -DSTSCULPT_BUILD_TESTS=ON -DSTSCULPT_BUILD_BENCHMARKS=ON
+stages="${STSCULPT_TEST_STAGES:-main}"
+jobs="$(nproc 2>/dev/null || echo 2)"
 export MESA_SHADER_CACHE_DISABLE=true
-cd "$root/build"
-ctest --output-on-failure -j "$(nproc 2>/dev/null || echo 2)" --timeout 600 "$@"
+
+stage() { echo "== tests/run.sh: stage $1 ($(date -u +%H:%M:%S))"; }
+
+if [[ " $stages " == *" main "* ]]; then
+  stage main
+  "$root/deploy/build.sh" -DSTSCULPT_BUILD_TESTS=ON -DSTSCULPT_BUILD_BENCHMARKS=ON
+  (cd "$root/build" && ctest --output-on-failure -j "$jobs" --timeout 600 "$@")
+fi
+
+supp="$root/tests/sanitizers"
+if [[ " $stages " == *" asan "* ]]; then
+  stage asan
+  # The sanitizer options (tests/sanitizers/env.sh, shared with tests/fuzz/run.sh) are set before
+  # building too, since gtest_discover_tests runs each test program at build time.
+  source "$supp/env.sh"
+  "$supp/build.sh" asan
+  (cd "$root/build-asan" && ctest --output-on-failure -j "$jobs" --timeout 1200)
+fi
+
+if [[ " $stages " == *" tsan "* ]]; then
+  stage tsan
+  source "$supp/env.sh"
+  "$supp/build.sh" tsan --target server_test server_routes_test
+  "$root/build-tsan/tests/server_test"
+  "$root/build-tsan/tests/server_routes_test"
+fi
