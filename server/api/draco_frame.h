@@ -44,7 +44,7 @@ struct DracoFrame {
 /// \post decode_draco_frame(bytes, attributes_header) gives the same faces (count preserved) over
 ///       positions within one quantisation step of the input, each vertex carrying the attribute
 ///       values of the input vertex it came from (within one attribute quantisation step).
-/// 	hrow UsageError when a precondition or an option range is violated; Error when Draco fails.
+/// \throw UsageError when a precondition or an option range is violated; Error when Draco fails.
 DracoFrame encode_draco_frame(const TriangleMesh& mesh, const std::vector<const VertexAttribute*>& attributes,
                               const DracoOptions& options = {});
 
@@ -52,7 +52,7 @@ DracoFrame encode_draco_frame(const TriangleMesh& mesh, const std::vector<const 
 /// each matched to the generic attribute with unique id k + 1). For tests and tools. Vertex i of
 /// the result is Draco point i, not input vertex i.
 /// \post the result passes validate().
-/// 	hrow InputError (source "X-Attributes") on a malformed header or one that disagrees with the
+/// \throw InputError (source "X-Attributes") on a malformed header or one that disagrees with the
 ///        decoded attributes in count or component counts; InputError (source "draco frame") on
 ///        bytes that do not decode or decode to an invalid mesh. Draco has no checksum: a corrupted
 ///        payload may also decode to a different valid mesh.

@@ -416,7 +416,7 @@ json Services::load_animation(const std::string& owner, const std::string& name,
                               std::function<std::unique_ptr<FrameStore>(Job&)> open)
 {
     std::shared_ptr<Animation> a = register_animation(owner, name, source);
-    const std::shared_ptr<Job> job = submit(owner, "load", [a, open = std::move(open)](Job& j) {
+    const std::shared_ptr<Job> job = submit(owner, "load", [a, open = std::move(open), targets = config_.prepared_target_bytes](Job& j) {
         try {
             std::unique_ptr<FrameStore> store = open(j);
             const std::size_t n = store->frame_count();
@@ -432,7 +432,8 @@ json Services::load_animation(const std::string& owner, const std::string& name,
                 j.report(double(t + 1) / double(n));
             }
             auto detector = std::make_unique<FeatureDetector>(*store);
-            auto edits = std::make_unique<EditModel>(*store);
+            auto edits = std::make_unique<EditModel>(
+                *store, EditModelOptions{.prepared_target_budget_bytes = targets});
             {
                 std::scoped_lock lock(a->detect_mutex, a->edit_mutex);
                 a->frame_info = std::move(info);

@@ -84,6 +84,9 @@ struct ServerConfig {
     std::size_t max_body_bytes = std::size_t{256} << 20;
     std::size_t frame_memory_budget = std::size_t{2} << 30;  ///< per animation
     std::size_t frame_cache_bytes = std::size_t{256} << 20;  ///< encoded frames (LRU)
+    /// Per animation: prepared insertion targets its edit model keeps (EditModelOptions), so that
+    /// dragging a paste re-evaluates frames without rebuilding their k-d tree and adjacency.
+    std::size_t prepared_target_bytes = std::size_t{256} << 20;
     int read_timeout_s = 30;
     int write_timeout_s = 60;
     int keep_alive_max_count = 100;

@@ -10,7 +10,9 @@
 // sees every user's items by design, so it cannot stand for "another user").
 #include "server_fixture.h"
 
+#include <fstream>
 #include <functional>
+#include <iterator>
 #include <map>
 #include <set>
 #include <variant>
@@ -62,6 +64,7 @@ struct World {
     Detected alice_anim;
     std::string bob_anim;  ///< bob's own (procedural) animation
     json clip;  ///< alice's clip
+    json stamp_clip;  ///< alice's clip with stamped (differential) frames, for the stamp routes
     std::string clip_file;
     std::string paste;  ///< alice's paste on alice_anim
     std::string job;  ///< alice's finished export job
@@ -70,6 +73,7 @@ struct World {
     httplib::Client& client(Who w) { return *clients.at(w); }
     std::string anim() const { return "/api/v1/animations/" + alice_anim.id; }
     std::string clip_id() const { return clip["id"]; }
+    std::string stamp_clip_id() const { return stamp_clip["id"]; }
 };
 
 Reply send(World& w, const Request& r)
@@ -187,10 +191,11 @@ std::map<std::string, RouteCases> error_matrix(World& w)
         rc.bad_request = no_input;
         return rc;
     };
-    const auto on_clip = [=, &w](const std::string& suffix) {
+    const auto on_clip = [=, &w](const std::string& suffix, bool stamped = false) {
         RouteCases rc;
-        rc.unauthorized = [=, &w] { return unauthorized(req(A, "GET", "/api/v1/clips/" + w.clip_id() + suffix)); };
-        rc.forbidden = [=, &w] { return P{{"bob reads alice's clip", req(B, "GET", "/api/v1/clips/" + w.clip_id() + suffix), 403, "another user"}}; };
+        const auto id = [stamped, &w] { return stamped ? w.stamp_clip_id() : w.clip_id(); };
+        rc.unauthorized = [=] { return unauthorized(req(A, "GET", "/api/v1/clips/" + id() + suffix)); };
+        rc.forbidden = [=] { return P{{"bob reads alice's clip", req(B, "GET", "/api/v1/clips/" + id() + suffix), 403, "another user"}}; };
         rc.not_found = [=] { return P{{"unknown clip", req(A, "GET", "/api/v1/clips/cnope" + suffix), 404, "no clip 'cnope'"}}; };
         rc.bad_request = no_input;
         return rc;
@@ -409,16 +414,17 @@ std::map<std::string, RouteCases> error_matrix(World& w)
         m["GET /api/v1/clips/{id}/file"] = rc;
     }
     for (const std::string which : {"displacement", "normal"}) {
-        RouteCases rc = on_clip("/stamps/0/" + which + ".exr");
-        rc.success = [=, &w] { return P{{"stamp 0", req(A, "GET", clip() + "/stamps/0/" + which + ".exr"), 200}}; };
-        rc.bad_request = [=, &w] {
-            return P{{"stamp not a number", req(A, "GET", clip() + "/stamps/x/" + which + ".exr"), 400, "stamp index 'x'"},
-                     {"negative stamp", req(A, "GET", clip() + "/stamps/-1/" + which + ".exr"), 400, "stamp index '-1'"}};
+        RouteCases rc = on_clip("/stamps/0/" + which + ".exr", true);
+        const auto stamped = [&w] { return "/api/v1/clips/" + w.stamp_clip_id(); };
+        rc.success = [=] { return P{{"stamp 0", req(A, "GET", stamped() + "/stamps/0/" + which + ".exr"), 200}}; };
+        rc.bad_request = [=] {
+            return P{{"stamp not a number", req(A, "GET", stamped() + "/stamps/x/" + which + ".exr"), 400, "stamp index 'x'"},
+                     {"negative stamp", req(A, "GET", stamped() + "/stamps/-1/" + which + ".exr"), 400, "stamp index '-1'"}};
         };
         const auto base_not_found = std::get<1>(rc.not_found);
-        rc.not_found = [=, &w] {
+        rc.not_found = [=] {
             P p = base_not_found();
-            p.push_back({"stamp beyond the last", req(A, "GET", clip() + "/stamps/999/" + which + ".exr"), 404, "no stamp 999"});
+            p.push_back({"stamp beyond the last", req(A, "GET", stamped() + "/stamps/999/" + which + ".exr"), 404, "no stamp 999"});
             return p;
         };
         m["GET /api/v1/clips/{id}/stamps/{k}/" + which + ".exr"] = rc;
@@ -672,7 +678,12 @@ TEST_P(ServerErrorMatrix, EveryRouteAnswersItsSuccessAndEachApplicableError)
         ASSERT_TRUE(why.empty()) << "cannot start the PostgreSQL test cluster: " << why;
         library_uri = PgCluster::instance().new_database();
     }
-    TestServer s("matrix_" + GetParam(), 8, {}, [&](server::ServerConfig& c) { c.library_uri = library_uri; });
+    // The matrix sends dozens of 401 probes from one address: the failed-authentication rate
+    // limit (tested in server_security_test) is off here, or it would answer them 429.
+    TestServer s("matrix_" + GetParam(), 8, {}, [&](server::ServerConfig& c) {
+        c.library_uri = library_uri;
+        c.auth_failure_limit = 0;
+    });
     World w(s);
     w.clients[Who::admin] = s.client();
     w.clients[Who::anonymous] = s.client("");
@@ -692,7 +703,15 @@ TEST_P(ServerErrorMatrix, EveryRouteAnswersItsSuccessAndEachApplicableError)
     const Reply clip = post(alice, "/api/v1/clips", json{{"animation", w.alice_anim.id}, {"features", {w.alice_anim.feature}}});
     ASSERT_EQ(clip.status, 201) << clip.raw;
     w.clip = clip.body;
-    ASSERT_GE(w.clip["representations"]["differential"].get<int>(), 1) << "the stamp routes need a differential frame: " << clip.raw;
+    // The longest splash-flip-32 feature (a static corner of the tank) folds in projection, so
+    // every one of its frames is copied as a stitched mesh and it has no stamp: the stamp routes use
+    // the committed v1.0 clip, whose frames are stamps, uploaded by alice.
+    std::ifstream vector_file(fs::path(STSCULPT_TEST_DATA) / "clips" / "v1_0_small.stsclip", std::ios::binary);
+    const std::string vector_bytes((std::istreambuf_iterator<char>(vector_file)), std::istreambuf_iterator<char>());
+    const Reply stamp_clip = post(alice, "/api/v1/clips/import", vector_bytes, "application/octet-stream");
+    ASSERT_EQ(stamp_clip.status, 201) << stamp_clip.raw;
+    w.stamp_clip = stamp_clip.body;
+    ASSERT_GE(w.stamp_clip["representations"]["differential"].get<int>(), 1) << "the stamp routes need a differential frame";
     w.clip_file = get(alice, "/api/v1/clips/" + w.clip_id() + "/file").raw;
     const Reply paste = post(alice, w.anim() + "/pastes", json{{"clip", w.clip_id()}});
     ASSERT_EQ(paste.status, 201) << paste.raw;

@@ -26,12 +26,14 @@ namespace {
 constexpr int clients = 64;
 constexpr int animations = 4;
 constexpr std::size_t frame_cache_bytes = std::size_t{32} << 20;
+constexpr std::size_t prepared_target_bytes = std::size_t{8} << 20;  // per animation
 /// Growth allowed after the warm-up: the frame cache may still fill to its cap (32 MiB, set
 /// below) as pastes and undos create revisions never read before, plus as much again for the
 /// edit histories (a paste keeps its parameters and its evaluated stamps) and allocator arenas
-/// that 64 busy threads keep. A leak of one response per request (~100 kB) would exceed it
+/// that 64 busy threads keep, plus each animation's prepared insertion targets filling to their
+/// cap (8 MiB each, set below). A leak of one response per request (~100 kB) would exceed it
 /// within seconds.
-constexpr long long growth_bound_kib = 2 * (frame_cache_bytes >> 10);
+constexpr long long growth_bound_kib = 2 * (frame_cache_bytes >> 10) + animations * (prepared_target_bytes >> 10);
 
 long long resident_kib()
 {
@@ -90,7 +92,10 @@ TEST(ServerLoad, SixtyFourClientsMixedTrafficNoErrorsBoundedMemory)
     const double seconds = env && *env ? std::max(2.0, std::atof(env)) : 12.0;
     const double warm_up = std::max(2.0, seconds / 4);
 
-    TestServer s("load", clients + 8, {}, [](server::ServerConfig& c) { c.frame_cache_bytes = frame_cache_bytes; });
+    TestServer s("load", clients + 8, {}, [](server::ServerConfig& c) {
+        c.frame_cache_bytes = frame_cache_bytes;
+        c.prepared_target_bytes = prepared_target_bytes;
+    });
     auto admin = s.client();
     std::vector<Target> targets;
     for (int a = 0; a < animations; ++a) targets.push_back(prepare(*admin, a));
