@@ -1,6 +1,7 @@
 // Fuzz target of one REST route family's JSON body (STSCULPT_FUZZ_ROUTE_<family>): the text parsed
-// as the handler parses it (api::parse_json_text), then the parser of
-// server/service/requests.h that the service calls before touching any state, checked against a
+// as the handler parses it (api::parse_json_text), then the parser that the service calls before
+// touching any state (server/service/requests.h; for detection, parse_detection_parameters and
+// validate as Services::put_detection and `stsculpt detect --params` call them), checked against a
 // small animation (8 frames of 100 vertices). Contract: a request, or UsageError (InputError too
 // for the paste fields); nothing else.
 #include <cstddef>
@@ -9,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api/detection_json.h"
 #include "api/json_text.h"
 #include "service/requests.h"
 #include "stsculpt/error.h"
@@ -26,7 +28,9 @@ const VertexCountOf vertex_count = [](std::size_t t) {
 
 void parse(const nlohmann::json& body)
 {
-#if defined(STSCULPT_FUZZ_ROUTE_users)
+#if defined(STSCULPT_FUZZ_ROUTE_detection)
+    validate(api::parse_detection_parameters(body, "fuzz"));
+#elif defined(STSCULPT_FUZZ_ROUTE_users)
     (void)parse_user_request(body);
 #elif defined(STSCULPT_FUZZ_ROUTE_animations)
     (void)parse_animation_request(body);
