@@ -61,6 +61,12 @@ if(STSCULPT_BUILD_TESTS)
   foreach(test_script ${STSCULPT_DEPLOY_TESTS})
     get_filename_component(test_name ${test_script} NAME_WE)
     string(REGEX REPLACE "_test$" "" test_name ${test_name})
+    # The container test checks the runtime image's packages against the release executables'
+    # libraries: a sanitizer build links its runtime (libasan, libtsan), which the image rightly
+    # lacks. The main stage runs it.
+    if(STSCULPT_SANITIZE AND test_name STREQUAL "container_packages")
+      continue()
+    endif()
     if(test_script MATCHES "\\.py$")
       add_test(NAME deploy_${test_name} COMMAND ${Python3_EXECUTABLE} ${test_script})
     else()

@@ -7,6 +7,8 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GL/glcorearb.h>
+#include <dlfcn.h>
+#include <link.h>
 
 #include <algorithm>
 #include <climits>
@@ -61,6 +63,36 @@ bool has_extension(const char* list, const char* name)
     return false;
 }
 
+#if defined(__SANITIZE_ADDRESS__)
+#define STSCULPT_LEAK_CHECKED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define STSCULPT_LEAK_CHECKED 1
+#endif
+#endif
+
+#ifdef STSCULPT_LEAK_CHECKED
+/// Under LeakSanitizer only. Mesa's driver keeps two small allocations (112 bytes) referenced
+/// from its globals past eglTerminate, and libglvnd unloads the driver when the process exits,
+/// before LeakSanitizer looks: the allocations then look leaked, from an "<unknown module>" that
+/// no suppression can name, and every test process that drew with EGL would fail. Marking the
+/// libraries loaded so far (EGL's vendor and driver among them) never-unloaded keeps those
+/// globals mapped, so the allocations stay reachable, as they are in a production process until
+/// its last instruction. Production builds unload as usual.
+void keep_loaded_libraries_mapped()
+{
+    std::vector<std::string> names;
+    dl_iterate_phdr(
+        [](dl_phdr_info* info, std::size_t, void* out) {
+            if (info->dlpi_name && info->dlpi_name[0] != '\0')
+                static_cast<std::vector<std::string>*>(out)->emplace_back(info->dlpi_name);
+            return 0;
+        },
+        &names);
+    for (const std::string& name : names) dlopen(name.c_str(), RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+}
+#endif
+
 /// eglTerminate ends a display for every user in the process, and EGL hands out one display per
 /// device: count our users so one rasteriser's destruction does not break another's context.
 std::mutex display_users_mutex;
@@ -75,6 +107,9 @@ bool acquire_display(EGLDisplay display, std::string& why)
         return false;
     }
     ++display_users[display];
+#ifdef STSCULPT_LEAK_CHECKED
+    keep_loaded_libraries_mapped();
+#endif
     return true;
 }
 
