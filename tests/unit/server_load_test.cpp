@@ -33,7 +33,14 @@ constexpr std::size_t prepared_target_bytes = std::size_t{8} << 20;  // per anim
 /// that 64 busy threads keep, plus each animation's prepared insertion targets filling to their
 /// cap (8 MiB each, set below). A leak of one response per request (~100 kB) would exceed it
 /// within seconds.
-constexpr long long growth_bound_kib = 2 * (frame_cache_bytes >> 10) + animations * (prepared_target_bytes >> 10);
+constexpr long long growth_bound_kib = 2 * (frame_cache_bytes >> 10) + animations * (prepared_target_bytes >> 10)
+#if defined(__SANITIZE_ADDRESS__)
+    // AddressSanitizer keeps freed blocks in a quarantine before reusing them (256 MiB, its
+    // default, which tests/sanitizers/env.sh keeps), so in the asan stage resident memory grows by
+    // up to that much with no leak of ours; LeakSanitizer checks for real leaks at exit there.
+    + (256 << 10)
+#endif
+    ;
 
 long long resident_kib()
 {
