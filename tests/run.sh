@@ -8,7 +8,7 @@
 #   main  build/       Release: every test (extra arguments go to this stage's ctest)
 #   asan  build-asan/  ASan + UBSan (gcc, halt on error): every unit and integration test, and
 #                      every fuzz target (tests/fuzz) replaying its seed corpus
-#   tsan  build-tsan/  TSan (gcc): the server tests (concurrency, jobs, SSE), the frame store's
+#   tsan  build-tsan/  TSan (gcc): the server tests (concurrency, jobs, SSE, 64-client load), the frame store's
 #                      concurrent readers and the parallel detection
 # (tests/sanitizers/build.sh configures both; tests/fuzz/run.sh fuzzes with clang in build-fuzz/.)
 # Suppressions for uninstrumented libraries: tests/sanitizers/*.supp (each entry says why).
@@ -39,8 +39,9 @@ fi
 if [[ " $stages " == *" tsan "* ]]; then
   stage tsan
   source "$supp/env.sh"
-  "$supp/build.sh" tsan --target server_test server_routes_test frame_store_test detection_test
-  for test in server_test server_routes_test frame_store_test detection_test; do
+  tsan_tests=(server_test server_routes_test server_load_test frame_store_test detection_test)
+  "$supp/build.sh" tsan --target "${tsan_tests[@]}"
+  for test in "${tsan_tests[@]}"; do
     "$root/build-tsan/tests/$test"
   done
 fi

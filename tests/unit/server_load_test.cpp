@@ -215,5 +215,12 @@ TEST(ServerLoad, SixtyFourClientsMixedTrafficNoErrorsBoundedMemory)
     EXPECT_EQ(errors.load(), 0) << "first: " << first_error;
     for (int k = 0; k < kinds; ++k) EXPECT_GT(done[k].load(), 0) << kind_names[k] << " never succeeded";
     ASSERT_GE(rss_warm, 0);
+#if defined(__SANITIZE_THREAD__)
+    // Under ThreadSanitizer (tests/run.sh's tsan stage: races under 64 clients) resident memory
+    // is mostly TSan's: shadow cells for every byte touched and its allocator's per-thread caches,
+    // 250 MiB of growth here. The bound is checked in the main and asan stages.
+    std::cout << "[ load     ] memory bound not checked under ThreadSanitizer\n";
+#else
     EXPECT_LE(rss_peak_after - rss_warm, growth_bound_kib) << "resident memory grew after the warm-up";
+#endif
 }
