@@ -107,7 +107,7 @@ async function main() {
 		DetectionPanel(editor, tools).dom,
 		FeatureList(editor).dom,
 		PastePanel(editor, tools, viewport).dom,
-		LibraryPanel(editor).dom,
+		LibraryPanel(editor, me.user).dom,
 	]);
 	const mainArea = el('main', {}, [viewport.dom, timeline.dom, status.dom]);
 	document.getElementById('app').replaceChildren(mainArea, side, help.dom);
@@ -133,7 +133,7 @@ async function main() {
 		copy: () => editor.attempt(() => editor.copy()),
 		cut: () => editor.attempt(() => editor.cut()),
 		paste: () => editor.attempt(() => editor.paste()),
-		delete: () => editor.selectedPaste && editor.attempt(() => editor.removePaste(editor.selectedPaste)),
+		delete: () => editor.attempt(() => editor.deleteSelected()),
 		gizmoTranslate: () => ((tools.gizmoMode = 'translate'), viewport.placeGizmo()),
 		gizmoRotate: () => ((tools.gizmoMode = 'rotate'), viewport.placeGizmo()),
 		gizmoScale: () => ((tools.gizmoMode = 'scale'), viewport.placeGizmo()),

@@ -51,6 +51,10 @@ function editorWithPastes() {
 			pastes = [{ ...pastes[0], ...c.body }];
 			return [200, { id: 'p1', revision: ++revision, frames: [5, 6] }];
 		},
+		'DELETE /animations/a1/pastes/p1': () => {
+			pastes = [];
+			return [200, { id: 'p1', revision: ++revision, frames: [5, 6] }];
+		},
 		'POST /animations/a1/undo': () => [200, { revision: ++revision, frames: [5, 6] }],
 		'POST /animations/a1/redo': () => [200, { revision: ++revision, frames: [5, 6] }],
 	};
@@ -160,4 +164,43 @@ test('a command whose undo the server refuses stays undoable', async () => {
 	assert.equal(await history.undo(), command);
 	assert.deepEqual([history.undos.length, history.redos.length], [0, 1]);
 	assert.equal(await history.undo(), null, 'nothing left here');
+});
+
+test('keys: set with an interpolation, delete with the delete shortcut when one is selected, else the paste goes', async () => {
+	const { editor, server } = editorWithPastes();
+	await editor.paste();
+	const patches = () => server.calls.filter((c) => c.key === 'PATCH /animations/a1/pastes/p1').map((c) => c.body);
+	await editor.setKey('p1', 'rotation', 0, [1, 0, 0, 0], 'smooth');
+	await editor.setKey('p1', 'rotation', 2, [0, 0, 0, 1]);
+	await editor.setKey('p1', 'weight', 1, 0.5, 'linear');
+	assert.deepEqual(patches()[1].keys, { rotation: { interpolation: 'smooth', keys: [[0, [1, 0, 0, 0]], [2, [0, 0, 0, 1]]] } },
+		'a second key keeps the curve\'s interpolation');
+	assert.deepEqual(patches()[2].keys.weight, { interpolation: 'linear', keys: [[1, 0.5]] });
+	assert.ok(patches()[2].keys.rotation, 'every channel is sent, so the others stay');
+
+	await editor.setInterpolation('p1', 'rotation', 'linear');
+	assert.equal(patches()[3].keys.rotation.interpolation, 'linear');
+	assert.deepEqual(patches()[3].keys.rotation.keys.length, 2);
+
+	const selections = [];
+	editor.signals.keySelected.add((k) => selections.push(k));
+	editor.selectKey({ pasteId: 'p1', channel: 'rotation', t: 2 });
+	await editor.deleteSelected();
+	assert.deepEqual(patches()[4].keys.rotation, { interpolation: 'linear', keys: [[0, [1, 0, 0, 0]]] });
+	assert.equal(editor.selectedKey, null, 'the deleted key is no longer selected');
+	assert.deepEqual(selections.at(-1), null);
+	assert.equal(editor.history.undos.at(-1).type, 'SetPaste', 'one undoable command');
+	assert.deepEqual(editor.history.undos.at(-1).previous.keys.rotation.keys.length, 2, 'its previous state has the key');
+	await assert.rejects(editor.deleteKey('p1', 'rotation', 2), /no rotation key at clip time 2/);
+
+	await editor.deleteSelected();
+	assert.ok(server.calls.some((c) => c.key === 'DELETE /animations/a1/pastes/p1'), 'no key selected: delete removes the paste');
+});
+
+test('a library item\'s tags and visibility are PATCHed', async () => {
+	const server = fakeServer({ 'PATCH /library/l1': (c) => [200, { id: 'l1', ...c.body }] });
+	const api = new Api({ token: 'T', fetch: server.fetch });
+	const item = await api.updateLibraryItem('l1', { tags: ['a'], visibility: 'shared' });
+	assert.deepEqual(server.calls[0].body, { tags: ['a'], visibility: 'shared' });
+	assert.equal(item.visibility, 'shared');
 });

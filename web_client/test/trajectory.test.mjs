@@ -1,6 +1,6 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { clipTimeAt, targetFrameOf, trajectoryOffset, trajectoryPath, movePathPoint, setKey } from '../js/core/trajectory.js';
+import { clipTimeAt, targetFrameOf, trajectoryOffset, trajectoryPath, movePathPoint, setKey, removeKey, hasKey, channelValue, keyMarks, pathPointUnder } from '../js/core/trajectory.js';
 
 const paste = { position: [1, 2, 3], start_frame: 10, time_scale: 0.5, trajectory: { 0: [0, 0, 0], 4: [0.4, 0, 0] } };
 
@@ -37,4 +37,58 @@ test('keys are set in time order and replace a key at the same time', () => {
 	c = setKey(c, 0, [0, 0, 0]);
 	c = setKey(c, 5, [2, 0, 0]);
 	assert.deepEqual(c, { interpolation: 'linear', keys: [[0, [0, 0, 0]], [5, [2, 0, 0]]] });
+});
+
+test('a key takes the interpolation asked for, else keeps the curve\'s', () => {
+	let c = setKey(undefined, 0, 1, 'smooth');
+	assert.equal(c.interpolation, 'smooth');
+	c = setKey(c, 4, 0.5);
+	assert.deepEqual(c, { interpolation: 'smooth', keys: [[0, 1], [4, 0.5]] });
+	assert.equal(setKey(c, 2, 0, 'linear').interpolation, 'linear');
+});
+
+test('a key stored in single precision is the same key as the time it was set at', () => {
+	const t = 2 / 3;
+	const stored = Math.fround(t);
+	assert.notEqual(stored, t);
+	const c = { interpolation: 'linear', keys: [[stored, [1, 0, 0]], [5, [0, 0, 0]]] };
+	assert.ok(hasKey(c, t));
+	assert.deepEqual(setKey(c, t, [2, 0, 0]).keys, [[t, [2, 0, 0]], [5, [0, 0, 0]]], 'replaced, not doubled');
+	assert.ok(!hasKey(c, 0.7));
+});
+
+test('removing keys: the others stay; the last one leaves an empty linear curve', () => {
+	const c = { interpolation: 'smooth', keys: [[0, 1], [3, 0]] };
+	assert.deepEqual(removeKey(c, 3), { interpolation: 'smooth', keys: [[0, 1]] });
+	assert.deepEqual(c.keys.length, 2, 'the input is not changed');
+	assert.deepEqual(removeKey(removeKey(c, 3), 0), { interpolation: 'linear', keys: [] });
+	assert.deepEqual(removeKey(c, 1), c, 'no key there: nothing removed');
+});
+
+test('a key records the paste\'s current value of its parameter', () => {
+	const p = { position: [1, 2, 3], rotation: [0.5, 0.5, 0.5, 0.5], scale: 2 };
+	assert.deepEqual(channelValue(p, 'position'), [1, 2, 3]);
+	assert.deepEqual(channelValue(p, 'rotation'), [0.5, 0.5, 0.5, 0.5]);
+	assert.deepEqual(channelValue(p, 'scale'), [2, 2, 2], 'a uniform scale is widened to three axes');
+	assert.deepEqual(channelValue({ ...p, scale: [1, 2, 3] }, 'scale'), [1, 2, 3]);
+	assert.equal(channelValue(p, 'weight', 0.25), 0.25);
+	assert.throws(() => channelValue(p, 'colour'), /no keyframe channel 'colour'/);
+});
+
+test('key marks sit at the target frames of their clip times', () => {
+	const p = { start_frame: 10, time_scale: 0.5, keys: { weight: { keys: [[0, 1], [3, 0]] }, position: { keys: [[2, [0, 0, 0]]] } } };
+	assert.deepEqual(keyMarks(p), [
+		{ channel: 'position', t: 2, frame: 14 },
+		{ channel: 'weight', t: 0, frame: 10 },
+		{ channel: 'weight', t: 3, frame: 16 },
+	]);
+	assert.deepEqual(keyMarks({ start_frame: 0, time_scale: 1 }), []);
+});
+
+test('the path point under the pointer is the nearest one within the radius', () => {
+	const screen = [{ x: 0, y: 0 }, { x: 10, y: 0 }, { x: 20, y: 0 }];
+	assert.equal(pathPointUnder(screen, 12, 3, 8), 1);
+	assert.equal(pathPointUnder(screen, 16, 0, 8), 2, 'nearer to 2 than to 1');
+	assert.equal(pathPointUnder(screen, 10, 9, 8), -1, 'nothing within 8 px');
+	assert.equal(pathPointUnder([], 0, 0, 8), -1);
 });

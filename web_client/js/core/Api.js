@@ -119,6 +119,7 @@ export class Api {
 
 	library(q = '', tag = '') { return this.get('/library', { query: { q, tag }, action: 'search the library' }); }
 	addToLibrary(item) { return this.post('/library', item, { action: 'save to the library' }); }
+	updateLibraryItem(id, fields) { return this.patch(`/library/${id}`, fields, { action: 'change the library item' }); }
 	deleteLibraryItem(id) { return this.del(`/library/${id}`, { action: 'delete the library item' }); }
 	clipFromLibrary(id) { return this.post(`/library/${id}/clip`, undefined, { action: 'take the clip from the library' }); }
 

@@ -7,6 +7,7 @@ import { createSignals, SIGNAL_NAMES } from './Signals.js';
 import { History } from './History.js';
 import { AddPasteCommand, SetPasteCommand, RemovePasteCommand, CutCommand } from '../commands/Commands.js';
 import { wrapFrame, stepFrame } from './timeline.js';
+import { setKey, removeKey, hasKey } from './trajectory.js';
 
 export const DEFAULT_DETECTION = {
 	beta: 10,
@@ -36,6 +37,7 @@ export class Editor {
 		this.pastes = [];
 		this.clips = new Map();
 		this.selectedPaste = null;
+		this.selectedKey = null; // {pasteId, channel, t}: what the delete key removes first
 		this.display = { mode: 'curvature', showRegion: true };
 		this.serverHistory = null;
 		this.detectionSerial = 0;
@@ -231,7 +233,48 @@ export class Editor {
 
 	selectPaste(pasteId) {
 		this.selectedPaste = pasteId;
+		if (this.selectedKey && this.selectedKey.pasteId !== pasteId) this.selectKey(null);
 		this.signals.pasteSelected.dispatch(pasteId);
+	}
+
+	// ---- keyframes: each change is one PATCH of the paste's `keys` (a SetPasteCommand)
+	/** Keys `channel` of the paste at clip time t with `value`; `interpolation` changes the whole curve's. */
+	async setKey(pasteId, channel, t, value, interpolation) {
+		const paste = this.pasteById(pasteId);
+		await this.setPaste(pasteId, { keys: { ...(paste.keys ?? {}), [channel]: setKey(paste.keys?.[channel], t, value, interpolation) } });
+	}
+
+	async deleteKey(pasteId, channel, t) {
+		const paste = this.pasteById(pasteId);
+		if (!hasKey(paste.keys?.[channel], t)) throw new Error(`The paste has no ${channel} key at clip time ${t}.`);
+		if (this.selectedKey && this.selectedKey.pasteId === pasteId && this.selectedKey.channel === channel && this.selectedKey.t === t) this.selectKey(null);
+		await this.setPaste(pasteId, { keys: { ...paste.keys, [channel]: removeKey(paste.keys[channel], t) } });
+	}
+
+	async setInterpolation(pasteId, channel, interpolation) {
+		const paste = this.pasteById(pasteId);
+		const curve = paste.keys?.[channel];
+		if (!curve || curve.keys.length === 0) throw new Error(`The paste has no ${channel} keys to interpolate.`);
+		await this.setPaste(pasteId, { keys: { ...paste.keys, [channel]: { ...curve, interpolation } } });
+	}
+
+	selectKey(key) {
+		this.selectedKey = key;
+		this.signals.keySelected.dispatch(key);
+	}
+
+	/** The delete shortcut: the selected key if there is one, else the selected paste. */
+	async deleteSelected() {
+		const key = this.selectedKey;
+		if (key) return this.deleteKey(key.pasteId, key.channel, key.t);
+		if (this.selectedPaste) return this.removePaste(this.selectedPaste);
+		return undefined;
+	}
+
+	pasteById(pasteId) {
+		const paste = this.pastes.find((p) => p.id === pasteId);
+		if (!paste) throw new Error(`No paste '${pasteId}' on this animation.`);
+		return paste;
 	}
 
 	async refreshPastes() {
@@ -246,6 +289,8 @@ export class Editor {
 			}
 		}
 		if (this.selectedPaste && !this.pastes.some((p) => p.id === this.selectedPaste)) this.selectPaste(null);
+		const key = this.selectedKey;
+		if (key && !hasKey(this.pastes.find((p) => p.id === key.pasteId)?.keys?.[key.channel], key.t)) this.selectKey(null);
 		this.signals.pastesChanged.dispatch(this.pastes);
 	}
 

@@ -46,6 +46,7 @@ export const SIGNAL_NAMES = [
 	'clipChanged', // (clip)
 	'pastesChanged', // (pastes)
 	'pasteSelected', // (pasteId | null)
+	'keySelected', // ({pasteId, channel, t} | null)
 	'historyChanged', // (history)
 	'jobProgress', // ({label, progress, state})
 	'error', // (message in words)

@@ -13,7 +13,7 @@ export const SHORTCUTS = [
 	{ action: 'copy', keys: 'Ctrl+C', describe: 'copy the selected features' },
 	{ action: 'cut', keys: 'Ctrl+X', describe: 'cut the selected features' },
 	{ action: 'paste', keys: 'Ctrl+V', describe: 'paste the clip at the playhead' },
-	{ action: 'delete', keys: 'Delete', describe: 'remove the selected paste' },
+	{ action: 'delete', keys: 'Delete', describe: 'remove the selected key, else the selected paste' },
 	{ action: 'gizmoTranslate', keys: 'W', describe: 'gizmo: move' },
 	{ action: 'gizmoRotate', keys: 'E', describe: 'gizmo: rotate' },
 	{ action: 'gizmoScale', keys: 'R', describe: 'gizmo: scale' },

@@ -64,3 +64,23 @@ export function pasteRange(paste, clipFrames) {
 	const last = Math.round(paste.start_frame + (clipFrames - 1) / paste.time_scale);
 	return { start: first, end: Math.max(first, last) };
 }
+
+/**
+ * Pastes laid out as bars like the features: each one's target frame span (pasteRange) and its
+ * fades in frames, in rows so that overlapping spans never share one.
+ * @param {object[]} pastes as the server lists them
+ * @param {(paste:object) => number|undefined} clipFramesOf frames of the paste's clip (undefined: unknown, 1 frame drawn)
+ * @returns {{id:string,start:number,end:number,row:number,fadeIn:number,fadeOut:number}[]} in the input order; `rows` the count.
+ */
+export function layoutPasteBars(pastes, clipFramesOf) {
+	const spans = pastes.map((p) => ({ id: p.id, ...pasteRange(p, clipFramesOf(p) ?? 1) }));
+	const bars = layoutBars(spans).map((b, i) => {
+		const length = b.end - b.start + 1;
+		// Clamped to the span so that the drawn ramps stay inside the bar.
+		const fadeIn = Math.min(length, Math.max(0, pastes[i].fade_in ?? 0));
+		const fadeOut = Math.min(length - fadeIn, Math.max(0, pastes[i].fade_out ?? 0));
+		return { ...b, fadeIn, fadeOut };
+	});
+	bars.rows = Math.max(...bars.map((b) => b.row + 1), 0);
+	return bars;
+}

@@ -1,5 +1,6 @@
 // Paste placement over time: clip time of a target frame, the trajectory offsets (interpolated
-// linearly between keyed clip frames, as the server does) and keyframe curves. Pure: no DOM.
+// linearly between keyed clip frames, as the server does), the path point under the pointer, and
+// keyframe curves. Pure: no DOM.
 
 /** Clip time shown at target frame t: (t - start_frame) * time_scale (may be outside the clip). */
 export function clipTimeAt(paste, t) {
@@ -62,13 +63,76 @@ export function movePathPoint(paste, clipFrames, k, point) {
 	return next;
 }
 
+/** The paste parameters that can be keyframed, in the order the server lists them. */
+export const KEY_CHANNELS = ['position', 'rotation', 'scale', 'weight'];
+
+/** Key times are stored in single precision: times closer than this name the same key. */
+const SAME_TIME = 1e-4;
+
+/**
+ * The value a key of `channel` records for the paste as it stands: its position, rotation
+ * (quaternion [w, x, y, z]), scale (per axis, a uniform number widened) or, for weight, `weight`.
+ */
+export function channelValue(paste, channel, weight = 1) {
+	switch (channel) {
+		case 'position': return paste.position.slice();
+		case 'rotation': return paste.rotation.slice();
+		case 'scale': return Array.isArray(paste.scale) ? paste.scale.slice() : [paste.scale, paste.scale, paste.scale];
+		case 'weight': return weight;
+		default: throw new Error(`no keyframe channel '${channel}' (one of ${KEY_CHANNELS.join(', ')})`);
+	}
+}
+
 /**
  * A keyframe curve with value set at clip time t (replacing a key at the same time).
+ * @param {string} [interpolation] 'linear' or 'smooth'; default the curve's own, else linear
  * @returns {{interpolation:string, keys:Array}} a fresh curve, keys sorted by time.
  */
-export function setKey(curve, t, value) {
-	const keys = (curve?.keys ?? []).filter(([kt]) => kt !== t);
+export function setKey(curve, t, value, interpolation) {
+	const keys = (curve?.keys ?? []).filter(([kt]) => Math.abs(kt - t) > SAME_TIME);
 	keys.push([t, value]);
 	keys.sort((a, b) => a[0] - b[0]);
-	return { interpolation: curve?.interpolation ?? 'linear', keys };
+	return { interpolation: interpolation ?? curve?.interpolation ?? 'linear', keys };
+}
+
+/** The curve without its key at clip time t (a fresh curve; an empty one clears the channel on the server). */
+export function removeKey(curve, t) {
+	const keys = (curve?.keys ?? []).filter(([kt]) => Math.abs(kt - t) > SAME_TIME);
+	// With no keys left the server drops only a linear curve from what it lists.
+	return { interpolation: keys.length > 0 ? curve.interpolation ?? 'linear' : 'linear', keys };
+}
+
+/** Whether the curve has a key at clip time t. */
+export function hasKey(curve, t) {
+	return (curve?.keys ?? []).some(([kt]) => Math.abs(kt - t) <= SAME_TIME);
+}
+
+/**
+ * Every key of the paste as a mark at its target frame, channel by channel.
+ * @returns {{channel:string, t:number, frame:number}[]}
+ */
+export function keyMarks(paste) {
+	const out = [];
+	for (const channel of KEY_CHANNELS) {
+		for (const [t] of paste.keys?.[channel]?.keys ?? []) out.push({ channel, t, frame: targetFrameOf(paste, t) });
+	}
+	return out;
+}
+
+/**
+ * The path point nearest a pointer, among points already in window pixels.
+ * @param {{x:number,y:number}[]} screenPoints the path's points on screen, index = clip frame
+ * @returns {number} its index, or -1 when none lies within `radius` pixels.
+ */
+export function pathPointUnder(screenPoints, x, y, radius) {
+	let best = -1;
+	let bestDistance = radius;
+	screenPoints.forEach((p, i) => {
+		const d = Math.hypot(p.x - x, p.y - y);
+		if (d <= bestDistance) {
+			best = i;
+			bestDistance = d;
+		}
+	});
+	return best;
 }

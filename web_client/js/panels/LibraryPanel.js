@@ -1,9 +1,9 @@
-// The feature library: thumbnails, search, tags, private or shared; save the current clip, or take
-// an item's clip to paste it.
+// The feature library: thumbnails, search, tags, private or shared; save the current clip, take an
+// item's clip to paste it, and change the tags and visibility of one's own items after saving.
 
 import { el, panel, button } from './ui.js';
 
-export function LibraryPanel(editor) {
+export function LibraryPanel(editor, user) {
 	const query = el('input', { type: 'search', placeholder: 'search name or tag', id: 'library-q' });
 	const tag = el('input', { type: 'text', placeholder: 'tag', id: 'library-tag', size: 8 });
 	const items = el('ul', { class: 'library', id: 'library-items' });
@@ -32,14 +32,28 @@ export function LibraryPanel(editor) {
 							editor.setClip(await editor.api.clipFromLibrary(item.id));
 							await editor.paste();
 						})),
-						button('delete', () => editor.attempt(async () => {
+						item.owner === user ? button('delete', () => editor.attempt(async () => {
 							await editor.api.deleteLibraryItem(item.id);
 							await refresh();
-						})),
+						})) : null,
 					]),
+					item.owner === user ? editRow(item) : null,
 				]),
 			])));
 		});
+	}
+
+	/** The owner's tags and visibility of an item, changed in place (PATCH /library/{id}). */
+	function editRow(item) {
+		const itemTags = el('input', { type: 'text', class: 'item-tags', value: item.tags.join(', '), size: 12, title: 'tags, comma separated' });
+		const itemVisibility = el('select', { class: 'item-visibility' }, ['private', 'shared'].map((v) => el('option', { value: v, text: v })));
+		itemVisibility.value = item.visibility;
+		const update = () => editor.attempt(async () => {
+			await editor.api.updateLibraryItem(item.id, { tags: splitTags(itemTags.value), visibility: itemVisibility.value });
+			editor.signals.status.dispatch(`Updated library item ${item.name}.`);
+			await refresh();
+		});
+		return el('div', { class: 'row' }, [itemTags, itemVisibility, button('update', update, { class: 'item-update' })]);
 	}
 
 	async function save() {
@@ -48,7 +62,7 @@ export function LibraryPanel(editor) {
 			await editor.api.addToLibrary({
 				clip: editor.clip.id,
 				name: name.value.trim() || editor.clip.name || editor.clip.id,
-				tags: tags.value.split(',').map((t) => t.trim()).filter(Boolean),
+				tags: splitTags(tags.value),
 				visibility: visibility.value,
 			});
 			editor.signals.status.dispatch('Saved to the library.');
@@ -64,4 +78,9 @@ export function LibraryPanel(editor) {
 	]);
 	editor.signals.animationLoaded.add(refresh);
 	return { dom, refresh };
+}
+
+/** Tags typed as a comma-separated list. */
+function splitTags(text) {
+	return text.split(',').map((t) => t.trim()).filter(Boolean);
 }

@@ -2,7 +2,7 @@
 // paste's gizmo mode, start frame, time scale, fades, trajectory and keyframes; undo and redo.
 
 import { el, panel, button, numberField } from './ui.js';
-import { clipTimeAt, setKey } from '../core/trajectory.js';
+import { clipTimeAt, channelValue, targetFrameOf, KEY_CHANNELS } from '../core/trajectory.js';
 import { pasteRange } from '../core/timeline.js';
 
 export function PastePanel(editor, tools, viewport) {
@@ -32,13 +32,19 @@ export function PastePanel(editor, tools, viewport) {
 		viewport.placeGizmo();
 	} });
 	const keys = el('div', { class: 'keys', id: 'keys' });
+	const keyChannel = el('select', { id: 'key-channel', title: 'the parameter to key' }, KEY_CHANNELS.map((c) => el('option', { value: c, text: c })));
+	const keyInterpolation = el('select', { id: 'key-interpolation', title: 'interpolation of the new key\'s curve' },
+		['linear', 'smooth'].map((i) => el('option', { value: i, text: i })));
+	const keyWeight = numberField('weight', { value: 1, step: 0.1, min: 0, id: 'key-weight' }, () => {});
+	const deleteKeyButton = button('delete key', () => editor.attempt(() => editor.deleteSelected()), { id: 'key-delete', title: 'delete', disabled: true });
 	fields.append(
 		el('div', { class: 'row' }, modeButtons),
 		startFrame, timeScale, fadeIn, fadeOut,
-		el('label', { class: 'row' }, [trajectoryToggle, el('span', { text: 'edit the trajectory (drag the path point at the playhead)' })]),
-		el('div', { class: 'row' }, [button('key position here', () => keyHere('position')), button('key scale here', () => keyHere('scale'))]),
+		el('label', { class: 'row' }, [trajectoryToggle, el('span', { text: 'edit the trajectory (drag any point of the path)' })]),
+		el('div', { class: 'row' }, [keyChannel, keyInterpolation, button('key here', () => keyHere(), { id: 'key-here', title: 'key the parameter at the playhead' })]),
+		keyWeight,
 		keys,
-		button('remove paste', () => removeSelected(), { id: 'remove-paste' }),
+		el('div', { class: 'row' }, [deleteKeyButton, button('remove paste', () => removeSelected(), { id: 'remove-paste' })]),
 	);
 
 	const historyList = el('ol', { class: 'history', id: 'history' });
@@ -54,12 +60,13 @@ export function PastePanel(editor, tools, viewport) {
 		tools.gizmoMode = m;
 		viewport.placeGizmo();
 	}
-	function keyHere(which) {
+	/** Keys the chosen parameter at the playhead's clip time with the paste's current value. */
+	function keyHere() {
 		const p = selected();
 		if (!p) return;
-		const k = Math.max(0, clipTimeAt(p, editor.frame));
-		const value = which === 'position' ? p.position : Array.isArray(p.scale) ? p.scale : [p.scale, p.scale, p.scale];
-		change({ keys: { ...(p.keys ?? {}), [which]: setKey(p.keys?.[which], k, value) } });
+		const t = Math.max(0, clipTimeAt(p, editor.frame));
+		const channel = keyChannel.value;
+		editor.attempt(() => editor.setKey(p.id, channel, t, channelValue(p, channel, Number(keyWeight.input.value)), keyInterpolation.value));
 	}
 	function removeSelected() {
 		const p = selected();
@@ -96,8 +103,29 @@ export function PastePanel(editor, tools, viewport) {
 		show(timeScale, p.time_scale);
 		show(fadeIn, p.fade_in);
 		show(fadeOut, p.fade_out);
-		const k = p.keys ?? {};
-		keys.textContent = Object.keys(k).length === 0 ? 'no keyframes' : Object.entries(k).map(([name, curve]) => `${name}: keys at ${curve.keys.map((x) => x[0].toFixed(1)).join(', ')}`).join('; ');
+		drawKeys(p);
+	}
+
+	/** One row per keyed parameter: its interpolation (changeable) and its keys, each selectable. */
+	function drawKeys(p) {
+		const curves = KEY_CHANNELS.filter((c) => p.keys?.[c]?.keys.length > 0);
+		const chosen = editor.selectedKey;
+		deleteKeyButton.disabled = !chosen;
+		if (curves.length === 0) return keys.replaceChildren(el('span', { text: 'no keyframes' }));
+		keys.replaceChildren(...curves.map((channel) => {
+			const curve = p.keys[channel];
+			const interpolation = el('select', { class: 'key-interpolation', dataset: { channel } }, ['linear', 'smooth'].map((i) => el('option', { value: i, text: i })));
+			interpolation.value = curve.interpolation;
+			interpolation.addEventListener('change', () => editor.attempt(() => editor.setInterpolation(p.id, channel, interpolation.value)));
+			const marks = curve.keys.map(([t]) => {
+				const isChosen = chosen && chosen.pasteId === p.id && chosen.channel === channel && chosen.t === t;
+				return button(t.toFixed(1), () => {
+					editor.selectKey({ pasteId: p.id, channel, t });
+					editor.setFrame(targetFrameOf(p, t));
+				}, { class: isChosen ? 'key selected' : 'key', dataset: { channel, t: String(t) }, title: `select the ${channel} key at clip time ${t} (delete removes it)` });
+			});
+			return el('div', { class: 'row key-row' }, [el('span', { text: channel }), interpolation, ...marks]);
+		}));
 	}
 
 	function drawHistory(h) {
@@ -127,6 +155,10 @@ export function PastePanel(editor, tools, viewport) {
 	editor.signals.clipChanged.add(drawClip);
 	editor.signals.pastesChanged.add(drawPastes);
 	editor.signals.pasteSelected.add(drawPastes);
+	editor.signals.keySelected.add(() => {
+		const p = selected();
+		if (p) drawKeys(p);
+	});
 	editor.signals.historyChanged.add(drawHistory);
 	return { dom };
 }

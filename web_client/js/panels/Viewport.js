@@ -6,6 +6,7 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { TransformControls } from 'three/addons/controls/TransformControls.js';
 import { trajectoryPath, clipTimeAt, movePathPoint, trajectoryOffset } from '../core/trajectory.js';
+import { TrajectoryDrag } from './TrajectoryDrag.js';
 
 export function Viewport(editor, cache, tools) {
 	const dom = document.createElement('div');
@@ -94,13 +95,16 @@ export function Viewport(editor, cache, tools) {
 		}
 		gizmo.setMode(onPath ? 'translate' : tools.gizmoMode);
 		gizmo.attach(proxy);
-		if (clip) {
-			const path = trajectoryPath(paste, clip.frames).map((p) => new THREE.Vector3().fromArray(p.point));
-			pathLine.geometry.setFromPoints(path);
-			pathPoints.geometry.setFromPoints(path);
-			pathLine.visible = pathPoints.visible = path.length > 1;
-		}
+		if (clip) drawPath(paste, clip, paste.trajectory);
 		render();
+	}
+
+	/** The path over the clip's frames with this trajectory (the paste's own, or a drag's preview). */
+	function drawPath(paste, clip, trajectory) {
+		const path = trajectoryPath({ ...paste, trajectory }, clip.frames).map((p) => new THREE.Vector3().fromArray(p.point));
+		pathLine.geometry.setFromPoints(path);
+		pathPoints.geometry.setFromPoints(path);
+		pathLine.visible = pathPoints.visible = path.length > 1;
 	}
 
 	function commitGizmo() {
@@ -144,6 +148,14 @@ export function Viewport(editor, cache, tools) {
 		const raycaster = new THREE.Raycaster();
 		raycaster.setFromCamera(ndc, camera);
 		return raycaster;
+	}
+
+	const trajectoryDrag = TrajectoryDrag({ editor, tools, dom, camera, scene, gizmo, orbit, rayAt, screenOf, drawPath, render });
+
+	function screenOf(point) {
+		const v = new THREE.Vector3().fromArray(point).project(camera);
+		const rect = renderer.domElement.getBoundingClientRect();
+		return { x: rect.left + ((v.x + 1) / 2) * rect.width, y: rect.top + ((1 - v.y) / 2) * rect.height };
 	}
 
 	function diagonal() {
@@ -231,11 +243,8 @@ export function Viewport(editor, cache, tools) {
 			return drawnFrame;
 		},
 		/** Window pixel of a world point (for the test hook). */
-		screenOf(point) {
-			const v = new THREE.Vector3().fromArray(point).project(camera);
-			const rect = renderer.domElement.getBoundingClientRect();
-			return { x: rect.left + ((v.x + 1) / 2) * rect.width, y: rect.top + ((1 - v.y) / 2) * rect.height };
-		},
+		screenOf,
+		pathScreenPoints: trajectoryDrag.pathScreenPoints,
 		proxyPosition: () => proxy.position.toArray(),
 		/**
 		 * Milliseconds to upload a geometry never drawn before and draw it once, waited for with a
