@@ -1016,6 +1016,30 @@ paths:
         "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
+    patch:
+      tags: [library]
+      operationId: updateLibraryItem
+      summary: Change an item's name, tags or visibility (owner only)
+      description: >-
+        Any subset of name, tags (replacing every tag) and visibility, at least one. The rules of
+        `POST /library` apply; a refused request changes nothing.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: { $ref: "#/components/schemas/LibraryItemUpdate" }
+            example: { tags: [splash, crown], visibility: shared }
+      responses:
+        "200":
+          description: The item as it is now.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/LibraryItem" }
+        "400": { $ref: "#/components/responses/BadRequest" }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
     delete:
       tags: [library]
       operationId: deleteLibraryItem
@@ -1823,6 +1847,18 @@ components:
           items: { type: string, minLength: 1 }
           default: []
         visibility: { type: string, enum: [private, shared], default: private }
+
+    LibraryItemUpdate:
+      type: object
+      additionalProperties: false
+      minProperties: 1
+      properties:
+        name: { type: string, minLength: 1, maxLength: 200 }
+        tags:
+          type: array
+          maxItems: 32
+          items: { type: string, minLength: 1, maxLength: 64 }
+        visibility: { type: string, enum: [private, shared] }
 
     LibraryItem:
       type: object

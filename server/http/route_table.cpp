@@ -44,6 +44,7 @@ const std::vector<RouteInfo>& route_table()
         {"POST", "/api/v1/library"},
         {"GET", "/api/v1/library"},
         {"GET", "/api/v1/library/{id}"},
+        {"PATCH", "/api/v1/library/{id}"},
         {"DELETE", "/api/v1/library/{id}"},
         {"GET", "/api/v1/library/{id}/thumbnail.png"},
         {"POST", "/api/v1/library/{id}/clip"},

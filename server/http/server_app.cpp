@@ -432,6 +432,7 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
                                c.req.has_param("tag") ? c.req.get_param_value("tag") : ""));
     };
     h["GET /api/v1/library/{id}"] = [&sv](Context& c) { c.send(sv.library_get(c.who, c.param(0))); };
+    h["PATCH /api/v1/library/{id}"] = [&sv](Context& c) { c.send(sv.library_update(c.who, c.param(0), c.body())); };
     h["DELETE /api/v1/library/{id}"] = [&sv](Context& c) {
         sv.library_delete(c.who, c.param(0));
         c.res.status = 204;

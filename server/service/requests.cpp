@@ -281,6 +281,26 @@ ExportRequest parse_export_request(const json& body, std::size_t frame_count)
     return r;
 }
 
+namespace {
+
+std::vector<std::string> tags_value(const json& t)
+{
+    if (!t.is_array()) bad("field 'tags' must be an array of strings");
+    std::vector<std::string> tags;
+    for (const json& s : t) tags.push_back(string_value(s, "tags[]"));
+    return tags;
+}
+
+Visibility visibility_value(const json& v)
+{
+    const std::string text = string_value(v, "visibility");
+    if (text == "shared") return Visibility::shared;
+    if (text != "private") bad("field 'visibility' must be \"private\" or \"shared\"");
+    return Visibility::private_item;
+}
+
+} // namespace
+
 LibraryAddRequest parse_library_add_request(const json& body)
 {
     require_object(body, "the body");
@@ -288,16 +308,20 @@ LibraryAddRequest parse_library_add_request(const json& body)
     LibraryAddRequest r;
     r.clip = required_string(body, "clip");
     if (body.contains("name")) r.name = string_value(body["name"], "name");
-    if (body.contains("tags")) {
-        const json& t = body["tags"];
-        if (!t.is_array()) bad("field 'tags' must be an array of strings");
-        for (const json& s : t) r.tags.push_back(string_value(s, "tags[]"));
-    }
-    if (body.contains("visibility")) {
-        const std::string v = string_value(body["visibility"], "visibility");
-        if (v == "shared") r.visibility = Visibility::shared;
-        else if (v != "private") bad("field 'visibility' must be \"private\" or \"shared\"");
-    }
+    if (body.contains("tags")) r.tags = tags_value(body["tags"]);
+    if (body.contains("visibility")) r.visibility = visibility_value(body["visibility"]);
+    return r;
+}
+
+LibraryItemUpdate parse_library_update_request(const json& body)
+{
+    require_object(body, "the body");
+    refuse_unknown(body, {"name", "tags", "visibility"});
+    if (body.empty()) bad("the body names nothing to change: give 'name', 'tags' or 'visibility'");
+    LibraryItemUpdate r;
+    if (body.contains("name")) r.name = string_value(body["name"], "name");
+    if (body.contains("tags")) r.tags = tags_value(body["tags"]);
+    if (body.contains("visibility")) r.visibility = visibility_value(body["visibility"]);
     return r;
 }
 

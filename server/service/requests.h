@@ -94,5 +94,7 @@ struct LibraryAddRequest {
     Visibility visibility = Visibility::private_item;
 };
 LibraryAddRequest parse_library_add_request(const nlohmann::json& body);
+/// `PATCH /library/{id}`: name, tags and visibility, at least one of them.
+LibraryItemUpdate parse_library_update_request(const nlohmann::json& body);
 
 } // namespace stsculpt::server

@@ -1116,6 +1116,11 @@ std::vector<std::byte> Services::library_thumbnail(const Principal& p, const std
     return store_->thumbnail(p.name, id);
 }
 
+json Services::library_update(const Principal& p, const std::string& id, const json& body)
+{
+    return library_item_json(store_->update_item(p.name, id, parse_library_update_request(body)));
+}
+
 void Services::library_delete(const Principal& p, const std::string& id) { store_->delete_item(p.name, id); }
 
 json Services::library_clip(const Principal& p, const std::string& id)

@@ -291,6 +291,7 @@ public:
     nlohmann::json library_list(const Principal& p, const std::string& q, const std::string& tag);
     nlohmann::json library_get(const Principal& p, const std::string& id);
     std::vector<std::byte> library_thumbnail(const Principal& p, const std::string& id);
+    nlohmann::json library_update(const Principal& p, const std::string& id, const nlohmann::json& body);
     void library_delete(const Principal& p, const std::string& id);
     nlohmann::json library_clip(const Principal& p, const std::string& id);
 

@@ -45,6 +45,13 @@ struct LibraryItem {
     std::int64_t created_unix = 0;
 };
 
+/// The fields of an item its owner may change after saving it; those left empty stay as they are.
+struct LibraryItemUpdate {
+    std::optional<std::string> name;
+    std::optional<std::vector<std::string>> tags;  ///< replaces every tag
+    std::optional<Visibility> visibility;
+};
+
 struct LibraryQuery {
     std::string text;  ///< case-insensitive (ASCII) substring of the name or a tag; empty matches all
     std::string tag;  ///< exact tag; empty matches all
@@ -81,6 +88,10 @@ public:
     virtual std::vector<std::byte> clip_file(const std::string& user, const std::string& id) = 0;
     /// \throw NotFoundError also when the item was added without a thumbnail (empty bytes).
     virtual std::vector<std::byte> thumbnail(const std::string& user, const std::string& id) = 0;
+    /// Owner only: changes the fields `update` holds (the clip and thumbnail stay) and returns the item.
+    /// \throw UsageError (the rules of add_item for names and tags), NotFoundError, ForbiddenError;
+    ///        the item is unchanged after any of them.
+    virtual LibraryItem update_item(const std::string& user, const std::string& id, const LibraryItemUpdate& update) = 0;
     /// Owner only. \throw NotFoundError, ForbiddenError.
     virtual void delete_item(const std::string& user, const std::string& id) = 0;
     /// Runs the database's own integrity check; true when it passes.

@@ -95,6 +95,13 @@ Visibility parse_visibility(const std::string& text) {
     throw Error("library database holds an unknown visibility '" + text + "'");
 }
 
+void check_item_name(const std::string& name) {
+    if (name.empty() || name.size() > max_item_name || has_control_characters(name)) {
+        throw UsageError("item name must have 1 to " + std::to_string(max_item_name) +
+                         " bytes and no control characters");
+    }
+}
+
 std::vector<std::string> checked_tags(const std::vector<std::string>& tags) {
     std::vector<std::string> out;
     for (const std::string& tag : tags) {
@@ -106,6 +113,14 @@ std::vector<std::string> checked_tags(const std::vector<std::string>& tags) {
     }
     if (out.size() > max_tags) throw UsageError("at most " + std::to_string(max_tags) + " tags per item");
     return out;
+}
+
+/// The tag rows of an item, in the caller's order (inside the caller's write transaction).
+void insert_tags(SqlConnection& db, const std::string& id, const std::vector<std::string>& tags) {
+    for (std::size_t i = 0; i < tags.size(); ++i) {
+        db.run("INSERT INTO item_tags (item_id, position, tag, tag_folded) VALUES ($1, $2, $3, $4)",
+               {id, static_cast<std::int64_t>(i), tags[i], fold(tags[i])});
+    }
 }
 
 // The columns every item query selects, in the order read_item() expects.
@@ -292,10 +307,7 @@ LibraryItem SqlLibrary::add_item(const std::string& owner, const std::string& na
                                  const std::vector<std::byte>& clip_file, const std::vector<std::byte>& thumbnail_png) {
     // Every argument is checked before anything is written, so a bad call leaves no file behind.
     if (owner.empty()) throw UsageError("an item needs an owner");
-    if (name.empty() || name.size() > max_item_name || has_control_characters(name)) {
-        throw UsageError("item name must have 1 to " + std::to_string(max_item_name) +
-                         " bytes and no control characters");
-    }
+    check_item_name(name);
     const std::vector<std::string> clean_tags = checked_tags(tags);
     const std::string visibility_name = visibility_text(visibility);
     if (clip_file.empty()) throw UsageError("an item needs a clip file");
@@ -325,10 +337,7 @@ LibraryItem SqlLibrary::add_item(const std::string& owner, const std::string& na
                 {item.id, owner, name, fold(name), std::string(visibility_name), clip_sha,
                  static_cast<std::int64_t>(clip_file.size()), thumbnail_sha,
                  static_cast<std::int64_t>(thumbnail_png.size()), item.created_unix});
-        for (std::size_t i = 0; i < clean_tags.size(); ++i) {
-            db->run("INSERT INTO item_tags (item_id, position, tag, tag_folded) VALUES ($1, $2, $3, $4)",
-                    {item.id, static_cast<std::int64_t>(i), clean_tags[i], fold(clean_tags[i])});
-        }
+        insert_tags(*db, item.id, clean_tags);
         tx.commit();
     } catch (...) {
         // The transaction is rolled back by now; files that no row names must not stay behind.
@@ -418,6 +427,30 @@ std::vector<std::byte> SqlLibrary::thumbnail(const std::string& user, const std:
         if (db->run("SELECT 1 FROM items WHERE id = $1", {id}).empty()) throw NotFoundError("no library item '" + id + "'");
         throw;
     }
+}
+
+LibraryItem SqlLibrary::update_item(const std::string& user, const std::string& id, const LibraryItemUpdate& update) {
+    check_item_id(id);
+    // Every field is checked before the transaction, so a bad one leaves the item as it was.
+    if (update.name) check_item_name(*update.name);
+    const std::optional<std::vector<std::string>> clean_tags =
+        update.tags ? std::optional(checked_tags(*update.tags)) : std::nullopt;
+    const char* visibility_name = update.visibility ? visibility_text(*update.visibility) : nullptr;
+    Lease db = acquire();
+    {
+        Transaction tx(*db, true);
+        const auto rows = db->run("SELECT owner FROM items WHERE id = $1", {id});
+        if (rows.empty()) throw NotFoundError("no library item '" + id + "'");
+        if (rows[0].at(0) != user) throw ForbiddenError("only the owner may change library item '" + id + "'");
+        if (update.name) db->run("UPDATE items SET name = $1, name_folded = $2 WHERE id = $3", {*update.name, fold(*update.name), id});
+        if (visibility_name) db->run("UPDATE items SET visibility = $1 WHERE id = $2", {std::string(visibility_name), id});
+        if (clean_tags) {
+            db->run("DELETE FROM item_tags WHERE item_id = $1", {id});
+            insert_tags(*db, id, *clean_tags);
+        }
+        tx.commit();
+    }
+    return load_visible(*db, user, id).item;
 }
 
 void SqlLibrary::delete_item(const std::string& user, const std::string& id) {

@@ -75,6 +75,7 @@ public:
     LibraryItem get_item(const std::string& user, const std::string& id) override;
     std::vector<std::byte> clip_file(const std::string& user, const std::string& id) override;
     std::vector<std::byte> thumbnail(const std::string& user, const std::string& id) override;
+    LibraryItem update_item(const std::string& user, const std::string& id, const LibraryItemUpdate& update) override;
     void delete_item(const std::string& user, const std::string& id) override;
     bool check_integrity() override;
 

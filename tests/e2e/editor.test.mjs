@@ -47,6 +47,35 @@ describe('browser editor', { timeout: 840000 }, () => {
 
 	const blurInputs = () => page.evaluate(() => document.activeElement && document.activeElement.blur());
 
+	/**
+	 * Hovers spots around the gizmo's centre (nearest first) until one is on a handle of the
+	 * current mode whose name passes `wanted`; returns that window point and the handle.
+	 */
+	async function findGizmoHandle(wanted, minRadius = 0) {
+		const centre = await page.evaluate(() => {
+			const h = window.__stsculpt;
+			return h.viewport.screenOf(h.viewport.proxyPosition());
+		});
+		for (let r = minRadius; r <= 120; r += 4) {
+			for (let a = 0; a < 360; a += r === 0 ? 360 : 15) {
+				const x = centre.x + r * Math.cos((a * Math.PI) / 180);
+				const y = centre.y + r * Math.sin((a * Math.PI) / 180);
+				await page.mouse.move(x, y);
+				const axis = await page.evaluate(() => window.__stsculpt.viewport.gizmo.axis);
+				if (axis !== null && wanted(axis)) return { x, y, axis, dx: x - centre.x, dy: y - centre.y };
+			}
+		}
+		throw new Error('no gizmo handle found around the paste');
+	}
+
+	/** Presses on a point and drags it by (dx, dy) in steps, as a hand would. */
+	async function dragBy(from, dx, dy, steps = 10) {
+		await page.mouse.move(from.x, from.y);
+		await page.mouse.down();
+		for (let k = 1; k <= steps; ++k) await page.mouse.move(from.x + (dx * k) / steps, from.y + (dy * k) / steps);
+		await page.mouse.up();
+	}
+
 	before(async () => {
 		mkdirSync(artifacts, { recursive: true });
 		work = scratch();
@@ -209,6 +238,52 @@ describe('browser editor', { timeout: 840000 }, () => {
 			return p && Math.hypot(...h.viewport.proxyPosition().map((v, i) => v - p.position[i])) < 1e-9;
 		});
 		await shot('07-undone');
+
+		// Rotate mode (the E key): the view ring turns the paste; the server's rotation changes, undo restores it.
+		const paste = async () => (await server.api('GET', `/animations/${id}/pastes`)).body[0];
+		const identity = (await paste()).rotation;
+		assert.deepEqual(identity, [1, 0, 0, 0], 'pasted unrotated');
+		await blurInputs();
+		await page.keyboard.press('e');
+		assert.equal(await page.evaluate(() => window.__stsculpt.viewport.gizmo.mode), 'rotate');
+		const ring = await findGizmoHandle((axis) => axis === 'E');
+		const rotated = page.waitForResponse((r) => r.url().includes('/pastes/') && r.request().method() === 'PATCH', { timeout: READY_MS });
+		await dragBy(ring, 0, 70);
+		assert.equal((await rotated).status(), 200);
+		const turned = (await paste()).rotation;
+		const angle = 2 * Math.acos(Math.min(1, Math.abs(turned[0])));
+		assert.ok(angle > 0.05, `the server's paste turned by ${angle} rad: ${JSON.stringify(turned)}`);
+		assert.ok(Math.abs(Math.hypot(...turned) - 1) < 1e-5, 'a unit quaternion');
+		assert.ok(Math.hypot(...(await paste()).position.map((v, i) => v - original[i])) < 1e-6, 'rotating does not move it');
+		await waitFrameCurrent();
+		await shot('07b-rotated');
+		let undoneAgain = page.waitForResponse((r) => r.url().endsWith('/undo'));
+		await page.keyboard.press('Control+z');
+		assert.equal((await undoneAgain).status(), 200);
+		const back = (await paste()).rotation;
+		for (let i = 0; i < 4; ++i) assert.ok(Math.abs(back[i] - identity[i]) < 1e-6, `undo restores the rotation: ${JSON.stringify(back)}`);
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0]?.rotation[0] > 0.999999);
+
+		// Scale mode (the R key): the centre handle scales uniformly by how much farther from the
+		// centre the pointer goes (8 px out to 24 px: about 3 times); undo restores [1, 1, 1].
+		await page.keyboard.press('r');
+		assert.equal(await page.evaluate(() => window.__stsculpt.viewport.gizmo.mode), 'scale');
+		const handle = await findGizmoHandle((axis) => axis === 'XYZ', 8);
+		const scaled = page.waitForResponse((r) => r.url().includes('/pastes/') && r.request().method() === 'PATCH', { timeout: READY_MS });
+		await dragBy(handle, 2 * handle.dx, 2 * handle.dy);
+		assert.equal((await scaled).status(), 200);
+		const grown = (await paste()).scale;
+		assert.ok(grown.every((v) => Math.abs(v - grown[0]) < 1e-5), `uniform: ${JSON.stringify(grown)}`);
+		assert.ok(Math.abs(grown[0] - 1) > 0.05, `the server's paste scale changed: ${JSON.stringify(grown)}`);
+		await waitFrameCurrent();
+		await shot('07c-scaled');
+		undoneAgain = page.waitForResponse((r) => r.url().endsWith('/undo'));
+		await page.keyboard.press('Control+z');
+		assert.equal((await undoneAgain).status(), 200);
+		for (const v of (await paste()).scale) assert.ok(Math.abs(v - 1) < 1e-6, 'undo restores the scale');
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0]?.scale.every((v) => Math.abs(v - 1) < 1e-6));
+		await page.keyboard.press('w');
+		assert.equal(await page.evaluate(() => window.__stsculpt.viewport.gizmo.mode), 'translate');
 	});
 
 	it('a refused request is shown to the user in words', async () => {
@@ -264,29 +339,123 @@ describe('browser editor', { timeout: 840000 }, () => {
 		}
 	});
 
-	it('a keyframe and a dragged trajectory point reach the server', async () => {
-		await page.evaluate(() => window.__stsculpt.editor.setFrame(16));
-		const keyed = page.waitForResponse((r) => r.url().includes('/pastes/') && r.request().method() === 'PATCH');
-		await page.getByRole('button', { name: 'key position here' }).click();
-		assert.equal((await keyed).status(), 200);
-		const withKey = await pasteOnServer();
-		assert.equal(withKey.keys.position.keys.length, 1);
-		assert.equal(withKey.keys.position.keys[0][0], 2, 'clip time (16 - 12) * 0.5');
-		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0].keys?.position);
+	const patchOf = () => page.waitForResponse((r) => r.url().includes('/pastes/') && r.request().method() === 'PATCH', { timeout: READY_MS });
 
+	it('keys for position, rotation and weight, linear or smooth, reach the server; delete removes the selected key; undo brings it back', async () => {
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(16));
+		const keyHere = async (channel, interpolation, weight) => {
+			await page.locator('#key-channel').selectOption(channel);
+			await page.locator('#key-interpolation').selectOption(interpolation);
+			if (weight !== undefined) await page.locator('#key-weight').fill(String(weight));
+			const keyed = patchOf();
+			await page.locator('#key-here').click();
+			assert.equal((await keyed).status(), 200, `key ${channel}`);
+		};
+		await keyHere('position', 'linear');
+		let p = await pasteOnServer();
+		assert.equal(p.keys.position.keys.length, 1);
+		assert.equal(p.keys.position.keys[0][0], 2, 'clip time (16 - 12) * 0.5');
+		assert.deepEqual(p.keys.position.keys[0][1].map((v) => v.toFixed(5)), p.position.map((v) => v.toFixed(5)), 'the paste\'s position');
+		await keyHere('rotation', 'smooth');
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(20));
+		await keyHere('weight', 'smooth', 0.5);
+		p = await pasteOnServer();
+		assert.deepEqual(p.keys.rotation, { interpolation: 'smooth', keys: [[2, p.rotation]] });
+		assert.deepEqual(p.keys.weight, { interpolation: 'smooth', keys: [[4, 0.5]] });
+		assert.equal(p.keys.position.keys.length, 1, 'other curves stay');
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0].keys?.weight);
+
+		// The curve's interpolation is changed in its row of the key list.
+		const relinear = patchOf();
+		await page.locator('#keys select.key-interpolation[data-channel="weight"]').selectOption('linear');
+		assert.equal((await relinear).status(), 200);
+		assert.equal((await pasteOnServer()).keys.weight.interpolation, 'linear');
+
+		// The timeline draws the paste's span (selected: light green) with the key marks on it
+		// (the playhead, drawn over them, moved out of the way).
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0].keys?.weight?.interpolation === 'linear');
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(5));
+		const track = await page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(() => {
+			const c = document.querySelector('#track');
+			const g = c.getContext('2d');
+			const frames = window.__stsculpt.editor.frames;
+			const column = (t) => {
+				const x = Math.floor(((t + 0.5) / frames) * c.width);
+				const out = [];
+				for (let y = 0; y < c.height; ++y) out.push([...g.getImageData(x, y, 1, 1).data.slice(0, 3)]);
+				return out;
+			};
+			resolve({ inside: column(18), key: column(20), before: column(3) });
+		}))));
+		const has = (col, rgb) => col.some((px) => px.every((v, i) => Math.abs(v - rgb[i]) <= 2));
+		assert.ok(has(track.inside, [0x7f, 0xff, 0x7f]), 'frame 18 lies in the selected paste\'s bar');
+		assert.ok(!has(track.before, [0x7f, 0xff, 0x7f]), 'frame 3 is before the paste (it starts at 12)');
+		assert.ok(has(track.key, [0xc5, 0x8c, 0xff]), 'the weight key is marked at frame 20');
+		await shot('10-keys');
+
+		// Select the rotation key in the list; the delete key removes it and only it.
+		await page.locator('#keys button.key[data-channel="rotation"]').click();
+		assert.deepEqual(await page.evaluate(() => window.__stsculpt.editor.selectedKey), { pasteId: p.id, channel: 'rotation', t: 2 });
+		const deleted = patchOf();
+		await page.keyboard.press('Delete');
+		assert.equal((await deleted).status(), 200);
+		p = await pasteOnServer();
+		assert.ok(!p.keys.rotation, `the rotation curve is gone: ${JSON.stringify(p.keys)}`);
+		assert.equal(p.keys.weight.keys.length, 1);
+		assert.equal(p.keys.position.keys.length, 1);
+		assert.equal((await server.api('GET', `/animations/${await animationId()}/pastes`)).body.length > 0, true, 'the paste stays');
+		await page.waitForFunction(() => window.__stsculpt.editor.selectedKey === null);
+		const undone = page.waitForResponse((r) => r.url().endsWith('/undo'));
+		await page.keyboard.press('Control+z');
+		assert.equal((await undone).status(), 200);
+		assert.deepEqual((await pasteOnServer()).keys.rotation.keys.map((k) => k[0]), [2], 'undo restores the key');
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0].keys?.rotation);
+	});
+
+	it('any point of the trajectory path is dragged in the view plane; the server keys that clip frame; undo restores it', async () => {
+		// At the playhead, the gizmo holds the path point (clip frame (16 - 12) * 0.5 = 2).
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(16));
 		await page.locator('#edit-trajectory').check();
 		const start = await page.evaluate(() => window.__stsculpt.viewport.screenOf(window.__stsculpt.viewport.proxyPosition()));
-		const patched = page.waitForResponse((r) => r.url().includes('/pastes/') && r.request().method() === 'PATCH', { timeout: READY_MS });
+		let patched = patchOf();
 		await page.mouse.move(start.x, start.y);
 		await page.mouse.move(start.x + 1, start.y);
 		await page.mouse.down();
 		for (let k = 1; k <= 8; ++k) await page.mouse.move(start.x, start.y - 6 * k);
 		await page.mouse.up();
 		assert.equal((await patched).status(), 200);
-		const p = await pasteOnServer();
+		let p = await pasteOnServer();
 		assert.ok('2' in p.trajectory, `clip frame 2 is keyed: ${JSON.stringify(p.trajectory)}`);
 		assert.ok(Math.hypot(...p.trajectory['2']) > 1e-3, 'and moved');
-		await shot('10-trajectory');
+		await page.waitForFunction(() => '2' in window.__stsculpt.editor.pastes[0].trajectory);
+
+		// With the playhead before the paste there is no gizmo: grab clip frame 1 (half way along
+		// the path to frame 2 now) and drag it 40 px sideways.
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(2));
+		assert.equal(await page.evaluate(() => window.__stsculpt.viewport.gizmo.object), undefined, 'no gizmo');
+		const before = p.trajectory;
+		const points = await page.evaluate(() => window.__stsculpt.viewport.pathScreenPoints());
+		assert.ok(Math.hypot(points[1].x - points[0].x, points[1].y - points[0].y) > 12, 'frame 1 stands apart from frame 0 on screen');
+		assert.ok(Math.hypot(points[1].x - points[2].x, points[1].y - points[2].y) > 12, 'and from frame 2');
+		patched = patchOf();
+		await dragBy(points[1], 40, 0, 8);
+		const body = JSON.parse((await patched).request().postData());
+		assert.deepEqual(Object.keys(body), ['trajectory'], 'one PATCH of the trajectory');
+		p = await pasteOnServer();
+		assert.ok('1' in p.trajectory, `clip frame 1 is keyed: ${JSON.stringify(p.trajectory)}`);
+		const halfway = before['2'].map((v, i) => (v + before['0'][i]) / 2);
+		assert.ok(Math.hypot(...p.trajectory['1'].map((v, i) => v - halfway[i])) > 1e-3, 'away from where it was on the path');
+		for (const k of Object.keys(before)) assert.deepEqual(p.trajectory[k], before[k], `clip frame ${k} stays`);
+		// On screen the point went right, where the pointer went.
+		await page.waitForFunction(() => '1' in window.__stsculpt.editor.pastes[0].trajectory);
+		const moved = await page.evaluate(() => window.__stsculpt.viewport.pathScreenPoints()[1]);
+		assert.ok(Math.abs(moved.x - (points[1].x + 40)) < 3 && Math.abs(moved.y - points[1].y) < 3, `drawn under the pointer: ${JSON.stringify(moved)}`);
+		await shot('11-trajectory');
+
+		const undone = page.waitForResponse((r) => r.url().endsWith('/undo'));
+		await page.keyboard.press('Control+z');
+		assert.equal((await undone).status(), 200);
+		assert.deepEqual((await pasteOnServer()).trajectory, before, 'undo restores the trajectory');
 		await page.locator('#edit-trajectory').uncheck();
 	});
 
@@ -325,6 +494,29 @@ describe('browser editor', { timeout: 840000 }, () => {
 			const img = document.querySelector('#library-items img');
 			return img && img.complete && img.naturalWidth > 0;
 		}, null, { timeout: READY_MS });
+		// The owner retags the item and makes it private again after saving it.
+		const itemId = await item.getAttribute('data-item');
+		await item.locator('.item-tags').fill('drop, e2e, retagged');
+		await item.locator('.item-visibility').selectOption('private');
+		const updated = page.waitForResponse((r) => r.url().endsWith(`/library/${itemId}`) && r.request().method() === 'PATCH');
+		await item.locator('.item-update').click();
+		assert.equal((await updated).status(), 200);
+		let stored = (await server.api('GET', `/library/${itemId}`)).body;
+		assert.deepEqual(stored.tags, ['drop', 'e2e', 'retagged']);
+		assert.equal(stored.visibility, 'private');
+		assert.equal(stored.name, 'drop from the e2e test');
+		await page.waitForFunction(() => /private.*retagged/.test(document.querySelector('#library-items li').textContent));
+		// A tag over 64 bytes is refused in words, and the item stays as it was.
+		await page.locator('#library-items li .item-tags').first().fill(`drop, ${'x'.repeat(65)}`);
+		await page.locator('#library-items li .item-visibility').first().selectOption('shared');
+		const refused = page.waitForResponse((r) => r.url().endsWith(`/library/${itemId}`) && r.request().method() === 'PATCH');
+		await page.locator('#library-items li .item-update').first().click();
+		assert.equal((await refused).status(), 400);
+		await page.waitForFunction(() => /Could not change the library item/.test(document.querySelector('#message.error')?.textContent ?? ''));
+		assert.match(await page.locator('#message').textContent(), /^Could not change the library item: .*tag/);
+		stored = (await server.api('GET', `/library/${itemId}`)).body;
+		assert.deepEqual([stored.tags, stored.visibility], [['drop', 'e2e', 'retagged'], 'private'], 'the refused update changed nothing');
+
 		await page.locator('#library-q').fill('nothing matches this');
 		await page.waitForFunction(() => document.querySelectorAll('#library-items li').length === 0);
 		await page.locator('#library-q').fill('e2e');
@@ -334,7 +526,7 @@ describe('browser editor', { timeout: 840000 }, () => {
 		await page.locator('#library-items li button', { hasText: 'paste' }).click();
 		assert.equal((await pasted).status(), 201);
 		assert.equal((await server.api('GET', `/animations/${await animationId()}/pastes`)).body.length, count + 1);
-		await shot('11-library');
+		await shot('12-library');
 	});
 
 	it('the paint brush paints the clicked surface into the region', async () => {
@@ -372,7 +564,7 @@ describe('browser editor', { timeout: 840000 }, () => {
 		const list = await server.api('GET', '/animations');
 		assert.equal(list.body.length, 2);
 		assert.equal(await page.locator('#animation-select option:not([value=""])').count(), 2);
-		await shot('12-loaded');
+		await shot('13-loaded');
 		assert.deepEqual(pageErrors, [], 'no uncaught error in the page');
 	});
 });

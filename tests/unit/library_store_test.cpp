@@ -306,6 +306,44 @@ TEST_P(LibraryStoreTest, DeleteIsOwnerOnlyAndRemovesUnreferencedFiles) {
     EXPECT_TRUE(store_->check_integrity());
 }
 
+TEST_P(LibraryStoreTest, UpdateIsOwnerOnlyChangesOnlyTheGivenFieldsAndRefusesBadOnesWhole) {
+    store_->create_user("alice");
+    store_->create_user("bob");
+    const LibraryItem item = add("alice", "crown", {"splash", "old"}, Visibility::private_item, "clip", "thumb");
+    EXPECT_THROW(store_->update_item("bob", item.id, {.visibility = Visibility::shared}), ForbiddenError);
+    EXPECT_THROW(store_->update_item("alice", "does-not-exist", {.name = "x"}), NotFoundError);
+
+    const LibraryItem tagged = store_->update_item("alice", item.id, {.tags = std::vector<std::string>{"Wave", "splash", "Wave"}});
+    EXPECT_EQ(tagged.tags, (std::vector<std::string>{"Wave", "splash"}));
+    EXPECT_EQ(tagged.name, "crown");
+    EXPECT_EQ(tagged.visibility, Visibility::private_item);
+    EXPECT_EQ(names(store_->list_items("alice", {.text = "wave"})), (std::vector<std::string>{"crown"})) << "new tags are searchable";
+    EXPECT_TRUE(store_->list_items("alice", {.tag = "old"}).empty()) << "old tags are gone";
+    EXPECT_THROW(store_->get_item("bob", item.id), ForbiddenError);
+
+    const LibraryItem shared = store_->update_item("alice", item.id, {.name = "Big Crown", .visibility = Visibility::shared});
+    EXPECT_EQ(shared.name, "Big Crown");
+    EXPECT_EQ(store_->get_item("bob", item.id).tags, (std::vector<std::string>{"Wave", "splash"}));
+    EXPECT_EQ(names(store_->list_items("bob", {.text = "big"})), (std::vector<std::string>{"Big Crown"}));
+    EXPECT_EQ(store_->clip_file("bob", item.id), bytes_of("clip")) << "the clip stays";
+    EXPECT_EQ(store_->thumbnail("bob", item.id), bytes_of("thumb"));
+    EXPECT_EQ(shared.created_unix, item.created_unix);
+
+    // A bad field refuses the whole update: the good fields beside it are not applied either.
+    EXPECT_THROW(store_->update_item("alice", item.id, {.name = "renamed", .tags = std::vector<std::string>{""}}), UsageError);
+    EXPECT_THROW(store_->update_item("alice", item.id, {.name = std::string(201, 'n'), .visibility = Visibility::private_item}),
+                 UsageError);
+    std::vector<std::string> many;
+    for (int i = 0; i < 33; ++i) many.push_back(numbered("t", i));
+    EXPECT_THROW(store_->update_item("alice", item.id, {.name = "renamed", .tags = many}), UsageError);
+    const LibraryItem after = store_->get_item("alice", item.id);
+    EXPECT_EQ(after.name, "Big Crown");
+    EXPECT_EQ(after.tags, (std::vector<std::string>{"Wave", "splash"}));
+    EXPECT_EQ(after.visibility, Visibility::shared);
+    EXPECT_EQ(store_->update_item("alice", item.id, {.tags = std::vector<std::string>{}}).tags, std::vector<std::string>{});
+    EXPECT_TRUE(store_->check_integrity());
+}
+
 TEST_P(LibraryStoreTest, IntegrityCheckPasses) {
     store_->ensure_admin("");
     store_->create_user("alice");

@@ -614,6 +614,30 @@ std::map<std::string, RouteCases> error_matrix(World& w)
         m["GET /api/v1/library/{id}"] = rc;
     }
     {
+        RouteCases rc = on_item("PATCH", "", "owner");
+        rc.success = [=, &w] { return P{{"retag", req(A, "PATCH", item(), json{{"tags", {"splash", "private"}}}), 200}}; };
+        rc.bad_request = [=, &w] {
+            return P{{"bad JSON", req(A, "PATCH", item(), bad_json), 400, "not valid JSON"},
+                     {"nothing to change", req(A, "PATCH", item(), json::object()), 400, "nothing to change"},
+                     {"unknown field", req(A, "PATCH", item(), json{{"owner", "bob"}}), 400, "'owner'"},
+                     {"bad visibility", req(A, "PATCH", item(), json{{"visibility", "public"}}), 400, "'visibility'"},
+                     {"tags not an array", req(A, "PATCH", item(), json{{"tags", "splash"}}), 400, "'tags'"},
+                     {"empty tag beside a good name", req(A, "PATCH", item(), json{{"name", "renamed"}, {"tags", {""}}}), 400, "tag"},
+                     {"empty name", req(A, "PATCH", item(), json{{"name", ""}}), 400, "name"}};
+        };
+        // With a good body, so that what is refused is the item, not the request.
+        const json rename{{"name", "mine"}};
+        rc.forbidden = [=, &w] {
+            return P{{"bob on alice's private item", req(B, "PATCH", item(), rename), 403, "owner"},
+                     {"bob renames alice's shared item", req(B, "PATCH", "/api/v1/library/" + w.shared_item, rename), 403, "owner"}};
+        };
+        rc.not_found = [=] {
+            return P{{"unknown item", req(A, "PATCH", "/api/v1/library/lnope", rename), 404, "no library item 'lnope'"},
+                     {"id not UTF-8", req(A, "PATCH", "/api/v1/library/%FF", rename), 404, "no library item"}};
+        };
+        m["PATCH /api/v1/library/{id}"] = rc;
+    }
+    {
         RouteCases rc = on_item("DELETE", "", "owner");
         rc.success = [=, &w] {
             const std::string id = post(w.client(A), "/api/v1/library", json{{"clip", w.clip_id()}, {"name", "throwaway"}}).body.value("id", "");

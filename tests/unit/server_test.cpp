@@ -277,6 +277,24 @@ TEST(ServerFlow, LoadDetectPickCopyPasteUndoEtagSseExportLibraryCut)
     const Reply bob_clip = post(*bob, "/api/v1/library/" + sid + "/clip", std::string());
     ASSERT_EQ(bob_clip.status, 201) << bob_clip.raw;
     EXPECT_EQ(bob_clip.body["frames"], clip.body["frames"]);
+    // Tags and visibility change after saving: the owner only, a bad field changes nothing.
+    const Reply retagged = patch(*c, "/api/v1/library/" + iid, json{{"tags", {"crown", "e2e"}}, {"visibility", "shared"}});
+    ASSERT_EQ(retagged.status, 200) << retagged.raw;
+    EXPECT_EQ(retagged.body["tags"], json({"crown", "e2e"}));
+    EXPECT_EQ(retagged.body["name"], "crown splash");
+    EXPECT_EQ(get(*bob, "/api/v1/library/" + iid).body["visibility"], "shared");
+    EXPECT_EQ(get(*bob, "/api/v1/library?tag=e2e").body.size(), 1u);
+    expect_problem(patch(*bob, "/api/v1/library/" + iid, json{{"name", "mine now"}}), 403, "bob renames the admin's item");
+    expect_problem(patch(*c, "/api/v1/library/" + iid, json{{"name", "renamed"}, {"visibility", "public"}}), 400, "bad visibility");
+    expect_problem(patch(*c, "/api/v1/library/" + iid, json{{"name", "renamed"}, {"tags", {""}}}), 400, "empty tag");
+    expect_problem(patch(*c, "/api/v1/library/" + iid, json{{"owner", "bob"}}), 400, "unknown field");
+    expect_problem(patch(*c, "/api/v1/library/" + iid, json::object()), 400, "nothing to change");
+    expect_problem(patch(*c, "/api/v1/library/lnope", json{{"name", "x"}}), 404, "unknown item");
+    const Reply unchanged = get(*c, "/api/v1/library/" + iid);
+    EXPECT_EQ(unchanged.body["name"], "crown splash");
+    EXPECT_EQ(unchanged.body["tags"], json({"crown", "e2e"}));
+    EXPECT_EQ(patch(*c, "/api/v1/library/" + iid, json{{"visibility", "private"}}).body["visibility"], "private");
+    expect_problem(get(*bob, "/api/v1/library/" + iid), 403, "private again");
     expect_problem(del(*bob, "/api/v1/library/" + sid), 403, "bob deletes the admin's item");
     EXPECT_EQ(del(*c, "/api/v1/library/" + iid).status, 204);
     expect_problem(get(*c, "/api/v1/library/" + iid), 404, "deleted item");

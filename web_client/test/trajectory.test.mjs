@@ -91,4 +91,8 @@ test('the path point under the pointer is the nearest one within the radius', ()
 	assert.equal(pathPointUnder(screen, 16, 0, 8), 2, 'nearer to 2 than to 1');
 	assert.equal(pathPointUnder(screen, 10, 9, 8), -1, 'nothing within 8 px');
 	assert.equal(pathPointUnder([], 0, 0, 8), -1);
+	const stacked = [{ x: 5, y: 5 }, { x: 5, y: 5 }, { x: 5, y: 5.5 }, { x: 5, y: 5 }, { x: 40, y: 0 }];
+	assert.equal(pathPointUnder(stacked, 5, 5, 8, 2), 2, 'points on one spot: the one at the playhead');
+	assert.equal(pathPointUnder(stacked, 5, 5, 8, 9), 3, 'or the nearest to it');
+	assert.equal(pathPointUnder(stacked, 5, 5, 8), 0);
 });

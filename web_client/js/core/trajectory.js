@@ -120,18 +120,23 @@ export function keyMarks(paste) {
 }
 
 /**
- * The path point nearest a pointer, among points already in window pixels.
+ * The path point nearest a pointer, among points already in window pixels. Points that lie on
+ * top of each other (an unmoved stretch of the path) go to the one nearest `preferred`, the clip
+ * frame at the playhead, which is the one the user sees the paste at.
  * @param {{x:number,y:number}[]} screenPoints the path's points on screen, index = clip frame
  * @returns {number} its index, or -1 when none lies within `radius` pixels.
  */
-export function pathPointUnder(screenPoints, x, y, radius) {
+export function pathPointUnder(screenPoints, x, y, radius, preferred = 0) {
+	const SAME_SPOT = 1; // pixels
 	let best = -1;
-	let bestDistance = radius;
+	let bestDistance = Infinity;
 	screenPoints.forEach((p, i) => {
 		const d = Math.hypot(p.x - x, p.y - y);
-		if (d <= bestDistance) {
+		if (d > radius) return;
+		const tie = Math.abs(d - bestDistance) <= SAME_SPOT;
+		if ((!tie && d < bestDistance) || (tie && Math.abs(i - preferred) < Math.abs(best - preferred))) {
 			best = i;
-			bestDistance = d;
+			bestDistance = tie ? Math.min(d, bestDistance) : d;
 		}
 	});
 	return best;

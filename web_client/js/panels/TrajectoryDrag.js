@@ -7,7 +7,7 @@
 // point is held.
 
 import * as THREE from 'three';
-import { trajectoryPath, movePathPoint, pathPointUnder } from '../core/trajectory.js';
+import { trajectoryPath, movePathPoint, pathPointUnder, clipTimeAt } from '../core/trajectory.js';
 
 /** Pixels from a path point within which the pointer grabs it. */
 const GRAB_RADIUS = 8;
@@ -41,8 +41,11 @@ export function TrajectoryDrag({ editor, tools, dom, camera, scene, gizmo, orbit
 		const clip = paste ? editor.clips.get(paste.clip) : null;
 		if (!clip) return null;
 		const path = trajectoryPath(paste, clip.frames);
-		return { paste, clip, path, screen: path.map((p) => screenOf(p.point)) };
+		const playhead = Math.min(clip.frames - 1, Math.max(0, Math.round(clipTimeAt(paste, editor.frame))));
+		return { paste, clip, path, playhead, screen: path.map((p) => screenOf(p.point)) };
 	}
+
+	const under = (on, e) => pathPointUnder(on.screen, e.clientX, e.clientY, GRAB_RADIUS, on.playhead);
 
 	function showMarker(point) {
 		marker.geometry.setFromPoints([new THREE.Vector3().fromArray(point)]);
@@ -57,7 +60,7 @@ export function TrajectoryDrag({ editor, tools, dom, camera, scene, gizmo, orbit
 		if (e.button !== 0 || gizmo.axis !== null) return;
 		const on = screenPath();
 		if (!on) return;
-		const k = pathPointUnder(on.screen, e.clientX, e.clientY, GRAB_RADIUS);
+		const k = under(on, e);
 		if (k < 0) return;
 		e.stopPropagation();
 		// Moves and the release outside the canvas still come here.
@@ -75,7 +78,7 @@ export function TrajectoryDrag({ editor, tools, dom, camera, scene, gizmo, orbit
 	dom.addEventListener('pointermove', (e) => {
 		if (!held) {
 			const on = screenPath();
-			dom.style.cursor = on && gizmo.axis === null && pathPointUnder(on.screen, e.clientX, e.clientY, GRAB_RADIUS) >= 0 ? 'grab' : '';
+			dom.style.cursor = on && gizmo.axis === null && under(on, e) >= 0 ? 'grab' : '';
 			return;
 		}
 		e.stopPropagation();

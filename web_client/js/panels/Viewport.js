@@ -93,8 +93,11 @@ export function Viewport(editor, cache, tools) {
 			box.box.min.fromArray(clip.bbox.min).sub(new THREE.Vector3().fromArray(clip.anchor));
 			box.box.max.fromArray(clip.bbox.max).sub(new THREE.Vector3().fromArray(clip.anchor));
 		}
+		// Editing the trajectory, the gizmo holds the path point at the playhead, and none when
+		// the playhead is outside the clip: every path point is then free to grab.
 		gizmo.setMode(onPath ? 'translate' : tools.gizmoMode);
-		gizmo.attach(proxy);
+		if (tools.trajectory && !onPath) gizmo.detach();
+		else gizmo.attach(proxy);
 		if (clip) drawPath(paste, clip, paste.trajectory);
 		render();
 	}
