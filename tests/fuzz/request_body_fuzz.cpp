@@ -49,7 +49,12 @@ void parse(const nlohmann::json& body)
 #elif defined(STSCULPT_FUZZ_ROUTE_export)
     (void)parse_export_request(body, frame_count);
 #elif defined(STSCULPT_FUZZ_ROUTE_library)
-    (void)parse_library_add_request(body);
+    // POST and PATCH /library/{id} read the same fields: each parser gets every body.
+    try {
+        (void)parse_library_add_request(body);
+    } catch (const UsageError&) {
+    }
+    (void)parse_library_update_request(body);
 #else
 #error "define STSCULPT_FUZZ_ROUTE_<family>"
 #endif

@@ -108,8 +108,5 @@ export function TrajectoryDrag({ editor, tools, dom, camera, scene, gizmo, orbit
 	return {
 		/** The selected paste's path points in window pixels, index = clip frame (for the test hook). */
 		pathScreenPoints: () => screenPath()?.screen ?? [],
-		get holding() {
-			return held !== null;
-		},
 	};
 }
