@@ -385,13 +385,21 @@ describe('browser editor', { timeout: 840000 }, () => {
 				for (let y = 0; y < c.height; ++y) out.push([...g.getImageData(x, y, 1, 1).data.slice(0, 3)]);
 				return out;
 			};
-			resolve({ inside: column(18), key: column(20), before: column(3) });
+			const r = c.getBoundingClientRect();
+			resolve({ inside: column(18), key: column(20), before: column(3), rect: { left: r.left, top: r.top }, keyX: Math.floor(((20 + 0.5) / frames) * c.width) });
 		}))));
 		const has = (col, rgb) => col.some((px) => px.every((v, i) => Math.abs(v - rgb[i]) <= 2));
 		assert.ok(has(track.inside, [0x7f, 0xff, 0x7f]), 'frame 18 lies in the selected paste\'s bar');
 		assert.ok(!has(track.before, [0x7f, 0xff, 0x7f]), 'frame 3 is before the paste (it starts at 12)');
 		assert.ok(has(track.key, [0xc5, 0x8c, 0xff]), 'the weight key is marked at frame 20');
 		await shot('10-keys');
+
+		// Clicking the weight key's mark on the timeline selects that key and moves the playhead to it.
+		const markY = track.key.findIndex((px) => px.every((v, i) => Math.abs(v - [0xc5, 0x8c, 0xff][i]) <= 2));
+		await page.mouse.click(track.rect.left + track.keyX, track.rect.top + markY + 1);
+		assert.deepEqual(await page.evaluate(() => window.__stsculpt.editor.selectedKey), { pasteId: p.id, channel: 'weight', t: 4 });
+		assert.equal(await page.evaluate(() => window.__stsculpt.editor.frame), 20);
+		await page.waitForFunction(() => document.querySelector('#keys button.key.selected[data-channel="weight"]'));
 
 		// Select the rotation key in the list; the delete key removes it and only it.
 		await page.locator('#keys button.key[data-channel="rotation"]').click();

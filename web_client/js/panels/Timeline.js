@@ -62,6 +62,14 @@ export function Timeline(editor, cache) {
 		editor.setFrame(frameAtX(e.clientX - rect.left, rect.width, editor.frames));
 	};
 	track.addEventListener('pointerdown', (e) => {
+		// A key mark (the one drawn on top): selects that key (delete then removes it) and moves the playhead to it.
+		const rect = track.getBoundingClientRect();
+		const mark = drawnMarks.findLast((m) => Math.abs(e.clientX - rect.left - m.x) <= 4 && e.clientY - rect.top >= m.top && e.clientY - rect.top <= m.bottom);
+		if (mark) {
+			editor.selectKey(mark.key);
+			editor.setFrame(mark.frame);
+			return;
+		}
 		scrubbing = true;
 		track.setPointerCapture(e.pointerId);
 		scrubTo(e);
@@ -99,7 +107,9 @@ export function Timeline(editor, cache) {
 	}
 
 	/** Each paste's span; a fade is a ramp from the bar's foot; key marks on top, the selected key in white. */
+	let drawnMarks = []; // where the key marks were last drawn, in canvas pixels, for clicks
 	function drawPastes(g, w, frames, cell, top, band) {
+		drawnMarks = [];
 		const bars = layoutPasteBars(editor.pastes, (p) => editor.clips.get(p.clip)?.frames);
 		const rowH = Math.max(4, Math.min(12, band / Math.max(1, bars.rows)));
 		const chosen = editor.selectedKey;
@@ -121,7 +131,9 @@ export function Timeline(editor, cache) {
 			for (const m of keyMarks(paste)) {
 				const isChosen = chosen && chosen.pasteId === paste.id && chosen.channel === m.channel && chosen.t === m.t;
 				g.fillStyle = isChosen ? '#ffffff' : KEY_COLOURS[m.channel];
-				g.fillRect(xOfFrame(m.frame, w, frames) + cell / 2 - 1.5, y, 3, rowH - 1);
+				const x = xOfFrame(m.frame, w, frames) + cell / 2;
+				g.fillRect(x - 1.5, y, 3, rowH - 1);
+				drawnMarks.push({ x, top: y, bottom: y + rowH, frame: Math.round(m.frame), key: { pasteId: paste.id, channel: m.channel, t: m.t } });
 			}
 		});
 	}
