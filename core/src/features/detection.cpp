@@ -75,16 +75,6 @@ bool ray_hits_box(const Vec3f& o, const Vec3f& inv_d, const BoundingBox& b, floa
     return true;
 }
 
-void apply_strokes(VertexMask& mask, const TriangleMesh& mesh, std::span<const PaintStroke> strokes)
-{
-    for (const PaintStroke& s : strokes) {
-        if (s.center)
-            paint_sphere(mask, mesh, *s.center, s.radius, s.mode);
-        else
-            paint_vertices(mask, s.vertices, s.mode);
-    }
-}
-
 bool ray_triangle(const Vec3f& o, const Vec3f& d, const Vec3f& a, const Vec3f& b, const Vec3f& c, float& t_hit)
 {
     // Moller-Trumbore, both faces: liquid surfaces are picked from either side.
@@ -120,6 +110,24 @@ void validate(const DetectionParameters& p)
         if (!(w >= 0 && std::isfinite(w))) throw UsageError("aggregation weights must be finite and >= 0");
     if (!(p.aggregation.epsilon > 0 && std::isfinite(p.aggregation.epsilon)))
         throw UsageError("aggregation epsilon must be a positive finite number");
+}
+
+VertexMask detection_region(std::span<const float> diffused, const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                            const DetectionParameters& p, std::span<const PaintStroke> strokes)
+{
+    if (diffused.size() != mesh.vertex_count() || adjacency.vertex_count() != mesh.vertex_count())
+        throw UsageError("detection_region: " + std::to_string(diffused.size()) + " curvature values and " +
+                         std::to_string(adjacency.vertex_count()) + " adjacency rows for a mesh of " +
+                         std::to_string(mesh.vertex_count()) + " vertices");
+    VertexMask mask = curvature_region(diffused, {.gamma = p.gamma, .mode = p.threshold_mode});
+    if (!p.morphology.empty()) mask = apply_morphology(mask, adjacency, p.morphology);
+    for (const PaintStroke& s : strokes) {
+        if (s.center)
+            paint_sphere(mask, mesh, *s.center, s.radius, s.mode);
+        else
+            paint_vertices(mask, s.vertices, s.mode);
+    }
+    return mask;
 }
 
 struct FeatureDetector::State {
@@ -165,9 +173,7 @@ struct FeatureDetector::State {
                         std::span<const PaintStroke> frame_strokes, FrameFeatures& features_out)
     {
         const std::shared_ptr<const Frame> frame = store.frame(t);
-        VertexMask mask = curvature_region(*r.diffused, {.gamma = p.gamma, .mode = p.threshold_mode});
-        if (!p.morphology.empty()) mask = apply_morphology(mask, *r.adjacency, p.morphology);
-        apply_strokes(mask, *frame->mesh, frame_strokes);
+        VertexMask mask = detection_region(*r.diffused, *frame->mesh, *r.adjacency, p, frame_strokes);
         auto components = std::make_shared<VertexComponents>();
         features_out = stsculpt::frame_features(*frame->mesh, *r.adjacency, mask, components.get());
         r.region = std::make_shared<const VertexMask>(std::move(mask));
@@ -356,6 +362,14 @@ std::vector<std::int32_t> FeatureDetector::feature_labels(std::size_t t) const
     for (std::size_t v = 0; v < labels.size(); ++v)
         if (labels[v] >= 0) result[v] = feature_of[static_cast<std::size_t>(labels[v])];
     return result;
+}
+
+std::span<const PaintStroke> FeatureDetector::paint_strokes(std::size_t t) const
+{
+    if (t >= state_->strokes.size())
+        throw NotFoundError("frame " + std::to_string(t) + " out of range (the animation has " +
+                            std::to_string(state_->strokes.size()) + " frames)");
+    return state_->strokes[t];
 }
 
 CurvatureColorRange FeatureDetector::color_range() const

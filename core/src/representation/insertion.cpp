@@ -1,31 +1,19 @@
 #include "stsculpt/representation/insertion.h"
 
-#include <nanoflann.hpp>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <unordered_map>
 
 #include "stsculpt/error.h"
+#include "geometry/point_kd_tree.h"
 
 namespace stsculpt {
 
 namespace {
 
-/// nanoflann's dataset interface over a position array.
-struct PointCloud {
-    const std::vector<Vec3f>* points = nullptr;
-    std::size_t kdtree_get_point_count() const { return points->size(); }
-    float kdtree_get_pt(std::size_t i, std::size_t dim) const { return (*points)[i][int(dim)]; }
-    template <class Box>
-    bool kdtree_get_bbox(Box&) const
-    {
-        return false;
-    }
-};
-
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PointCloud>, PointCloud, 3, std::uint32_t>;
+using detail::KdTree;
+using detail::PointCloud;
 
 /// The inverse of Placement::apply.
 Vec3f unplace(const Placement& p, const Vec3f& q)
@@ -57,7 +45,7 @@ std::vector<Vec3f> area_weighted_normals(const std::vector<Vec3f>& positions, co
 struct InsertionTarget::Index {
     explicit Index(const TriangleMesh& mesh)
         : adjacency(vertex_adjacency(mesh)), points(mesh.positions), cloud{&points},
-          tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16))  // builds the tree
+          tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(detail::kd_tree_leaf_size))  // builds the tree
     {
         memory_bytes = (adjacency.offsets.size() + adjacency.neighbors.size()) * sizeof(std::uint32_t) +
                        points.size() * sizeof(Vec3f) + tree.usedMemory(tree);
@@ -99,13 +87,7 @@ std::uint32_t InsertionTarget::nearest_vertex(const Vec3f& p) const
 {
     const Index& index = built_index();
     if (index.points.empty()) throw UsageError("the target frame has no vertices");
-    std::uint32_t nearest = 0;
-    float distance = 0;
-    nanoflann::KNNResultSet<float, std::uint32_t> result(1);
-    result.init(&nearest, &distance);
-    const float query[3] = {p.x, p.y, p.z};
-    index.tree.findNeighbors(result, query, nanoflann::SearchParams());
-    return nearest;
+    return detail::nearest_point(index.tree, p).index;
 }
 
 void InsertionTarget::append(const TriangleMesh& piece)

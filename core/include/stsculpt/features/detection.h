@@ -72,6 +72,16 @@ struct PaintStroke {
     float radius = 0;
 };
 
+/// \brief The region R^t the detector gives one frame, from its diffused curvature: the threshold
+///        (gamma, threshold mode), the morphology steps in order, then the paint strokes in order.
+///        The detector computes every frame's region with it; so does edited_frame_attributes().
+/// \pre diffused.size() == mesh.vertex_count() == adjacency.vertex_count().
+/// \post result.size() == mesh.vertex_count(), values 0 or 1.
+/// \throw UsageError when the sizes differ, a morphology order is negative, or a stroke names a
+///        vertex out of range or an invalid sphere.
+VertexMask detection_region(std::span<const float> diffused, const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                            const DetectionParameters& parameters, std::span<const PaintStroke> strokes = {});
+
 /// Counters of the work done, for tests and benchmarks of the incremental contract.
 struct DetectorStats {
     std::uint64_t curvature_frames = 0;  ///< frames whose adjacency and raw curvature were computed
@@ -128,6 +138,9 @@ public:
     const VertexAdjacency& adjacency(std::size_t frame) const;
     /// Per vertex: the index into features() of the vertex's space-time feature, or -1.
     std::vector<std::int32_t> feature_labels(std::size_t frame) const;
+    /// The paint strokes of frame t, in the order they were made (input vertex indices).
+    /// \throw NotFoundError for a frame out of range.
+    std::span<const PaintStroke> paint_strokes(std::size_t frame) const;
     /// Robust colour-map range of the diffused curvature over the whole sequence.
     CurvatureColorRange color_range() const;
 
