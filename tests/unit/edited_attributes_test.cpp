@@ -125,6 +125,40 @@ TEST(EditedAttributes, AnAppendedPieceAndReorderedVerticesFollowPositionsNotIndi
         << "the sphere is above gamma everywhere";
 }
 
+TEST(EditedAttributes, VerticesLeftByACutKeepTheirLabelsAcrossTheCompactedGap)
+{
+    // A closed cut deletes vertices and compacts the rest (their order kept); here the middle rows
+    // of the plane go, then a moved copy of a few vertices is appended.
+    const TriangleMesh input = test::flat_grid(grid_n, grid_size);
+    const std::vector<std::int32_t> labels = input_labels(input);
+    const auto first_removed = std::uint32_t(15 * grid_n), last_removed = std::uint32_t(25 * grid_n);
+    std::vector<std::int32_t> new_index(input.vertex_count(), -1);
+    TriangleMesh edited;
+    for (std::uint32_t v = 0; v < input.vertex_count(); ++v)
+        if (v < first_removed || v >= last_removed) {
+            new_index[v] = std::int32_t(edited.positions.size());
+            edited.positions.push_back(input.positions[v]);
+        }
+    for (const Triangle& t : input.triangles)
+        if (new_index[t[0]] >= 0 && new_index[t[1]] >= 0 && new_index[t[2]] >= 0)
+            edited.triangles.push_back({std::uint32_t(new_index[t[0]]), std::uint32_t(new_index[t[1]]), std::uint32_t(new_index[t[2]])});
+    const std::size_t kept_vertices = edited.vertex_count();
+    for (std::uint32_t v = 0; v < 30; ++v) edited.positions.push_back(input.positions[v] + Vec3f{0, 0, 0.3f});
+
+    const EditedAttributes e = edited_frame_attributes(edited, input, labels, {}, options_for(input));
+    ASSERT_EQ(e.feature.size(), edited.vertex_count());
+    for (std::uint32_t v = 0; v < input.vertex_count(); ++v) {
+        if (new_index[v] < 0) continue;
+        EXPECT_EQ(e.feature[std::size_t(new_index[v])], labels[v]) << "input vertex " << v;
+    }
+    for (std::size_t v = kept_vertices; v < edited.vertex_count(); ++v) EXPECT_EQ(e.feature[v], -1) << "moved copy " << v;
+    const std::vector<std::int32_t> input_of = coincident_vertices(edited, input, 0.0f);
+    for (std::uint32_t v = 0; v < input.vertex_count(); ++v) {
+        if (new_index[v] < 0) continue;
+        EXPECT_EQ(input_of[std::size_t(new_index[v])], std::int32_t(v));
+    }
+}
+
 TEST(EditedAttributes, CoincidenceIsWithinTheToleranceRelativeToTheCharacteristicLength)
 {
     const TriangleMesh input = test::flat_grid(5, 1.0f);
@@ -170,9 +204,7 @@ TEST(EditedAttributes, AnUneditedFrameGetsTheDetectionsOwnArrays)
     const TriangleMesh frame = plane_with_bump(0.2f);
     FrameStore store("bump", {frame});
     FeatureDetector detector(store);
-    DetectionParameters p;
-    p.gamma = 2.0f;
-    detector.detect(p);
+    detector.detect({.gamma = 2.0f});  // low enough that the bump is a feature
     ASSERT_FALSE(detector.features().empty()) << "the bump should be a feature";
     EditedAttributeOptions o;
     o.detection = detector.parameters();

@@ -1,6 +1,7 @@
 #include "stsculpt/features/edited_attributes.h"
 
 #include <cmath>
+#include <optional>
 #include <string>
 
 #include "geometry/point_kd_tree.h"
@@ -20,13 +21,27 @@ std::vector<std::int32_t> coincident_vertices(const TriangleMesh& edited, const 
     if (!(tolerance >= 0) || !std::isfinite(tolerance))
         throw UsageError("the coincidence tolerance must be finite and >= 0, got " + std::to_string(tolerance));
     std::vector<std::int32_t> result(edited.vertex_count(), -1);
-    if (input.vertex_count() == 0) return result;
+    const std::size_t n_input = input.vertex_count();
+    if (n_input == 0) return result;
+    // Edits keep the input's untouched vertices in their order (cuts and stitched insertions
+    // compact the removed ones away, meshes are appended), so a cursor walking the input in step
+    // with the edited vertices finds most of them at distance 0 without a query; the tree answers
+    // the others and moves the cursor past a compacted gap.
     const detail::PointCloud cloud{&input.positions};
-    const detail::KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(detail::kd_tree_leaf_size));
+    std::optional<detail::KdTree> tree;
     const float squared_tolerance = tolerance * tolerance;
+    std::size_t cursor = 0;
     for (std::size_t v = 0; v < edited.vertex_count(); ++v) {
-        const detail::NearestPoint n = detail::nearest_point(tree, edited.positions[v]);
-        if (n.squared_distance <= squared_tolerance) result[v] = static_cast<std::int32_t>(n.index);
+        const Vec3f& p = edited.positions[v];
+        if (cursor < n_input && p == input.positions[cursor]) {
+            result[v] = static_cast<std::int32_t>(cursor++);
+            continue;
+        }
+        if (!tree) tree.emplace(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(detail::kd_tree_leaf_size));
+        const detail::NearestPoint n = detail::nearest_point(*tree, p);
+        if (n.squared_distance > squared_tolerance) continue;
+        result[v] = static_cast<std::int32_t>(n.index);
+        if (n.squared_distance == 0 && n.index >= cursor) cursor = n.index + std::size_t{1};
     }
     return result;
 }

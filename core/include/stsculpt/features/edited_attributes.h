@@ -62,8 +62,11 @@ struct EditedAttributes {
 bool same_geometry(const TriangleMesh& a, const TriangleMesh& b);
 
 /// \brief Per vertex of `edited`, the index of the vertex of `input` nearest to it when that one is
-///        within `tolerance` (absolute, in the meshes' length unit), else -1.
-/// \post result.size() == edited.vertex_count(). An empty input gives all -1. O((V_e + V_i) log V_i).
+///        within `tolerance` (absolute, in the meshes' length unit), else -1. Where several input
+///        vertices share the edited vertex's position, any one of them.
+/// \post result.size() == edited.vertex_count(). An empty input gives all -1. O(V_e + V_i) when
+///       the edited vertices are the input's in order with pieces removed or appended, plus
+///       O(V_i log V_i + k log V_i) for a k-d tree when k of them are not.
 /// \throw UsageError when tolerance is negative or not finite.
 std::vector<std::int32_t> coincident_vertices(const TriangleMesh& edited, const TriangleMesh& input, float tolerance);
 
