@@ -17,6 +17,7 @@
 #include "api/paste_json.h"
 #include "service/requests.h"
 #include "stsculpt/edit/export.h"
+#include "stsculpt/features/edited_attributes.h"
 #include "stsculpt/gl/egl_rasterizer.h"
 #include "stsculpt/images/stamp_images.h"
 #include "stsculpt/io/mesh_io.h"
@@ -620,12 +621,50 @@ std::string Services::frame_etag(const Principal& p, const std::string& id, cons
     return make_etag(*a, a->revision(), r);
 }
 
+namespace {
+
+/// The requested attributes, in request order, as float arrays of one frame's vertices.
+std::vector<VertexAttribute> attribute_arrays(const std::vector<std::string>& names, std::span<const float> curvature,
+                                              std::span<const std::uint8_t> region, std::span<const std::int32_t> feature)
+{
+    std::vector<VertexAttribute> attributes;
+    for (const std::string& name : names) {
+        VertexAttribute v{name, 1, {}};
+        if (name == "curvature") {
+            v.values.assign(curvature.begin(), curvature.end());
+        } else if (name == "region") {
+            v.values.resize(region.size());
+            for (std::size_t i = 0; i < region.size(); ++i) v.values[i] = region[i] ? 1.0f : 0.0f;
+        } else {
+            // The index into GET .../features, or -1: ids are 31-bit hashes that a float cannot
+            // hold exactly, indices are small integers it holds exactly.
+            v.values.resize(feature.size());
+            for (std::size_t i = 0; i < feature.size(); ++i) v.values[i] = static_cast<float>(feature[i]);
+        }
+        attributes.push_back(std::move(v));
+    }
+    return attributes;
+}
+
+bool asks_for(const FrameRequest& r, const char* name)
+{
+    return std::find(r.attributes.begin(), r.attributes.end(), name) != r.attributes.end();
+}
+
+} // namespace
+
 EncodedFrame Services::read_frame(const Principal& p, const std::string& id, const FrameRequest& r)
 {
     const std::shared_ptr<Animation> a = animation(p, id);
     check_frame_request(*a, r);
     std::shared_ptr<const TriangleMesh> mesh;
     std::vector<VertexAttribute> attributes;
+    // An edited frame whose geometry differs from its input frame's: what its own attributes are
+    // computed from, copied under the locks and used after them.
+    std::shared_ptr<const TriangleMesh> changed_input;
+    std::vector<std::int32_t> input_features;
+    std::vector<PaintStroke> input_strokes;
+    EditedAttributeOptions edited_options;
     EncodedFrame out;
     {
         // Revision, geometry and attributes are taken under the same locks, so the ETag always
@@ -638,33 +677,33 @@ EncodedFrame Services::read_frame(const Principal& p, const std::string& id, con
         if (auto hit = cache_->get(out.etag)) return *hit;
         mesh = r.edited ? a->edits->frame(r.t) : a->frames->frame(r.t)->mesh;
         if (!r.attributes.empty()) {
-            if (!a->detector->has_result())
+            const FeatureDetector& detector = *a->detector;
+            if (!detector.has_result())
                 throw ConflictError("attributes need a detection: PUT /api/v1/animations/" + a->id + "/detection first");
-            const std::shared_ptr<const Frame> input = a->frames->frame(r.t);
-            if (mesh->vertex_count() != input->mesh->vertex_count())
-                throw ConflictError("edited frame " + std::to_string(r.t) + " has " + std::to_string(mesh->vertex_count()) +
-                                    " vertices and its input frame " + std::to_string(input->mesh->vertex_count()) +
-                                    ": the attributes describe the input frame's vertices; ask with edited=0 or "
-                                    "without attributes");
-            for (const std::string& name : r.attributes) {
-                VertexAttribute v{name, 1, {}};
-                if (name == "curvature") {
-                    const auto c = a->detector->diffused_curvature(r.t);
-                    v.values.assign(c.begin(), c.end());
-                } else if (name == "region") {
-                    const VertexMask& m = a->detector->region(r.t);
-                    v.values.resize(m.size());
-                    for (std::size_t i = 0; i < m.size(); ++i) v.values[i] = m[i] ? 1.0f : 0.0f;
-                } else {
-                    // The index into GET .../features, or -1: ids are 31-bit hashes that a float
-                    // cannot hold exactly, indices are small integers it holds exactly.
-                    const std::vector<std::int32_t> labels = a->detector->feature_labels(r.t);
-                    v.values.resize(labels.size());
-                    for (std::size_t i = 0; i < labels.size(); ++i) v.values[i] = static_cast<float>(labels[i]);
-                }
-                attributes.push_back(std::move(v));
+            const std::shared_ptr<const TriangleMesh> input = a->frames->frame(r.t)->mesh;
+            const bool want_feature = asks_for(r, "feature");
+            if (mesh == input || same_geometry(*mesh, *input)) {
+                // No edit changed this frame: the detection's own arrays, as they are.
+                attributes = attribute_arrays(r.attributes, detector.diffused_curvature(r.t), detector.region(r.t),
+                                              want_feature ? detector.feature_labels(r.t) : std::vector<std::int32_t>{});
+            } else {
+                changed_input = input;
+                if (want_feature) input_features = detector.feature_labels(r.t);
+                const std::span<const PaintStroke> strokes = detector.paint_strokes(r.t);
+                input_strokes.assign(strokes.begin(), strokes.end());
+                edited_options = {.detection = detector.parameters(),
+                                  .characteristic_length = detector.characteristic_length(),
+                                  .with_curvature = asks_for(r, "curvature"),
+                                  .with_region = asks_for(r, "region"),
+                                  .with_feature = want_feature};
             }
         }
+    }
+    if (changed_input) {
+        // Computed outside the locks (tens of milliseconds per 50k-vertex frame), then cached with
+        // the encoded frame under the ETag of the revision the inputs were copied at.
+        const EditedAttributes e = edited_frame_attributes(*mesh, *changed_input, input_features, input_strokes, edited_options);
+        attributes = attribute_arrays(r.attributes, e.curvature, e.region, e.feature);
     }
     // Encoding runs outside the locks: the mesh is an immutable snapshot.
     std::string body;

@@ -240,6 +240,11 @@ public:
     // ---- frames
     /// The current ETag for a request (cheap: no evaluation).
     std::string frame_etag(const Principal& p, const std::string& id, const FrameRequest& r);
+    /// The frame, encoded, from the frame cache or evaluated. Attributes of an edited frame whose
+    /// geometry differs from its input frame's are computed on it (edited_frame_attributes) outside
+    /// the animation's locks and cached with the encoded frame under its ETag; a frame no edit
+    /// changed gets the detection's own arrays. \throw ConflictError for attributes before any
+    /// detection; UsageError, NotFoundError, ForbiddenError.
     EncodedFrame read_frame(const Principal& p, const std::string& id, const FrameRequest& r);
 
     // ---- detection

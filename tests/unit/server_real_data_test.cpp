@@ -13,6 +13,7 @@
 #include <unordered_map>
 
 #include "api/draco_frame.h"
+#include "point_grid.h"
 #include "stsculpt/io/mesh_io.h"
 
 using namespace stsculpt;
@@ -27,44 +28,6 @@ std::pair<std::string, std::string> start_load(httplib::Client& c, const std::st
     EXPECT_EQ(r.status, 202) << r.raw;
     return {r.body.value("id", ""), r.body.value("job", "")};
 }
-
-/// Points hashed into a uniform grid: "is there a point within r of q" and nearest distance
-/// (searched up to `reach` cells away) without a quadratic scan.
-class PointGrid {
-public:
-    PointGrid(const std::vector<Vec3f>& points, float cell) : points_(points), cell_(cell)
-    {
-        for (std::uint32_t i = 0; i < points.size(); ++i) cells_[key(cell_of(points[i]))].push_back(i);
-    }
-    /// Distance to the nearest point within `reach` cells (INFINITY when none there).
-    float nearest(const Vec3f& q, int reach = 1) const
-    {
-        const auto c = cell_of(q);
-        float best = INFINITY;
-        for (int dz = -reach; dz <= reach; ++dz)
-            for (int dy = -reach; dy <= reach; ++dy)
-                for (int dx = -reach; dx <= reach; ++dx) {
-                    const auto it = cells_.find(key({c[0] + dx, c[1] + dy, c[2] + dz}));
-                    if (it == cells_.end()) continue;
-                    for (std::uint32_t i : it->second) best = std::min(best, sqrnorm(points_[i] - q));
-                }
-        return std::sqrt(best);
-    }
-
-private:
-    std::array<long long, 3> cell_of(const Vec3f& p) const
-    {
-        return {static_cast<long long>(std::floor(p.x / cell_)), static_cast<long long>(std::floor(p.y / cell_)),
-                static_cast<long long>(std::floor(p.z / cell_))};
-    }
-    static long long key(const std::array<long long, 3>& c)
-    {
-        return (c[0] & 0x1fffff) | ((c[1] & 0x1fffff) << 21) | ((c[2] & 0x1fffff) << 42);
-    }
-    const std::vector<Vec3f>& points_;
-    float cell_;
-    std::unordered_map<long long, std::vector<std::uint32_t>> cells_;
-};
 
 float horizontal_distance(const Vec3f& a, const Vec3f& b) { return std::hypot(a.x - b.x, a.y - b.y); }
 

@@ -281,7 +281,7 @@ TEST(ServerFlow, LoadDetectPickCopyPasteUndoEtagSseExportLibraryCut)
     EXPECT_EQ(del(*c, "/api/v1/library/" + iid).status, 204);
     expect_problem(get(*c, "/api/v1/library/" + iid), 404, "deleted item");
 
-    // A cut: the features leave the edited frames; attributes on a frame whose vertex count changed are 409.
+    // A cut: the features leave the edited frames; the attributes describe the cut frame's own vertices.
     const Reply cut = post(*c, "/api/v1/clips", json{{"animation", d.id}, {"features", {d.feature}}, {"mode", "cut"}});
     ASSERT_EQ(cut.status, 201) << cut.raw;
     EXPECT_TRUE(cut.body.contains("revision"));
@@ -289,14 +289,13 @@ TEST(ServerFlow, LoadDetectPickCopyPasteUndoEtagSseExportLibraryCut)
     const Reply input_frame = get(*c, frame_path(d.id, d.frame, "edited=0"), ply_accept);
     const std::size_t cut_vertices = parse_ply(cut_frame.raw).vertex_count();
     const std::size_t input_vertices = parse_ply(input_frame.raw).vertex_count();
-    const Reply cut_attrs = get(*c, frame_path(d.id, d.frame, "attributes=region"));
-    if (cut_vertices != input_vertices) {
-        expect_problem(cut_attrs, 409, "attributes of a cut frame");
-        EXPECT_NE(cut_attrs.body["detail"].get<std::string>().find("vertices"), std::string::npos);
-    } else {
-        EXPECT_EQ(cut_attrs.status, 200);
-        EXPECT_TRUE(cut_frame.raw != input_frame.raw);
-    }
+    EXPECT_TRUE(cut_frame.raw != input_frame.raw);
+    const Reply cut_attrs = get(*c, frame_path(d.id, d.frame, "attributes=region"), ply_accept);
+    ASSERT_EQ(cut_attrs.status, 200) << cut_attrs.raw.substr(0, 300) << " (cut " << cut_vertices << " of " << input_vertices << " vertices)";
+    const TriangleMesh cut_mesh = parse_ply(cut_attrs.raw);
+    EXPECT_EQ(cut_mesh.vertex_count(), cut_vertices);
+    ASSERT_NE(cut_mesh.find_attribute("region"), nullptr);
+    EXPECT_EQ(cut_mesh.find_attribute("region")->values.size(), cut_vertices);
 }
 
 TEST(ServerConcurrency, ReadersSeeConsistentRevisionsWhileAWriterPastesAndUndoes)
