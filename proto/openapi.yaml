@@ -248,9 +248,18 @@ paths:
           in: query
           description: |
             Comma-separated per-vertex attributes to include: `curvature` (diffused curvature, in
-            units of 1/L(M)), `region` (1 inside the detected region R^t, else 0), `feature` (id of
-            the space-time feature the vertex belongs to, -1 for none). Empty or absent: none.
-            An unknown name is a 400; attributes before any detection are a 409.
+            units of 1/L(M)), `region` (1 inside the detected region R^t, else 0), `feature` (index
+            in `GET .../features` of the space-time feature the vertex belongs to, -1 for none).
+            Empty or absent: none. They always describe the vertices of the frame sent. An edited
+            frame whose geometry differs from its input frame's (a paste or a cut changed it, with
+            or without changing the vertex count) gets attributes of its own: `curvature` and
+            `region` computed on the edited mesh with the detection's parameters (beta, lambda,
+            gamma, threshold mode, morphology; the frame's paint strokes applied, vertex strokes
+            through the vertices that did not move), `feature` the input frame's label where an
+            edited vertex coincides with an input vertex (within 1e-5 L(M)) and -1 elsewhere (the
+            feature list itself is the input's: edited frames are not segmented again). A frame no
+            edit changed gets the detection's own arrays, byte for byte what `edited=0` gives.
+            An unknown name is a 400; attributes before any detection are a 409 (no other attribute request is).
           style: form
           explode: false
           schema:

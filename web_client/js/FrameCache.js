@@ -26,7 +26,6 @@ export class FrameCache {
 		this.entries = new Map(); // t -> {geometry, revision}
 		this.inFlight = new Map(); // t -> AbortController
 		this.stale = new Set(); // cached frames a newer revision changed: shown until refetched
-		this.plainAt = new Map(); // t -> revision at which frame t's vertices differ from the input's
 		this.epoch = 0;
 		this.stats = { fetched: 0, bytes: 0 }; // read by the benchmark
 
@@ -132,21 +131,14 @@ export class FrameCache {
 	}
 
 	/**
-	 * The edited frame with the detection's attributes. Those describe the input frame's vertices,
-	 * so where a paste or cut changed the vertex count the server refuses them (409): that frame
-	 * is then fetched without attributes (drawn plain) until the next revision.
+	 * The edited frame, with the detection's attributes once there is a detection. The server
+	 * computes them on the edited frame's own vertices (curvature and region of the edited
+	 * surface, feature labels where the geometry is unchanged), so pasted and cut frames are
+	 * drawn with the colour map and highlight too; a 409 here is an error like any other.
 	 */
-	async request(t, signal) {
+	request(t, signal) {
 		const editor = this.editor;
-		const revision = editor.revision;
-		const plain = !editor.detected || this.plainAt.get(t) === revision;
-		try {
-			return await editor.api.frame(editor.animationId, t, plain ? [] : FRAME_ATTRIBUTES, { signal });
-		} catch (error) {
-			if (plain || error.status !== 409) throw error;
-			this.plainAt.set(t, revision);
-			return editor.api.frame(editor.animationId, t, [], { signal });
-		}
+		return editor.api.frame(editor.animationId, t, editor.detected ? FRAME_ATTRIBUTES : [], { signal });
 	}
 
 	/** Draco bytes to a BufferGeometry with normals, the attributes and display colours. */
