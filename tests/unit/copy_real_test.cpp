@@ -268,7 +268,7 @@ void expect_stitch_confined(const TriangleMesh& before, const TriangleMesh& afte
     for (const Vec3f& p : before.positions) {
         const float dx = std::max({box.min.x - p.x, p.x - box.max.x, 0.0f});
         const float dy = std::max({box.min.y - p.y, p.y - box.max.y, 0.0f});
-        if (std::hypot(dx, dy) > margin) ASSERT_EQ(after.positions[index.nearest_vertex(p)], p);
+        if (std::hypot(dx, dy) > margin) { ASSERT_EQ(after.positions[index.nearest_vertex(p)], p); }
     }
 }
 

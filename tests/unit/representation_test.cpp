@@ -119,10 +119,10 @@ TEST(Insertion, BumpOnAFlatPlaneRisesAsTheStampSaysAndNothingElseMoves)
         const Vec3f& p = out.positions[v];
         const Vec3f& q = flat.positions[v];
         const float r = std::hypot(q.x - 0.4f, q.y + 0.3f);
-        if (r > support + spacing) EXPECT_EQ(p, q) << "moved outside the pasted box plus one ring: " << v;
+        if (r > support + spacing) { EXPECT_EQ(p, q) << "moved outside the pasted box plus one ring: " << v; }
         // Heights as the stamp says: the bump's own profile about the new centre (the stamp
         // stores it above the membrane at border height, so subtract that).
-        if (r < 2 * sigma) EXPECT_NEAR(p.z, bump(q.x - 0.4f, q.y + 0.3f) - bump(3.5f * sigma, 0), 0.03f * h) << v;
+        if (r < 2 * sigma) { EXPECT_NEAR(p.z, bump(q.x - 0.4f, q.y + 0.3f) - bump(3.5f * sigma, 0), 0.03f * h) << v; }
         peak = std::max(peak, p.z);
     }
     EXPECT_NEAR(peak, h, 0.02f * h);
