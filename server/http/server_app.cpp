@@ -260,7 +260,26 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
         return httplib::Server::HandlerResponse::Handled;
     }));
     std::error_code ec;
-    if (!cfg.web_root.empty() && fs::is_directory(cfg.web_root, ec)) svr.set_mount_point("/", cfg.web_root.string());
+    if (!cfg.web_root.empty() && fs::is_directory(cfg.web_root, ec)) {
+        svr.set_mount_point("/", cfg.web_root.string());
+        // httplib compresses every response body anew, with brotli at its slowest quality when
+        // the browser accepts it: three.js's 1.5 MB module took 3.6 s per request (0.09 s
+        // plain), most of the time to the page's first frame. A fixed-length content provider
+        // is sent as it is, ranges included; on loopback that is fastest, and a remote site
+        // compresses static files at its reverse proxy (deploy/nginx/stsculpt.conf).
+        svr.set_file_request_handler([](const httplib::Request&, httplib::Response& res) {
+            if (res.body.empty()) return;
+            auto bytes = std::make_shared<const std::string>(std::move(res.body));
+            res.body.clear();
+            std::string type = res.get_header_value("Content-Type");
+            if (type.empty()) type = "application/octet-stream";
+            res.headers.erase("Content-Type");
+            res.set_content_provider(bytes->size(), type,
+                                     [bytes](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                                         return sink.write(bytes->data() + offset, length);
+                                     });
+        });
+    }
 
     // ---- handlers, by route
     auto& h = st.handlers;

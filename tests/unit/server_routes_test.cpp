@@ -270,3 +270,39 @@ TEST(ServerProblems, MessagesQuotingBytesThatAreNotUtf8StillAnswerAProblem)
     // The server still answers.
     EXPECT_EQ(get(*admin, "/api/v1/health").status, 200);
 }
+
+TEST(ServerStatic, FilesAreSentAsTheyAreWhateverTheBrowserAcceptsAndRangesStillWork)
+{
+    const fs::path web = fs::temp_directory_path() / ("stsculpt_static_" + std::to_string(::getpid()));
+    fs::create_directories(web);
+    // Compressible text: httplib would compress it for a client that accepts br or gzip.
+    std::string script;
+    for (int i = 0; i < 20000; ++i) script += "export const value" + std::to_string(i) + " = " + std::to_string(i) + ";\n";
+    {
+        std::ofstream(web / "module.js", std::ios::binary) << script;
+    }
+    {
+        TestServer s("static", 4, {}, [&](server::ServerConfig& c) { c.web_root = web; });
+        auto client = s.client("");
+        client->set_decompress(false);
+        for (const char* accepted : {"br", "gzip, deflate, br", "identity"}) {
+            const auto r = client->Get("/module.js", {{"Accept-Encoding", accepted}});
+            ASSERT_TRUE(r) << accepted;
+            EXPECT_EQ(r->status, 200) << accepted;
+            EXPECT_FALSE(r->has_header("Content-Encoding")) << accepted << ": " << r->get_header_value("Content-Encoding");
+            EXPECT_EQ(r->get_header_value("Content-Length"), std::to_string(script.size())) << accepted;
+            EXPECT_EQ(r->get_header_value("Content-Type"), "text/javascript") << accepted;
+            EXPECT_EQ(r->body, script) << accepted;
+        }
+        const auto part = client->Get("/module.js", {{"Range", "bytes=100-199"}});
+        ASSERT_TRUE(part);
+        EXPECT_EQ(part->status, 206);
+        EXPECT_EQ(part->body, script.substr(100, 100));
+        const auto head = client->Head("/module.js");
+        ASSERT_TRUE(head);
+        EXPECT_EQ(head->status, 200);
+        EXPECT_EQ(head->get_header_value("Content-Length"), std::to_string(script.size()));
+        EXPECT_EQ(client->Get("/missing.js")->status, 404);
+    }
+    fs::remove_all(web);
+}
