@@ -2,20 +2,44 @@
 // GPU), against a real server, on ../shared/data/splash-flip-64 (48 frames of about 50k vertices)
 // with one paste so the frames are edited ones. Measures
 //   1. Draco decode (worker, normals, colours) and upload + first draw per frame;
-//   2. playback fps after the first pass (every frame cached), at 24 fps asked and uncapped;
-//   3. time from opening the page to the first drawn frame.
+//   2. playback fps after the first pass (every frame cached), at 24 fps asked and uncapped: as
+//      the editor plays (on a software rasteriser its flipbook shows the images of the first
+//      pass), and with every frame drawn live (flipbook off, as when the camera moves during
+//      playback), with the time per frame split into our JS, the render call and the rest (the
+//      rasteriser, in chromium's GPU process: its CPU time per frame is read from /proc);
+//   3. time from opening the page to the first drawn frame, and what the page waited for;
+//   4. the ceiling of this browser: an empty scene and one static mesh redrawn every frame.
 // Usage: node tests/bench/web_client_bench.mjs [sequence]   (after tests/e2e/run.sh installed
 // playwright-core). STSCULPT_SHARED_DATA overrides the data folder. Prints JSON; also writes
 // tests/artifacts/bench/web_client_bench.json.
 
 import path from 'node:path';
-import { mkdirSync, writeFileSync } from 'node:fs';
+import { mkdirSync, writeFileSync, readFileSync, readdirSync } from 'node:fs';
+import { loadavg } from 'node:os';
 import { repoRoot, scratch, startServer, launchBrowser } from '../e2e/harness.mjs';
 
 const sequence = process.argv[2] ?? 'splash-flip-64';
 const dataRoot = process.env.STSCULPT_SHARED_DATA ?? path.resolve(repoRoot, '../shared/data');
 const median = (xs) => [...xs].sort((a, b) => a - b)[Math.floor(xs.length / 2)];
 const mean = (xs) => xs.reduce((s, x) => s + x, 0) / xs.length;
+const load = () => loadavg().map((x) => Number(x.toFixed(2)));
+
+/** CPU milliseconds used so far by chromium's GPU process (SwiftShader rasterises there), from /proc. */
+function gpuProcessCpuMs(profileDir) {
+	let ms = 0;
+	for (const pid of readdirSync('/proc').filter((p) => /^\d+$/.test(p))) {
+		try {
+			const cmd = readFileSync(`/proc/${pid}/cmdline`, 'utf8');
+			if (!cmd.includes('--type=gpu-process') || !cmd.includes(profileDir)) continue;
+			const stat = readFileSync(`/proc/${pid}/stat`, 'utf8');
+			const fields = stat.slice(stat.lastIndexOf(')') + 2).split(' ');
+			ms += ((Number(fields[11]) + Number(fields[12])) * 1000) / 100; // utime + stime, in USER_HZ (100 on Linux)
+		} catch {
+			// the process ended meanwhile
+		}
+	}
+	return ms;
+}
 
 async function waitJob(server, job) {
 	for (;;) {
@@ -55,6 +79,17 @@ try {
 		await page.waitForFunction(() => window.__stsculpt && window.__stsculpt.ready, null, { timeout: 180000 });
 		firstDraw.push(await page.evaluate(() => window.__stsculpt.firstDrawMs));
 	}
+	// The last load's requests (start and end since the navigation began) and the first draw.
+	const firstDrawTimeline = await page.evaluate(() => {
+		const round = (x) => Math.round(x);
+		const requests = performance.getEntriesByType('resource').map((e) => ({
+			name: e.name.replace(location.origin, '').replace(/\?.*$/, ''),
+			start: round(e.startTime),
+			end: round(e.responseEnd),
+		}));
+		const nav = performance.getEntriesByType('navigation')[0];
+		return { documentEnd: round(nav.responseEnd), domContentLoaded: round(nav.domContentLoadedEventEnd), firstDraw: round(window.__stsculpt.firstDrawMs), requests };
+	});
 
 	// ---- 1. decode and upload, frame by frame (the bytes fetched first, outside the timing)
 	const perFrame = await page.evaluate(async (frames) => {
@@ -75,7 +110,11 @@ try {
 		return out;
 	}, Array.from({ length: 12 }, (_, k) => Math.floor((k * animation.frames) / 12)));
 
-	// ---- 2. playback after the first pass
+	// ---- 2. playback after the first pass (the first pass is the one that fills the cache),
+	// once the page has finished opening the animation (its pastes and history arrive after the
+	// first draw; the pastes redraw the overlays, which drops the flipbook's images)
+	await page.waitForFunction(() => window.__stsculpt.editor.serverHistory !== null, null, { timeout: 60000 });
+	const rendererName = await page.evaluate(() => window.__stsculpt.viewport.rendererName);
 	await page.evaluate(() => {
 		const h = window.__stsculpt;
 		h.editor.setPlaying(false);
@@ -89,22 +128,100 @@ try {
 		return [...c.entries.keys()].filter((t) => !c.stale.has(t)).length === n;
 	}, animation.frames, { timeout: 300000 });
 	const fetchedBefore = await page.evaluate(() => window.__stsculpt.cache.stats.fetched);
-	const playback = {};
-	for (const fps of [24, 1000]) {
-		playback[fps === 24 ? 'asked24' : 'uncapped'] = await page.evaluate(async ({ fps, frames }) => {
+	const profileDir = path.join(work.dir, 'profile');
+	/** Two passes at `fps` with the flipbook on or off; per frame: fps, our JS, the render call, the rest. */
+	async function timePlayback(fps, flipbook) {
+		const loadBefore = load();
+		const cpuBefore = gpuProcessCpuMs(profileDir);
+		const r = await page.evaluate(async ({ fps, frames, flipbook }) => {
 			const h = window.__stsculpt;
-			h.editor.fps = fps;
+			const { viewport, editor } = h;
+			viewport.useFlipbook(flipbook);
+			editor.fps = fps;
+			const images = viewport.images;
+			const shownBefore = images ? images.stats.shown : 0;
+			// Our JS per frame: the frameChanged listeners (cache plan, gizmo, timeline) and the
+			// render call (three.js: the draw calls it queues; the rasterising runs elsewhere).
+			const signal = editor.signals.frameChanged;
+			const dispatch = signal.dispatch;
+			const jsMs = [];
+			signal.dispatch = (...args) => {
+				const a = performance.now();
+				dispatch.apply(signal, args);
+				jsMs.push(performance.now() - a);
+			};
+			const renderer = viewport.renderer;
+			const render = renderer.render;
+			const renderMs = [];
+			renderer.render = (...args) => {
+				const a = performance.now();
+				render.apply(renderer, args);
+				renderMs.push(performance.now() - a);
+			};
 			const times = [];
-			const off = h.editor.signals.frameDrawn.add(() => times.push(performance.now()));
+			const off = editor.signals.frameDrawn.add(() => times.push(performance.now()));
 			await new Promise((resolve) => {
 				const check = () => (times.length >= 2 * frames + 1 ? resolve() : setTimeout(check, 50));
 				check();
 			});
 			off();
-			return { frames: times.length - 1, fps: ((times.length - 1) * 1000) / (times[times.length - 1] - times[0]) };
-		}, { fps, frames: animation.frames });
+			signal.dispatch = dispatch;
+			renderer.render = render;
+			const n = times.length - 1;
+			const msPerFrame = (times[n] - times[0]) / n;
+			const perFrame = (xs) => xs.reduce((s, x) => s + x, 0) / n;
+			return {
+				frames: n,
+				fps: 1000 / msPerFrame,
+				msPerFrame,
+				jsMsPerFrame: perFrame(jsMs),
+				renderCallMsPerFrame: perFrame(renderMs),
+				liveRenders: renderMs.length,
+				flipbookShown: images ? images.stats.shown - shownBefore : 0,
+			};
+		}, { fps, frames: animation.frames, flipbook });
+		r.otherMsPerFrame = r.msPerFrame - r.jsMsPerFrame - r.renderCallMsPerFrame;
+		r.gpuProcessCpuMsPerFrame = (gpuProcessCpuMs(profileDir) - cpuBefore) / r.frames;
+		r.load = [loadBefore, load()];
+		return r;
 	}
+	const playback = { asked24: await timePlayback(24, true), uncapped: await timePlayback(1000, true) };
+	const live = { asked24: await timePlayback(24, false), uncapped: await timePlayback(1000, false) };
+	await page.evaluate(() => {
+		const h = window.__stsculpt;
+		h.editor.setPlaying(false);
+		h.viewport.useFlipbook(true);
+	});
 	const fetchedDuring = (await page.evaluate(() => window.__stsculpt.cache.stats.fetched)) - fetchedBefore;
+
+	// ---- 4. the ceiling: requestAnimationFrame loops drawing an empty scene, then one cached
+	// frame's mesh over and over (no geometry changes), in the viewport's renderer and canvas
+	const ceiling = {};
+	for (const what of ['emptyScene', 'staticMesh']) {
+		const cpuBefore = gpuProcessCpuMs(profileDir);
+		const loadBefore = load();
+		ceiling[what] = await page.evaluate(async (what) => {
+			const THREE = await import('three');
+			const { viewport, cache, editor } = window.__stsculpt;
+			const scene = what === 'emptyScene' ? new THREE.Scene() : viewport.scene;
+			viewport.mesh.geometry = cache.geometry(editor.frame);
+			viewport.mesh.visible = true;
+			const frames = 48;
+			const stamps = [];
+			await new Promise((resolve) => {
+				const step = (now) => {
+					viewport.renderer.render(scene, viewport.camera);
+					stamps.push(now);
+					if (stamps.length < frames + 1) requestAnimationFrame(step);
+					else resolve();
+				};
+				requestAnimationFrame(step);
+			});
+			return { frames, fps: (frames * 1000) / (stamps[frames] - stamps[0]) };
+		}, what);
+		ceiling[what].gpuProcessCpuMsPerFrame = (gpuProcessCpuMs(profileDir) - cpuBefore) / ceiling[what].frames;
+		ceiling[what].load = [loadBefore, load()];
+	}
 
 	const big = perFrame.filter((f) => f.vertices >= 40000);
 	const result = {
@@ -113,9 +230,17 @@ try {
 		vertices: { min: Math.min(...animation.frame_info.map((f) => f.vertices)), max: Math.max(...animation.frame_info.map((f) => f.vertices)) },
 		decodeMsPerFrame: { mean: mean(big.map((f) => f.decodeMs)), median: median(big.map((f) => f.decodeMs)) },
 		uploadAndDrawMsPerFrame: { mean: mean(big.map((f) => f.uploadMs)), median: median(big.map((f) => f.uploadMs)) },
+		renderer: rendererName,
 		playbackFpsAfterFirstPass: { asked24: playback.asked24.fps, uncapped: playback.uncapped.fps },
+		playbackFpsEveryFrameDrawn: { asked24: live.asked24.fps, uncapped: live.uncapped.fps },
+		ceilingFps: { emptyScene: ceiling.emptyScene.fps, staticMesh: ceiling.staticMesh.fps },
+		playback,
+		live,
+		ceiling,
 		framesFetchedDuringTimedPlayback: fetchedDuring,
 		firstDrawMs: { runs: firstDraw, median: median(firstDraw) },
+		firstDrawTimeline,
+		loadAverage: load(),
 		perFrame,
 	};
 	const dir = path.join(repoRoot, 'tests/artifacts/bench');

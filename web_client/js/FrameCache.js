@@ -121,8 +121,7 @@ export class FrameCache {
 			if (old) old.geometry.dispose();
 			this.entries.set(t, { geometry, revision });
 			this.stale.delete(t);
-			editor.signals.cacheChanged.dispatch();
-			if (t === editor.frame) editor.signals.renderRequested.dispatch();
+			editor.signals.cacheChanged.dispatch(); // the viewport draws it if it is the current frame
 		} catch (error) {
 			if (error && error.name !== 'AbortError' && !controller.signal.aborted) editor.report(error);
 		} finally {

@@ -1,11 +1,18 @@
 // The 3D view: the current frame's mesh, orbit/pan/zoom, lights that show the liquid's shape,
 // clicks that pick features (or paint), the paste gizmo and the trajectory path. Renders on
-// demand: only when a signal asks for it.
+// demand: only when a signal asks for it. On a software rasteriser it also keeps a flipbook
+// (FrameImages): what it drew of each frame while playing is shown again on the next pass, until
+// anything but the frame changes (camera, colours, overlays, size), which drops the images.
 
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { TransformControls } from 'three/addons/controls/TransformControls.js';
 import { trajectoryPath, clipTimeAt, movePathPoint, trajectoryOffset } from '../core/trajectory.js';
+import { isSoftwareRenderer, viewStamp } from '../core/frameImages.js';
+import { FrameImages } from '../FrameImages.js';
+
+// Flipbook memory (48 frames of a 940 x 673 canvas take 121 MB): frames past it are drawn live.
+const FLIPBOOK_BUDGET_BYTES = 192 * 2 ** 20;
 
 export function Viewport(editor, cache, tools) {
 	const dom = document.createElement('div');
@@ -17,6 +24,12 @@ export function Viewport(editor, cache, tools) {
 	renderer.setPixelRatio(1);
 	renderer.setClearColor(0x1b1f27);
 	dom.appendChild(renderer.domElement);
+	const gl = renderer.getContext();
+	const rendererInfo = gl.getExtension('WEBGL_debug_renderer_info');
+	const rendererName = String(gl.getParameter(rendererInfo ? rendererInfo.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+	// On a GPU a frame draws in about a millisecond: no images are kept there.
+	const flipbook = isSoftwareRenderer(rendererName) ? new FrameImages(renderer, FLIPBOOK_BUDGET_BYTES) : null;
+	let images = flipbook;
 
 	const scene = new THREE.Scene();
 	const camera = new THREE.PerspectiveCamera(40, 1, 0.001, 1000);
@@ -39,7 +52,7 @@ export function Viewport(editor, cache, tools) {
 	let drawnFrame = -1;
 
 	const orbit = new OrbitControls(camera, renderer.domElement);
-	orbit.addEventListener('change', render);
+	orbit.addEventListener('change', invalidate);
 
 	// ---- paste gizmo: a proxy at the paste's anchor, with the clip's box around it
 	const proxy = new THREE.Object3D();
@@ -51,7 +64,7 @@ export function Viewport(editor, cache, tools) {
 	gizmo.setSpace('world');
 	const gizmoHelper = gizmo.getHelper();
 	scene.add(gizmoHelper);
-	gizmo.addEventListener('change', render);
+	gizmo.addEventListener('change', invalidate); // drags, and the hovered axis lighting up
 	gizmo.addEventListener('dragging-changed', (e) => {
 		orbit.enabled = !e.value;
 		if (!e.value) commitGizmo(); // one PATCH (one undo step) per drag, when it ends
@@ -69,6 +82,12 @@ export function Viewport(editor, cache, tools) {
 
 	/** The gizmo follows the paste (or, editing the trajectory, the path point at the playhead). */
 	function placeGizmo() {
+		if (images) images.clear(); // the paste, the tool or the gizmo mode changed
+		placeGizmoAtFrame();
+	}
+
+	/** placeGizmo for a new playhead: what it shows is then a function of the frame alone. */
+	function placeGizmoAtFrame() {
 		if (gizmo.dragging) return; // a refresh that lands mid-drag must not move the handle away
 		const paste = selectedPaste();
 		const clip = paste ? editor.clips.get(paste.clip) : null;
@@ -172,12 +191,13 @@ export function Viewport(editor, cache, tools) {
 		rim.position.copy(center).add(new THREE.Vector3(-1.5, 2, 0.8).multiplyScalar(radius * 4));
 		rim.target.position.copy(center);
 		gizmo.size = 1;
-		render();
+		invalidate();
 	}
 
 	function resize() {
 		const w = Math.max(1, dom.clientWidth);
 		const h = Math.max(1, dom.clientHeight);
+		if (images && (w !== gl.drawingBufferWidth || h !== gl.drawingBufferHeight)) images.clear();
 		renderer.setSize(w, h, false);
 		renderer.domElement.style.width = '100%';
 		renderer.domElement.style.height = '100%';
@@ -187,6 +207,12 @@ export function Viewport(editor, cache, tools) {
 	}
 
 	let renderQueued = false;
+	/** Renders after a change of the scene's look: the flipbook's images no longer show it. */
+	function invalidate() {
+		if (images) images.clear();
+		render();
+	}
+
 	function render() {
 		if (renderQueued) return;
 		renderQueued = true;
@@ -197,9 +223,13 @@ export function Viewport(editor, cache, tools) {
 	function draw() {
 		renderQueued = false;
 		const g = cache.geometry(editor.frame);
-		if (g && mesh.geometry !== g) mesh.geometry = g;
+		if (g && mesh.geometry !== g) mesh.geometry = g; // also under a flipbook image: picking and painting ray-cast it
 		mesh.visible = !!g;
-		renderer.render(scene, camera);
+		const stamp = g && images ? currentStamp(g) : null;
+		if (!stamp || !images.show(editor.frame, stamp)) {
+			renderer.render(scene, camera);
+			if (stamp && editor.playing) images.capture(editor.frame, stamp);
+		}
 		if (g) {
 			drawnFrame = editor.frame;
 			editor.signals.frameDrawn.dispatch(editor.frame);
@@ -207,10 +237,20 @@ export function Viewport(editor, cache, tools) {
 		}
 	}
 
+	function currentStamp(geometry) {
+		camera.updateMatrixWorld(); // orbiting moves the camera; its matrix follows at the next render
+		return viewStamp(geometry.id, camera.matrixWorld.elements, camera.projectionMatrix.elements, gl.drawingBufferWidth, gl.drawingBufferHeight);
+	}
+
 	const s = editor.signals;
-	s.renderRequested.add(render);
+	s.renderRequested.add(invalidate);
+	// A frame that arrives (or is refetched) is drawn when it is the current one; the images of
+	// the others are told apart by their geometry.
+	s.cacheChanged.add(() => {
+		if (cache.geometry(editor.frame) !== mesh.geometry) render();
+	});
 	s.frameChanged.add(() => {
-		placeGizmo();
+		placeGizmoAtFrame();
 		render();
 	});
 	s.animationLoaded.add(() => {
@@ -257,5 +297,18 @@ export function Viewport(editor, cache, tools) {
 		},
 		canvas: renderer.domElement,
 		renderer,
+		rendererName,
+		scene,
+		camera,
+		mesh,
+		/** The flipbook, or null (a GPU renderer, or turned off). */
+		get images() {
+			return images;
+		},
+		/** Turns the flipbook off or back on (for tests/bench, which measures both). */
+		useFlipbook(on) {
+			if (!on && images) images.clear();
+			images = on ? flipbook : null;
+		},
 	};
 }
