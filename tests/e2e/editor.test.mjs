@@ -113,6 +113,59 @@ describe('browser editor', { timeout: 840000 }, () => {
 		await shot('02-played');
 	});
 
+	it('on SwiftShader a later pass shows the images of the first, the same pixels as drawing live', async () => {
+		const result = await page.evaluate(async () => {
+			const { editor, viewport } = window.__stsculpt;
+			const images = viewport.images;
+			if (!images) return { renderer: viewport.rendererName };
+			const c = document.createElement('canvas');
+			c.width = viewport.canvas.width;
+			c.height = viewport.canvas.height;
+			const g = c.getContext('2d', { willReadFrequently: true });
+			const drawnAt = (t, change) => new Promise((resolve) => {
+				const off = editor.signals.frameDrawn.add((f) => f === t && (off(), resolve()));
+				change();
+			});
+			const pixels = () => {
+				g.drawImage(viewport.canvas, 0, 0);
+				let hash = 2166136261;
+				for (const byte of g.getImageData(0, 0, c.width, c.height).data) hash = Math.imul(hash ^ byte, 16777619);
+				return hash >>> 0;
+			};
+			// One pass while playing takes the images (every frame is cached by now).
+			const startFrame = editor.frame;
+			editor.setPlaying(false);
+			await drawnAt(0, () => (editor.frame === 0 ? viewport.render() : editor.setFrame(0)));
+			editor.fps = 1000;
+			const passDone = drawnAt(editor.frames - 1, () => editor.setPlaying(true));
+			await passDone;
+			editor.setPlaying(false);
+			editor.fps = 24;
+			const frames = [3, 17, 28];
+			const flipbook = [];
+			for (const t of frames) {
+				const shown = images.stats.shown;
+				await drawnAt(t, () => editor.setFrame(t));
+				flipbook.push({ t, fromImage: images.stats.shown === shown + 1, hash: pixels() });
+			}
+			viewport.useFlipbook(false);
+			const live = [];
+			for (const t of frames) {
+				await drawnAt(t, () => editor.setFrame(t));
+				live.push(pixels());
+			}
+			viewport.useFlipbook(true);
+			// The playhead back where the tests after this one expect it.
+			await drawnAt(startFrame, () => (editor.frame === startFrame ? viewport.render() : editor.setFrame(startFrame)));
+			return { flipbook, live };
+		});
+		assert.ok(result.flipbook, `SwiftShader keeps a flipbook (renderer: ${result.renderer})`);
+		result.flipbook.forEach(({ t, fromImage, hash }, k) => {
+			assert.ok(fromImage, `frame ${t} is shown from its image`);
+			assert.equal(hash, result.live[k], `frame ${t}: the image has the pixels a live draw has`);
+		});
+	});
+
 	it('moving γ changes the highlighted region', async () => {
 		// The plain surface colour makes region pixels unambiguous (the curvature map has reds).
 		await page.locator('#show-curvature').uncheck();
