@@ -123,9 +123,11 @@ try {
 		h.editor.setFrame(0);
 		h.editor.setPlaying(true);
 	});
+	// The first pass is over once every frame is cached and has been drawn (the cache fills
+	// faster than SwiftShader draws: the playhead is then still on its way).
 	await page.waitForFunction((n) => {
-		const c = window.__stsculpt.cache;
-		return [...c.entries.keys()].filter((t) => !c.stale.has(t)).length === n;
+		const { cache, drawn } = window.__stsculpt;
+		return [...cache.entries.keys()].filter((t) => !cache.stale.has(t)).length === n && drawn.size === n;
 	}, animation.frames, { timeout: 300000 });
 	const fetchedBefore = await page.evaluate(() => window.__stsculpt.cache.stats.fetched);
 	const profileDir = path.join(work.dir, 'profile');
