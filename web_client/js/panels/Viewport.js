@@ -52,7 +52,7 @@ export function Viewport(editor, cache, tools) {
 	let drawnFrame = -1;
 
 	const orbit = new OrbitControls(camera, renderer.domElement);
-	orbit.addEventListener('change', invalidate);
+	orbit.addEventListener('change', render);
 
 	// ---- paste gizmo: a proxy at the paste's anchor, with the clip's box around it
 	const proxy = new THREE.Object3D();
@@ -64,7 +64,7 @@ export function Viewport(editor, cache, tools) {
 	gizmo.setSpace('world');
 	const gizmoHelper = gizmo.getHelper();
 	scene.add(gizmoHelper);
-	gizmo.addEventListener('change', invalidate); // drags, and the hovered axis lighting up
+	gizmo.addEventListener('change', render); // drags, and the hovered axis lighting up
 	gizmo.addEventListener('dragging-changed', (e) => {
 		orbit.enabled = !e.value;
 		if (!e.value) commitGizmo(); // one PATCH (one undo step) per drag, when it ends
@@ -82,11 +82,11 @@ export function Viewport(editor, cache, tools) {
 
 	/** The gizmo follows the paste (or, editing the trajectory, the path point at the playhead). */
 	function placeGizmo() {
-		if (images) images.clear(); // the paste, the tool or the gizmo mode changed
 		placeGizmoAtFrame();
+		render(); // the paste, the tool or the gizmo mode changed
 	}
 
-	/** placeGizmo for a new playhead: what it shows is then a function of the frame alone. */
+	/** placeGizmo for a new playhead (without drawing): what it shows is a function of the frame. */
 	function placeGizmoAtFrame() {
 		if (gizmo.dragging) return; // a refresh that lands mid-drag must not move the handle away
 		const paste = selectedPaste();
@@ -95,7 +95,6 @@ export function Viewport(editor, cache, tools) {
 			gizmo.detach();
 			proxy.visible = false;
 			pathLine.visible = pathPoints.visible = false;
-			render();
 			return;
 		}
 		proxy.visible = true;
@@ -119,7 +118,6 @@ export function Viewport(editor, cache, tools) {
 			pathPoints.geometry.setFromPoints(path);
 			pathLine.visible = pathPoints.visible = path.length > 1;
 		}
-		render();
 	}
 
 	function commitGizmo() {
@@ -191,13 +189,12 @@ export function Viewport(editor, cache, tools) {
 		rim.position.copy(center).add(new THREE.Vector3(-1.5, 2, 0.8).multiplyScalar(radius * 4));
 		rim.target.position.copy(center);
 		gizmo.size = 1;
-		invalidate();
+		render();
 	}
 
 	function resize() {
 		const w = Math.max(1, dom.clientWidth);
 		const h = Math.max(1, dom.clientHeight);
-		if (images && (w !== gl.drawingBufferWidth || h !== gl.drawingBufferHeight)) images.clear();
 		renderer.setSize(w, h, false);
 		renderer.domElement.style.width = '100%';
 		renderer.domElement.style.height = '100%';
@@ -206,14 +203,15 @@ export function Viewport(editor, cache, tools) {
 		render();
 	}
 
-	let renderQueued = false;
-	/** Renders after a change of the scene's look: the flipbook's images no longer show it. */
-	function invalidate() {
+	/** Draws after a change of the scene (camera, colours, overlays, size): the images no longer show it. */
+	function render() {
 		if (images) images.clear();
-		render();
+		drawSoon();
 	}
 
-	function render() {
+	/** Draws what only the playhead or an arrived frame changed: the flipbook's images still hold. */
+	let renderQueued = false;
+	function drawSoon() {
 		if (renderQueued) return;
 		renderQueued = true;
 		requestAnimationFrame(draw);
@@ -243,15 +241,15 @@ export function Viewport(editor, cache, tools) {
 	}
 
 	const s = editor.signals;
-	s.renderRequested.add(invalidate);
+	s.renderRequested.add(render);
 	// A frame that arrives (or is refetched) is drawn when it is the current one; the images of
 	// the others are told apart by their geometry.
 	s.cacheChanged.add(() => {
-		if (cache.geometry(editor.frame) !== mesh.geometry) render();
+		if (cache.geometry(editor.frame) !== mesh.geometry) drawSoon();
 	});
 	s.frameChanged.add(() => {
 		placeGizmoAtFrame();
-		render();
+		drawSoon();
 	});
 	s.animationLoaded.add(() => {
 		mesh.geometry = new THREE.BufferGeometry();
