@@ -4,13 +4,15 @@
 # beside the checkout (override with STSCULPT_SHARED_DATA).
 #
 # Stages, in order, each failing the run when it fails. STSCULPT_TEST_STAGES picks them (default
-# "main"; "main asan tsan" for all three):
+# "main"; "main asan tsan fuzz" for all four):
 #   main  build/       Release: every test (extra arguments go to this stage's ctest)
 #   asan  build-asan/  ASan + UBSan (gcc, halt on error): every unit and integration test, and
 #                      every fuzz target (tests/fuzz) replaying its seed corpus
-#   tsan  build-tsan/  TSan (gcc): the server tests (concurrency, jobs, SSE, 64-client load), the frame store's
-#                      concurrent readers and the parallel detection
-# (tests/sanitizers/build.sh configures both; tests/fuzz/run.sh fuzzes with clang in build-fuzz/.)
+#   tsan  build-tsan/  TSan (gcc): the server tests (concurrency, jobs, SSE, 64-client load), the
+#                      frame store's concurrent readers and the parallel detection
+#   fuzz  build-fuzz/  libFuzzer + ASan + UBSan (clang): every fuzz target for STSCULPT_FUZZ_SECONDS
+#                      (default 10) from its seeds (tests/fuzz/run.sh)
+# (tests/sanitizers/build.sh configures each of the three builds.)
 # Suppressions for uninstrumented libraries: tests/sanitizers/*.supp (each entry says why).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -44,4 +46,9 @@ if [[ " $stages " == *" tsan "* ]]; then
   for test in "${tsan_tests[@]}"; do
     "$root/build-tsan/tests/$test"
   done
+fi
+
+if [[ " $stages " == *" fuzz "* ]]; then
+  stage fuzz
+  "$root/tests/fuzz/run.sh" "${STSCULPT_FUZZ_SECONDS:-10}"
 fi
