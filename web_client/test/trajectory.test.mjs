@@ -1,6 +1,6 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { clipTimeAt, targetFrameOf, trajectoryOffset, trajectoryPath, movePathPoint, setKey, removeKey, hasKey, channelValue, keyMarks, pathPointUnder } from '../js/core/trajectory.js';
+import { clipTimeAt, targetFrameOf, trajectoryOffset, trajectoryPath, movePathPoint, setKey, removeKey, hasKey, channelValue, keyMarks, pathPointUnder, keyedValue, isKeyed, shownClipTime } from '../js/core/trajectory.js';
 
 const paste = { position: [1, 2, 3], start_frame: 10, time_scale: 0.5, trajectory: { 0: [0, 0, 0], 4: [0.4, 0, 0] } };
 
@@ -30,6 +30,34 @@ test('dragging a path point keys that frame and pins the ends', () => {
 	assert.deepEqual(next, { 0: [0, 0, 0], 9: [0, 0, 0], 5: [0, 1, 0] });
 	assert.deepEqual(p.trajectory, {}, 'the input is not changed');
 	assert.deepEqual(trajectoryOffset(next, 7), [0, 0.5, 0]);
+});
+
+test('the clip time shown at a frame is held at the clip\'s ends', () => {
+	assert.equal(shownClipTime(paste, 14, 5), 2);
+	assert.equal(shownClipTime(paste, 4, 5), 0, 'before the start');
+	assert.equal(shownClipTime(paste, 30, 5), 4, 'after the last clip frame');
+	assert.equal(shownClipTime(paste, 30), 10, 'clip length unknown: only the start is held');
+});
+
+test('a keyed channel\'s value comes from its curve, an unkeyed one\'s from the constant', () => {
+	const p = { position: [9, 9, 9], rotation: [1, 0, 0, 0], scale: 2, keys: { position: { interpolation: 'linear', keys: [[0, [0, 0, 0]], [4, [4, 0, -4]]] }, scale: { keys: [] } } };
+	assert.ok(isKeyed(p, 'position'));
+	assert.ok(!isKeyed(p, 'scale'), 'an empty curve is no key');
+	assert.ok(!isKeyed(p, 'rotation'));
+	assert.deepEqual(keyedValue(p, 'position', 1), [1, 0, -1]);
+	assert.deepEqual(keyedValue(p, 'position', 7), [4, 0, -4], 'held after the last key, not the constant');
+	assert.deepEqual(keyedValue(p, 'scale', 1), [2, 2, 2]);
+	assert.deepEqual(keyedValue(p, 'rotation', 1), [1, 0, 0, 0]);
+	assert.equal(keyedValue(p, 'weight', 1), 1, 'no weight keys: full weight');
+});
+
+test('with position keys, the path follows them and a dragged point keys its offset from them', () => {
+	const p = { position: [9, 9, 9], start_frame: 0, time_scale: 1, trajectory: { 0: [0, 0, 1] },
+		keys: { position: { interpolation: 'linear', keys: [[0, [0, 0, 0]], [4, [4, 0, 0]]] } } };
+	assert.deepEqual(trajectoryPath(p, 5).map((q) => q.point), [[0, 0, 1], [1, 0, 1], [2, 0, 1], [3, 0, 1], [4, 0, 1]]);
+	const next = movePathPoint(p, 5, 2, [2, 1, 1]);
+	assert.deepEqual(next['2'], [0, 1, 1], 'the point minus the keyed position at clip frame 2');
+	assert.deepEqual(trajectoryPath({ ...p, trajectory: next }, 5)[2].point, [2, 1, 1], 'drawn where it was dropped');
 });
 
 test('keys are set in time order and replace a key at the same time', () => {

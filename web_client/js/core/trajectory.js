@@ -1,6 +1,8 @@
 // Paste placement over time: clip time of a target frame, the trajectory offsets (interpolated
 // linearly between keyed clip frames, as the server does), the path point under the pointer, and
-// keyframe curves. Pure: no DOM.
+// keyframe curves and the paste's keyed values. Pure: no DOM.
+
+import { curveAt, rotationAt } from './curves.js';
 
 /** Clip time shown at target frame t: (t - start_frame) * time_scale (may be outside the clip). */
 export function clipTimeAt(paste, t) {
@@ -35,14 +37,24 @@ export function trajectoryOffset(trajectory, k) {
 }
 
 /**
- * The paste's path: one point per clip frame 0..clipFrames-1, position + trajectory offset.
+ * The clip time the server shows at target frame t: clipTimeAt clamped to the clip's frames
+ * 0..clipFrames-1 (the paste is not drawn outside them; at the ends it is held). With
+ * clipFrames unknown (a clip the user cannot read) only the start is clamped.
+ */
+export function shownClipTime(paste, t, clipFrames = Infinity) {
+	return Math.min(Math.max(0, clipFrames - 1), Math.max(0, clipTimeAt(paste, t)));
+}
+
+/**
+ * The paste's path: one point per clip frame 0..clipFrames-1, keyed position + trajectory offset.
  * @returns {{k:number, t:number, point:number[]}[]}
  */
 export function trajectoryPath(paste, clipFrames) {
 	const out = [];
 	for (let k = 0; k < clipFrames; ++k) {
 		const o = trajectoryOffset(paste.trajectory, k);
-		out.push({ k, t: targetFrameOf(paste, k), point: [0, 1, 2].map((i) => paste.position[i] + o[i]) });
+		const position = keyedValue(paste, 'position', k);
+		out.push({ k, t: targetFrameOf(paste, k), point: [0, 1, 2].map((i) => position[i] + o[i]) });
 	}
 	return out;
 }
@@ -59,7 +71,8 @@ export function movePathPoint(paste, clipFrames, k, point) {
 	};
 	pin(0);
 	pin(clipFrames - 1);
-	next[String(k)] = [0, 1, 2].map((i) => point[i] - paste.position[i]);
+	const position = keyedValue(paste, 'position', k);
+	next[String(k)] = [0, 1, 2].map((i) => point[i] - position[i]);
 	return next;
 }
 
@@ -81,6 +94,21 @@ export function channelValue(paste, channel, weight = 1) {
 		case 'weight': return weight;
 		default: throw new Error(`no keyframe channel '${channel}' (one of ${KEY_CHANNELS.join(', ')})`);
 	}
+}
+
+/** Whether the paste's channel has keys (which then replace its constant on the server). */
+export function isKeyed(paste, channel) {
+	return (paste.keys?.[channel]?.keys.length ?? 0) > 0;
+}
+
+/**
+ * The value of `channel` at clip time t as the server evaluates it: the curve where the channel
+ * has keys, else the paste's constant (channelValue; weight 1, the fades aside).
+ */
+export function keyedValue(paste, channel, t) {
+	if (!isKeyed(paste, channel)) return channelValue(paste, channel);
+	const curve = paste.keys[channel];
+	return channel === 'rotation' ? rotationAt(curve, t) : curveAt(curve, t);
 }
 
 /**

@@ -2,7 +2,7 @@
 // paste's gizmo mode, start frame, time scale, fades, trajectory and keyframes; undo and redo.
 
 import { el, panel, button, numberField } from './ui.js';
-import { clipTimeAt, channelValue, targetFrameOf, KEY_CHANNELS } from '../core/trajectory.js';
+import { clipTimeAt, keyedValue, targetFrameOf, KEY_CHANNELS } from '../core/trajectory.js';
 import { pasteRange } from '../core/timeline.js';
 
 export function PastePanel(editor, tools, viewport) {
@@ -60,13 +60,17 @@ export function PastePanel(editor, tools, viewport) {
 		tools.gizmoMode = m;
 		viewport.placeGizmo();
 	}
-	/** Keys the chosen parameter at the playhead's clip time with the paste's current value. */
+	/**
+	 * Keys the chosen parameter at the playhead's clip time with the value shown there (its keyed
+	 * value, else the paste's constant); a weight key takes the weight field.
+	 */
 	function keyHere() {
 		const p = selected();
 		if (!p) return;
 		const t = Math.max(0, clipTimeAt(p, editor.frame));
 		const channel = keyChannel.value;
-		editor.attempt(() => editor.setKey(p.id, channel, t, channelValue(p, channel, Number(keyWeight.input.value)), keyInterpolation.value));
+		const value = channel === 'weight' ? Number(keyWeight.input.value) : keyedValue(p, channel, t);
+		editor.attempt(() => editor.setKey(p.id, channel, t, value, keyInterpolation.value));
 	}
 	function removeSelected() {
 		const p = selected();

@@ -5,8 +5,11 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { TransformControls } from 'three/addons/controls/TransformControls.js';
-import { trajectoryPath, clipTimeAt, movePathPoint, trajectoryOffset } from '../core/trajectory.js';
+import { trajectoryPath, clipTimeAt, movePathPoint, trajectoryOffset, shownClipTime, keyedValue, isKeyed } from '../core/trajectory.js';
 import { TrajectoryDrag } from './TrajectoryDrag.js';
+
+/** The paste channel each gizmo mode changes. */
+const GIZMO_CHANNEL = { translate: 'position', rotate: 'rotation', scale: 'scale' };
 
 export function Viewport(editor, cache, tools) {
 	const dom = document.createElement('div');
@@ -84,11 +87,13 @@ export function Viewport(editor, cache, tools) {
 		const k = Math.round(clipTimeAt(paste, editor.frame));
 		const onPath = tools.trajectory && clip && k >= 0 && k < clip.frames;
 		const offset = onPath ? trajectoryOffset(paste.trajectory, k) : [0, 0, 0];
-		proxy.position.set(paste.position[0] + offset[0], paste.position[1] + offset[1], paste.position[2] + offset[2]);
-		const [w, x, y, z] = paste.rotation;
+		// Keyed channels show their value at the playhead, as the server renders the paste there.
+		const time = onPath ? k : playheadClipTime(paste, clip);
+		const position = keyedValue(paste, 'position', time);
+		proxy.position.set(position[0] + offset[0], position[1] + offset[1], position[2] + offset[2]);
+		const [w, x, y, z] = keyedValue(paste, 'rotation', time);
 		proxy.quaternion.set(x, y, z, w);
-		const s = Array.isArray(paste.scale) ? paste.scale : [paste.scale, paste.scale, paste.scale];
-		proxy.scale.set(s[0], s[1], s[2]);
+		proxy.scale.fromArray(keyedValue(paste, 'scale', time));
 		if (clip && clip.bbox && clip.bbox.min) {
 			box.box.min.fromArray(clip.bbox.min).sub(new THREE.Vector3().fromArray(clip.anchor));
 			box.box.max.fromArray(clip.bbox.max).sub(new THREE.Vector3().fromArray(clip.anchor));
@@ -121,9 +126,30 @@ export function Viewport(editor, cache, tools) {
 			fields = { trajectory: movePathPoint(paste, clip.frames, k, p) };
 		} else {
 			const q = proxy.quaternion;
-			fields = { position: p, rotation: [q.w, q.x, q.y, q.z], scale: proxy.scale.toArray() };
+			const dragged = { position: p, rotation: [q.w, q.x, q.y, q.z], scale: proxy.scale.toArray() };
+			const channel = GIZMO_CHANNEL[gizmo.mode];
+			if (isKeyed(paste, channel)) return commitKey(paste, channel, playheadClipTime(paste, clip), dragged[channel]);
+			// Keyed channels keep their constants: the gizmo showed their keyed values.
+			fields = {};
+			for (const c of Object.values(GIZMO_CHANNEL)) if (!isKeyed(paste, c)) fields[c] = dragged[c];
 		}
 		editor.attempt(() => editor.setPaste(paste.id, fields));
+	}
+
+	/** Clip time at the playhead, whose keyed values the gizmo shows and a drag keys. */
+	function playheadClipTime(paste, clip) {
+		return shownClipTime(paste, editor.frame, clip?.frames);
+	}
+
+	/**
+	 * A drag of a keyed channel sets (or replaces) its key at the playhead, as a keyed channel
+	 * behaves in Blender or Houdini: one PATCH of the paste's keys, one undo step. A press that
+	 * did not move the handle adds no key.
+	 */
+	function commitKey(paste, channel, time, value) {
+		const shown = keyedValue(paste, channel, time);
+		if (value.every((v, i) => Math.abs(v - shown[i]) < 1e-9)) return;
+		editor.attempt(() => editor.setKey(paste.id, channel, time, value));
 	}
 
 	// ---- picking and painting: a click that did not drag
