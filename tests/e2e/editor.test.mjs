@@ -467,6 +467,64 @@ describe('browser editor', { timeout: 840000 }, () => {
 		await page.locator('#edit-trajectory').uncheck();
 	});
 
+	it('the gizmo shows keyed positions at the playhead; a drag there keys it (one PATCH of the keys); undo restores', async () => {
+		const proxy = () => page.evaluate(() => window.__stsculpt.viewport.proxyPosition());
+		const near = (a, b, eps) => Math.hypot(...a.map((v, i) => v - b[i])) < eps;
+		let p = await pasteOnServer();
+		assert.equal(p.keys.position.keys.length, 1, 'position keyed at clip time 2 (frame 16) by the keys test');
+		const first = p.keys.position.keys[0][1];
+		// A second position key at clip time 4 (frame 20), 0.2 further along x.
+		const second = [first[0] + 0.2, first[1], first[2]];
+		let patched = patchOf();
+		await page.evaluate(([id, v]) => window.__stsculpt.editor.setKey(id, 'position', 4, v), [p.id, second]);
+		assert.equal((await patched).status(), 200);
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0].keys.position.keys.length === 2);
+		const constant = p.position.slice();
+		// Frame 18 shows clip time 3: half way between the keys (linear), wherever the constant is.
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(18));
+		const half = first.map((v, i) => (v + second[i]) / 2);
+		assert.ok(near(await proxy(), half, 1e-6), `the gizmo at the keyed midpoint: ${JSON.stringify(await proxy())} vs ${JSON.stringify(half)}`);
+		// Frame 14 shows clip time 1, before the first key: held at it.
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(14));
+		assert.ok(near(await proxy(), first, 1e-6), 'held at the first key before it');
+		await waitFrameCurrent();
+
+		// Drag the centre handle there 60 px right: the key at clip time 1 is set, nothing else.
+		const start = await page.evaluate(() => window.__stsculpt.viewport.screenOf(window.__stsculpt.viewport.proxyPosition()));
+		patched = patchOf();
+		await page.mouse.move(start.x, start.y);
+		await page.mouse.move(start.x + 1, start.y);
+		await page.mouse.down();
+		for (let k = 1; k <= 10; ++k) await page.mouse.move(start.x + 6 * k, start.y);
+		await page.mouse.up();
+		const response = await patched;
+		assert.equal(response.status(), 200);
+		assert.deepEqual(Object.keys(JSON.parse(response.request().postData())), ['keys'], 'one PATCH of the keys');
+		p = await pasteOnServer();
+		const position = p.keys.position.keys;
+		assert.deepEqual(position.map(([t]) => t), [1, 2, 4], 'a key at the playhead\'s clip time joins the two');
+		const dragged = position[0][1];
+		assert.ok(!near(dragged, first, 1e-3), `the new key holds the dragged position: ${JSON.stringify(dragged)}`);
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0].keys.position.keys.length === 3);
+		assert.ok(near(await proxy(), dragged, 1e-5), 'where the gizmo was dropped');
+		assert.ok(near(position[1][1], first, 1e-9) && near(position[2][1], second, 1e-6), 'the other keys stay');
+		assert.ok(near(p.position, constant, 1e-9), 'the constant position stays');
+		assert.equal(p.keys.rotation.keys.length, 1, 'the other curves stay');
+		await shot('11b-keyed-drag');
+
+		let undone = page.waitForResponse((r) => r.url().endsWith('/undo'));
+		await blurInputs();
+		await page.keyboard.press('Control+z');
+		assert.equal((await undone).status(), 200);
+		assert.deepEqual((await pasteOnServer()).keys.position.keys.map(([t]) => t), [2, 4], 'undo removes the dragged key');
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0].keys.position.keys.length === 2);
+		assert.ok(near(await proxy(), first, 1e-6), 'and the gizmo goes back');
+		undone = page.waitForResponse((r) => r.url().endsWith('/undo'));
+		await page.keyboard.press('Control+z');
+		assert.equal((await undone).status(), 200);
+		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0].keys.position.keys.length === 1);
+	});
+
 	it('another session\'s change arrives over SSE and updates the page', async () => {
 		const before = await page.evaluate(() => window.__stsculpt.editor.revision);
 		const p = await pasteOnServer();
@@ -502,8 +560,9 @@ describe('browser editor', { timeout: 840000 }, () => {
 			const img = document.querySelector('#library-items img');
 			return img && img.complete && img.naturalWidth > 0;
 		}, null, { timeout: READY_MS });
-		// The owner retags the item and makes it private again after saving it.
+		// The owner renames and retags the item and makes it private again after saving it.
 		const itemId = await item.getAttribute('data-item');
+		await item.locator('.item-name').fill('drop renamed by the e2e test');
 		await item.locator('.item-tags').fill('drop, e2e, retagged');
 		await item.locator('.item-visibility').selectOption('private');
 		const updated = page.waitForResponse((r) => r.url().endsWith(`/library/${itemId}`) && r.request().method() === 'PATCH');
@@ -512,8 +571,8 @@ describe('browser editor', { timeout: 840000 }, () => {
 		let stored = (await server.api('GET', `/library/${itemId}`)).body;
 		assert.deepEqual(stored.tags, ['drop', 'e2e', 'retagged']);
 		assert.equal(stored.visibility, 'private');
-		assert.equal(stored.name, 'drop from the e2e test');
-		await page.waitForFunction(() => /private.*retagged/.test(document.querySelector('#library-items li').textContent));
+		assert.equal(stored.name, 'drop renamed by the e2e test');
+		await page.waitForFunction(() => /drop renamed by the e2e test.*private.*retagged/.test(document.querySelector('#library-items li').textContent));
 		// A tag over 64 bytes is refused in words, and the item stays as it was.
 		await page.locator('#library-items li .item-tags').first().fill(`drop, ${'x'.repeat(65)}`);
 		await page.locator('#library-items li .item-visibility').first().selectOption('shared');

@@ -1,5 +1,5 @@
 // The feature library: thumbnails, search, tags, private or shared; save the current clip, take an
-// item's clip to paste it, and change the tags and visibility of one's own items after saving.
+// item's clip to paste it, and change the name, tags and visibility of one's own items after saving.
 
 import { el, panel, button } from './ui.js';
 
@@ -43,17 +43,19 @@ export function LibraryPanel(editor, user) {
 		});
 	}
 
-	/** The owner's tags and visibility of an item, changed in place (PATCH /library/{id}). */
+	/** The owner's name, tags and visibility of an item, changed in place (PATCH /library/{id}). */
 	function editRow(item) {
+		const itemName = el('input', { type: 'text', class: 'item-name', value: item.name, size: 12, title: 'name' });
 		const itemTags = el('input', { type: 'text', class: 'item-tags', value: item.tags.join(', '), size: 12, title: 'tags, comma separated' });
 		const itemVisibility = el('select', { class: 'item-visibility' }, ['private', 'shared'].map((v) => el('option', { value: v, text: v })));
 		itemVisibility.value = item.visibility;
 		const update = () => editor.attempt(async () => {
-			await editor.api.updateLibraryItem(item.id, { tags: splitTags(itemTags.value), visibility: itemVisibility.value });
-			editor.signals.status.dispatch(`Updated library item ${item.name}.`);
+			// An empty name is sent as it is, for the server to refuse in words.
+			const updated = await editor.api.updateLibraryItem(item.id, { name: itemName.value.trim(), tags: splitTags(itemTags.value), visibility: itemVisibility.value });
+			editor.signals.status.dispatch(`Updated library item ${updated.name}.`);
 			await refresh();
 		});
-		return el('div', { class: 'row' }, [itemTags, itemVisibility, button('update', update, { class: 'item-update' })]);
+		return el('div', { class: 'row' }, [itemName, itemTags, itemVisibility, button('update', update, { class: 'item-update' })]);
 	}
 
 	async function save() {
