@@ -53,7 +53,7 @@ export function curveAt(curve, time) {
 }
 
 /** The quaternion [w, x, y, z] scaled to unit length. */
-export function normalizedQuat(q) {
+function normalizedQuat(q) {
 	const n = Math.hypot(q[0], q[1], q[2], q[3]);
 	return q.map((c) => c / n);
 }

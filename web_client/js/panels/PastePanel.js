@@ -2,7 +2,7 @@
 // paste's gizmo mode, start frame, time scale, fades, trajectory and keyframes; undo and redo.
 
 import { el, panel, button, numberField } from './ui.js';
-import { clipTimeAt, keyedValue, targetFrameOf, KEY_CHANNELS } from '../core/trajectory.js';
+import { clipTimeAt, keyedValue, isKeyed, targetFrameOf, KEY_CHANNELS } from '../core/trajectory.js';
 import { pasteRange } from '../core/timeline.js';
 
 export function PastePanel(editor, tools, viewport) {
@@ -112,7 +112,7 @@ export function PastePanel(editor, tools, viewport) {
 
 	/** One row per keyed parameter: its interpolation (changeable) and its keys, each selectable. */
 	function drawKeys(p) {
-		const curves = KEY_CHANNELS.filter((c) => p.keys?.[c]?.keys.length > 0);
+		const curves = KEY_CHANNELS.filter((c) => isKeyed(p, c));
 		const chosen = editor.selectedKey;
 		deleteKeyButton.disabled = !chosen;
 		if (curves.length === 0) return keys.replaceChildren(el('span', { text: 'no keyframes' }));
