@@ -7,6 +7,7 @@ import assert from 'node:assert/strict';
 import { mkdirSync } from 'node:fs';
 import path from 'node:path';
 import { repoRoot, scratch, startServer, launchBrowser, readCanvasClasses } from './harness.mjs';
+import { trajectoryOffset } from '../../web_client/js/core/trajectory.js';
 
 const artifacts = path.join(repoRoot, 'tests/artifacts/e2e');
 const READY_MS = 120000; // three.js, the Draco decoder and a detection on a loaded 2-core machine
@@ -533,13 +534,18 @@ describe('browser editor', { timeout: 840000 }, () => {
 		assert.equal((await patched).status(), 200);
 		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0].keys.position.keys.length === 2);
 		const constant = p.position.slice();
+		// The gizmo stands where the server draws the paste: the keyed position plus the
+		// trajectory's offset at the clip frame (the trajectory test left clip frame 2 moved).
+		const trajectory = p.trajectory;
+		const shown = (position, k) => position.map((v, i) => v + trajectoryOffset(trajectory, k)[i]);
+		assert.ok(Math.hypot(...trajectoryOffset(trajectory, 3)) > 1e-3, 'the trajectory moves clip frame 3');
 		// Frame 18 shows clip time 3: half way between the keys (linear), wherever the constant is.
 		await page.evaluate(() => window.__stsculpt.editor.setFrame(18));
 		const half = first.map((v, i) => (v + second[i]) / 2);
-		assert.ok(near(await proxy(), half, 1e-6), `the gizmo at the keyed midpoint: ${JSON.stringify(await proxy())} vs ${JSON.stringify(half)}`);
+		assert.ok(near(await proxy(), shown(half, 3), 1e-6), `the gizmo at the keyed midpoint: ${JSON.stringify(await proxy())} vs ${JSON.stringify(half)}`);
 		// Frame 14 shows clip time 1, before the first key: held at it.
 		await page.evaluate(() => window.__stsculpt.editor.setFrame(14));
-		assert.ok(near(await proxy(), first, 1e-6), 'held at the first key before it');
+		assert.ok(near(await proxy(), shown(first, 1), 1e-6), 'held at the first key before it');
 		await waitFrameCurrent();
 
 		// Drag the centre handle there 60 px right: the key at clip time 1 is set, nothing else.
@@ -559,7 +565,8 @@ describe('browser editor', { timeout: 840000 }, () => {
 		const dragged = position[0][1];
 		assert.ok(!near(dragged, first, 1e-3), `the new key holds the dragged position: ${JSON.stringify(dragged)}`);
 		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0].keys.position.keys.length === 3);
-		assert.ok(near(await proxy(), dragged, 1e-5), 'where the gizmo was dropped');
+		assert.ok(near(await proxy(), shown(dragged, 1), 1e-5), 'where the gizmo was dropped, less the trajectory offset');
+		assert.deepEqual(p.trajectory, trajectory, 'the trajectory stays');
 		assert.ok(near(position[1][1], first, 1e-9) && near(position[2][1], second, 1e-6), 'the other keys stay');
 		assert.ok(near(p.position, constant, 1e-9), 'the constant position stays');
 		assert.equal(p.keys.rotation.keys.length, 1, 'the other curves stay');
@@ -571,7 +578,7 @@ describe('browser editor', { timeout: 840000 }, () => {
 		assert.equal((await undone).status(), 200);
 		assert.deepEqual((await pasteOnServer()).keys.position.keys.map(([t]) => t), [2, 4], 'undo removes the dragged key');
 		await page.waitForFunction(() => window.__stsculpt.editor.pastes[0].keys.position.keys.length === 2);
-		assert.ok(near(await proxy(), first, 1e-6), 'and the gizmo goes back');
+		assert.ok(near(await proxy(), shown(first, 1), 1e-6), 'and the gizmo goes back');
 		undone = page.waitForResponse((r) => r.url().endsWith('/undo'));
 		await page.keyboard.press('Control+z');
 		assert.equal((await undone).status(), 200);

@@ -104,7 +104,7 @@ export function Viewport(editor, cache, tools) {
 		proxy.visible = true;
 		const k = Math.round(clipTimeAt(paste, editor.frame));
 		const onPath = tools.trajectory && clip && k >= 0 && k < clip.frames;
-		const offset = onPath ? trajectoryOffset(paste.trajectory, k) : [0, 0, 0];
+		const offset = shownOffset(paste, clip);
 		// Keyed channels show their value at the playhead, as the server renders the paste there.
 		const time = onPath ? k : playheadClipTime(paste, clip);
 		const position = keyedValue(paste, 'position', time);
@@ -122,6 +122,16 @@ export function Viewport(editor, cache, tools) {
 		if (tools.trajectory && !onPath) gizmo.detach();
 		else gizmo.attach(proxy);
 		if (clip) drawPath(paste, clip, paste.trajectory);
+	}
+
+	/**
+	 * The trajectory offset at the playhead's clip frame: the server draws the paste at its
+	 * position plus this offset, so the gizmo stands there too (and a drag's position is taken
+	 * back without it).
+	 */
+	function shownOffset(paste, clip) {
+		const k = Math.round(clipTimeAt(paste, editor.frame));
+		return clip && k >= 0 && k < clip.frames ? trajectoryOffset(paste.trajectory, k) : [0, 0, 0];
 	}
 
 	/** The path over the clip's frames with this trajectory (the paste's own, or a drag's preview). */
@@ -143,7 +153,9 @@ export function Viewport(editor, cache, tools) {
 			fields = { trajectory: movePathPoint(paste, clip.frames, k, p) };
 		} else {
 			const q = proxy.quaternion;
-			const dragged = { position: p, rotation: [q.w, q.x, q.y, q.z], scale: proxy.scale.toArray() };
+			const offset = shownOffset(paste, clip);
+			const position = [p[0] - offset[0], p[1] - offset[1], p[2] - offset[2]];
+			const dragged = { position, rotation: [q.w, q.x, q.y, q.z], scale: proxy.scale.toArray() };
 			const channel = GIZMO_CHANNEL[gizmo.mode];
 			if (isKeyed(paste, channel)) return commitKey(paste, channel, playheadClipTime(paste, clip), dragged[channel]);
 			// Keyed channels keep their constants: the gizmo showed their keyed values.
