@@ -33,6 +33,26 @@ using nlohmann::json;
 
 namespace {
 
+/// Sends bytes as they are. httplib compresses a body anew for every response, with brotli at its
+/// slowest quality when the client accepts it: three.js's 1.5 MB module took 3.6 s per request
+/// instead of 0.09 s, and large JSON (a long sequence's feature list) hundreds of milliseconds. A
+/// fixed-length content provider is sent uncompressed, ranges included: on loopback that is
+/// fastest, and a remote site compresses at its reverse proxy (deploy/nginx/stsculpt.conf).
+void send_uncompressed(httplib::Response& res, std::string bytes, std::string type)
+{
+    if (type.empty()) type = "application/octet-stream";
+    if (bytes.empty()) {  // a provider needs a length; an empty body is never compressed
+        res.set_content(std::string(), type);
+        return;
+    }
+    auto shared = std::make_shared<const std::string>(std::move(bytes));
+    res.body.clear();  // httplib sends the provider only while the body is empty
+    res.set_content_provider(shared->size(), type,
+                             [shared](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                                 return sink.write(shared->data() + offset, length);
+                             });
+}
+
 /// What a handler sees: the request, the response, the caller and the path parameters in order.
 struct Context {
     const httplib::Request& req;
@@ -50,7 +70,7 @@ struct Context {
     void send(const json& j, int status = 200)
     {
         res.status = status;
-        res.set_content(j.dump(), "application/json");
+        send_uncompressed(res, j.dump(), "application/json");
     }
     void send_bytes(const std::vector<std::byte>& b, const std::string& type)
     {
@@ -262,22 +282,11 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
     std::error_code ec;
     if (!cfg.web_root.empty() && fs::is_directory(cfg.web_root, ec)) {
         svr.set_mount_point("/", cfg.web_root.string());
-        // httplib compresses every response body anew, with brotli at its slowest quality when
-        // the browser accepts it: three.js's 1.5 MB module took 3.6 s per request (0.09 s
-        // plain), most of the time to the page's first frame. A fixed-length content provider
-        // is sent as it is, ranges included; on loopback that is fastest, and a remote site
-        // compresses static files at its reverse proxy (deploy/nginx/stsculpt.conf).
+        // Static files are sent as they are (see send_uncompressed).
         svr.set_file_request_handler([](const httplib::Request&, httplib::Response& res) {
-            if (res.body.empty()) return;
-            auto bytes = std::make_shared<const std::string>(std::move(res.body));
-            res.body.clear();
             std::string type = res.get_header_value("Content-Type");
-            if (type.empty()) type = "application/octet-stream";
             res.headers.erase("Content-Type");
-            res.set_content_provider(bytes->size(), type,
-                                     [bytes](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
-                                         return sink.write(bytes->data() + offset, length);
-                                     });
+            send_uncompressed(res, std::move(res.body), std::move(type));
         });
     }
 

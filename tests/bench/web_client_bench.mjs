@@ -144,22 +144,21 @@ try {
 			const shownBefore = images ? images.stats.shown : 0;
 			// Our JS per frame: the frameChanged listeners (cache plan, gizmo, timeline) and the
 			// render call (three.js: the draw calls it queues; the rasterising runs elsewhere).
-			const signal = editor.signals.frameChanged;
-			const dispatch = signal.dispatch;
-			const jsMs = [];
-			signal.dispatch = (...args) => {
-				const a = performance.now();
-				dispatch.apply(signal, args);
-				jsMs.push(performance.now() - a);
+			// Wraps target[name] to record each call's duration; returns the durations and an undo.
+			const timeCalls = (target, name) => {
+				const original = target[name];
+				const ms = [];
+				target[name] = (...args) => {
+					const a = performance.now();
+					original.apply(target, args);
+					ms.push(performance.now() - a);
+				};
+				return { ms, restore: () => (target[name] = original) };
 			};
-			const renderer = viewport.renderer;
-			const render = renderer.render;
-			const renderMs = [];
-			renderer.render = (...args) => {
-				const a = performance.now();
-				render.apply(renderer, args);
-				renderMs.push(performance.now() - a);
-			};
+			const dispatchTimes = timeCalls(editor.signals.frameChanged, 'dispatch');
+			const renderTimes = timeCalls(viewport.renderer, 'render');
+			const jsMs = dispatchTimes.ms;
+			const renderMs = renderTimes.ms;
 			const times = [];
 			const off = editor.signals.frameDrawn.add(() => times.push(performance.now()));
 			await new Promise((resolve) => {
@@ -167,8 +166,8 @@ try {
 				check();
 			});
 			off();
-			signal.dispatch = dispatch;
-			renderer.render = render;
+			dispatchTimes.restore();
+			renderTimes.restore();
 			const n = times.length - 1;
 			const msPerFrame = (times[n] - times[0]) / n;
 			const perFrame = (xs) => xs.reduce((s, x) => s + x, 0) / n;

@@ -271,7 +271,7 @@ TEST(ServerProblems, MessagesQuotingBytesThatAreNotUtf8StillAnswerAProblem)
     EXPECT_EQ(get(*admin, "/api/v1/health").status, 200);
 }
 
-TEST(ServerStatic, FilesAreSentAsTheyAreWhateverTheBrowserAcceptsAndRangesStillWork)
+TEST(ServerStatic, FilesAndJsonAreSentAsTheyAreWhateverTheBrowserAcceptsAndRangesStillWork)
 {
     const fs::path web = fs::temp_directory_path() / ("stsculpt_static_" + std::to_string(::getpid()));
     fs::create_directories(web);
@@ -303,6 +303,17 @@ TEST(ServerStatic, FilesAreSentAsTheyAreWhateverTheBrowserAcceptsAndRangesStillW
         EXPECT_EQ(head->status, 200);
         EXPECT_EQ(head->get_header_value("Content-Length"), std::to_string(script.size()));
         EXPECT_EQ(client->Get("/missing.js")->status, 404);
+
+        // JSON too: the feature list of a long sequence is large, and compressing it per request
+        // cost more than it saved on loopback.
+        auto admin = s.client();
+        admin->set_decompress(false);
+        const auto health = admin->Get("/api/v1/health", {{"Accept-Encoding", "gzip, deflate, br"}});
+        ASSERT_TRUE(health);
+        EXPECT_EQ(health->status, 200);
+        EXPECT_FALSE(health->has_header("Content-Encoding"));
+        EXPECT_EQ(health->get_header_value("Content-Type"), "application/json");
+        EXPECT_EQ(nlohmann::json::parse(health->body)["status"], "ok");
     }
     fs::remove_all(web);
 }
