@@ -4,7 +4,7 @@
 # beside the checkout (override with STSCULPT_SHARED_DATA).
 #
 # Stages, in order, each failing the run when it fails. STSCULPT_TEST_STAGES picks them (default
-# "main"; "main asan tsan fuzz" for all four):
+# "main asan tsan"; "main" for a quick run; add "fuzz" for all four):
 #   main  build/       Release: every test (extra arguments go to this stage's ctest)
 #   asan  build-asan/  ASan + UBSan (gcc, halt on error): every unit and integration test, and
 #                      every fuzz target (tests/fuzz) replaying its seed corpus
@@ -16,7 +16,7 @@
 # Suppressions for uninstrumented libraries: tests/sanitizers/*.supp (each entry says why).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-stages="${STSCULPT_TEST_STAGES:-main}"
+stages="${STSCULPT_TEST_STAGES:-main asan tsan}"
 jobs="$(nproc 2>/dev/null || echo 2)"
 export MESA_SHADER_CACHE_DISABLE=true
 
