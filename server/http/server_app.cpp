@@ -38,22 +38,27 @@ namespace {
 /// instead of 0.09 s, and large JSON (a long sequence's feature list) hundreds of milliseconds. A
 /// fixed-length content provider is sent uncompressed, ranges included: on loopback that is
 /// fastest, and a remote site compresses at its reverse proxy (deploy/nginx/stsculpt.conf).
-void send_uncompressed(httplib::Response& res, std::string bytes, std::string type)
+void send_uncompressed(httplib::Response& res, std::shared_ptr<const std::string> bytes, std::string type)
 {
     if (type.empty()) type = "application/octet-stream";
-    if (bytes.empty()) {  // a provider needs a length; an empty body is never compressed
+    if (bytes->empty()) {  // a provider needs a length; an empty body is never compressed
         res.set_content(std::string(), type);
         return;
     }
-    auto shared = std::make_shared<const std::string>(std::move(bytes));
     res.body.clear();  // httplib sends the provider only while the body is empty
-    res.set_content_provider(shared->size(), type,
-                             [shared](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
-                                 return sink.write(shared->data() + offset, length);
+    const std::size_t size = bytes->size();
+    // The provider shares the bytes: a cached frame is sent without copying it per request.
+    res.set_content_provider(size, type,
+                             [bytes = std::move(bytes)](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                                 return sink.write(bytes->data() + offset, length);
                              });
 }
 
-/// What a handler sees: the request, the response, the caller and the path parameters in order.
+void send_uncompressed(httplib::Response& res, std::string bytes, std::string type)
+{
+    send_uncompressed(res, std::make_shared<const std::string>(std::move(bytes)), std::move(type));
+}
+
 struct Context {
     const httplib::Request& req;
     httplib::Response& res;
@@ -335,7 +340,7 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
         c.res.set_header("Cache-Control", "private, no-cache");
         c.res.set_header("X-Revision", std::to_string(f.revision));
         if (!f.attributes_header.empty()) c.res.set_header("X-Attributes", f.attributes_header);
-        c.res.set_content(*f.body, f.content_type);
+        send_uncompressed(c.res, f.body, f.content_type);
     };
 
     h["PUT /api/v1/animations/{id}/detection"] = [&sv](Context& c) {
