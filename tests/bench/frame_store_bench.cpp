@@ -4,7 +4,13 @@
 
 #include <benchmark/benchmark.h>
 
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <random>
+#include <string>
 
 #include "stsculpt/sequence/frame_store.h"
 #include "test_meshes.h"
@@ -81,6 +87,33 @@ void BM_MemoryPerResidentFrame(benchmark::State& state)
     }
 }
 BENCHMARK(BM_MemoryPerResidentFrame)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+/// Listing a 1000-frame folder and opening a store on it, reading no frame: what a client waits
+/// for before the first frame of a long sequence is requested. Synthetic tiny OBJ frames, since
+/// only the file count matters here.
+void BM_OpenThousandFrames(benchmark::State& state)
+{
+    namespace fs = std::filesystem;
+    const fs::path folder = fs::temp_directory_path() / ("stsculpt_bench_open_" + std::to_string(::getpid()));
+    fs::remove_all(folder);
+    fs::create_directories(folder);
+    constexpr std::size_t frames = 1000;
+    for (std::size_t i = 0; i < frames; ++i) {
+        char name[32];
+        std::snprintf(name, sizeof name, "frame_%04zu.obj", i + 1);
+        std::ofstream(folder / name) << "v 0 " << i << " 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    }
+    std::uint64_t loads = 0;
+    for (auto _ : state) {
+        FrameStore store(list_sequence(folder.string()));
+        benchmark::DoNotOptimize(store.frame_count());
+        loads += store.stats().loads;
+    }
+    state.counters["frames"] = static_cast<double>(frames);
+    state.counters["loads"] = static_cast<double>(loads);
+    fs::remove_all(folder);
+}
+BENCHMARK(BM_OpenThousandFrames)->Unit(benchmark::kMillisecond);
 
 } // namespace
 

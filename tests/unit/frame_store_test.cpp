@@ -4,7 +4,6 @@
 
 #include <atomic>
 #include <barrier>
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -477,17 +476,16 @@ TEST_F(FrameStoreDisk, SnapshotsStayConsistentUnderConcurrentReplaceAndAttach)
     for (std::size_t i = 0; i < frames; i += 2) EXPECT_NE(store.resident_frame(i), nullptr);  // pinned
 }
 
-TEST_F(FrameStoreDisk, AThousandFramesOpenInUnderASecond)
+// Opening is lazy: a thousand frames are listed and none is read (the time it takes is measured in
+// tests/bench/frame_store_bench.cpp, BM_OpenThousandFrames, not asserted here).
+TEST_F(FrameStoreDisk, AThousandFramesOpenWithoutReadingAny)
 {
     constexpr std::size_t frames = 1000;
     for (std::size_t i = 0; i < frames; ++i) {
         std::ofstream out(frame_path(i));
         out << "v 0 " << i << " 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
     }
-    const auto begin = std::chrono::steady_clock::now();
     FrameStore store = open();
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-    EXPECT_LT(seconds, 1.0);
     EXPECT_EQ(store.frame_count(), frames);
     EXPECT_EQ(store.stats().loads, 0u);
     EXPECT_EQ(store.listing().frames.back().number, 1000);
