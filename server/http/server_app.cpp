@@ -59,6 +59,11 @@ void send_uncompressed(httplib::Response& res, std::string bytes, std::string ty
     send_uncompressed(res, std::make_shared<const std::string>(std::move(bytes)), std::move(type));
 }
 
+/// The text of every JSON answer (bodies, problem details, event-stream data). Strings in it may
+/// quote what a client or a file supplied, which need not be UTF-8: replaced, never thrown, so an
+/// error about a binary file can still be reported.
+std::string json_answer_text(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
 struct Context {
     const httplib::Request& req;
     httplib::Response& res;
@@ -75,7 +80,7 @@ struct Context {
     void send(const json& j, int status = 200)
     {
         res.status = status;
-        send_uncompressed(res, j.dump(), "application/json");
+        send_uncompressed(res, json_answer_text(j), "application/json");
     }
     void send_bytes(const std::vector<std::byte>& b, const std::string& type)
     {
@@ -107,8 +112,7 @@ void problem(httplib::Response& res, int status, const std::string& detail)
 {
     res.status = status;
     const json j{{"type", "about:blank"}, {"title", status_title(status)}, {"status", status}, {"detail", detail}};
-    // A detail may quote a path segment or query value that is not UTF-8: replaced, not thrown.
-    res.set_content(j.dump(-1, ' ', false, json::error_handler_t::replace), "application/problem+json");
+    res.set_content(json_answer_text(j), "application/problem+json");
     if (status == 401) res.set_header("WWW-Authenticate", "Bearer");
 }
 
@@ -400,12 +404,12 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
                 // A first event at once: the client knows the stream is open (and from which
                 // revision on it will hear of changes).
                 const json hello{{"revision", sv.get_animation_revision(*a)}, {"next_event", *after}};
-                return sse_write(sink, "event: hello\ndata: " + hello.dump() + "\n\n");
+                return sse_write(sink, "event: hello\ndata: " + json_answer_text(hello) + "\n\n");
             }
             std::size_t first = *after;
             const std::vector<json> events = sv.wait_events(*a, *after, std::chrono::milliseconds(250));
             for (std::size_t i = 0; i < events.size(); ++i)
-                if (!sse_write(sink, "id: " + std::to_string(first + i) + "\nevent: revision\ndata: " + events[i].dump() + "\n\n"))
+                if (!sse_write(sink, "id: " + std::to_string(first + i) + "\nevent: revision\ndata: " + json_answer_text(events[i]) + "\n\n"))
                     return false;
             // A comment every ~2 s notices a vanished client (the write fails) so that it never
             // pins a worker.
@@ -439,7 +443,7 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
             if (v != *seen) {
                 *seen = v;
                 const bool finished = job->finished();
-                if (!sse_write(sink, std::string("event: ") + (finished ? "end" : "progress") + "\ndata: " + job->json().dump() + "\n\n"))
+                if (!sse_write(sink, std::string("event: ") + (finished ? "end" : "progress") + "\ndata: " + json_answer_text(job->json()) + "\n\n"))
                     return false;
                 if (finished) sink.done();
                 return true;

@@ -70,6 +70,24 @@ std::string bytes_error(const std::vector<std::byte>& bytes, MeshFormat format, 
     return input_error([&] { read_mesh(bytes, format, "fixture", options); });
 }
 
+bool printable_ascii(const std::string& s)
+{
+    for (const char c : s)
+        if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) >= 127) return false;
+    return true;
+}
+
+/// Checks that an error message names the fixture, then a line or a byte offset, then one of the
+/// given problems, and that it is printable ASCII (it reaches JSON answers and terminals).
+void expect_located_problem(const std::string& message, const std::vector<std::string>& problems, const std::string& context)
+{
+    EXPECT_THAT(message, ::testing::ContainsRegex("^fixture: (line|byte) [0-9]+: ")) << context;
+    bool named = false;
+    for (const std::string& p : problems) named = named || message.find(p) != std::string::npos;
+    EXPECT_TRUE(named) << context << ": " << message;
+    EXPECT_TRUE(printable_ascii(message)) << context << ": " << message;
+}
+
 /// Builds binary files in the test, independently of the library's encoders.
 class ByteSink {
 public:
@@ -213,7 +231,7 @@ TEST(ObjReader, EveryCornerFormCommentsCrlfAndIgnoredStatements)
         "mtllib scene.mtl\r\n"
         "o liquid\r\n"
         "g surface\r\n"
-        "v 0 0 0\r\nv 1 0 0 # trailing comment\r\nv\t1 1 0\r\nv 0 1 0 1.0\r\n"
+        "v 0 0 0\r\nv 1 0 0 # trailing comment\r\nv\t1 1 0 0.2 0.4 0.6\r\nv 0 1 0 1.0\r\n"
         "vt 0 0\r\nvt 1 0\r\nvt 1 1\r\nvn 0 0 1\r\n"
         "usemtl water\r\n"
         "s 1\r\n"
@@ -338,8 +356,29 @@ TEST(ObjReader, MalformedInputNamesTheLineAndTheProblem)
     e = text_error("# nothing\n", MeshFormat::obj);
     EXPECT_THAT(e, HasSubstr("no vertices"));
 
-    e = text_error("", MeshFormat::obj);
-    EXPECT_THAT(e, HasSubstr("no vertices"));
+    // An empty file is said to be empty, in every format, not reported at a "line 0".
+    for (MeshFormat format : {MeshFormat::obj, MeshFormat::ply, MeshFormat::off, MeshFormat::stl, MeshFormat::bobj})
+        EXPECT_EQ(text_error("", format), "fixture: the file is empty") << format_name(format);
+
+    // Texture coordinate indices are range-checked although the coordinates are not kept.
+    e = text_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/99 2/99 3/99\n", MeshFormat::obj);
+    EXPECT_THAT(e, HasSubstr("fixture: line 4:"));
+    EXPECT_THAT(e, HasSubstr("texture coordinate index 99 is out of range: the file defines 0 texture coordinates"));
+    e = text_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/0 2/1 3/1\n", MeshFormat::obj);
+    EXPECT_THAT(e, HasSubstr("fixture: line 5:"));
+    EXPECT_THAT(e, HasSubstr("texture coordinate index 0 (OBJ indices start at 1)"));
+    e = text_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/-2 2/1 3/1\n", MeshFormat::obj);
+    EXPECT_THAT(e, HasSubstr("relative texture coordinate index -2"));
+
+    // x y z, x y z w and x y z r g b are OBJ vertices; 5 or 7 numbers are not.
+    e = text_error("v 0 0 0 1 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::obj);
+    EXPECT_THAT(e, HasSubstr("fixture: line 1:"));
+    EXPECT_THAT(e, HasSubstr("a vertex has 5 numbers"));
+    e = text_error("v 0 0 0 1 0 0 0 1\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::obj);
+    EXPECT_THAT(e, HasSubstr("a vertex has 7 or more numbers"));
+    e = text_error("v 0 0 0 inf\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::obj);
+    EXPECT_THAT(e, HasSubstr("line 1"));
+    EXPECT_THAT(e, HasSubstr("not finite"));
 
     e = text_error("v 0 0 0\nv 1 0 0\nf 1 2 2\n", MeshFormat::obj);
     EXPECT_THAT(e, HasSubstr("every face repeats a vertex index"));
@@ -641,16 +680,37 @@ TEST(PlyReader, MalformedInputNamesTheByteOrLineAndTheProblem)
     e = text_error("solid x\n", MeshFormat::ply);
     EXPECT_THAT(e, HasSubstr("line 1"));
     EXPECT_THAT(e, HasSubstr("not a PLY file"));
+
+    e = text_error("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                   "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n\n7 7\n",
+                   MeshFormat::ply);
+    EXPECT_THAT(e, HasSubstr("fixture: line 15:"));
+    EXPECT_THAT(e, HasSubstr("unexpected '7' after the last element"));
+
+    // Binary properties are refused when not finite, like ascii ones (expect_float), positions or not.
+    ByteSink quality;
+    quality.text("ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                 "property float z\nproperty double quality\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n");
+    const std::size_t body = quality.bytes.size();
+    quality.put(0.0f).put(0.0f).put(0.0f).put(1.0);
+    quality.put(1.0f).put(0.0f).put(0.0f).put(std::numeric_limits<double>::infinity());
+    quality.put(0.0f).put(1.0f).put(0.0f).put(1.0);
+    quality.put(std::uint8_t{3}).put(std::int32_t{0}).put(std::int32_t{1}).put(std::int32_t{2});
+    e = bytes_error(quality.bytes, MeshFormat::ply);
+    EXPECT_THAT(e, HasSubstr("fixture: byte " + std::to_string(body + 20) + ":"));
+    EXPECT_THAT(e, HasSubstr("vertex 1 has a non-finite value in attribute 'quality'"));
 }
 
 TEST(PlyReader, EveryTruncationOfASmallBinaryFileThrows)
 {
     const auto full = small_binary_ply();
     ASSERT_NO_THROW(read_mesh(full, MeshFormat::ply, "fixture"));
-    for (std::size_t n = 0; n < full.size(); ++n) {
+    EXPECT_EQ(bytes_error({}, MeshFormat::ply), "fixture: the file is empty");
+    for (std::size_t n = 1; n < full.size(); ++n) {
         const std::vector<std::byte> cut(full.begin(), full.begin() + static_cast<std::ptrdiff_t>(n));
-        const std::string e = bytes_error(cut, MeshFormat::ply);
-        EXPECT_THAT(e, HasSubstr("fixture")) << "length " << n;
+        // Cut inside "ply\n" the first line is not the magic word; later it is a truncation.
+        expect_located_problem(bytes_error(cut, MeshFormat::ply), {"truncated", "not a PLY file"},
+                               "length " + std::to_string(n));
     }
 }
 
@@ -729,6 +789,17 @@ TEST(OffReader, MalformedInputNamesTheLineAndTheProblem)
 
     e = text_error("OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n", MeshFormat::off);
     EXPECT_THAT(e, HasSubstr("no faces"));
+}
+
+TEST(OffReader, FacesWithARepeatedIndexAreDroppedAndCounted)
+{
+    ReadReport report;
+    const TriangleMesh m = read_text("OFF\n4 3 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 0 1\n4 0 2 2 3\n",
+                                     MeshFormat::off, &report);
+    // The quad 0 2 2 3 fans into 0 2 2 (dropped) and 0 2 3 (kept).
+    EXPECT_EQ(m.triangles, quad_fan);
+    EXPECT_EQ(report.degenerate_faces_dropped, 2u);
+    EXPECT_EQ(report.polygons_triangulated, 1u);
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -813,15 +884,54 @@ TEST(StlReader, MalformedInputNamesTheLineOrByteAndTheProblem)
 
     e = text_error("hello", MeshFormat::stl);
     EXPECT_THAT(e, HasSubstr("not an STL file"));
+
+    // Cut 20 bytes into the second triangle.
+    auto two = binary_stl({{{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}}}, {{{0, 0, 0}, {1, 1, 0}, {0, 1, 0}}}});
+    two.resize(84 + 50 + 20);
+    e = bytes_error(two, MeshFormat::stl);
+    EXPECT_THAT(e, HasSubstr("fixture: byte 80: truncated"));
+    EXPECT_THAT(e, HasSubstr("claims 2 triangles (184 bytes), but the file has 154 bytes"));
+    EXPECT_THAT(e, HasSubstr("ends inside triangle 1"));
+
+    ByteSink billions;
+    billions.text(std::string(80, ' ')).put(std::uint32_t{4000000000u}).put(0.0f).put(0.0f);
+    e = bytes_error(billions.bytes, MeshFormat::stl);
+    EXPECT_THAT(e, HasSubstr("fixture: byte 80:"));
+    EXPECT_THAT(e, HasSubstr("claims 4000000000 triangles"));
+    EXPECT_THAT(e, HasSubstr("max_elements"));
+
+    e = text_error("solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 nan 0\n", MeshFormat::stl);
+    EXPECT_THAT(e, HasSubstr("fixture: line 5:"));
+    EXPECT_THAT(e, HasSubstr("y coordinate is not finite"));
+}
+
+TEST(StlReader, FacetsWhoseCornersWeldTogetherAreDroppedAndCounted)
+{
+    // mesh_io.h: a face repeating a vertex is dropped and counted; in STL that is a facet with two
+    // bitwise-equal corners, which welding turns into one vertex.
+    const std::string text = std::string(two_facets_ascii).insert(
+        std::string(two_facets_ascii).find("endsolid"),
+        "  facet normal 0 0 1\n    outer loop\n      vertex 0 0 0\n      vertex 0 0 0\n      vertex 1 0 0\n"
+        "    endloop\n  endfacet\n");
+    ReadReport report;
+    const TriangleMesh m = read_text(text, MeshFormat::stl, &report);
+    EXPECT_EQ(m.triangles, quad_fan);
+    EXPECT_EQ(report.degenerate_faces_dropped, 1u);
+
+    const auto bytes = binary_stl({{{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}}}, {{{1, 1, 0}, {1, 1, 0}, {1, 1, 0}}}});
+    const TriangleMesh b = read_mesh(bytes, MeshFormat::stl, "fixture", {}, &report);
+    EXPECT_EQ(b.face_count(), 1u);
+    EXPECT_EQ(report.degenerate_faces_dropped, 1u);
 }
 
 TEST(StlReader, EveryTruncationOfASmallBinaryFileThrows)
 {
     const auto full = binary_stl({{{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}}}, {{{0, 0, 0}, {1, 1, 0}, {0, 1, 0}}}});
     ASSERT_NO_THROW(read_mesh(full, MeshFormat::stl, "fixture"));
-    for (std::size_t n = 0; n < full.size(); ++n) {
+    for (std::size_t n = 1; n < full.size(); ++n) {
         const std::vector<std::byte> cut(full.begin(), full.begin() + static_cast<std::ptrdiff_t>(n));
-        EXPECT_THAT(bytes_error(cut, MeshFormat::stl), HasSubstr("fixture")) << "length " << n;
+        expect_located_problem(bytes_error(cut, MeshFormat::stl), {"truncated", "not an STL file"},
+                               "length " + std::to_string(n));
     }
 }
 
@@ -928,13 +1038,102 @@ TEST(BobjReader, EveryTruncationOfTheStreamAndOfTheFileThrows)
     ASSERT_NO_THROW(read_mesh(gzip(raw), MeshFormat::bobj, "fixture"));
     for (std::size_t n = 0; n < raw.size(); ++n) {
         const std::vector<std::byte> cut(raw.begin(), raw.begin() + static_cast<std::ptrdiff_t>(n));
-        EXPECT_THAT(bytes_error(gzip(cut), MeshFormat::bobj), HasSubstr("fixture")) << "stream length " << n;
+        const std::string e = bytes_error(gzip(cut), MeshFormat::bobj);
+        expect_located_problem(e, {"truncated"}, "stream length " + std::to_string(n));
+        EXPECT_THAT(e, HasSubstr("decompressed")) << "stream length " << n;
     }
     const auto gz = gzip(raw);
-    for (std::size_t n = 0; n < gz.size(); ++n) {
+    for (std::size_t n = 1; n < gz.size(); ++n) {
         const std::vector<std::byte> cut(gz.begin(), gz.begin() + static_cast<std::ptrdiff_t>(n));
-        EXPECT_THAT(bytes_error(cut, MeshFormat::bobj), HasSubstr("fixture")) << "file length " << n;
+        // Cut inside the 2-byte magic number the file is not gzip at all.
+        expect_located_problem(bytes_error(cut, MeshFormat::bobj), {"truncated", "not a gzip stream"},
+                               "file length " + std::to_string(n));
     }
+}
+
+TEST(BobjReader, ABombInflatesNoFurtherThanItsCountsImply)
+{
+    // A 3-vertex header, then 16 MiB of zeros: the counts imply a 48-byte stream (4 + 36 + 4 + 4:
+    // nN = nT = 0), so the reader must stop a bounded look-ahead after byte 48, not inflate it all.
+    constexpr std::size_t zeros = std::size_t{16} << 20;
+    ByteSink bomb;
+    bomb.put(std::int32_t{3});
+    bomb.bytes.resize(4 + zeros, std::byte{0});
+    const auto gz = gzip(bomb.bytes);
+    ASSERT_LT(gz.size(), zeros / 500);  // it is a bomb: under 34 KB of file
+
+    ReadReport report;
+    const std::string e = input_error([&] { read_mesh(gz, MeshFormat::bobj, "fixture", {}, &report); });
+    EXPECT_THAT(e, HasSubstr("fixture: byte 48:"));
+    EXPECT_THAT(e, HasSubstr("bytes after the last triangle"));
+    EXPECT_LE(report.decompressed_bytes, 48u + (1u << 16) + 1u);
+
+    // A header claiming far more than the compressed bytes can expand to fails on the count alone.
+    ByteSink claim;
+    claim.put(std::int32_t{100000000});
+    claim.bytes.resize(4 + 4096, std::byte{0});
+    const std::string c = input_error([&] { read_mesh(gzip(claim.bytes), MeshFormat::bobj, "fixture", {}, &report); });
+    EXPECT_THAT(c, HasSubstr("fixture: byte 0:"));
+    EXPECT_THAT(c, HasSubstr("100000000 vertices"));
+    EXPECT_THAT(c, HasSubstr("compressed bytes can hold"));
+    EXPECT_EQ(report.decompressed_bytes, 4u);
+
+    // A valid frame inflates exactly its own size.
+    const auto raw = bobj_raw(unit_square, unit_square, {{0, 1, 2}, {0, 2, 3}});
+    read_mesh(gzip(raw), MeshFormat::bobj, "fixture", {}, &report);
+    EXPECT_EQ(report.decompressed_bytes, raw.size());
+}
+
+TEST(BobjReader, NonFiniteNormalsAreRefusedAtTheirOffset)
+{
+    std::vector<Vec3f> normals = unit_square;
+    normals[1].z = std::numeric_limits<float>::quiet_NaN();
+    const std::string e = bytes_error(gzip(bobj_raw(unit_square, normals, {{0, 1, 2}})), MeshFormat::bobj);
+    // 4 (nV) + 48 (positions) + 4 (nN) + 12 (normal 0) + 8 (x, y of normal 1)
+    EXPECT_THAT(e, HasSubstr("fixture: byte 76:"));
+    EXPECT_THAT(e, HasSubstr("normal 1 has a non-finite component"));
+}
+
+// ------------------------------------------------------------------------------------------------
+// Non-manifold meshes load as they are (mesh_io.h: tolerated, not repaired)
+
+/// A fin (three triangles on the edge 0-1) and a bowtie (two triangles sharing only vertex 5).
+const std::vector<Vec3f> nonmanifold_positions = {{0, 0, 0}, {1, 0, 0},  {0, 1, 0}, {0, -1, 0}, {0, 0, 1},
+                                                  {3, 0, 0}, {4, 0, 0},  {4, 1, 0}, {2, 0, 0},  {2, -1, 0}};
+const std::vector<Triangle> nonmanifold_triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}, {5, 6, 7}, {5, 8, 9}};
+
+void expect_nonmanifold_kept(const TriangleMesh& m, const std::string& context)
+{
+    EXPECT_EQ(m.positions, nonmanifold_positions) << context;
+    EXPECT_EQ(m.triangles, nonmanifold_triangles) << context;
+}
+
+TEST(NonManifold, FinEdgesAndBowtieVerticesKeepEveryFaceInEveryFormat)
+{
+    std::string obj, ply = "ply\nformat ascii 1.0\nelement vertex 10\nproperty float x\nproperty float y\nproperty float z\n"
+                           "element face 5\nproperty list uchar int vertex_indices\nend_header\n";
+    for (const Vec3f& p : nonmanifold_positions) {
+        const std::string xyz = std::to_string(p.x) + " " + std::to_string(p.y) + " " + std::to_string(p.z) + "\n";
+        obj += "v " + xyz;
+        ply += xyz;
+    }
+    std::vector<std::array<std::int32_t, 3>> tris;
+    for (const Triangle& t : nonmanifold_triangles) {
+        obj += "f " + std::to_string(t[0] + 1) + " " + std::to_string(t[1] + 1) + " " + std::to_string(t[2] + 1) + "\n";
+        ply += "3 " + std::to_string(t[0]) + " " + std::to_string(t[1]) + " " + std::to_string(t[2]) + "\n";
+        tris.push_back({static_cast<std::int32_t>(t[0]), static_cast<std::int32_t>(t[1]), static_cast<std::int32_t>(t[2])});
+    }
+    expect_nonmanifold_kept(read_text(obj, MeshFormat::obj), "obj");
+    expect_nonmanifold_kept(read_text(ply, MeshFormat::ply), "ascii ply");
+    expect_nonmanifold_kept(read_mesh(gzip(bobj_raw(nonmanifold_positions, {}, tris)), MeshFormat::bobj, "fixture"),
+                            "hand-made bobj");
+
+    TriangleMesh mesh;
+    mesh.positions = nonmanifold_positions;
+    mesh.triangles = nonmanifold_triangles;
+    for (MeshFormat format : {MeshFormat::obj, MeshFormat::ply, MeshFormat::bobj})
+        expect_nonmanifold_kept(read_mesh(encode_mesh(mesh, format), format, "fixture"),
+                                std::string("written ") + std::string(format_name(format)));
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -947,8 +1146,47 @@ TEST(MeshReaders, RandomBytesThrowInputErrorInEveryFormat)
         for (int trial = 0; trial < 300; ++trial) {
             std::vector<std::byte> bytes(rng() % 600);
             for (auto& b : bytes) b = static_cast<std::byte>(rng());
-            EXPECT_THAT(bytes_error(bytes, format), HasSubstr("fixture")) << format_name(format) << " trial " << trial;
+            const std::string context = std::string(format_name(format)) + " trial " + std::to_string(trial);
+            const std::string e = bytes_error(bytes, format);
+            if (bytes.empty()) {
+                EXPECT_EQ(e, "fixture: the file is empty") << context;
+                continue;
+            }
+            // What random bytes break first: the magic word or header keyword of each format, a
+            // statement that does not start like one (OBJ), or the binary STL size rule.
+            expect_located_problem(e, {"not a PLY file", "not an OFF file", "not an STL file", "not a gzip stream",
+                                       "where an OBJ statement should start", "expected", "malformed", "claims",
+                                       "the mesh has no vertices"},
+                                   context);
         }
+    }
+}
+
+TEST(MeshReaders, QuotedFileTextIsPrintableAscii)
+{
+    // Binary bytes exactly where each reader quotes the file: a header word, a keyword, a name.
+    const std::string binary = "\x01\xff\xfe\x80\x1b[31m";
+    const std::vector<std::pair<MeshFormat, std::string>> cases = {
+        {MeshFormat::off, binary + "OFF\n3 1 0\n"},
+        {MeshFormat::stl, "solid s\n" + binary + "\n"},
+        {MeshFormat::stl, "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\n" + binary + "\n"},
+        {MeshFormat::obj, "v 0 0 0\n" + binary + "\n"},
+        {MeshFormat::obj, "v 0 0 0 " + binary + "\n"},
+        {MeshFormat::ply, "ply\nformat " + binary + " 1.0\n"},
+        {MeshFormat::ply, "ply\nformat ascii 1.0\n" + binary + "\n"},
+        {MeshFormat::ply, "ply\nformat ascii 1.0\nelement vertex " + binary + "\n"},
+        {MeshFormat::ply, "ply\nformat ascii 1.0\nelement " + binary + " 1\nelement " + binary + " 1\n"},
+        {MeshFormat::ply, "ply\nformat ascii 1.0\nelement vertex 1\nproperty " + binary + " x\n"},
+        {MeshFormat::ply, "ply\nformat ascii 1.0\nelement vertex 1\nproperty list " + binary + " int x\n"},
+        {MeshFormat::ply, "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
+                          "property float " + binary + "\nproperty float " + binary + "\nend_header\n"},
+        {MeshFormat::ply, "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                          "property float z\nproperty list uchar float " + binary + "\nend_header\n" + std::string(12, '\0') + "\xc8"},
+    };
+    for (const auto& [format, text] : cases) {
+        const std::string e = text_error(text, format);
+        EXPECT_TRUE(printable_ascii(e)) << e;
+        EXPECT_THAT(e, HasSubstr("?")) << "the binary bytes were not quoted: " << e;
     }
 }
 

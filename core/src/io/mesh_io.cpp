@@ -11,6 +11,7 @@
 #include <string>
 
 #include "io/format_codecs.h"
+#include "io/text_scanner.h"
 #include "stsculpt/error.h"
 
 namespace stsculpt {
@@ -84,7 +85,7 @@ MeshFormat parse_format_name(std::string_view name)
     if (n == "off") return MeshFormat::off;
     if (n == "stl") return MeshFormat::stl;
     if (n == "bobj" || n == "bobj.gz") return MeshFormat::bobj;
-    throw UsageError("unknown mesh format '" + std::string(name) + "' (expected obj, ply, off, stl or bobj)");
+    throw UsageError("unknown mesh format " + io_detail::printable_quote(name) + " (expected obj, ply, off, stl or bobj)");
 }
 
 std::vector<std::byte> read_file_bytes(const std::filesystem::path& path)
@@ -126,6 +127,11 @@ std::vector<std::byte> read_file_bytes(const std::filesystem::path& path)
 TriangleMesh read_mesh(std::span<const std::byte> bytes, MeshFormat format, std::string_view source,
                        const ReadOptions& options, ReadReport* report)
 {
+    // Said once here: otherwise each reader would report its own first missing token at "line 0".
+    if (bytes.empty()) {
+        if (report) *report = {};
+        throw InputError(std::string(source), {}, "the file is empty");
+    }
     switch (format) {
     case MeshFormat::obj: return io_detail::read_obj(bytes, source, options, report);
     case MeshFormat::ply: return io_detail::read_ply(bytes, source, options, report);

@@ -1,5 +1,6 @@
-// Wavefront OBJ: `v` and `f` statements; texture coordinates, groups, materials and smoothing
-// groups are skipped. Per-vertex normals survive only when the file indexes them per vertex.
+// Wavefront OBJ: `v` and `f` statements; groups, materials and smoothing groups are skipped, and
+// texture coordinates are only counted (to range-check the faces' `vt` indices). Per-vertex
+// normals survive only when the file indexes them per vertex.
 
 #include <cstdint>
 #include <limits>
@@ -51,8 +52,9 @@ TriangleMesh read_obj(Bytes bytes, std::string_view source, const ReadOptions& o
     bool normals_usable = true;
 
     std::vector<std::uint32_t> corners;
-    std::int64_t max_vertex = -1, max_normal = -1;
-    std::uint64_t max_vertex_line = 0, max_normal_line = 0;
+    std::size_t texcoord_count = 0;
+    std::int64_t max_vertex = -1, max_normal = -1, max_texcoord = -1;
+    std::uint64_t max_vertex_line = 0, max_normal_line = 0, max_texcoord_line = 0;
 
     while (s.next_line()) {
         s.skip_blanks();
@@ -67,9 +69,26 @@ TriangleMesh read_obj(Bytes bytes, std::string_view source, const ReadOptions& o
                 const float y = s.expect_float("y coordinate");
                 const float z = s.expect_float("z coordinate");
                 positions.push_back({x, y, z});
+                // OBJ allows a weight w after z, and common exporters (MeshLab, ZBrush) append a
+                // colour r g b: both are read (checked, finite) and dropped. Other counts are not OBJ.
+                int extra = 0;
+                while (!s.at_line_end() && extra < 4) {
+                    s.expect_float("vertex weight or colour component");
+                    ++extra;
+                }
+                if (extra == 2 || extra > 3)
+                    s.fail("a vertex has " + std::to_string(3 + extra) + (extra > 3 ? " or more" : "") +
+                           " numbers: expected x y z, x y z w or x y z r g b");
                 continue;
             }
-            if (d == 'n') {
+            if (d == 't') {
+                s.advance();
+                // Texture coordinates are not kept, but counted: face corners must name existing ones.
+                if (is_blank(s.peek()) || s.peek() == '\n') {
+                    ++texcoord_count;
+                    continue;
+                }
+            } else if (d == 'n') {
                 s.advance();
                 if (is_blank(s.peek())) {
                     if (normals.size() >= limit) s.fail("more than " + std::to_string(limit) + " normals (ReadOptions::max_elements)");
@@ -92,7 +111,11 @@ TriangleMesh read_obj(Bytes bytes, std::string_view source, const ReadOptions& o
                     std::int64_t n = -1;
                     if (s.peek() == '/') {
                         s.advance();
-                        if (s.peek() != '/') s.expect_integer("texture coordinate index");
+                        if (s.peek() != '/') {
+                            const std::int64_t t = resolve_index(s, s.expect_integer("texture coordinate index"), texcoord_count,
+                                                                 limit, "texture coordinate index");
+                            if (t > max_texcoord) { max_texcoord = t; max_texcoord_line = s.line(); }
+                        }
                         if (s.peek() == '/') {
                             s.advance();
                             n = resolve_index(s, s.expect_integer("normal index"), normals.size(), limit, "normal index");
@@ -144,6 +167,11 @@ TriangleMesh read_obj(Bytes bytes, std::string_view source, const ReadOptions& o
         throw InputError(std::string(source), InputLocation::line(max_normal_line),
                          "normal index " + std::to_string(max_normal + 1) + " is out of range: the file defines " +
                              std::to_string(normals.size()) + " normals");
+    if (max_texcoord >= static_cast<std::int64_t>(texcoord_count))
+        throw InputError(std::string(source), InputLocation::line(max_texcoord_line),
+                         "texture coordinate index " + std::to_string(max_texcoord + 1) +
+                             " is out of range: the file defines " + std::to_string(texcoord_count) +
+                             " texture coordinates");
 
     if (normals_usable && !normals.empty() && !vertex_normal.empty()) {
         VertexAttribute normal{"normal", 3, {}};

@@ -38,7 +38,7 @@ TriangleMesh read_off(Bytes bytes, std::string_view source, const ReadOptions& o
         if (k.starts_with("C")) k.remove_prefix(1);
         if (k.starts_with("N")) { has_normals = true; k.remove_prefix(1); }
         if (k != "OFF")
-            s.fail("not an OFF file: the header is '" + std::string(keyword.substr(0, 32)) + "', expected OFF, COFF, NOFF or STOFF");
+            s.fail("not an OFF file: the header is " + printable_quote(keyword) + ", expected OFF, COFF, NOFF or STOFF");
     }
     // The counts may follow the keyword on the same line.
     if (s.at_line_end('#') && !next_content_line(s)) s.fail("truncated: expected the vertex and face counts");

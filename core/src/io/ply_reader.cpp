@@ -76,6 +76,7 @@ std::int64_t load_integer(const std::byte* p, Scalar s, bool big)
 
 struct Property {
     std::string name;
+    std::string label;  // the name quoted for messages: names come from the file
     Scalar type = Scalar::f32;  // the value type (of the items, for a list)
     bool is_list = false;
     Scalar count_type = Scalar::u8;
@@ -83,6 +84,7 @@ struct Property {
 
 struct Element {
     std::string name;
+    std::string label;  // the name quoted for messages
     std::size_t count = 0;
     std::vector<Property> properties;
     std::uint64_t line = 0;
@@ -116,6 +118,8 @@ Header parse_header(TextScanner& s, std::size_t limit)
     bool have_format = false;
     for (;;) {
         if (!s.next_line()) s.fail("truncated header: no 'end_header' line");
+        // A header line cut short would otherwise be reported as whatever its prefix spells.
+        if (!s.line_is_complete()) s.fail("truncated header: the file ends inside a header line");
         const std::string_view key = s.word();
         if (key.empty() || key == "comment" || key == "obj_info") continue;
         if (key == "end_header") break;
@@ -124,24 +128,25 @@ Header parse_header(TextScanner& s, std::size_t limit)
             if (f == "ascii") h.encoding = Encoding::ascii;
             else if (f == "binary_little_endian") h.encoding = Encoding::little;
             else if (f == "binary_big_endian") h.encoding = Encoding::big;
-            else s.fail("unknown PLY format '" + std::string(f.substr(0, 32)) + "'");
+            else s.fail("unknown PLY format " + printable_quote(f));
             have_format = true;
         } else if (key == "element") {
             Element e;
             e.name = std::string(s.word());
             if (e.name.empty()) s.fail("an element needs a name");
+            e.label = printable_quote(e.name);
             const std::string_view count = s.word();
             std::uint64_t n = 0;
             auto [ptr, ec] = std::from_chars(count.data(), count.data() + count.size(), n);
             if (ec != std::errc{} || ptr != count.data() + count.size())
-                s.fail("element '" + e.name + "' has a malformed count '" + std::string(count.substr(0, 32)) + "'");
+                s.fail("element " + e.label + " has a malformed count " + printable_quote(count));
             if (n > limit)
-                s.fail("element '" + e.name + "' claims " + std::to_string(n) + " items, more than " +
+                s.fail("element " + e.label + " claims " + std::to_string(n) + " items, more than " +
                        std::to_string(limit) + " (ReadOptions::max_elements)");
             e.count = static_cast<std::size_t>(n);
             e.line = s.line();
             for (const auto& other : h.elements)
-                if (other.name == e.name) s.fail("element '" + e.name + "' is declared twice");
+                if (other.name == e.name) s.fail("element " + e.label + " is declared twice");
             h.elements.push_back(std::move(e));
         } else if (key == "property") {
             if (h.elements.empty()) s.fail("a property before any element");
@@ -151,20 +156,21 @@ Header parse_header(TextScanner& s, std::size_t limit)
                 p.is_list = true;
                 const std::string_view ct = s.word();
                 const auto c = parse_scalar(ct);
-                if (!c || !is_integer(*c)) s.fail("a list count must have an integer type, not '" + std::string(ct.substr(0, 32)) + "'");
+                if (!c || !is_integer(*c)) s.fail("a list count must have an integer type, not " + printable_quote(ct));
                 p.count_type = *c;
                 type = s.word();
             }
             const auto t = parse_scalar(type);
-            if (!t) s.fail("unknown property type '" + std::string(type.substr(0, 32)) + "'");
+            if (!t) s.fail("unknown property type " + printable_quote(type));
             p.type = *t;
             p.name = std::string(s.word());
             if (p.name.empty()) s.fail("a property needs a name");
+            p.label = printable_quote(p.name);
             for (const auto& other : h.elements.back().properties)
-                if (other.name == p.name) s.fail("property '" + p.name + "' is declared twice");
+                if (other.name == p.name) s.fail("property " + p.label + " is declared twice");
             h.elements.back().properties.push_back(std::move(p));
         } else {
-            s.fail("unexpected header line starting with '" + std::string(key.substr(0, 32)) + "'");
+            s.fail("unexpected header line starting with " + printable_quote(key));
         }
     }
     if (!have_format) s.fail("the header has no 'format' line");
@@ -205,7 +211,7 @@ std::vector<VertexSlot> plan_vertex_slots(const Element& e, TriangleMesh& mesh, 
     std::vector<Route> routes;
     auto add_attribute = [&](std::string name, int components) {
         for (const auto& a : mesh.attributes)
-            if (a.name == name) fail("vertex attribute '" + name + "' appears twice");
+            if (a.name == name) fail("vertex attribute " + printable_quote(name) + " appears twice");
         mesh.attributes.push_back({std::move(name), components, {}});
         return mesh.attributes.size() - 1;
     };
@@ -220,12 +226,12 @@ std::vector<VertexSlot> plan_vertex_slots(const Element& e, TriangleMesh& mesh, 
         const bool taken = static_cast<int>(i) == px || static_cast<int>(i) == py || static_cast<int>(i) == pz ||
                            (has_normal && (static_cast<int>(i) == nx || static_cast<int>(i) == ny || static_cast<int>(i) == nz));
         if (p.is_list) {
-            if (taken) fail("vertex property '" + p.name + "' must be a scalar, not a list");
+            if (taken) fail("vertex property " + p.label + " must be a scalar, not a list");
             ++i;
             continue;
         }
         if (taken) { ++i; continue; }
-        if (has_normal && (p.name == "normal" || p.name == "normal_0")) fail("vertex property '" + p.name + "' clashes with nx, ny, nz");
+        if (has_normal && (p.name == "normal" || p.name == "normal_0")) fail("vertex property " + p.label + " clashes with nx, ny, nz");
         std::size_t run = 0;
         if (p.name.size() > 2 && p.name.ends_with("_0")) {
             const std::string base = p.name.substr(0, p.name.size() - 2);
@@ -262,8 +268,8 @@ int face_list_index(const Element& e, std::string_view source)
     for (std::size_t i = 0; i < e.properties.size(); ++i) {
         const auto& p = e.properties[i];
         if (p.name == "vertex_indices" || p.name == "vertex_index") {
-            if (!p.is_list) fail("face property '" + p.name + "' must be a list");
-            if (!is_integer(p.type)) fail("face property '" + p.name + "' must have an integer index type");
+            if (!p.is_list) fail("face property " + p.label + " must be a list");
+            if (!is_integer(p.type)) fail("face property " + p.label + " must have an integer index type");
             return static_cast<int>(i);
         }
     }
@@ -303,7 +309,7 @@ private:
     {
         const std::size_t least = e.min_item_bytes();
         if (least > 0 && e.count > r_.remaining() / least)
-            r_.fail("truncated: element '" + e.name + "' claims " + std::to_string(e.count) + " items of at least " +
+            r_.fail("truncated: element " + e.label + " claims " + std::to_string(e.count) + " items of at least " +
                     std::to_string(least) + " bytes, only " + std::to_string(r_.remaining()) + " bytes remain");
     }
 
@@ -311,10 +317,10 @@ private:
     {
         const std::size_t at = r_.offset();
         const std::size_t size = scalar_size(p.count_type);
-        r_.require(size, p.name);
+        r_.require(size, p.label);
         const std::int64_t n = load_integer(r_.here(), p.count_type, big_);
-        r_.skip(size, p.name);
-        if (n < 0) r_.fail_at(at, "negative list count " + std::to_string(n) + " in property '" + p.name + "'");
+        r_.skip(size, p.label);
+        if (n < 0) r_.fail_at(at, "negative list count " + std::to_string(n) + " in property " + p.label);
         if (static_cast<std::uint64_t>(n) > limit_)
             r_.fail_at(at, "list of " + std::to_string(n) + " items exceeds ReadOptions::max_elements");
         return static_cast<std::size_t>(n);
@@ -323,21 +329,21 @@ private:
     void skip_property(const Property& p)
     {
         if (!p.is_list) {
-            r_.skip(scalar_size(p.type), p.name);
+            r_.skip(scalar_size(p.type), p.label);
             return;
         }
         const std::size_t at = r_.offset();
         const std::size_t n = list_count(p);
         if (n > r_.remaining() / scalar_size(p.type))
-            r_.fail_at(at, "truncated: list '" + p.name + "' claims " + std::to_string(n) + " items, only " +
+            r_.fail_at(at, "truncated: list " + p.label + " claims " + std::to_string(n) + " items, only " +
                                std::to_string(r_.remaining()) + " bytes remain");
-        r_.skip(n * scalar_size(p.type), p.name);
+        r_.skip(n * scalar_size(p.type), p.label);
     }
 
     void skip_items(const Element& e)
     {
         if (!e.has_list()) {
-            r_.skip(e.count * e.min_item_bytes(), e.name);  // check_fits bounded the product
+            r_.skip(e.count * e.min_item_bytes(), e.label);  // check_fits bounded the product
             return;
         }
         for (std::size_t i = 0; i < e.count; ++i)
@@ -361,7 +367,7 @@ private:
             for (std::size_t v = 0; v < e.count; ++v, item += offset)
                 for (const Field& f : fields)
                     f.slot.base[v * f.slot.stride] = static_cast<float>(load_scalar(item + f.offset, f.type, big_));
-            r_.skip(e.count * offset, e.name);
+            r_.skip(e.count * offset, e.label);
         } else {
             for (std::size_t v = 0; v < e.count; ++v)
                 for (std::size_t i = 0; i < e.properties.size(); ++i) {
@@ -370,9 +376,9 @@ private:
                         skip_property(p);
                         continue;
                     }
-                    r_.require(scalar_size(p.type), p.name);
+                    r_.require(scalar_size(p.type), p.label);
                     slots[i].base[v * slots[i].stride] = static_cast<float>(load_scalar(r_.here(), p.type, big_));
-                    r_.skip(scalar_size(p.type), p.name);
+                    r_.skip(scalar_size(p.type), p.label);
                 }
         }
         const std::size_t stride = e.has_list() ? 0 : e.min_item_bytes();
@@ -380,6 +386,14 @@ private:
             if (!is_finite(out_.mesh.positions[v]))
                 // Offsets of variable-size items are not kept: the element's start is reported then.
                 r_.fail_at(first + v * stride, "vertex " + std::to_string(v) + " has a non-finite coordinate");
+        // Attributes too, as the ascii reader (and every other reader) refuses NaN and infinities.
+        for (const VertexAttribute& a : out_.mesh.attributes)
+            for (std::size_t i = 0; i < a.values.size(); ++i)
+                if (!std::isfinite(a.values[i])) {
+                    const std::size_t v = i / static_cast<std::size_t>(a.components);
+                    r_.fail_at(first + v * stride, "vertex " + std::to_string(v) + " has a non-finite value in attribute " +
+                                                       printable_quote(a.name));
+                }
     }
 
     void read_faces(const Element& e, std::size_t vertex_count)
@@ -411,7 +425,7 @@ private:
                     corners_[c] = static_cast<std::uint32_t>(idx);
                 }
                 out_.add_polygon(corners_, InputLocation::byte(at));
-                r_.skip(n * each, lp.name);
+                r_.skip(n * each, lp.label);
             }
         }
     }
@@ -442,7 +456,7 @@ public:
             const std::size_t left = first ? s_.bytes_after_line() : s_.bytes_left();
             first = false;
             if (!e.properties.empty() && e.count > (left + 1) / (2 * e.properties.size()))
-                s_.fail("truncated: element '" + e.name + "' claims " + std::to_string(e.count) +
+                s_.fail("truncated: element " + e.label + " claims " + std::to_string(e.count) +
                         " items, more than the rest of the file can hold");
             if (e.name == "vertex") read_vertices(e);
             else if (e.name == "face") read_faces(e, vertex_count);
@@ -473,9 +487,9 @@ private:
 
     std::size_t list_count(const Property& p)
     {
-        next_token(p.name);
-        const std::int64_t n = s_.expect_whole_integer(p.name);
-        if (n < 0) s_.fail("negative list count " + std::to_string(n) + " in property '" + p.name + "'");
+        next_token(p.label);
+        const std::int64_t n = s_.expect_whole_integer(p.label);
+        if (n < 0) s_.fail("negative list count " + std::to_string(n) + " in property " + p.label);
         if (static_cast<std::uint64_t>(n) > limit_)
             s_.fail("list of " + std::to_string(n) + " items exceeds ReadOptions::max_elements");
         return static_cast<std::size_t>(n);
@@ -484,11 +498,11 @@ private:
     void skip_property(const Property& p)
     {
         if (!p.is_list) {
-            number(p.type, p.name);
+            number(p.type, p.label);
             return;
         }
         const std::size_t n = list_count(p);
-        for (std::size_t k = 0; k < n; ++k) number(p.type, p.name);
+        for (std::size_t k = 0; k < n; ++k) number(p.type, p.label);
     }
 
     void read_vertices(const Element& e)
@@ -502,7 +516,7 @@ private:
                     continue;
                 }
                 // expect_float refuses NaN and infinities, so positions come out finite.
-                slots[i].base[v * slots[i].stride] = static_cast<float>(number(p.type, p.name));
+                slots[i].base[v * slots[i].stride] = static_cast<float>(number(p.type, p.label));
             }
     }
 

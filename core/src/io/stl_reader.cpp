@@ -67,9 +67,13 @@ TriangleMesh read_binary_stl(Bytes bytes, std::string_view source, const ReadOpt
     const std::size_t n = r.read<std::uint32_t>("triangle count");
     if (n > element_limit(options))
         r.fail_at(80, "binary STL claims " + std::to_string(n) + " triangles, more than ReadOptions::max_elements");
-    if (n > r.remaining() / 50 || r.remaining() != n * 50)
-        r.fail_at(80, "binary STL claims " + std::to_string(n) + " triangles (" + std::to_string(84 + 50 * static_cast<std::uint64_t>(n)) +
-                          " bytes), but the file has " + std::to_string(bytes.size()) + " bytes");
+    if (n > r.remaining() / 50 || r.remaining() != n * 50) {
+        const std::string claim = "binary STL claims " + std::to_string(n) + " triangles (" +
+                                  std::to_string(84 + 50 * static_cast<std::uint64_t>(n)) + " bytes), but the file has " +
+                                  std::to_string(bytes.size()) + " bytes";
+        if (r.remaining() > n * 50) r.fail_at(80, claim + ": the count disagrees with the data");
+        r.fail_at(80, "truncated: " + claim + ": it ends inside triangle " + std::to_string(r.remaining() / 50));
+    }
     Welder welder(out, 3 * n);
     out.mesh.triangles.reserve(n);
     for (std::size_t t = 0; t < n; ++t) {
@@ -105,13 +109,13 @@ TriangleMesh read_ascii_stl(Bytes bytes, std::string_view source, const ReadOpti
         if (key.empty()) continue;
         switch (state) {
         case State::outside_solid:
-            if (key != "solid") s.fail("expected 'solid', found '" + std::string(key.substr(0, 32)) + "'");
+            if (key != "solid") s.fail("expected 'solid', found " + printable_quote(key));
             saw_solid = true;
             state = State::in_solid;
             continue;  // the solid's name is free text
         case State::in_solid:
             if (key == "endsolid") { state = State::outside_solid; continue; }
-            if (key != "facet") s.fail("expected 'facet' or 'endsolid', found '" + std::string(key.substr(0, 32)) + "'");
+            if (key != "facet") s.fail("expected 'facet' or 'endsolid', found " + printable_quote(key));
             state = State::in_facet;
             continue;  // the facet normal is recomputable; it is not even checked to be a number
         case State::in_facet:
@@ -126,7 +130,7 @@ TriangleMesh read_ascii_stl(Bytes bytes, std::string_view source, const ReadOpti
                 state = State::after_loop;
                 break;
             }
-            if (key != "vertex") s.fail("expected 'vertex' or 'endloop', found '" + std::string(key.substr(0, 32)) + "'");
+            if (key != "vertex") s.fail("expected 'vertex' or 'endloop', found " + printable_quote(key));
             {
                 const float x = s.expect_float("x coordinate");
                 const float y = s.expect_float("y coordinate");
@@ -137,7 +141,7 @@ TriangleMesh read_ascii_stl(Bytes bytes, std::string_view source, const ReadOpti
             }
             break;
         case State::after_loop:
-            if (key != "endfacet") s.fail("expected 'endfacet', found '" + std::string(key.substr(0, 32)) + "'");
+            if (key != "endfacet") s.fail("expected 'endfacet', found " + printable_quote(key));
             state = State::in_solid;
             break;
         }

@@ -17,6 +17,20 @@ namespace stsculpt::io_detail {
 
 inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
 
+/// `text` in single quotes for an error message, at most `max_chars` of it (then "..."), every byte
+/// outside printable ASCII replaced by '?': a message quoting a binary file stays readable and
+/// valid UTF-8, so it survives JSON and terminals. Every reader quotes file text through this.
+inline std::string printable_quote(std::string_view text, std::size_t max_chars = 32)
+{
+    std::string s = "'";
+    for (std::size_t i = 0; i < text.size() && i < max_chars; ++i) {
+        const auto c = static_cast<unsigned char>(text[i]);
+        s += c >= 32 && c < 127 ? static_cast<char>(c) : '?';
+    }
+    if (text.size() > max_chars) s += "...";
+    return s + "'";
+}
+
 /// Walks a text buffer one line at a time, tracking the 1-based line number for error messages.
 class TextScanner {
 public:
@@ -38,6 +52,8 @@ public:
     }
 
     std::uint64_t line() const { return line_; }
+    /// False when the input ends inside the current line (no "\n" after it).
+    bool line_is_complete() const { return eol_ < end_; }
     std::string_view source() const { return source_; }
     /// Bytes not yet consumed after the current line: where a binary body starts.
     std::size_t bytes_after_line() const { return static_cast<std::size_t>(end_ - next_); }
@@ -117,10 +133,9 @@ public:
     std::string describe_here()
     {
         if (cur_ >= eol_) return "the end of the line";
-        std::string s = "'";
-        for (const char* p = cur_; p < eol_ && p < cur_ + 24 && !is_blank(*p); ++p)
-            s += (static_cast<unsigned char>(*p) >= 32 && static_cast<unsigned char>(*p) < 127) ? *p : '?';
-        return s + "'";
+        const char* p = cur_;
+        while (p < eol_ && !is_blank(*p)) ++p;
+        return printable_quote({cur_, static_cast<std::size_t>(p - cur_)}, 24);
     }
 
     [[noreturn]] void fail(std::string problem) const

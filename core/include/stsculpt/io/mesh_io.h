@@ -10,9 +10,25 @@
 /// Safety contract (every reader): the input is untrusted. No allocation is sized from a count that
 /// has not been checked against the bytes actually present; truncation, counts that disagree with
 /// the data, indices out of range, NaN/Inf coordinates, an empty mesh and random bytes all throw
-/// InputError naming the source, the line (text) or byte offset (binary) and the problem.
+/// InputError naming the source, the line (text) or byte offset (binary) and the problem; an empty
+/// file is reported as such ("SOURCE: the file is empty"). NaN and infinities are refused in every
+/// value a reader keeps (positions, normals, PLY properties). Text quoted from the file in a
+/// message has every byte outside printable ASCII replaced by '?'.
 /// Tolerated and repaired, since real caches contain them: faces with a repeated vertex index are
-/// dropped (counted in ReadReport); non-manifold edges and vertices are kept as they are.
+/// dropped (counted in ReadReport::degenerate_faces_dropped; in STL, a facet two of whose corners
+/// are bitwise-equal positions); zero-area faces with three distinct vertices are kept;
+/// non-manifold edges (three or more faces on one edge) and vertices (a bowtie) are kept as they
+/// are, neither split nor reported.
+///
+/// OBJ: a `v` line holds x y z, optionally a weight w (x y z w) or a colour (x y z r g b, as
+/// MeshLab and ZBrush write it); the extra numbers are checked and dropped, any other count is
+/// refused. Texture coordinates are not kept, but a face corner's `vt` index must name one the
+/// file defines, like its `vn` index.
+///
+/// `.bobj.gz` is inflated as it is read: each count is checked before anything is sized from it
+/// (against max_elements, max_decompressed_bytes and the 1032:1 limit of deflate on the compressed
+/// size), and the reader stops a 64 KiB look-ahead after the size the counts imply, so a small
+/// file that inflates to gigabytes costs no more than the mesh its header describes.
 ///
 /// Attributes the readers keep: OBJ "normal" (3) when every face corner names a `vn` and each
 /// vertex is always given the same one (vertices no face uses get the zero vector); PLY every
@@ -58,6 +74,10 @@ struct ReadReport {
     /// doubled corner loses one triangle and keeps the other.
     std::size_t degenerate_faces_dropped = 0;
     std::size_t duplicate_vertices_welded = 0;  ///< STL only: corners merged by exact position
+    /// `.bobj.gz` only: bytes inflated from the gzip stream. The reader inflates only what the
+    /// header's counts imply (plus at most 64 KiB to notice data beyond them), so after an error
+    /// this tells how far a hostile stream got.
+    std::size_t decompressed_bytes = 0;
 };
 
 /// Reads a mesh from a file, choosing the reader by extension.
