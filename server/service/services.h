@@ -82,7 +82,7 @@ struct ServerConfig {
     /// sequences (hundreds of frames, a few GB) with room to spare.
     SequenceLimits source_limits{.max_frames = 10000, .max_total_bytes = std::uintmax_t{16} << 30};
     std::size_t max_body_bytes = std::size_t{256} << 20;
-    std::size_t frame_memory_budget = std::size_t{2} << 30;  ///< per animation
+    std::size_t frame_memory_budget = std::size_t{2} << 30;  ///< per animation (--frame-memory-budget)
     std::size_t frame_cache_bytes = std::size_t{256} << 20;  ///< encoded frames (LRU)
     /// Per animation: prepared insertion targets its edit model keeps (EditModelOptions), so that
     /// dragging a paste re-evaluates frames without rebuilding their k-d tree and adjacency.

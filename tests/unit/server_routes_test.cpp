@@ -60,6 +60,22 @@ TEST(ServerFlags, SourceLimitsHaveDefaultsAndTakeByteSuffixes)
     EXPECT_NE(server::server_usage().find("--max-source-bytes"), std::string::npos);
 }
 
+TEST(ServerFlags, FrameMemoryBudgetTakesByteSuffixesAndRefusesBadValues)
+{
+    const auto with = [](std::vector<std::string> flags) {
+        flags.insert(flags.end(), {"--data-root", "/d", "--state-dir", "/s"});
+        return server::parse_server_flags(flags).frame_memory_budget;
+    };
+    EXPECT_EQ(with({}), std::size_t{2} << 30);
+    EXPECT_EQ(with({"--frame-memory-budget", "123456"}), 123456u);
+    EXPECT_EQ(with({"--frame-memory-budget", "512M"}), std::size_t{512} << 20);
+    EXPECT_EQ(with({"--frame-memory-budget", "1T"}), std::size_t{1} << 40);
+    for (const char* bad : {"0", "-5", "12Q", "M", "", "1.5G", "99999999999999999999"})
+        EXPECT_THROW(with({"--frame-memory-budget", bad}), UsageError) << bad;
+    EXPECT_THROW(with({"--frame-memory-budget"}), UsageError);
+    EXPECT_NE(server::server_usage().find("--frame-memory-budget"), std::string::npos);
+}
+
 TEST(ServerAnimations, SourceOverAFrameOrByteLimitIsRefusedBeforeAnyFrameIsRead)
 {
     std::uintmax_t splash_bytes = 0;
