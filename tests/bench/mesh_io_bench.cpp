@@ -1,7 +1,9 @@
 // Mesh reading speed and resident size on the real splash-flip-64 sequence:
 // (1) read_mesh on every .bobj.gz frame against bare gunzip (gzread) of the same files;
 // (2) the same frames as OBJ, our reader against OpenMesh::IO::read_mesh;
-// (3) memory per resident frame against its raw float32/uint32 size.
+// (3) memory per resident frame against its raw float32/uint32 size, and what OpenMesh's halfedge
+//     TriMesh takes for the same frame.
+// Bare gunzip is measured twice: in-process gzread, and `zcat FILES > /dev/null` as the issue names it.
 // The *Ratio benchmarks time both sides in the same iteration and report ours / reference.
 
 #include <zlib.h>
@@ -15,6 +17,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -100,6 +103,16 @@ std::size_t openmesh_read_all(const std::vector<fs::path>& files)
     return vertices;
 }
 
+/// The issue's baseline as a shell runs it: one `zcat FILES... > /dev/null` process for all the
+/// frames (so process start-up is paid once, as in a pipeline, not once per frame).
+void zcat_all(const std::vector<fs::path>& files)
+{
+    std::string command = "zcat";
+    for (const fs::path& p : files) command += " '" + p.string() + "'";
+    command += " > /dev/null";
+    if (std::system(command.c_str()) != 0) throw std::runtime_error("zcat failed: " + command);
+}
+
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 void BM_BobjSequenceReadMesh(benchmark::State& state)
@@ -116,10 +129,16 @@ void BM_BobjSequenceBareGunzip(benchmark::State& state)
 }
 BENCHMARK(BM_BobjSequenceBareGunzip)->Unit(benchmark::kMillisecond)->Iterations(5);
 
+void BM_BobjSequenceZcat(benchmark::State& state)
+{
+    for (auto _ : state) zcat_all(bobj_frames());
+}
+BENCHMARK(BM_BobjSequenceZcat)->Unit(benchmark::kMillisecond)->Iterations(5);
+
 void BM_BobjSequenceRatio(benchmark::State& state)
 {
     std::vector<char> buffer;
-    double ours = 0, gunzip = 0;
+    double ours = 0, gunzip = 0, zcat = 0;
     for (auto _ : state) {
         auto t = Clock::now();
         benchmark::DoNotOptimize(read_all(bobj_frames()));
@@ -127,10 +146,15 @@ void BM_BobjSequenceRatio(benchmark::State& state)
         t = Clock::now();
         benchmark::DoNotOptimize(gunzip_all(bobj_frames(), buffer));
         gunzip += seconds_since(t);
+        t = Clock::now();
+        zcat_all(bobj_frames());
+        zcat += seconds_since(t);
     }
     state.counters["read_mesh_ms"] = 1e3 * ours / static_cast<double>(state.iterations());
     state.counters["gunzip_ms"] = 1e3 * gunzip / static_cast<double>(state.iterations());
+    state.counters["zcat_ms"] = 1e3 * zcat / static_cast<double>(state.iterations());
     state.counters["ratio_vs_gunzip"] = ours / gunzip;
+    state.counters["ratio_vs_zcat"] = ours / zcat;
 }
 BENCHMARK(BM_BobjSequenceRatio)->Unit(benchmark::kMillisecond)->Iterations(5);
 
@@ -188,6 +212,51 @@ void BM_ResidentFrameMemory(benchmark::State& state)
     state.counters["memory_over_raw_worst"] = worst;
 }
 BENCHMARK(BM_ResidentFrameMemory)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+/// Bytes of a mesh's property arrays of one kind (points, status, normals...), as OpenMesh counts
+/// them (elements x element size: vector capacity beyond that is not visible, so this is a lower
+/// bound).
+template <class Iterator>
+double property_bytes(Iterator begin, Iterator end)
+{
+    double bytes = 0;
+    for (Iterator it = begin; it != end; ++it) {
+        if (!*it) continue;
+        // The per-element traits data (empty structs in a default TriMesh) have no known I/O
+        // size; a std::vector of them still takes at least one byte per element.
+        const bool unknown = (*it)->element_size() == OpenMesh::BaseProperty::UnknownSize;
+        bytes += static_cast<double>(unknown ? (*it)->n_elements() : (*it)->size_of());
+    }
+    return bytes;
+}
+
+/// One splash-flip-64 frame (the middle one) as OpenMesh's TriMesh, positions and faces only:
+/// its connectivity arrays (a halfedge per vertex and face, two 16-byte halfedges per edge) and
+/// property arrays, against the raw float32/uint32 size of the same positions and triangles.
+void BM_OpenMeshFrameMemory(benchmark::State& state)
+{
+    stsculpt::TriangleMesh m = stsculpt::read_mesh(bobj_frames()[bobj_frames().size() / 2]);
+    m.attributes.clear();
+    double openmesh = 0;
+    std::size_t refused = 0;
+    for (auto _ : state) {
+        const stsculpt::OpenMeshTriMesh om = stsculpt::to_openmesh(m, &refused);
+        const double connectivity =
+            static_cast<double>(om.n_vertices() * sizeof(OpenMesh::ArrayItems::Vertex) +
+                                om.n_edges() * sizeof(OpenMesh::ArrayItems::Edge) + om.n_faces() * sizeof(OpenMesh::ArrayItems::Face));
+        openmesh = connectivity + property_bytes(om.vprops_begin(), om.vprops_end()) +
+                   property_bytes(om.hprops_begin(), om.hprops_end()) + property_bytes(om.eprops_begin(), om.eprops_end()) +
+                   property_bytes(om.fprops_begin(), om.fprops_end()) + property_bytes(om.mprops_begin(), om.mprops_end());
+    }
+    const double raw = static_cast<double>(m.raw_bytes());
+    state.counters["openmesh_MB"] = openmesh / 1e6;
+    state.counters["raw_MB"] = raw / 1e6;
+    state.counters["openmesh_over_raw"] = openmesh / raw;
+    state.counters["faces_refused"] = static_cast<double>(refused);
+    state.counters["vertices"] = static_cast<double>(m.vertex_count());
+    state.counters["faces"] = static_cast<double>(m.face_count());
+}
+BENCHMARK(BM_OpenMeshFrameMemory)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 } // namespace
 
