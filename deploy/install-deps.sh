@@ -43,13 +43,22 @@ if [ "${#missing[@]}" -eq 0 ]; then
   exit 0
 fi
 
+# DEBIAN_FRONTEND goes through env: sudo's env_reset would drop an exported one, and a debconf
+# question would then wait for an answer. sudo -n: never wait for a password either.
+as_root=(env DEBIAN_FRONTEND=noninteractive)
 if [ "$(id -u)" -ne 0 ]; then
-  sudo_cmd=(sudo)
-else
-  sudo_cmd=()
+  if ! command -v sudo > /dev/null 2>&1; then
+    echo "install-deps: not root and no sudo; as root run: apt-get install ${missing[*]}" >&2
+    exit 1
+  fi
+  if ! sudo -n true 2> /dev/null; then
+    echo "install-deps: sudo needs a password to install ${missing[*]};" \
+         "run 'sudo -v' first (or this script as root)" >&2
+    exit 1
+  fi
+  as_root=(sudo -n "${as_root[@]}")
 fi
 
 echo "install-deps: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-"${sudo_cmd[@]}" apt-get -o DPkg::Lock::Timeout=300 update -qq
-"${sudo_cmd[@]}" apt-get -o DPkg::Lock::Timeout=300 install -y -qq --no-install-recommends "${missing[@]}"
+"${as_root[@]}" apt-get -o DPkg::Lock::Timeout=300 update -qq
+"${as_root[@]}" apt-get -o DPkg::Lock::Timeout=300 install -y -qq --no-install-recommends "${missing[@]}"

@@ -8,6 +8,12 @@
 /// Derived per-vertex attributes (curvature, regions, feature ids) are attached to a frame's
 /// revision: replacing a frame's geometry bumps its revision and drops them.
 ///
+/// Normals come from the file only: a frame has a "normal" attribute when its file stores normals
+/// (`.bobj.gz` with nN > 0, PLY nx/ny/nz, NOFF, OBJ with consistent per-vertex `vn`; see
+/// mesh_io.h) and none otherwise; loading computes nothing. Code that needs normals computes them
+/// with vertex_normals() (stsculpt/geometry/normals.h, area-weighted), as the `.bobj.gz` writer
+/// does for a mesh without them; the browser client computes its own for shading.
+///
 /// Thread safety: every member function may be called concurrently. Two readers asking for the same
 /// frame share one load.
 
