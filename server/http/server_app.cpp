@@ -59,6 +59,11 @@ void send_uncompressed(httplib::Response& res, std::string bytes, std::string ty
     send_uncompressed(res, std::make_shared<const std::string>(std::move(bytes)), std::move(type));
 }
 
+/// The text of every JSON answer (bodies, problem details, event-stream data). Strings in it may
+/// quote what a client or a file supplied, which need not be UTF-8: replaced, never thrown, so an
+/// error about a binary file can still be reported.
+std::string json_answer_text(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
 struct Context {
     const httplib::Request& req;
     httplib::Response& res;
@@ -75,7 +80,7 @@ struct Context {
     void send(const json& j, int status = 200)
     {
         res.status = status;
-        send_uncompressed(res, j.dump(), "application/json");
+        send_uncompressed(res, json_answer_text(j), "application/json");
     }
     void send_bytes(const std::vector<std::byte>& b, const std::string& type)
     {
@@ -107,8 +112,7 @@ void problem(httplib::Response& res, int status, const std::string& detail)
 {
     res.status = status;
     const json j{{"type", "about:blank"}, {"title", status_title(status)}, {"status", status}, {"detail", detail}};
-    // A detail may quote a path segment or query value that is not UTF-8: replaced, not thrown.
-    res.set_content(j.dump(-1, ' ', false, json::error_handler_t::replace), "application/problem+json");
+    res.set_content(json_answer_text(j), "application/problem+json");
     if (status == 401) res.set_header("WWW-Authenticate", "Bearer");
 }
 
@@ -400,12 +404,12 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
                 // A first event at once: the client knows the stream is open (and from which
                 // revision on it will hear of changes).
                 const json hello{{"revision", sv.get_animation_revision(*a)}, {"next_event", *after}};
-                return sse_write(sink, "event: hello\ndata: " + hello.dump() + "\n\n");
+                return sse_write(sink, "event: hello\ndata: " + json_answer_text(hello) + "\n\n");
             }
             std::size_t first = *after;
             const std::vector<json> events = sv.wait_events(*a, *after, std::chrono::milliseconds(250));
             for (std::size_t i = 0; i < events.size(); ++i)
-                if (!sse_write(sink, "id: " + std::to_string(first + i) + "\nevent: revision\ndata: " + events[i].dump() + "\n\n"))
+                if (!sse_write(sink, "id: " + std::to_string(first + i) + "\nevent: revision\ndata: " + json_answer_text(events[i]) + "\n\n"))
                     return false;
             // A comment every ~2 s notices a vanished client (the write fails) so that it never
             // pins a worker.
@@ -439,7 +443,7 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
             if (v != *seen) {
                 *seen = v;
                 const bool finished = job->finished();
-                if (!sse_write(sink, std::string("event: ") + (finished ? "end" : "progress") + "\ndata: " + job->json().dump() + "\n\n"))
+                if (!sse_write(sink, std::string("event: ") + (finished ? "end" : "progress") + "\ndata: " + json_answer_text(job->json()) + "\n\n"))
                     return false;
                 if (finished) sink.done();
                 return true;
@@ -584,8 +588,8 @@ std::string server_usage()
     return "usage: stsculpt-server --data-root DIR --state-dir DIR [--host 127.0.0.1] [--port 8080]\n"
            "                       [--admin-token T] [--demo] [--library postgresql://...]\n"
            "                       [--threads N] [--jobs N] [--web-root DIR] [--max-frames N]\n"
-           "                       [--max-source-bytes N[K|M|G|T]] [--auth-fail-limit N]\n"
-           "                       [--auth-fail-window S] [--print-routes] [--help]\n"
+           "                       [--max-source-bytes N[K|M|G|T]] [--frame-memory-budget N[K|M|G|T]]\n"
+           "                       [--auth-fail-limit N] [--auth-fail-window S] [--print-routes] [--help]\n"
            "  --data-root DIR    the only folder animations are read from\n"
            "  --state-dir DIR    the feature library database and stored clips\n"
            "  --admin-token T    the admin's token (or env STSCULPT_ADMIN_TOKEN); without it the first\n"
@@ -601,6 +605,8 @@ std::string server_usage()
            "  --max-frames N     the most frame files one animation source may hold (default 10000)\n"
            "  --max-source-bytes N[K|M|G]  the most bytes its frame files may hold in all (default 16G);\n"
            "                     a source over either is refused (400) before a frame is read\n"
+           "  --frame-memory-budget N[K|M|G]  decoded frames one animation keeps in memory, least\n"
+           "                     recently used evicted first (default 2G)\n"
            "  --auth-fail-limit N  failed authentications per client address and window before\n"
            "                     that address is answered 429 until the window ends (default 20,\n"
            "                     0 no limit); --auth-fail-window S the window in seconds (default 60)\n"
@@ -656,6 +662,7 @@ ServerConfig parse_server_flags(const std::vector<std::string>& args)
         else if (a == "--draco-level") c.draco_level = static_cast<int>(integer(a, value(), 0, 10));
         else if (a == "--max-frames") c.source_limits.max_frames = static_cast<std::size_t>(integer(a, value(), 1, 100000000));
         else if (a == "--max-source-bytes") c.source_limits.max_total_bytes = byte_size(a, value());
+        else if (a == "--frame-memory-budget") c.frame_memory_budget = static_cast<std::size_t>(byte_size(a, value()));
         else if (a == "--auth-fail-limit") c.auth_failure_limit = static_cast<unsigned>(integer(a, value(), 0, 1000000));
         else if (a == "--auth-fail-window") c.auth_failure_window_s = static_cast<int>(integer(a, value(), 1, 86400));
         else if (a == "--print-routes") c.print_routes = true;
