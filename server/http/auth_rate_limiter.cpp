@@ -4,6 +4,29 @@
 
 namespace stsculpt::server {
 
+std::string client_address(const std::string& peer, const std::string& forwarded_for,
+                           const std::vector<std::string>& trusted_proxies)
+{
+    const auto trusted = [&](const std::string& address) {
+        return std::find(trusted_proxies.begin(), trusted_proxies.end(), address) != trusted_proxies.end();
+    };
+    if (!trusted(peer)) return peer;
+    std::vector<std::string> hops;
+    std::size_t begin = 0;
+    while (begin <= forwarded_for.size()) {
+        std::size_t end = forwarded_for.find(',', begin);
+        if (end == std::string::npos) end = forwarded_for.size();
+        std::size_t first = begin, last = end;
+        while (first < last && (forwarded_for[first] == ' ' || forwarded_for[first] == '\t')) ++first;
+        while (last > first && (forwarded_for[last - 1] == ' ' || forwarded_for[last - 1] == '\t')) --last;
+        if (last > first) hops.push_back(forwarded_for.substr(first, last - first));
+        begin = end + 1;
+    }
+    for (auto hop = hops.rbegin(); hop != hops.rend(); ++hop)
+        if (!trusted(*hop)) return *hop;
+    return hops.empty() ? peer : hops.front();
+}
+
 AuthRateLimiter::AuthRateLimiter(AuthRateLimitOptions options, std::function<Clock::time_point()> now)
     : options_(options), now_(std::move(now))
 {

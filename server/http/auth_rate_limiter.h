@@ -5,9 +5,9 @@
 ///
 /// Tokens carry 256 random bits and are compared in constant time (storage/token_hash.h), so
 /// guessing cannot succeed; the limit keeps a guesser from burning the server's CPU and log and
-/// makes a leaked-token scan visible. It is keyed on the TCP peer address only, so a client at
-/// another address is never refused because of a guesser, whatever token it sends. Behind a
-/// reverse proxy every client shares the proxy's address: limit there instead (or set the limit 0).
+/// makes a leaked-token scan visible. It is keyed on the client's address (`client_address`): the
+/// TCP peer, or behind a trusted reverse proxy the address that proxy saw, so a client at another
+/// address is never refused because of a guesser, whatever token it sends.
 ///
 /// Windows are fixed, one per address, starting at that address's first failure: `max_failures`
 /// failures inside `window` block the address until the window ends; after it the count starts
@@ -20,6 +20,7 @@
 #include <mutex>
 #include <string>
 #include <unordered_map>
+#include <vector>
 
 #include "stsculpt/error.h"
 
@@ -36,6 +37,15 @@ public:
 private:
     std::chrono::seconds retry_after_;
 };
+
+/// The address a request's failures count against. When `peer` (the TCP peer) is one of
+/// `trusted_proxies`, it is the rightmost entry of `forwarded_for` (the X-Forwarded-For value)
+/// that is not itself a trusted proxy: each proxy appends the address it received the request
+/// from, so entries right of that one were written by our own proxies, while the client can forge
+/// any entry left of it. An untrusted peer's header is ignored, so a guesser cannot pick its own
+/// address. When every entry is trusted, the leftmost; without entries, `peer`.
+std::string client_address(const std::string& peer, const std::string& forwarded_for,
+                           const std::vector<std::string>& trusted_proxies);
 
 struct AuthRateLimitOptions {
     /// Failures per address and window that block it; 0 switches the limit off.

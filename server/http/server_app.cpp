@@ -12,6 +12,7 @@
 #include <set>
 
 #include <httplib.h>
+#include <arpa/inet.h>
 #include <sys/socket.h>
 
 #include "api/json_text.h"
@@ -492,21 +493,24 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
         Handler handler = it->second;
         AuthRateLimiter& limiter = st.auth_limiter;
         const std::size_t max_headers = cfg.max_header_count;
-        const httplib::Server::Handler wrapped = [&sv, &limiter, handler, needs_auth, max_headers](const httplib::Request& req,
-                                                                                                   httplib::Response& res) {
+        const std::vector<std::string>& proxies = cfg.trusted_proxies;
+        const httplib::Server::Handler wrapped = [&sv, &limiter, &proxies, handler, needs_auth,
+                                                  max_headers](const httplib::Request& req, httplib::Response& res) {
             try {
                 // Checked here, after any body was read, so that the connection stays in step.
                 if (req.headers.size() > max_headers)
                     return problem(res, 431, "more than " + std::to_string(max_headers) + " header fields");
                 Context c{req, res, {}, {}};
                 if (needs_auth) {
-                    limiter.check(req.remote_addr);
+                    const std::string client =
+                        client_address(req.remote_addr, req.get_header_value("X-Forwarded-For"), proxies);
+                    limiter.check(client);
                     const std::string token = bearer_token(req);
                     try {
                         c.who = sv.authenticate(token);
                     } catch (const AuthError&) {
                         // A missing token is no guess (a browser's first request); a wrong one is.
-                        if (!token.empty()) limiter.record_failure(req.remote_addr);
+                        if (!token.empty()) limiter.record_failure(client);
                         throw;
                     }
                 }
@@ -589,7 +593,8 @@ std::string server_usage()
            "                       [--admin-token T] [--demo] [--library postgresql://...]\n"
            "                       [--threads N] [--jobs N] [--web-root DIR] [--max-frames N]\n"
            "                       [--max-source-bytes N[K|M|G|T]] [--frame-memory-budget N[K|M|G|T]]\n"
-           "                       [--auth-fail-limit N] [--auth-fail-window S] [--print-routes] [--help]\n"
+           "                       [--auth-fail-limit N] [--auth-fail-window S] [--trusted-proxy A]\n"
+           "                       [--print-routes] [--help]\n"
            "  --data-root DIR    the only folder animations are read from\n"
            "  --state-dir DIR    the feature library database and stored clips\n"
            "  --admin-token T    the admin's token (or env STSCULPT_ADMIN_TOKEN); without it the first\n"
@@ -610,6 +615,8 @@ std::string server_usage()
            "  --auth-fail-limit N  failed authentications per client address and window before\n"
            "                     that address is answered 429 until the window ends (default 20,\n"
            "                     0 no limit); --auth-fail-window S the window in seconds (default 60)\n"
+           "  --trusted-proxy A  a reverse proxy's address (repeatable): behind it failures count\n"
+           "                     against the client address its X-Forwarded-For names\n"
            "  --print-routes     print every route as \"METHOD PATH\" and exit\n";
 }
 
@@ -640,6 +647,16 @@ ServerConfig parse_server_flags(const std::vector<std::string>& args)
         }
         return static_cast<std::uintmax_t>(n) << shift;
     };
+    // The form cpp-httplib reports a peer in (inet_ntop's), so that a match is a string compare.
+    const auto ip_address = [](const std::string& flag, const std::string& v) {
+        unsigned char bytes[sizeof(in6_addr)];
+        char text[INET6_ADDRSTRLEN];
+        const int family = inet_pton(AF_INET, v.c_str(), bytes) == 1 ? AF_INET
+                           : inet_pton(AF_INET6, v.c_str(), bytes) == 1 ? AF_INET6 : 0;
+        if (family == 0 || !inet_ntop(family, bytes, text, sizeof text))
+            throw UsageError(flag + " must be an IPv4 or IPv6 address, got '" + v + "'");
+        return std::string(text);
+    };
     bool token_given = false;
     for (std::size_t i = 0; i < args.size(); ++i) {
         const std::string& a = args[i];
@@ -665,6 +682,7 @@ ServerConfig parse_server_flags(const std::vector<std::string>& args)
         else if (a == "--frame-memory-budget") c.frame_memory_budget = static_cast<std::size_t>(byte_size(a, value()));
         else if (a == "--auth-fail-limit") c.auth_failure_limit = static_cast<unsigned>(integer(a, value(), 0, 1000000));
         else if (a == "--auth-fail-window") c.auth_failure_window_s = static_cast<int>(integer(a, value(), 1, 86400));
+        else if (a == "--trusted-proxy") c.trusted_proxies.push_back(ip_address(a, value()));
         else if (a == "--print-routes") c.print_routes = true;
         else if (a == "--help" || a == "-h") c.help = true;
         else throw UsageError("unknown flag '" + a + "'");

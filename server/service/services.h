@@ -98,6 +98,9 @@ struct ServerConfig {
     /// the window ends (--auth-fail-limit, 0: no limit; --auth-fail-window seconds).
     unsigned auth_failure_limit = 20;
     int auth_failure_window_s = 60;
+    /// Reverse proxies whose X-Forwarded-For is believed when counting those failures
+    /// (--trusted-proxy, repeatable; see client_address in http/auth_rate_limiter.h).
+    std::vector<std::string> trusted_proxies;
     bool access_log = true;  ///< one line per request on stderr
     bool print_routes = false;  ///< --print-routes: print the route table and exit
     bool help = false;  ///< --help

@@ -107,3 +107,26 @@ TEST(AuthRateLimiter, ConcurrentFailuresAreAllCounted)
     for (int i = 0; i < 8; ++i) limiter.record_failure("a");
     EXPECT_EQ(retry_after(limiter, "a"), 60);
 }
+
+TEST(ClientAddress, AnUntrustedPeerIsTheClientWhateverItsHeaderSays)
+{
+    EXPECT_EQ(client_address("10.0.0.9", "", {}), "10.0.0.9");
+    EXPECT_EQ(client_address("10.0.0.9", "1.2.3.4", {}), "10.0.0.9") << "a guesser cannot choose its own address";
+    EXPECT_EQ(client_address("10.0.0.9", "1.2.3.4", {"127.0.0.1"}), "10.0.0.9");
+}
+
+TEST(ClientAddress, BehindTrustedProxiesTheRightmostUntrustedHopIsTheClient)
+{
+    const std::vector<std::string> proxies{"127.0.0.1", "10.0.0.2"};
+    // nginx's $proxy_add_x_forwarded_for appends the address it was reached from.
+    EXPECT_EQ(client_address("127.0.0.1", "203.0.113.7", proxies), "203.0.113.7");
+    // Whatever the client wrote left of that is not believed.
+    EXPECT_EQ(client_address("127.0.0.1", "6.6.6.6, 203.0.113.7", proxies), "203.0.113.7");
+    // A chain of our own proxies is skipped from the right; spaces and empty entries are ignored.
+    EXPECT_EQ(client_address("127.0.0.1", " 6.6.6.6 ,203.0.113.7 , ,10.0.0.2", proxies), "203.0.113.7");
+    EXPECT_EQ(client_address("127.0.0.1", "::ffff:198.51.100.1,10.0.0.2", proxies), "::ffff:198.51.100.1");
+    // Only trusted hops, or no header: the leftmost hop, else the peer itself.
+    EXPECT_EQ(client_address("127.0.0.1", "10.0.0.2, 127.0.0.1", proxies), "10.0.0.2");
+    EXPECT_EQ(client_address("127.0.0.1", "", proxies), "127.0.0.1");
+    EXPECT_EQ(client_address("127.0.0.1", " , ", proxies), "127.0.0.1");
+}

@@ -364,6 +364,33 @@ TEST(ServerSecurity, FailedAuthenticationIsRateLimitedPerAddressAndResetsAfterTh
     EXPECT_EQ(ask("127.0.0.2", admin_token).status, 200) << "still blocked after Retry-After";
 }
 
+TEST(ServerSecurity, BehindATrustedProxyFailuresCountAgainstTheForwardedClient)
+{
+    // The proxy is 127.0.0.5; a client connecting from elsewhere may send any X-Forwarded-For.
+    TestServer s("sec_proxy", 4, {}, [](server::ServerConfig& c) {
+        c.auth_failure_limit = 3;
+        c.auth_failure_window_s = 600;
+        c.trusted_proxies = {"127.0.0.5"};
+    });
+    const auto ask = [&](const std::string& source, const std::string& forwarded_for, const std::string& token) {
+        RawConnection c(s.port(), source);
+        c.send(request("GET", "/api/v1/me", "Authorization: Bearer " + token + "\r\nX-Forwarded-For: " + forwarded_for +
+                                                "\r\nConnection: close\r\n"));
+        return c.read_response();
+    };
+    const std::string guess = std::string(64, 'b');
+    for (int i = 0; i < 3; ++i) expect_raw_problem(ask("127.0.0.5", "198.51.100.1", guess), 401, "guess " + std::to_string(i));
+    expect_raw_problem(ask("127.0.0.5", "198.51.100.1", guess), 429, "the forwarded guesser, over the limit");
+    // Another client behind the same proxy is served: the proxy's own address was not blocked.
+    EXPECT_EQ(ask("127.0.0.5", "198.51.100.2", admin_token).status, 200) << "one guesser locked out everyone behind the proxy";
+    // The guesser cannot escape by prepending an address of its choice: the proxy appends the real one.
+    expect_raw_problem(ask("127.0.0.5", "192.0.2.99, 198.51.100.1", admin_token), 429, "a forged hop left of the real one");
+
+    // An untrusted peer's header is ignored: its failures count against its own address.
+    for (int i = 0; i < 3; ++i) expect_raw_problem(ask("127.0.0.6", "192.0.2." + std::to_string(i), guess), 401, "direct guess");
+    expect_raw_problem(ask("127.0.0.6", "192.0.2.50", guess), 429, "a direct guesser naming a new address each time");
+}
+
 TEST(ServerSecurity, RateLimitFlagsParseAndRefuseBadValues)
 {
     const std::vector<std::string> base{"--data-root", "/d", "--state-dir", "/s"};
@@ -382,4 +409,11 @@ TEST(ServerSecurity, RateLimitFlagsParseAndRefuseBadValues)
     EXPECT_THROW(parse({"--auth-fail-window", "0"}), UsageError);
     EXPECT_THROW(parse({"--auth-fail-window"}), UsageError);
     EXPECT_NE(server::server_usage().find("--auth-fail-limit"), std::string::npos);
+    // Trusted proxies are kept in inet_ntop's form, the one the server compares peers in.
+    EXPECT_TRUE(defaults.trusted_proxies.empty());
+    EXPECT_EQ(parse({"--trusted-proxy", "127.0.0.1", "--trusted-proxy", "0:0::1"}).trusted_proxies,
+              (std::vector<std::string>{"127.0.0.1", "::1"}));
+    EXPECT_THROW(parse({"--trusted-proxy", "localhost"}), UsageError);
+    EXPECT_THROW(parse({"--trusted-proxy", "10.0.0.256"}), UsageError);
+    EXPECT_THROW(parse({"--trusted-proxy"}), UsageError);
 }
