@@ -348,7 +348,7 @@ paths:
           content:
             application/json:
               schema: { $ref: "#/components/schemas/DetectionResult" }
-              example: { features: 17, revision: 4 }
+              example: { features: 17, revision: 4, color_range: { signed: [-21.5, 30.2], magnitude: [0.4, 31.0], samples: 1048576 } }
         "202":
           description: Detection runs as a job.
           content:
@@ -378,6 +378,7 @@ paths:
                 threshold: signed
                 morphology: [{ op: close, order: 4 }]
                 aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.3, method: greedy, predict_position: false }
+                color_range: { signed: [-21.5, 30.2], magnitude: [0.4, 31.0], samples: 1048576 }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
@@ -1509,16 +1510,37 @@ components:
       allOf:
         - $ref: "#/components/schemas/DetectionParameters"
         - type: object
-          required: [beta, gamma, lambda, threshold, morphology, aggregation, detected]
+          required: [beta, gamma, lambda, threshold, morphology, aggregation, detected, color_range]
           properties:
             detected: { type: boolean, description: "Whether a detection has run (features, paint and pick need one: 409 before)." }
+            color_range:
+              description: The colour-map range of the detection in force; null before any detection.
+              nullable: true
+              allOf:
+                - $ref: "#/components/schemas/CurvatureColorRange"
+
+    CurvatureColorRange:
+      type: object
+      description: |
+        Robust colour-map range of the diffused curvature over every frame of the sequence, in
+        units of 1/L(M): the 2nd and 98th percentiles (sliver triangles make min/max useless), of
+        the signed values and of their magnitude |curvature|. The same for every frame, so a
+        colour means the same curvature throughout; it changes with beta, lambda and new frame
+        geometry, not with gamma, morphology or paint.
+      required: [signed, magnitude, samples]
+      properties:
+        signed: { type: array, items: { type: number }, minItems: 2, maxItems: 2, description: "[low, high] of the curvature." }
+        magnitude: { type: array, items: { type: number }, minItems: 2, maxItems: 2, description: "[low, high] of |curvature|." }
+        samples: { type: integer, minimum: 0, description: Finite values the percentiles were taken from. }
+      example: { signed: [-21.5, 30.2], magnitude: [0.4, 31.0], samples: 1048576 }
 
     DetectionResult:
       type: object
-      required: [features, revision]
+      required: [features, revision, color_range]
       properties:
         features: { type: integer, minimum: 0, description: Number of space-time features. }
         revision: { type: integer, minimum: 0 }
+        color_range: { $ref: "#/components/schemas/CurvatureColorRange" }
 
     PaintRequest:
       description: A list of vertices, or every vertex within a sphere, painted into (add) or out of (remove) frame `frame`'s region.

@@ -138,6 +138,21 @@ json detection_parameters_json(const DetectionParameters& p)
               {"predict_position", a.predict_position}}}};
 }
 
+json color_range_json(const CurvatureColorRange& r)
+{
+    return {{"signed", {r.signed_values.low, r.signed_values.high}},
+            {"magnitude", {r.magnitude.low, r.magnitude.high}},
+            {"samples", r.sample_count}};
+}
+
+json detection_in_force_json(const FeatureDetector& detector)
+{
+    json j = detection_parameters_json(detector.parameters());
+    j["detected"] = detector.has_result();
+    j["color_range"] = detector.has_result() ? color_range_json(detector.color_range()) : json(nullptr);
+    return j;
+}
+
 json features_json(std::span<const SpaceTimeFeature> features)
 {
     json result = json::array();

@@ -18,6 +18,14 @@ DetectionParameters parse_detection_parameters(const nlohmann::json& body, std::
 
 nlohmann::json detection_parameters_json(const DetectionParameters& parameters);
 
+/// The colour-map range of the diffused curvature over the whole sequence, for the client's map:
+/// {"signed":[low,high],"magnitude":[low,high],"samples":n} (percentiles, units of 1/L(M)).
+nlohmann::json color_range_json(const CurvatureColorRange& range);
+
+/// `GET /animations/{id}/detection`: the parameters in force, "detected", and "color_range"
+/// (color_range_json, or null before any detection).
+nlohmann::json detection_in_force_json(const FeatureDetector& detector);
+
 /// `GET /animations/{id}/features`:
 /// [{"id","start","end","frames":[{"t","vertices","closed","center","area","volume"}]}].
 nlohmann::json features_json(std::span<const SpaceTimeFeature> features);

@@ -769,7 +769,9 @@ json Services::put_detection(const Principal& p, const std::string& id, const js
         for (std::size_t t = 0; t < all.size(); ++t) all[t] = t;
         announce(*a, std::move(all), "detection");
         std::lock_guard jl(j.mutex);
-        j.result = {{"features", n}, {"revision", a->revision()}};
+        j.result = {{"features", n},
+                    {"revision", a->revision()},
+                    {"color_range", api::color_range_json(a->detector->color_range())}};
     });
     std::unique_lock lock(job->mutex);
     job->changed.wait_for(lock, wait, [&] { return job->finished() || shutting_down_; });
@@ -782,9 +784,7 @@ json Services::get_detection(const Principal& p, const std::string& id)
 {
     const std::shared_ptr<Animation> a = animation(p, id);
     std::lock_guard lock(a->detect_mutex);
-    json j = api::detection_parameters_json(a->detector->parameters());
-    j["detected"] = a->detector->has_result();
-    return j;
+    return api::detection_in_force_json(*a->detector);
 }
 
 json Services::paint(const Principal& p, const std::string& id, const json& body)

@@ -67,7 +67,7 @@ protected:
     {
         store_ = new FrameStore(list_sequence(test::shared_data("splash-flip-64").string()));
         detector_ = new FeatureDetector(*store_);
-        detector_->detect({});
+        detector_->detect({}, {.threads = 2});
         for (std::size_t t = 0; t < store_->frame_count(); ++t) pieces_.push_back(pieces_of(*store_->frame(t)->mesh));
     }
     static void TearDownTestSuite()
@@ -75,6 +75,48 @@ protected:
         delete detector_;
         delete store_;
         pieces_.clear();
+    }
+
+    /// The first frame where the drop has joined the pool (one piece of liquid).
+    static std::size_t impact_frame()
+    {
+        std::size_t impact = 0;
+        while (impact < pieces_.size() && pieces_[impact].size.size() >= 2) ++impact;
+        return impact;
+    }
+
+    /// The highest vertex of the drop of frame t < impact: the top of the highest piece that is
+    /// not the pool (the largest piece).
+    static std::uint32_t drop_top(std::size_t t)
+    {
+        const Pieces& p = pieces_[t];
+        const std::size_t pool = largest(p);
+        std::size_t drop = pool == 0 ? 1 : 0;
+        for (std::size_t k = 0; k < p.size.size(); ++k)
+            if (k != pool && p.max_z[k] > p.max_z[drop]) drop = k;
+        return p.top_vertex[drop];
+    }
+
+    /// The crown: 4 frames after impact its rim is the highest point of the liquid.
+    static std::pair<std::size_t, std::uint32_t> crown_rim()
+    {
+        const std::size_t t = impact_frame() + 4;
+        return {t, pieces_[t].top_vertex[largest(pieces_[t])]};
+    }
+
+    /// The Worthington jet: the highest point of the main body of liquid over the sequence.
+    static std::pair<std::size_t, std::uint32_t> jet_peak()
+    {
+        std::size_t peak_frame = 0;
+        float peak_z = -INFINITY;
+        for (std::size_t t = 0; t < pieces_.size(); ++t) {
+            const std::size_t main = largest(pieces_[t]);
+            if (pieces_[t].max_z[main] > peak_z) {
+                peak_z = pieces_[t].max_z[main];
+                peak_frame = t;
+            }
+        }
+        return {peak_frame, pieces_[peak_frame].top_vertex[largest(pieces_[peak_frame])]};
     }
 
     static const SpaceTimeFeature* feature_at(std::size_t t, std::uint32_t v)
@@ -93,61 +135,80 @@ protected:
 TEST_F(SplashDetection, FallingDropIsOneClosedFeatureOverTheFramesItFalls)
 {
     // The drop falls while it is a piece of its own above the pool: frames 0 .. impact - 1.
-    std::size_t impact = 0;
-    while (impact < pieces_.size() && pieces_[impact].size.size() >= 2) ++impact;
+    const std::size_t impact = impact_frame();
     ASSERT_GE(impact, 3u) << "the sequence should start with the drop in the air";
     std::optional<std::uint32_t> drop_id;
     for (std::size_t t = 0; t < impact; ++t) {
-        const Pieces& p = pieces_[t];
-        const std::size_t pool = largest(p);
-        std::size_t drop = pool == 0 ? 1 : 0;
-        for (std::size_t k = 0; k < p.size.size(); ++k)
-            if (k != pool && p.max_z[k] > p.max_z[drop]) drop = k;
-        const SpaceTimeFeature* f = feature_at(t, p.top_vertex[drop]);
+        const std::uint32_t top = drop_top(t);
+        const SpaceTimeFeature* f = feature_at(t, top);
         ASSERT_NE(f, nullptr) << "frame " << t;
         if (!drop_id) drop_id = f->id;
         EXPECT_EQ(f->id, *drop_id) << "frame " << t;
         const FrameFeatureStats& s = f->frames[t - f->start];
         EXPECT_TRUE(s.closed) << "frame " << t;
-        EXPECT_EQ(s.vertex_count, p.size[drop]) << "frame " << t << ": the whole drop";
+        EXPECT_EQ(s.vertex_count, pieces_[t].size[pieces_[t].piece_of[top]]) << "frame " << t << ": the whole drop";
         EXPECT_GT(s.volume, 0.0f);
     }
 }
 
 TEST_F(SplashDetection, JetPeakIsPickedAsALongFeature)
 {
-    // The Worthington jet: the highest point of the main body of liquid over the sequence.
-    std::size_t peak_frame = 0;
-    float peak_z = -INFINITY;
-    for (std::size_t t = 0; t < pieces_.size(); ++t) {
-        const std::size_t main = largest(pieces_[t]);
-        if (pieces_[t].max_z[main] > peak_z) {
-            peak_z = pieces_[t].max_z[main];
-            peak_frame = t;
-        }
-    }
+    const auto [peak_frame, top] = jet_peak();
     EXPECT_GE(peak_frame, 20u);  // the data README: highest around frames 24-32 (1-based names)
     EXPECT_LE(peak_frame, 32u);
-    const std::uint32_t top = pieces_[peak_frame].top_vertex[largest(pieces_[peak_frame])];
     const SpaceTimeFeature* jet = feature_at(peak_frame, top);
     ASSERT_NE(jet, nullptr);
     EXPECT_LE(jet->start, peak_frame);
     EXPECT_GE(jet->end, peak_frame);
     EXPECT_GE(jet->end - jet->start + 1, 8u);
+    // The jet rises from the collapse of the crater the drop made: it cannot exist before impact.
+    EXPECT_GT(jet->start, impact_frame()) << "frames " << jet->start << "-" << jet->end;
 }
 
-TEST_F(SplashDetection, CrownIsALongFeature)
+TEST_F(SplashDetection, CrownIsALongOpenFeature)
 {
-    // The crown rises from the pool right after impact; its rim is the highest point of the
-    // liquid a few frames later.
-    std::size_t impact = 0;
-    while (impact < pieces_.size() && pieces_[impact].size.size() >= 2) ++impact;
-    const std::size_t t = impact + 4;
+    const auto [t, rim] = crown_rim();
     ASSERT_LT(t, pieces_.size());
-    const std::uint32_t rim = pieces_[t].top_vertex[largest(pieces_[t])];
     const SpaceTimeFeature* crown = feature_at(t, rim);
     ASSERT_NE(crown, nullptr);
     EXPECT_GE(crown->end - crown->start + 1, 8u) << "frames " << crown->start << "-" << crown->end;
+    // After impact the crown is a sheet rising from the pool's surface, part of one piece with it,
+    // so its region is a patch with a border (open), not a closed drop.
+    for (std::size_t f = std::max<std::size_t>(crown->start, impact_frame()); f <= crown->end; ++f)
+        EXPECT_FALSE(crown->frames[f - crown->start].closed) << "frame " << f;
+}
+
+TEST_F(SplashDetection, CrownContinuesTheFallingDropAsInFigure9)
+{
+    // The drop's region, joining the pool at impact, grows into the crown's rim: consecutive
+    // frame features close in centre and size, so aggregation links them, and the feature holds
+    // "both the fall of a drop and the resulting splash" (paper, Figure 9). This is the intended
+    // reading (detection.h, DetectionParameters).
+    const SpaceTimeFeature* drop = feature_at(0, drop_top(0));
+    const auto [t, rim] = crown_rim();
+    const SpaceTimeFeature* crown = feature_at(t, rim);
+    ASSERT_NE(drop, nullptr);
+    ASSERT_NE(crown, nullptr);
+    EXPECT_EQ(drop->id, crown->id);
+    EXPECT_EQ(crown->start, 0u);
+    EXPECT_GT(crown->end, t);
+}
+
+TEST_F(SplashDetection, JetAndCrownAreDifferentFeaturesAndNeitherIsThePool)
+{
+    const auto [crown_frame, rim] = crown_rim();
+    const auto [peak_frame, top] = jet_peak();
+    const SpaceTimeFeature* crown = feature_at(crown_frame, rim);
+    const SpaceTimeFeature* jet = feature_at(peak_frame, top);
+    ASSERT_NE(crown, nullptr);
+    ASSERT_NE(jet, nullptr);
+    EXPECT_NE(crown->id, jet->id) << "crown " << crown->start << "-" << crown->end << ", jet " << jet->start << "-"
+                                  << jet->end;
+    // The pool and the tank's walls are curved (the meniscus along the walls) in every frame; the
+    // splash's features are events and start or end within the sequence.
+    const std::size_t last = pieces_.size() - 1;
+    for (const SpaceTimeFeature* f : {crown, jet})
+        EXPECT_FALSE(f->start == 0 && f->end == last) << "feature " << f->id << " spans the whole sequence";
 }
 
 TEST_F(SplashDetection, EveryFeatureIsConsistent)
@@ -163,16 +224,30 @@ TEST_F(SplashDetection, EveryFeatureIsConsistent)
     }
 }
 
-TEST_F(SplashDetection, RerunGivesTheSameIds)
+TEST_F(SplashDetection, RerunWithOneThreadGivesTheSameResult)
 {
+    // The suite's detection ran on 2 threads; frames are independent, so one thread must give the
+    // same regions, components, links and ids (nothing may depend on which worker ran a frame).
     FeatureDetector again(*store_);
-    again.detect({});
+    again.detect({}, {.threads = 1});
+    for (std::size_t t = 0; t < store_->frame_count(); ++t) {
+        ASSERT_EQ(again.region(t), detector_->region(t)) << "frame " << t;
+        ASSERT_TRUE(std::ranges::equal(again.components(t), detector_->components(t))) << "frame " << t;
+    }
+    const Aggregation &a = again.aggregation(), &b = detector_->aggregation();
+    ASSERT_EQ(a.links.size(), b.links.size());
+    for (std::size_t i = 0; i < a.links.size(); ++i) {
+        EXPECT_EQ(a.links[i].t, b.links[i].t) << "link " << i;
+        EXPECT_EQ(a.links[i].from, b.links[i].from) << "link " << i;
+        EXPECT_EQ(a.links[i].to, b.links[i].to) << "link " << i;
+    }
     ASSERT_EQ(again.features().size(), detector_->features().size());
     for (std::size_t i = 0; i < again.features().size(); ++i) {
-        const SpaceTimeFeature &a = again.features()[i], &b = detector_->features()[i];
-        EXPECT_EQ(a.id, b.id);
-        EXPECT_EQ(a.start, b.start);
-        EXPECT_EQ(a.end, b.end);
-        EXPECT_EQ(a.components, b.components);
+        const SpaceTimeFeature &x = again.features()[i], &y = detector_->features()[i];
+        EXPECT_EQ(x.id, y.id);
+        EXPECT_EQ(x.start, y.start);
+        EXPECT_EQ(x.end, y.end);
+        EXPECT_EQ(x.components, y.components);
     }
+    EXPECT_EQ(a.feature_of, b.feature_of);
 }

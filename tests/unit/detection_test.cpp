@@ -2,6 +2,7 @@
 // moves across a plane, then the incremental contract of detection.h checked by its work counters.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 
@@ -246,7 +247,117 @@ TEST(Detection, ProgressReachesTheEnd)
                                             ++calls;
                                         }});
     EXPECT_GT(calls, 1u);
+    EXPECT_EQ(last_total, 5u);  // one step per frame, then one for aggregation (detection.h)
     EXPECT_EQ(last_done, last_total);
+}
+
+TEST(Detection, CancelledMidRunKeepsThePreviousResult)
+{
+    FrameStore store("bump", moving_bump(4));
+    FeatureDetector detector(store);
+    detector.detect(bump_parameters());
+    const std::vector<float> diffused_before(detector.diffused_curvature(0).begin(), detector.diffused_curvature(0).end());
+    const std::uint32_t id_before = detector.features()[0].id;
+    const DetectorStats before = detector.stats();
+
+    // A beta change re-diffuses every frame; one worker, cancelled as the first frame finishes.
+    DetectionParameters p = bump_parameters();
+    p.beta = 6;
+    std::atomic<bool> cancel{false};
+    std::size_t progress_calls = 0;
+    EXPECT_THROW(detector.detect(p, {.on_progress = [&](std::size_t, std::size_t) {
+                                         ++progress_calls;
+                                         cancel = true;
+                                     },
+                                     .cancel = &cancel,
+                                     .threads = 1}),
+                 CancelledError);
+    EXPECT_EQ(progress_calls, 1u);
+    const DetectorStats after = detector.stats();
+    EXPECT_GE(after.diffusion_frames - before.diffusion_frames, 1u);
+    EXPECT_LT(after.diffusion_frames - before.diffusion_frames, 4u) << "the run went on after the cancel";
+    EXPECT_EQ(after.aggregations, before.aggregations);
+
+    // The previous result, whole: parameters, curvature, features.
+    EXPECT_EQ(detector.parameters().beta, bump_parameters().beta);
+    EXPECT_TRUE(std::ranges::equal(detector.diffused_curvature(0), diffused_before));
+    ASSERT_EQ(detector.features().size(), 1u);
+    EXPECT_EQ(detector.features()[0].id, id_before);
+    EXPECT_EQ(detector.features()[0].end, 3u);
+
+    // And the next run does the whole change.
+    detector.detect(p);
+    EXPECT_EQ(detector.parameters().beta, 6);
+    EXPECT_FALSE(std::ranges::equal(detector.diffused_curvature(0), diffused_before));
+}
+
+TEST(Detection, ColorRangeIsThePercentilesOfEveryFrame)
+{
+    // Frames with different bumps, so that the range of all frames differs from any one frame's.
+    std::vector<TriangleMesh> frames;
+    for (int t = 0; t < 4; ++t)
+        frames.push_back(test::grid(grid_n, grid_size, [t](float x, float y) {
+            const float h = 0.05f * float(t + 1);
+            return h * std::exp(-(x * x + y * y) / (2 * bump_sigma * bump_sigma)) -
+                   0.5f * h * std::exp(-((x - 0.5f) * (x - 0.5f) + y * y) / (2 * bump_sigma * bump_sigma));
+        }));
+    FrameStore store("bumps", std::move(frames));
+    FeatureDetector detector(store);
+    DetectionParameters p = bump_parameters();
+    detector.detect(p);
+
+    auto expected = [&] {
+        std::vector<std::vector<float>> all;
+        for (std::size_t t = 0; t < 4; ++t)
+            all.emplace_back(detector.diffused_curvature(t).begin(), detector.diffused_curvature(t).end());
+        return curvature_color_range(std::span<const std::vector<float>>(all));
+    };
+    auto expect_range = [&](const CurvatureColorRange& want) {
+        const CurvatureColorRange got = detector.color_range();
+        EXPECT_EQ(got.signed_values.low, want.signed_values.low);
+        EXPECT_EQ(got.signed_values.high, want.signed_values.high);
+        EXPECT_EQ(got.magnitude.low, want.magnitude.low);
+        EXPECT_EQ(got.magnitude.high, want.magnitude.high);
+        EXPECT_EQ(got.sample_count, want.sample_count);
+    };
+    const CurvatureColorRange first = expected();
+    EXPECT_EQ(first.sample_count, 4u * grid_n * grid_n);
+    EXPECT_LT(first.signed_values.low, 0.0f);  // the dents
+    EXPECT_GT(first.signed_values.high, 0.0f);  // the bumps
+    const CurvatureColorRange last_frame = curvature_color_range(detector.diffused_curvature(3));
+    EXPECT_LT(first.signed_values.high, last_frame.signed_values.high) << "the range is not the last frame's";
+    expect_range(first);
+
+    // More diffusion flattens the values: the range follows; a gamma change keeps it.
+    p.beta = 8;
+    detector.detect(p);
+    const CurvatureColorRange smoother = expected();
+    EXPECT_LT(smoother.signed_values.high, first.signed_values.high);
+    expect_range(smoother);
+    p.gamma = 5;
+    detector.detect(p);
+    expect_range(smoother);
+}
+
+TEST(Detection, PaintingAReplacedFrameIsRefusedUntilDetectionRuns)
+{
+    FrameStore store("bump", moving_bump(3));
+    FeatureDetector detector(store);
+    detector.detect(bump_parameters());
+    const std::size_t features = detector.features().size();
+    const VertexMask region = detector.region(1);
+    // Same vertex count, other geometry: the stale adjacency and curvature would fit silently.
+    store.replace_frame(1, bump_frame(1, 0.3f));
+    const std::uint32_t v = grid_vertex(0.5f, 0.0f);
+    EXPECT_THROW(detector.paint(1, {.mode = PaintMode::add, .vertices = {v}}), UsageError);
+    EXPECT_THROW(detector.pick_ray(1, {0, 0, 5}, {0, 0, -1}), UsageError);
+    EXPECT_TRUE(detector.paint_strokes(1).empty()) << "a refused stroke is not kept";
+    EXPECT_EQ(detector.region(1), region);
+    EXPECT_EQ(detector.features().size(), features);
+
+    detector.detect(bump_parameters());
+    detector.paint(1, {.mode = PaintMode::add, .vertices = {grid_vertex(0.9f, 0.9f)}});
+    EXPECT_TRUE(detector.region(1)[grid_vertex(0.9f, 0.9f)]);
 }
 
 TEST(Detection, InvalidParametersAreRefused)

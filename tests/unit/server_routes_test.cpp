@@ -242,6 +242,9 @@ TEST(ServerAnimations, LoadListConfineAndProcedural)
     expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/0?attributes=region,region"), 400, "repeated attribute");
     expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/0?edited=2"), 400, "bad edited");
     expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/0?attributes=region"), 409, "no detection yet");
+    const Reply undetected = get(*admin, "/api/v1/animations/" + id + "/detection");
+    EXPECT_EQ(undetected.body["detected"], false);
+    EXPECT_TRUE(undetected.body["color_range"].is_null()) << undetected.raw;
     const Reply obj = get(*admin, "/api/v1/animations/" + id + "/frames/0", {{"Accept", "model/obj"}});
     EXPECT_EQ(obj.status, 200);
     EXPECT_EQ(obj.content_type, "model/obj");

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "api/draco_frame.h"
+#include "stsculpt/geometry/curvature.h"
 #include "stsculpt/io/mesh_io.h"
 #include "stsculpt/representation/feature_file.h"
 
@@ -81,6 +82,25 @@ TEST(ServerFlow, LoadDetectPickCopyPasteUndoEtagSseExportLibraryCut)
     const Reply params = get(*c, base + "/detection");
     EXPECT_EQ(params.status, 200);
     EXPECT_EQ(params.body["beta"], 10);
+    // The colour-map range is the percentiles of the curvature the frames serve, over all frames.
+    {
+        std::vector<std::vector<float>> curvature;
+        for (int t = 0; t < get(*c, base).body["frames"].get<int>(); ++t) {
+            const Reply ply = get(*c, frame_path(d.id, t, "edited=0&attributes=curvature"), {{"Accept", "application/ply"}});
+            ASSERT_EQ(ply.status, 200);
+            const TriangleMesh m = parse_ply(ply.raw);
+            ASSERT_NE(m.find_attribute("curvature"), nullptr);
+            curvature.push_back(m.find_attribute("curvature")->values);
+        }
+        const CurvatureColorRange want = curvature_color_range(std::span<const std::vector<float>>(curvature));
+        const json& range = params.body["color_range"];
+        ASSERT_TRUE(range.is_object()) << params.raw;
+        EXPECT_EQ(range["signed"], json({want.signed_values.low, want.signed_values.high}));
+        EXPECT_EQ(range["magnitude"], json({want.magnitude.low, want.magnitude.high}));
+        EXPECT_EQ(range["samples"], want.sample_count);
+        EXPECT_LT(want.signed_values.low, 0.0f);
+        EXPECT_GT(want.signed_values.high, params.body["gamma"].get<float>()) << "the splash has features above gamma";
+    }
     const std::uint64_t rev0 = get(*c, base).body["revision"];
     expect_problem(put(*c, base + "/detection", json{{"beta", "ten"}}), 400, "wrong type");
     expect_problem(put(*c, base + "/detection", json{{"gamma", 1}, {"typo", 1}}), 400, "unknown field");

@@ -166,7 +166,7 @@ export class FrameCache {
 		// The `feature` attribute holds indices into the feature list, the selection holds ids.
 		const selected = new Set();
 		editor.features.forEach((f, i) => editor.selection.includes(f.id) && selected.add(i));
-		vertexColors(color.count, arrays, { ...editor.display, gamma: editor.detection.gamma, selected }, color.array);
+		vertexColors(color.count, arrays, { ...editor.display, gamma: editor.detection.gamma, range: editor.colorRange, selected }, color.array);
 		color.needsUpdate = true;
 	}
 

@@ -3,7 +3,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { Api, ApiError } from '../js/core/Api.js';
-import { Editor } from '../js/core/Editor.js';
+import { Editor, DEFAULT_DETECTION } from '../js/core/Editor.js';
 import { Signal } from '../js/core/Signals.js';
 import { commandFromJSON } from '../js/commands/Commands.js';
 
@@ -125,6 +125,31 @@ test('overlapping detections apply only the newest result', async () => {
 	assert.equal(editor.revision, 6);
 	assert.equal(editor.detection.gamma, 2);
 	assert.equal(server.calls.filter((c) => c.key === 'GET /animations/a1/features').length, 1, 'the stale result is dropped');
+});
+
+test('the colour range comes from GET .../detection, then from each detection result; it never goes back as a parameter', async () => {
+	const first = { signed: [-12, 30], magnitude: [0.2, 31], samples: 100 };
+	const second = { signed: [-8, 20], magnitude: [0.1, 21], samples: 100 };
+	const routes = {
+		'GET /animations/a1': () => [200, { id: 'a1', frames: 4, revision: 2 }],
+		'GET /animations/a1/detection': () => [200, { ...DEFAULT_DETECTION, detected: true, color_range: first }],
+		'GET /animations/a1/features': () => [200, []],
+		'GET /animations/a1/pastes': () => [200, []],
+		'GET /animations/a1/history': () => [200, { revision: 2, position: 0, entries: [] }],
+		'PUT /animations/a1/detection': () => [200, { features: 0, revision: 3, color_range: second }],
+	};
+	const server = fakeServer(routes);
+	const editor = new Editor(new Api({ token: 'T', fetch: server.fetch }));
+	const legends = [];
+	editor.signals.detectionChanged.add(() => legends.push(editor.colorRange));
+	await editor.openAnimation('a1');
+	assert.deepEqual(editor.colorRange, first);
+	assert.equal(editor.detection.color_range, undefined, 'not a parameter');
+	await editor.setDetection({ beta: 20 });
+	assert.deepEqual(editor.colorRange, second);
+	assert.deepEqual(legends.at(-1), second, 'the panels hear of the new range');
+	const put = server.calls.find((c) => c.key === 'PUT /animations/a1/detection');
+	assert.deepEqual(Object.keys(put.body).sort(), ['beta', 'gamma', 'lambda', 'morphology', 'threshold']);
 });
 
 test('selection: click selects, shift-click groups and ungroups', () => {

@@ -168,14 +168,25 @@ struct FeatureDetector::State {
         return frames[t];
     }
 
+    /// Frame t as detection saw it. A frame replaced since (a new revision) would be painted or
+    /// picked against stale adjacency and curvature, so it is refused until detection runs again.
+    std::shared_ptr<const Frame> detected_frame(std::size_t t) const
+    {
+        const FrameResult& r = result(t);
+        std::shared_ptr<const Frame> frame = store.frame(t);
+        if (frame->revision != r.revision)
+            throw UsageError("frame " + std::to_string(t) + " changed since detection ran; run detection again");
+        return frame;
+    }
+
     /// Region, components and statistics of one frame from its diffused curvature.
-    void compute_region(FrameResult& r, std::size_t t, const DetectionParameters& p,
+    /// \pre `frame` is the frame at r.revision.
+    void compute_region(FrameResult& r, const Frame& frame, const DetectionParameters& p,
                         std::span<const PaintStroke> frame_strokes, FrameFeatures& features_out)
     {
-        const std::shared_ptr<const Frame> frame = store.frame(t);
-        VertexMask mask = detection_region(*r.diffused, *frame->mesh, *r.adjacency, p, frame_strokes);
+        VertexMask mask = detection_region(*r.diffused, *frame.mesh, *r.adjacency, p, frame_strokes);
         auto components = std::make_shared<VertexComponents>();
-        features_out = stsculpt::frame_features(*frame->mesh, *r.adjacency, mask, components.get());
+        features_out = stsculpt::frame_features(*frame.mesh, *r.adjacency, mask, components.get());
         r.region = std::make_shared<const VertexMask>(std::move(mask));
         r.components = std::move(components);
         r.region_key = {p.gamma, p.threshold_mode, p.morphology, frame_strokes.size()};
@@ -255,7 +266,8 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
             }
             const RegionKey key{p.gamma, p.threshold_mode, p.morphology, s.strokes[t].size()};
             if (diffuse || !r.region || !(r.region_key == key)) {
-                s.compute_region(r, t, p, s.strokes[t], next_features[t]);
+                if (!frame) frame = s.store.frame(t);
+                s.compute_region(r, *frame, p, s.strokes[t], next_features[t]);
                 region_changed[t] = 1;
             }
         },
@@ -301,14 +313,14 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
 void FeatureDetector::paint(std::size_t t, const PaintStroke& stroke)
 {
     State& s = *state_;
-    s.result(t);  // checks that a result exists and t is in range
+    const std::shared_ptr<const Frame> frame = s.detected_frame(t);
     if (stroke.center && (!is_finite(*stroke.center) || !(stroke.radius >= 0) || !std::isfinite(stroke.radius)))
         throw UsageError("paint sphere needs a finite center and a finite radius >= 0");
     std::vector<PaintStroke> strokes = s.strokes[t];
     strokes.push_back(stroke);
     FrameResult r = s.frames[t];
     std::vector<FrameFeatures> features = s.frame_features;
-    s.compute_region(r, t, s.parameters, strokes, features[t]);  // throws on out-of-range vertices
+    s.compute_region(r, *frame, s.parameters, strokes, features[t]);  // throws on out-of-range vertices
     Aggregation aggregation = s.aggregation;
     relink_frame(aggregation, features, t, s.l, s.parameters.aggregation);
     s.count(&DetectorStats::relinks);
@@ -397,13 +409,10 @@ PickResult FeatureDetector::pick_vertex(std::size_t t, std::uint32_t vertex) con
 
 PickResult FeatureDetector::pick_ray(std::size_t t, Vec3f origin, Vec3f direction)
 {
-    state_->result(t);
+    const std::shared_ptr<const Frame> frame = state_->detected_frame(t);
     if (!is_finite(origin) || !is_finite(direction) || !(sqrnorm(direction) > 0))
         throw UsageError("a pick ray needs a finite origin and a finite non-zero direction");
     FrameResult& r = state_->frames[t];
-    const std::shared_ptr<const Frame> frame = state_->store.frame(t);
-    if (frame->revision != r.revision)
-        throw UsageError("frame " + std::to_string(t) + " changed since detection ran; run detection again");
     const TriangleMesh& mesh = *frame->mesh;
     if (!r.pick_boxes) r.pick_boxes = std::make_shared<const std::vector<BoundingBox>>(chunk_boxes(mesh));
     const Vec3f inv_d{1.0f / direction.x, 1.0f / direction.y, 1.0f / direction.z};

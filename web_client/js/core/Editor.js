@@ -31,6 +31,8 @@ export class Editor {
 		this.fps = 24;
 		this.detection = { ...DEFAULT_DETECTION };
 		this.detected = false;
+		/** The detection's colour-map range (server `color_range`), null before a detection. */
+		this.colorRange = null;
 		this.features = [];
 		this.selection = [];
 		this.clip = null;
@@ -72,8 +74,9 @@ export class Editor {
 		this.history.clear();
 		const detection = await this.api.getDetection(id);
 		this.detected = detection.detected;
-		const { detected, ...parameters } = detection;
+		const { detected, color_range: colorRange, ...parameters } = detection;
 		this.detection = parameters;
+		this.colorRange = colorRange ?? null;
 		this.signals.animationLoaded.dispatch(animation);
 		this.signals.detectionChanged.dispatch(this.detection);
 		if (!this.detected) await this.setDetection(this.detection);
@@ -131,6 +134,10 @@ export class Editor {
 		}
 		if (serial !== this.detectionSerial) return;
 		this.detected = true;
+		if (result.color_range) {
+			this.colorRange = result.color_range;
+			this.signals.detectionChanged.dispatch(this.detection);
+		}
 		this.applyChange({ revision: result.revision, frames: null, description: 'detection' });
 		await this.refreshFeatures();
 	}

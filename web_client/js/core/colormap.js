@@ -29,25 +29,49 @@ export function divergingColor(u) {
 }
 
 /**
- * The span of the map for threshold gamma: curvature +-span maps to the ends, so gamma sits at
- * the middle of the red half and the threshold is visible as a colour.
+ * The span of the map without a server range: curvature +-span maps to the ends, so gamma sits
+ * at the middle of the red half.
  */
 export function curvatureSpan(gamma) {
 	return Math.max(1e-6, 2 * Math.abs(gamma || 1));
 }
 
 /**
+ * How display values map onto the colours. With the server's robust range (`GET .../detection`
+ * `color_range`: 2nd and 98th percentiles over the whole sequence, the same in every frame) the
+ * signed map sends its low end to full blue, 0 to white and its high end to full red (each half
+ * scaled on its own, so an asymmetric range keeps white at flat); the magnitude map sends 0 to
+ * white and the high percentile of |curvature| to full red. Without a range, +-curvatureSpan(gamma).
+ * @param {'curvature'|'magnitude'} mode
+ * @param {{signed:number[], magnitude:number[]}|null|undefined} range
+ * @returns {{low:number, high:number, toUnit:(v:number)=>number}} toUnit gives the map's [-1, 1]
+ */
+export function colorScale(mode, gamma, range) {
+	const fallback = curvatureSpan(gamma);
+	if (mode === 'magnitude') {
+		const top = range && range.magnitude[1] > 0 ? range.magnitude[1] : fallback;
+		return { low: 0, high: top, toUnit: (v) => Math.abs(v) / top };
+	}
+	const usable = range && range.signed[0] < 0 && range.signed[1] > 0;
+	const low = usable ? range.signed[0] : -fallback;
+	const high = usable ? range.signed[1] : fallback;
+	return { low, high, toUnit: (v) => (v >= 0 ? v / high : v / -low) };
+}
+
+/**
  * Fills `out` (3 floats per vertex) with each vertex's display colour.
  * @param {object} a per-vertex arrays (any may be missing): curvature, region, feature
- * @param {object} d display: {mode: 'curvature'|'plain', gamma, showRegion, selected: Set of feature
- *   indices (the values of the `feature` attribute)}
+ * @param {object} d display: {mode: 'curvature'|'magnitude'|'plain', gamma, range (the server's
+ *   color_range, optional), showRegion, selected: Set of feature indices (the values of the
+ *   `feature` attribute)}
  */
 export function vertexColors(count, a, d, out) {
-	const span = curvatureSpan(d.gamma);
+	const mapped = (d.mode === 'curvature' || d.mode === 'magnitude') && a.curvature;
+	const scale = mapped ? colorScale(d.mode, d.gamma, d.range) : null;
 	const selected = d.selected ?? new Set();
 	for (let i = 0; i < count; ++i) {
 		let c = SURFACE_COLOR;
-		if (d.mode === 'curvature' && a.curvature) c = divergingColor(a.curvature[i] / span);
+		if (scale) c = divergingColor(scale.toUnit(a.curvature[i]));
 		if (d.showRegion && a.region && a.region[i] > 0.5) c = REGION_COLOR;
 		if (a.feature && selected.size > 0 && selected.has(Math.round(a.feature[i]))) c = SELECTED_COLOR;
 		out[3 * i] = c[0];
@@ -58,15 +82,22 @@ export function vertexColors(count, a, d, out) {
 }
 
 /**
- * The legend of the curvature map: CSS gradient stops and labelled ticks.
+ * The legend of the map: CSS gradient stops and labelled ticks at the range's ends, 0 and gamma
+ * (gamma only where it falls inside the range).
  * @returns {{gradient:string, ticks:{position:number,label:string}[]}} position in 0..1 left to right.
  */
-export function curvatureLegend(gamma) {
-	const span = curvatureSpan(gamma);
+export function curvatureLegend(gamma, range = null, mode = 'curvature') {
+	const scale = colorScale(mode, gamma, range);
 	const css = (c) => `rgb(${c.map((v) => Math.round(v * 255)).join(',')})`;
-	const gradient = `linear-gradient(to right, ${STOPS.map(([x, c]) => `${css(c)} ${((x + 1) / 2) * 100}%`).join(', ')})`;
-	const ticks = [-span, 0, gamma, span].map((v) => ({ position: (v / span + 1) / 2, label: v === gamma ? `γ=${fmt(v)}` : fmt(v) }));
-	return { gradient, ticks };
+	const magnitude = mode === 'magnitude';
+	// The magnitude map uses the white-to-red half of the stops, stretched over the whole bar.
+	const stops = magnitude ? STOPS.filter(([x]) => x >= 0).map(([x, c]) => [2 * x - 1, c]) : STOPS;
+	const gradient = `linear-gradient(to right, ${stops.map(([x, c]) => `${css(c)} ${((x + 1) / 2) * 100}%`).join(', ')})`;
+	const position = (v) => (magnitude ? scale.toUnit(v) : (scale.toUnit(v) + 1) / 2);
+	const ticks = [scale.low, ...(magnitude ? [] : [0]), scale.high].map((v) => ({ position: position(v), label: fmt(v) }));
+	const g = magnitude ? Math.abs(gamma) : gamma;
+	if (g > scale.low && g < scale.high) ticks.push({ position: position(g), label: `γ=${fmt(g)}` });
+	return { gradient, ticks: ticks.sort((x, y) => x.position - y.position) };
 }
 
 function fmt(v) {

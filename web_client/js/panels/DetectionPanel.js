@@ -14,7 +14,8 @@ export function DetectionPanel(editor, tools) {
 	])]);
 
 	function drawLegend() {
-		const { gradient, ticks } = curvatureLegend(editor.detection.gamma);
+		const mode = editor.display.mode === 'magnitude' ? 'magnitude' : 'curvature';
+		const { gradient, ticks } = curvatureLegend(editor.detection.gamma, editor.colorRange, mode);
 		legendBar.style.background = gradient;
 		legendTicks.replaceChildren(...ticks.map((t) => el('span', { text: t.label, style: `left:${(t.position * 100).toFixed(1)}%` })));
 	}
@@ -58,10 +59,13 @@ export function DetectionPanel(editor, tools) {
 	const addStep = (op) => () => detect({ morphology: [...(editor.detection.morphology ?? []), { op, order: Math.max(0, Number(order.value) | 0) }] });
 
 	// ---- display and paint brush
-	const curvatureToggle = el('input', { type: 'checkbox', checked: true, id: 'show-curvature', onchange: () => {
-		editor.display.mode = curvatureToggle.checked ? 'curvature' : 'plain';
+	const setMapMode = () => {
+		editor.display.mode = !curvatureToggle.checked ? 'plain' : magnitudeToggle.checked ? 'magnitude' : 'curvature';
+		drawLegend();
 		editor.signals.displayChanged.dispatch(editor.display);
-	} });
+	};
+	const curvatureToggle = el('input', { type: 'checkbox', checked: true, id: 'show-curvature', onchange: setMapMode });
+	const magnitudeToggle = el('input', { type: 'checkbox', id: 'curvature-magnitude', onchange: setMapMode, title: 'colour |curvature| instead of its signed value' });
 	const regionToggle = el('input', { type: 'checkbox', checked: true, id: 'show-region', onchange: () => {
 		editor.display.showRegion = regionToggle.checked;
 		editor.signals.displayChanged.dispatch(editor.display);
@@ -72,7 +76,7 @@ export function DetectionPanel(editor, tools) {
 
 	const dom = panel('Detection', 'detection-panel', [
 		legend,
-		el('div', { class: 'row' }, [el('label', {}, [curvatureToggle, ' curvature map']), el('label', {}, [regionToggle, ' region']), busy]),
+		el('div', { class: 'row' }, [el('label', {}, [curvatureToggle, ' curvature map']), el('label', {}, [magnitudeToggle, ' |curv|']), el('label', {}, [regionToggle, ' region']), busy]),
 		beta, gamma, lambda,
 		el('h3', { text: 'Morphology (in order)' }),
 		steps,

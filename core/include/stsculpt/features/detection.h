@@ -46,7 +46,13 @@ namespace stsculpt {
 /// gamma = 25, then a closing of order 4. On splash-flip-64 they select the falling drop whole
 /// and closed in every frame it falls (its curvature, about 2/r = 38 in these units, exceeds
 /// gamma; the closing fills the flattened patches of its oscillation), the crown and the jet as
-/// features of 8 frames and more, about 19% of all vertices. On ocean-tessendorf, whose 20 m patch
+/// features of 8 frames and more, about 19% of all vertices. The drop's feature continues into the
+/// crown: at impact the drop's region joins the pool's surface and grows into the crown's rim,
+/// frame features close enough in centre and size to be linked, so one space-time feature holds
+/// the fall and the splash, as the crown splash of paper Figure 9 does; the crown is open (a
+/// patch of the pool's surface) in every frame from impact on. The Worthington jet, which rises
+/// later from the collapsing crater, is a feature of its own, and so is the meniscus along the
+/// tank's walls, present in every frame (tests/unit/detection_real_test.cpp). On ocean-tessendorf, whose 20 m patch
 /// makes its waves small against L(M), they select the swell's crests as broad regions (about
 /// 55% of the vertices); gamma = 50 isolates the sharpest crests.
 struct DetectionParameters {
@@ -107,12 +113,14 @@ public:
 
     /// Brings the result up to date with `parameters` and the frames' current revisions, doing
     /// only the work the change needs (see the file comment).
+    /// Progress counts one step per frame, then one for aggregation: total frame_count() + 1.
     /// \throw UsageError (invalid parameters), errors of the frame readers, CancelledError; the
     ///        previous result stays in place on any throw.
     void detect(const DetectionParameters& parameters, const ProgressControl& control = {});
 
     /// Adds a stroke to frame t and updates that frame and its links.
-    /// \pre detect() has completed. \throw UsageError (bad stroke or no detection yet), NotFoundError.
+    /// \pre detect() has completed. \throw UsageError (bad stroke, no detection yet, or frame t
+    ///        replaced since detection ran), NotFoundError; a refused stroke changes nothing.
     void paint(std::size_t frame, const PaintStroke& stroke);
     /// Removes frame t's strokes (or every frame's when frame is nullopt) and updates.
     void clear_paint(std::optional<std::size_t> frame = std::nullopt);
@@ -141,13 +149,18 @@ public:
     /// The paint strokes of frame t, in the order they were made (input vertex indices).
     /// \throw NotFoundError for a frame out of range.
     std::span<const PaintStroke> paint_strokes(std::size_t frame) const;
-    /// Robust colour-map range of the diffused curvature over the whole sequence.
+    /// Robust colour-map range of the diffused curvature over the whole sequence:
+    /// curvature_color_range() of every frame's diffused_curvature(), recomputed when beta,
+    /// lambda or a frame's geometry change (not gamma, morphology or paint). \throw UsageError
+    /// before any detection.
     CurvatureColorRange color_range() const;
 
     /// (frame, vertex) -> feature: O(1). \throw NotFoundError for a frame or vertex out of range.
     PickResult pick_vertex(std::size_t frame, std::uint32_t vertex) const;
     /// (frame, ray) -> nearest hit triangle -> its corner nearest to the hit -> pick_vertex.
-    /// No hit gives an empty result. \throw NotFoundError; UsageError for a zero or non-finite ray.
+    /// No hit gives an empty result. \throw NotFoundError; UsageError for a zero or non-finite ray
+    ///        or a frame replaced since detection ran. The first ray pick of a frame builds its
+    ///        box prefilter (one pass over the triangles); later ones reuse it.
     PickResult pick_ray(std::size_t frame, Vec3f origin, Vec3f direction);
 
     DetectorStats stats() const;
