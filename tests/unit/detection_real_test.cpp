@@ -211,6 +211,35 @@ TEST_F(SplashDetection, JetAndCrownAreDifferentFeaturesAndNeitherIsThePool)
         EXPECT_FALSE(f->start == 0 && f->end == last) << "feature " << f->id << " spans the whole sequence";
 }
 
+TEST_F(SplashDetection, TheWholeSequenceFeatureIsTheMeniscusAlongTheWalls)
+{
+    // A feature present in every frame is no event: on this data it is the meniscus where the
+    // pool meets the tank's walls, i.e. its vertices lie at the sides of the pool's extent.
+    const std::size_t last = pieces_.size() - 1;
+    const auto whole = std::ranges::find_if(detector_->features(), [&](const SpaceTimeFeature& f) {
+        return f.start == 0 && f.end == last;
+    });
+    ASSERT_NE(whole, detector_->features().end());
+    const TriangleMesh& mesh = *store_->frame(0)->mesh;
+    const Pieces& p = pieces_[0];
+    BoundingBox pool;
+    for (std::uint32_t v = 0; v < mesh.vertex_count(); ++v)
+        if (p.piece_of[v] == largest(p)) pool.add(mesh.positions[v]);
+    const float margin = 0.05f * std::min(pool.max.x - pool.min.x, pool.max.y - pool.min.y);
+    const std::vector<std::int32_t> labels = detector_->feature_labels(0);
+    const auto index = std::int32_t(whole - detector_->features().begin());
+    std::size_t members = 0, at_wall = 0;
+    for (std::uint32_t v = 0; v < mesh.vertex_count(); ++v) {
+        if (labels[v] != index) continue;
+        ++members;
+        const Vec3f& q = mesh.positions[v];
+        at_wall += q.x - pool.min.x < margin || pool.max.x - q.x < margin || q.y - pool.min.y < margin ||
+                   pool.max.y - q.y < margin;
+    }
+    ASSERT_GT(members, 0u);
+    EXPECT_GE(double(at_wall), 0.95 * double(members)) << at_wall << " of " << members << " at the walls";
+}
+
 TEST_F(SplashDetection, EveryFeatureIsConsistent)
 {
     for (const SpaceTimeFeature& f : detector_->features()) {
