@@ -1,5 +1,5 @@
 // Curvature analysis per frame (paper section 4.1) on one core: normals, curvature, diffusion
-// (beta = 10), threshold, and the same cotangent curvature written with OpenMesh's halfedge
+// (beta = 10), threshold, the whole per-frame detection (with morphology and components), and the same cotangent curvature written with OpenMesh's halfedge
 // circulators for comparison. Input: frame 26 of splash-flip-64 (about 52k vertices), or a
 // synthetic wavy 224 x 224 grid (50k vertices) when the shared data is absent.
 #include <benchmark/benchmark.h>
@@ -11,6 +11,8 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "stsculpt/features/detection.h"
+#include "stsculpt/features/segmentation.h"
 #include "stsculpt/geometry/curvature.h"
 #include "stsculpt/geometry/normals.h"
 #include "stsculpt/geometry/topology.h"
@@ -124,6 +126,33 @@ void BM_DetectionPipeline(benchmark::State& state)
     set_counters(state);
 }
 BENCHMARK(BM_DetectionPipeline)->Unit(benchmark::kMillisecond);
+
+void BM_DetectionFrame(benchmark::State& state)
+{
+    // What FeatureDetector::detect() does for one new frame (the per-frame goal): adjacency,
+    // curvature in units of 1/L(M), beta = 10 diffusion, then the detection's own region (threshold
+    // gamma = 25 and the default closing of order 4) and the components with their statistics.
+    const TriangleMesh& mesh = bench_frame();
+    const DetectionParameters parameters;
+    CurvatureOptions options;
+    options.length_scale = bench_length();
+    std::size_t members = 0, components = 0;
+    for (auto _ : state) {
+        const VertexAdjacency adjacency = vertex_adjacency(mesh);
+        const auto curv = vertex_curvature(mesh, options);
+        const auto diffused =
+            diffuse_curvature(curv, adjacency, {.iterations = parameters.beta, .lambda = parameters.lambda});
+        const VertexMask region = detection_region(diffused, mesh, adjacency, parameters);
+        const FrameFeatures features = frame_features(mesh, adjacency, region);
+        benchmark::DoNotOptimize(features.data());
+        members = member_count(region);
+        components = features.size();
+    }
+    set_counters(state);
+    state.counters["region_vertices"] = double(members);
+    state.counters["components"] = double(components);
+}
+BENCHMARK(BM_DetectionFrame)->Unit(benchmark::kMillisecond);
 
 // --- OpenMesh reference --------------------------------------------------------------------------
 

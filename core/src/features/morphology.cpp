@@ -46,10 +46,27 @@ VertexMask grow(const VertexMask& region, const VertexAdjacency& adjacency, int 
     const std::uint8_t grown = into_members ? 1 : 0;
     const auto n = static_cast<std::uint32_t>(region.size());
     std::vector<std::uint32_t> frontier, next;
-    for (std::uint32_t v = 0; v < n; ++v)
-        if (out[v] != grown && has_neighbor_with_membership(region, adjacency, v, into_members))
-            frontier.push_back(v);
-    for (std::uint32_t v : frontier) out[v] = grown;
+    // Level 1 is the set of vertices outside the growing set ("sources": members for a dilation)
+    // with a source neighbour. It is found from whichever side is smaller: scattering from each
+    // source to its neighbours, or gathering at each non-source; a detected region is typically a
+    // fifth of the mesh, so a dilation scatters and an erosion gathers.
+    std::size_t sources = 0;
+    for (std::uint8_t m : out) sources += m == grown ? 1 : 0;
+    if (sources <= n - sources) {
+        for (std::uint32_t v = 0; v < n; ++v) {
+            if ((region[v] != 0) != into_members) continue;
+            for (std::uint32_t m : adjacency.neighbors_of(v))
+                if (out[m] != grown) {
+                    out[m] = grown;
+                    frontier.push_back(m);
+                }
+        }
+    } else {
+        for (std::uint32_t v = 0; v < n; ++v)
+            if (out[v] != grown && has_neighbor_with_membership(region, adjacency, v, into_members))
+                frontier.push_back(v);
+        for (std::uint32_t v : frontier) out[v] = grown;
+    }
     for (int level = 2; level <= order && !frontier.empty(); ++level) {
         next.clear();
         for (std::uint32_t f : frontier)
