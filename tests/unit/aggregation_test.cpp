@@ -390,33 +390,47 @@ TEST(Aggregate, PredictedPositionKeepsIdentityOfCrossingDroplets)
 
 TEST(Aggregate, RandomNoisyTracksAreRecovered)
 {
+    // 5 random scenes of 30 tracks over 40 frames. Optimal must recover >= 95% of the true links
+    // (recall) with >= 95% of its links true (precision) at the default epsilon 0.3 and at a strict
+    // 0.003; greedy's scores are printed (the issue asks them reported, not bounded).
     std::mt19937 rng(11);
-    double worst_precision = 1, worst_recall = 1;
+    struct Worst {
+        double precision = 1, recall = 1;
+        void add(const Score& s)
+        {
+            precision = std::min(precision, s.precision);
+            recall = std::min(recall, s.recall);
+        }
+    };
+    // l is the plane's diagonal; epsilon 0.003 admits links up to about 1 unit of distance, ten
+    // times the fastest motion, while not joining a dying track to one born far away; at 0.3 every
+    // true link is admitted and maximising the number of links also joins some tracks that end to
+    // tracks that begin, trading a few true links for more links in all: precision and recall
+    // both drop below 1 for optimal, while greedy (cheapest first) keeps every true link.
+    const float epsilons[] = {AggregationOptions{}.epsilon, 0.003f};
+    Worst optimal[2], greedy[2];
     for (int trial = 0; trial < 5; ++trial) {
         const Scene s = build_scene(random_tracks(rng, 30, 40, 0.02f), 40, rng);
-        // l is the plane's diagonal; epsilon 0.003 admits links up to about 1 unit of distance,
-        // ten times the fastest motion, while not joining a dying track to one born far away.
-        for (float epsilon : {0.003f, 0.3f}) {
+        for (int e = 0; e < 2; ++e) {
+            const float epsilon = epsilons[e];
             const Aggregation opt = aggregate(s.frames, 14.1f, with(AggregationMethod::optimal, false, epsilon));
-            const Aggregation greedy = aggregate(s.frames, 14.1f, with(AggregationMethod::greedy, false, epsilon));
+            const Aggregation gr = aggregate(s.frames, 14.1f, with(AggregationMethod::greedy, false, epsilon));
             expect_valid_cover(opt, s.frames, epsilon);
-            expect_valid_cover(greedy, s.frames, epsilon);
-            const Score so = score(opt, s), sg = score(greedy, s);
+            expect_valid_cover(gr, s.frames, epsilon);
+            const Score so = score(opt, s), sg = score(gr, s);
             std::printf("trial %d epsilon %.3f: optimal precision %.4f recall %.4f | greedy precision %.4f "
                         "recall %.4f (%zu true links)\n",
                         trial, epsilon, so.precision, so.recall, sg.precision, sg.recall, s.true_links.size());
-            if (epsilon < 0.01f) {
-                worst_precision = std::min(worst_precision, so.precision);
-                worst_recall = std::min(worst_recall, so.recall);
-            } else {
-                // At the paper's epsilon every true link is still admitted; maximising the number of
-                // links then also joins tracks that end to tracks that begin (lower precision).
-                EXPECT_GE(so.recall, 0.95);
-            }
+            optimal[e].add(so);
+            greedy[e].add(sg);
         }
     }
-    EXPECT_GE(worst_precision, 0.95);
-    EXPECT_GE(worst_recall, 0.95);
+    for (int e = 0; e < 2; ++e) {
+        std::printf("epsilon %.3f, worst of 5: optimal precision %.4f recall %.4f | greedy precision %.4f recall %.4f\n",
+                    epsilons[e], optimal[e].precision, optimal[e].recall, greedy[e].precision, greedy[e].recall);
+        EXPECT_GE(optimal[e].precision, 0.95) << "epsilon " << epsilons[e];
+        EXPECT_GE(optimal[e].recall, 0.95) << "epsilon " << epsilons[e];
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
