@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
 #include "cli_harness.h"
+#include "stsculpt/sequence/frame_store.h"
 #include "test_meshes.h"
 
 namespace fs = std::filesystem;
@@ -88,14 +90,72 @@ TEST_F(CliClip, DetectCopyInfoStampsAndCut)
     EXPECT_EQ(nlohmann::json::parse(cut_info.out)["frames"], nlohmann::json::parse(input_info.out)["frames"]);
 }
 
+TEST_F(CliClip, DetectJsonHasEveryFieldOfTheFeatureList)
+{
+    // cli.md: JSON like GET /animations/{id}/features,
+    // [{"id","start","end","frames":[{"t","vertices","closed","center":[x,y,z],"area","volume"}]}].
+    const CliResult detect = run_cli({"detect", seq_, "--json"});
+    ASSERT_EQ(detect.code, 0) << detect.err;
+    const auto features = nlohmann::json::parse(detect.out);
+    ASSERT_TRUE(features.is_array());
+    ASSERT_FALSE(features.empty());
+    for (const auto& f : features) {
+        ASSERT_TRUE(f["id"].is_number_unsigned()) << f.dump();
+        ASSERT_TRUE(f["start"].is_number_unsigned());
+        ASSERT_TRUE(f["end"].is_number_unsigned());
+        const auto start = f["start"].get<std::size_t>(), end = f["end"].get<std::size_t>();
+        ASSERT_LE(start, end);
+        ASSERT_EQ(f["frames"].size(), end - start + 1);
+        for (std::size_t k = 0; k < f["frames"].size(); ++k) {
+            const auto& fr = f["frames"][k];
+            EXPECT_EQ(fr["t"], start + k);
+            EXPECT_GT(fr["vertices"].get<std::size_t>(), 0u);
+            EXPECT_TRUE(fr["closed"].is_boolean());
+            ASSERT_EQ(fr["center"].size(), 3u);
+            EXPECT_TRUE(fr["area"].is_number());
+            EXPECT_TRUE(fr["volume"].is_number());
+        }
+    }
+}
+
 TEST_F(CliClip, PickReportsTheFeatureOfAVertex)
 {
-    const CliResult pick = run_cli({"pick", seq_, "--frame", "0", "--vertex", "0", "--json"});
+    // The highest vertex of frame 0 is the top of the falling drop (the data README: a drop falls
+    // into a pool), found here from the geometry; detection makes the drop a closed feature.
+    stsculpt::FrameStore store(stsculpt::list_sequence(seq_));
+    const stsculpt::TriangleMesh& mesh = *store.frame(0)->mesh;
+    std::uint32_t top = 0;
+    for (std::uint32_t v = 0; v < mesh.vertex_count(); ++v)
+        if (mesh.positions[v].z > mesh.positions[top].z) top = v;
+
+    const CliResult pick = run_cli({"pick", seq_, "--frame", "0", "--vertex", std::to_string(top), "--json"});
     ASSERT_EQ(pick.code, 0) << pick.err;
     const auto j = nlohmann::json::parse(pick.out);
-    EXPECT_EQ(j["vertex"], 0);
-    EXPECT_TRUE(j.contains("feature"));
-    EXPECT_EQ(run_cli({"pick", seq_, "--frame", "0", "--vertex", "99999999"}).code, 1);
+    // cli.md: JSON like POST /pick, {"feature":id|null,"vertex":i,"start":s,"end":e}.
+    EXPECT_EQ(j.size(), 4u) << j.dump();
+    EXPECT_EQ(j["vertex"], top);
+    ASSERT_TRUE(j["feature"].is_number_unsigned()) << j.dump();
+    const auto features = nlohmann::json::parse(run_cli({"detect", seq_, "--json"}).out);
+    const auto drop = std::ranges::find_if(features, [&](const nlohmann::json& f) { return f["id"] == j["feature"]; });
+    ASSERT_NE(drop, features.end()) << "the picked id is one of detect's";
+    EXPECT_EQ(j["start"], (*drop)["start"]);
+    EXPECT_EQ(j["end"], (*drop)["end"]);
+    EXPECT_EQ(j["start"], 0);
+    EXPECT_TRUE((*drop)["frames"][0]["closed"].get<bool>()) << "the drop in the air is closed";
+
+    // The plain text names the same feature.
+    const CliResult text = run_cli({"pick", seq_, "--frame", "0", "--vertex", std::to_string(top)});
+    EXPECT_NE(text.out.find("feature " + std::to_string(j["feature"].get<long long>())), std::string::npos) << text.out;
+
+    // Out of range: the frame is a usage error naming the frame count, checked before any
+    // detection (no progress printed); a vertex out of range is an input error (exit 1).
+    const CliResult frame = run_cli({"pick", seq_, "--frame", std::to_string(store.frame_count()), "--vertex", "0"});
+    EXPECT_EQ(frame.code, 2);
+    EXPECT_NE(frame.err.find("has " + std::to_string(store.frame_count()) + " frames"), std::string::npos) << frame.err;
+    EXPECT_EQ(frame.err.find("detecting"), std::string::npos) << "detection ran before the frame check: " << frame.err;
+    const CliResult vertex = run_cli({"pick", seq_, "--frame", "0", "--vertex", "99999999"});
+    EXPECT_EQ(vertex.code, 1);
+    EXPECT_NE(vertex.err.find(std::to_string(mesh.vertex_count()) + " vertices"), std::string::npos) << vertex.err;
     EXPECT_EQ(run_cli({"pick", seq_, "--frame", "0"}).code, 2);
 }
 
