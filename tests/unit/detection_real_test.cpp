@@ -251,6 +251,14 @@ TEST_F(SplashDetection, EveryFeatureIsConsistent)
         }
         EXPECT_EQ(detector_->find_feature(f.id), std::size_t(&f - detector_->features().data()));
     }
+    // The share of all vertices selected (detection.h quotes it).
+    std::size_t selected = 0, total = 0;
+    for (std::size_t t = 0; t < store_->frame_count(); ++t) {
+        selected += member_count(detector_->region(t));
+        total += detector_->region(t).size();
+    }
+    std::printf("splash-flip-64 defaults: %.1f%% of all vertices selected, %zu features\n",
+                100.0 * double(selected) / double(total), detector_->features().size());
 }
 
 TEST_F(SplashDetection, RerunWithOneThreadGivesTheSameResult)
@@ -279,4 +287,60 @@ TEST_F(SplashDetection, RerunWithOneThreadGivesTheSameResult)
         EXPECT_EQ(x.components, y.components);
     }
     EXPECT_EQ(a.feature_of, b.feature_of);
+}
+
+TEST(OceanDetection, DefaultsSelectTheCrests)
+{
+    // ocean-tessendorf (20 m patch, wind 12 m/s): with the defaults the selected region is the
+    // swell's crests, so its vertices lie mostly above the frame's median height; gamma = 50
+    // keeps fewer, higher vertices (the sharpest crests). The fractions printed are the README's.
+    FrameStore store(list_sequence(test::shared_data("ocean-tessendorf").string()));
+    FeatureDetector detector(store);
+    struct Share {
+        std::size_t selected = 0, above_median = 0, total = 0;
+        double height_sum = 0;
+    };
+    auto measure = [&] {
+        Share s;
+        for (std::size_t t = 0; t < store.frame_count(); ++t) {
+            const TriangleMesh& mesh = *store.frame(t)->mesh;
+            std::vector<float> z(mesh.vertex_count());
+            for (std::size_t v = 0; v < z.size(); ++v) z[v] = mesh.positions[v].z;
+            std::vector<float> sorted = z;
+            std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2), sorted.end());
+            const float median = sorted[sorted.size() / 2];
+            const VertexMask& region = detector.region(t);
+            for (std::size_t v = 0; v < z.size(); ++v) {
+                if (!region[v]) continue;
+                ++s.selected;
+                s.above_median += z[v] > median;
+                s.height_sum += z[v] - median;
+            }
+            s.total += z.size();
+        }
+        return s;
+    };
+    detector.detect({});
+    const Share defaults = measure();
+    DetectionParameters sharp;
+    sharp.gamma = 50;
+    detector.detect(sharp);
+    const Share crests = measure();
+    const auto fraction = [](std::size_t a, std::size_t b) { return double(a) / double(std::max<std::size_t>(b, 1)); };
+    std::printf("ocean-tessendorf, %zu frames: gamma 25 selects %.1f%% of the vertices, %.1f%% of them above the "
+                "median height; gamma 50: %.1f%%, %.1f%% above\n",
+                store.frame_count(), 100 * fraction(defaults.selected, defaults.total),
+                100 * fraction(defaults.above_median, defaults.selected), 100 * fraction(crests.selected, crests.total),
+                100 * fraction(crests.above_median, crests.selected));
+    // A choice blind to the shape would put half of its vertices above the median; selecting
+    // 55% of the surface caps the share at 50 / 55 = 0.9.
+    ASSERT_GT(defaults.selected, 0u);
+    EXPECT_GE(fraction(defaults.above_median, defaults.selected), 0.58) << "crests, not troughs";
+    EXPECT_GT(defaults.height_sum, 0.0) << "the selection's mean height is above the median";
+    EXPECT_GE(fraction(crests.above_median, crests.selected), 0.7);
+    EXPECT_LT(fraction(defaults.selected, defaults.total), 0.9) << "not the whole surface";
+    ASSERT_GT(crests.selected, 0u);
+    EXPECT_LT(crests.selected, defaults.selected);
+    EXPECT_GT(crests.height_sum / double(crests.selected), defaults.height_sum / double(defaults.selected))
+        << "the sharper crests are the higher ones";
 }

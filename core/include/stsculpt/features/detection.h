@@ -54,7 +54,9 @@ namespace stsculpt {
 /// later from the collapsing crater, is a feature of its own, and so is the meniscus along the
 /// tank's walls, present in every frame (tests/unit/detection_real_test.cpp). On ocean-tessendorf, whose 20 m patch
 /// makes its waves small against L(M), they select the swell's crests as broad regions (about
-/// 55% of the vertices); gamma = 50 isolates the sharpest crests.
+/// 55% of the vertices, 63% of them above their frame's median height where a choice blind to the
+/// shape would give 50%); gamma = 50 isolates the sharpest crests (27% of the vertices, 78% of them
+/// above the median). Numbers printed by OceanDetection.DefaultsSelectTheCrests.
 struct DetectionParameters {
     int beta = 10;  ///< diffusion iterations (equation 2), >= 0
     float lambda = 1.0f;  ///< diffusion factor, in (0, 1]
