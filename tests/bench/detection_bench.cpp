@@ -1,8 +1,9 @@
 // The feature-extraction pipeline on the real splash-flip-64 (48 frames, ~50k vertices each), frames
 // resident in memory: the whole sequence from scratch on every core, a gamma-only change, a
-// beta change, picking by vertex and by ray.
+// beta change, picking by vertex and by ray (warm, and the first ray pick of a frame).
 #include <benchmark/benchmark.h>
 
+#include <memory>
 #include <random>
 
 #include "stsculpt/features/detection.h"
@@ -85,6 +86,27 @@ void BM_PickRay(benchmark::State& state)
     for (auto _ : state) benchmark::DoNotOptimize(detector.pick_ray(26, {0.0f, -2.0f, 0.1f}, {0.0f, 1.0f, 0.0f}));
 }
 BENCHMARK(BM_PickRay)->Unit(benchmark::kMicrosecond);
+
+void BM_PickRayCold(benchmark::State& state)
+{
+    // The first ray pick of each frame: it builds that frame's box prefilter (one pass over the
+    // triangles) before testing the ray. Each iteration picks a frame not picked before; a fresh
+    // detection (outside the timing) makes every frame cold again.
+    FrameStore& store = splash();
+    std::unique_ptr<FeatureDetector> detector;
+    std::size_t t = store.frame_count();
+    for (auto _ : state) {
+        if (t == store.frame_count()) {
+            state.PauseTiming();
+            detector = std::make_unique<FeatureDetector>(store);
+            detector->detect({});
+            t = 0;
+            state.ResumeTiming();
+        }
+        benchmark::DoNotOptimize(detector->pick_ray(t++, {0.0f, -2.0f, 0.1f}, {0.0f, 1.0f, 0.0f}));
+    }
+}
+BENCHMARK(BM_PickRayCold)->Unit(benchmark::kMicrosecond)->Iterations(96);
 
 } // namespace
 

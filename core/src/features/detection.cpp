@@ -55,9 +55,17 @@ constexpr std::size_t pick_chunk = 64;
 
 std::vector<BoundingBox> chunk_boxes(const TriangleMesh& mesh)
 {
-    std::vector<BoundingBox> boxes((mesh.triangles.size() + pick_chunk - 1) / pick_chunk);
-    for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
-        for (std::uint32_t v : mesh.triangles[f]) boxes[f / pick_chunk].add(mesh.positions[v]);
+    const std::size_t faces = mesh.triangles.size();
+    std::vector<BoundingBox> boxes((faces + pick_chunk - 1) / pick_chunk);
+    for (std::size_t b = 0; b < boxes.size(); ++b) {
+        // A local box per chunk: accumulating into boxes[b] through memory would store it after
+        // every corner.
+        BoundingBox box;
+        const std::size_t last = std::min(faces, (b + 1) * pick_chunk);
+        for (std::size_t f = b * pick_chunk; f < last; ++f)
+            for (std::uint32_t v : mesh.triangles[f]) box.add(mesh.positions[v]);
+        boxes[b] = box;
+    }
     return boxes;
 }
 
