@@ -397,18 +397,3 @@ TEST(Detection, FeatureLabelsMatchPicks)
         }
     }
 }
-
-TEST(FeatureSelection, ClickAndShiftClick)
-{
-    FeatureSelection s;
-    s.select(7);
-    EXPECT_TRUE(s.contains(7));
-    EXPECT_TRUE(s.toggle(9));
-    EXPECT_EQ(s.ids(), (std::vector<std::uint32_t>{7, 9}));
-    EXPECT_FALSE(s.toggle(7));
-    EXPECT_EQ(s.ids(), (std::vector<std::uint32_t>{9}));
-    s.select(3);
-    EXPECT_EQ(s.ids(), (std::vector<std::uint32_t>{3}));
-    s.clear();
-    EXPECT_TRUE(s.ids().empty());
-}

@@ -456,20 +456,4 @@ DetectorStats FeatureDetector::stats() const
     return state_->stats;
 }
 
-bool FeatureSelection::toggle(std::uint32_t id)
-{
-    auto it = std::find(ids_.begin(), ids_.end(), id);
-    if (it != ids_.end()) {
-        ids_.erase(it);
-        return false;
-    }
-    ids_.push_back(id);
-    return true;
-}
-
-bool FeatureSelection::contains(std::uint32_t id) const
-{
-    return std::find(ids_.begin(), ids_.end(), id) != ids_.end();
-}
-
 } // namespace stsculpt

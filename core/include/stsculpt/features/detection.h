@@ -20,6 +20,10 @@
 /// were made; they persist when the sliders move (as a mask painted over an automatic selection
 /// does in a sculpting tool), until clear_paint().
 ///
+/// Grouping several features is a list of their ids (copy_features(), `POST /clips` "features",
+/// which refuses unknown and repeated ids); the click / shift-click selection that builds the
+/// list is client state (web_client Editor.select), so the library keeps none.
+///
 /// Not thread-safe: callers serialise calls on one detector (the server holds a lock per animation).
 
 #include <atomic>
@@ -170,22 +174,6 @@ public:
 private:
     struct State;
     std::unique_ptr<State> state_;
-};
-
-/// A group of space-time features selected together (click, then shift-click), by id.
-class FeatureSelection {
-public:
-    void clear() { ids_.clear(); }
-    /// Replaces the selection by one feature (a plain click).
-    void select(std::uint32_t id) { ids_ = {id}; }
-    /// Adds or removes one feature (a shift-click). Returns whether it is selected afterwards.
-    bool toggle(std::uint32_t id);
-    bool contains(std::uint32_t id) const;
-    /// Selected ids in the order they were added.
-    const std::vector<std::uint32_t>& ids() const { return ids_; }
-
-private:
-    std::vector<std::uint32_t> ids_;
 };
 
 } // namespace stsculpt
