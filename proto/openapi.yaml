@@ -348,7 +348,7 @@ paths:
           content:
             application/json:
               schema: { $ref: "#/components/schemas/DetectionResult" }
-              example: { features: 17, revision: 4, color_range: { signed: [-21.5, 30.2], magnitude: [0.4, 31.0], samples: 1048576 } }
+              example: { features: 17, revision: 4, color_range: { signed: [-14.29, 69.82], magnitude: [0.0, 71.14], samples: 1048576 } }
         "202":
           description: Detection runs as a job.
           content:
@@ -378,7 +378,7 @@ paths:
                 threshold: signed
                 morphology: [{ op: close, order: 4 }]
                 aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.3, method: greedy, predict_position: false }
-                color_range: { signed: [-21.5, 30.2], magnitude: [0.4, 31.0], samples: 1048576 }
+                color_range: { signed: [-14.29, 69.82], magnitude: [0.0, 71.14], samples: 1048576 }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
@@ -1524,15 +1524,16 @@ components:
       description: |
         Robust colour-map range of the diffused curvature over every frame of the sequence, in
         units of 1/L(M): the 2nd and 98th percentiles (sliver triangles make min/max useless), of
-        the signed values and of their magnitude |curvature|. The same for every frame, so a
-        colour means the same curvature throughout; it changes with beta, lambda and new frame
-        geometry, not with gamma, morphology or paint.
+        the signed values and of their magnitude |curvature| (splash-flip-64 with the defaults:
+        [-14.29, 69.82] and [0, 71.14]). The same for every frame, so a colour means the same
+        curvature throughout; it changes with beta, lambda and new frame geometry, not with gamma,
+        morphology or paint.
       required: [signed, magnitude, samples]
       properties:
         signed: { type: array, items: { type: number }, minItems: 2, maxItems: 2, description: "[low, high] of the curvature." }
         magnitude: { type: array, items: { type: number }, minItems: 2, maxItems: 2, description: "[low, high] of |curvature|." }
         samples: { type: integer, minimum: 0, description: Finite values the percentiles were taken from. }
-      example: { signed: [-21.5, 30.2], magnitude: [0.4, 31.0], samples: 1048576 }
+      example: { signed: [-14.29, 69.82], magnitude: [0.0, 71.14], samples: 1048576 }
 
     DetectionResult:
       type: object

@@ -257,8 +257,11 @@ TEST_F(SplashDetection, EveryFeatureIsConsistent)
         selected += member_count(detector_->region(t));
         total += detector_->region(t).size();
     }
-    std::printf("splash-flip-64 defaults: %.1f%% of all vertices selected, %zu features\n",
-                100.0 * double(selected) / double(total), detector_->features().size());
+    const CurvatureColorRange range = detector_->color_range();
+    std::printf("splash-flip-64 defaults: %.1f%% of all vertices selected, %zu features; colour range "
+                "[%.2f, %.2f], |curv| [%.2f, %.2f]\n",
+                100.0 * double(selected) / double(total), detector_->features().size(), range.signed_values.low,
+                range.signed_values.high, range.magnitude.low, range.magnitude.high);
 }
 
 TEST_F(SplashDetection, RerunWithOneThreadGivesTheSameResult)
