@@ -23,16 +23,23 @@ protected:
     stsculpt::test::TempDir tmp_{"stsculpt_cli_clip_"};
     const fs::path dir_ = tmp_.path();
     const std::string seq_ = stsculpt::test::shared_data("splash-flip-32").string();
+
+    /// `stsculpt detect SEQ --json`, parsed; a failed run or a non-array is a test failure.
+    nlohmann::json detect_features() const
+    {
+        const CliResult detect = run_cli({"detect", seq_, "--json"});
+        EXPECT_EQ(detect.code, 0) << detect.err;
+        const auto features = nlohmann::json::parse(detect.out);
+        EXPECT_TRUE(features.is_array());
+        return features;
+    }
 };
 
 } // namespace
 
 TEST_F(CliClip, DetectCopyInfoStampsAndCut)
 {
-    const CliResult detect = run_cli({"detect", seq_, "--json"});
-    ASSERT_EQ(detect.code, 0) << detect.err;
-    const auto features = nlohmann::json::parse(detect.out);
-    ASSERT_TRUE(features.is_array());
+    const auto features = detect_features();
     ASSERT_FALSE(features.empty());
     // The longest feature.
     nlohmann::json longest = features[0];
@@ -94,10 +101,7 @@ TEST_F(CliClip, DetectJsonHasEveryFieldOfTheFeatureList)
 {
     // cli.md: JSON like GET /animations/{id}/features,
     // [{"id","start","end","frames":[{"t","vertices","closed","center":[x,y,z],"area","volume"}]}].
-    const CliResult detect = run_cli({"detect", seq_, "--json"});
-    ASSERT_EQ(detect.code, 0) << detect.err;
-    const auto features = nlohmann::json::parse(detect.out);
-    ASSERT_TRUE(features.is_array());
+    const auto features = detect_features();
     ASSERT_FALSE(features.empty());
     for (const auto& f : features) {
         ASSERT_TRUE(f["id"].is_number_unsigned()) << f.dump();
@@ -135,7 +139,7 @@ TEST_F(CliClip, PickReportsTheFeatureOfAVertex)
     EXPECT_EQ(j.size(), 4u) << j.dump();
     EXPECT_EQ(j["vertex"], top);
     ASSERT_TRUE(j["feature"].is_number_unsigned()) << j.dump();
-    const auto features = nlohmann::json::parse(run_cli({"detect", seq_, "--json"}).out);
+    const auto features = detect_features();
     const auto drop = std::ranges::find_if(features, [&](const nlohmann::json& f) { return f["id"] == j["feature"]; });
     ASSERT_NE(drop, features.end()) << "the picked id is one of detect's";
     EXPECT_EQ(j["start"], (*drop)["start"]);
