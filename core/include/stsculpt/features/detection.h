@@ -20,6 +20,10 @@
 /// were made; they persist when the sliders move (as a mask painted over an automatic selection
 /// does in a sculpting tool), until clear_paint().
 ///
+/// Grouping several features is a list of their ids (copy_features(), `POST /clips` "features",
+/// which refuses unknown and repeated ids); the click / shift-click selection that builds the
+/// list is client state (web_client Editor.select), so the library keeps none.
+///
 /// Not thread-safe: callers serialise calls on one detector (the server holds a lock per animation).
 
 #include <atomic>
@@ -46,9 +50,17 @@ namespace stsculpt {
 /// gamma = 25, then a closing of order 4. On splash-flip-64 they select the falling drop whole
 /// and closed in every frame it falls (its curvature, about 2/r = 38 in these units, exceeds
 /// gamma; the closing fills the flattened patches of its oscillation), the crown and the jet as
-/// features of 8 frames and more, about 19% of all vertices. On ocean-tessendorf, whose 20 m patch
+/// features of 8 frames and more, about 19% of all vertices. The drop's feature continues into the
+/// crown: at impact the drop's region joins the pool's surface and grows into the crown's rim,
+/// frame features close enough in centre and size to be linked, so one space-time feature holds
+/// the fall and the splash, as the crown splash of paper Figure 9 does; the crown is open (a
+/// patch of the pool's surface) in every frame from impact on. The Worthington jet, which rises
+/// later from the collapsing crater, is a feature of its own, and so is the meniscus along the
+/// tank's walls, present in every frame (tests/unit/detection_real_test.cpp). On ocean-tessendorf, whose 20 m patch
 /// makes its waves small against L(M), they select the swell's crests as broad regions (about
-/// 55% of the vertices); gamma = 50 isolates the sharpest crests.
+/// 55% of the vertices, 63% of them above their frame's median height where a choice blind to the
+/// shape would give 50%); gamma = 50 isolates the sharpest crests (27% of the vertices, 78% of them
+/// above the median). Numbers printed by OceanDetection.DefaultsSelectTheCrests.
 struct DetectionParameters {
     int beta = 10;  ///< diffusion iterations (equation 2), >= 0
     float lambda = 1.0f;  ///< diffusion factor, in (0, 1]
@@ -107,12 +119,14 @@ public:
 
     /// Brings the result up to date with `parameters` and the frames' current revisions, doing
     /// only the work the change needs (see the file comment).
+    /// Progress counts one step per frame, then one for aggregation: total frame_count() + 1.
     /// \throw UsageError (invalid parameters), errors of the frame readers, CancelledError; the
     ///        previous result stays in place on any throw.
     void detect(const DetectionParameters& parameters, const ProgressControl& control = {});
 
     /// Adds a stroke to frame t and updates that frame and its links.
-    /// \pre detect() has completed. \throw UsageError (bad stroke or no detection yet), NotFoundError.
+    /// \pre detect() has completed. \throw UsageError (bad stroke, no detection yet, or frame t
+    ///        replaced since detection ran), NotFoundError; a refused stroke changes nothing.
     void paint(std::size_t frame, const PaintStroke& stroke);
     /// Removes frame t's strokes (or every frame's when frame is nullopt) and updates.
     void clear_paint(std::optional<std::size_t> frame = std::nullopt);
@@ -141,13 +155,18 @@ public:
     /// The paint strokes of frame t, in the order they were made (input vertex indices).
     /// \throw NotFoundError for a frame out of range.
     std::span<const PaintStroke> paint_strokes(std::size_t frame) const;
-    /// Robust colour-map range of the diffused curvature over the whole sequence.
+    /// Robust colour-map range of the diffused curvature over the whole sequence:
+    /// curvature_color_range() of every frame's diffused_curvature(), recomputed when beta,
+    /// lambda or a frame's geometry change (not gamma, morphology or paint). \throw UsageError
+    /// before any detection.
     CurvatureColorRange color_range() const;
 
     /// (frame, vertex) -> feature: O(1). \throw NotFoundError for a frame or vertex out of range.
     PickResult pick_vertex(std::size_t frame, std::uint32_t vertex) const;
     /// (frame, ray) -> nearest hit triangle -> its corner nearest to the hit -> pick_vertex.
-    /// No hit gives an empty result. \throw NotFoundError; UsageError for a zero or non-finite ray.
+    /// No hit gives an empty result. \throw NotFoundError; UsageError for a zero or non-finite ray
+    ///        or a frame replaced since detection ran. The first ray pick of a frame builds its
+    ///        box prefilter (one pass over the triangles); later ones reuse it.
     PickResult pick_ray(std::size_t frame, Vec3f origin, Vec3f direction);
 
     DetectorStats stats() const;
@@ -155,22 +174,6 @@ public:
 private:
     struct State;
     std::unique_ptr<State> state_;
-};
-
-/// A group of space-time features selected together (click, then shift-click), by id.
-class FeatureSelection {
-public:
-    void clear() { ids_.clear(); }
-    /// Replaces the selection by one feature (a plain click).
-    void select(std::uint32_t id) { ids_ = {id}; }
-    /// Adds or removes one feature (a shift-click). Returns whether it is selected afterwards.
-    bool toggle(std::uint32_t id);
-    bool contains(std::uint32_t id) const;
-    /// Selected ids in the order they were added.
-    const std::vector<std::uint32_t>& ids() const { return ids_; }
-
-private:
-    std::vector<std::uint32_t> ids_;
 };
 
 } // namespace stsculpt
