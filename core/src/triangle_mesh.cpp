@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "stsculpt/error.h"
@@ -19,6 +20,13 @@ InputError::InputError(std::string source, InputLocation location, std::string p
       }()),
       source_(std::move(source)), location_(location), problem_(std::move(problem))
 {
+}
+
+std::string format_number(double value)
+{
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", value);
+    return text;
 }
 
 const VertexAttribute* TriangleMesh::find_attribute(std::string_view name) const

@@ -65,6 +65,10 @@ public:
     using Error::Error;
 };
 
+/// A number as error messages print a value the caller gave: plainly, to 6 significant digits
+/// ("0", "2.5", "1e-07", "nan"), where std::to_string would print "0.000000".
+std::string format_number(double value);
+
 /// Long work stopped because its caller asked it to.
 class CancelledError : public Error {
 public:

@@ -70,10 +70,13 @@ void validate(const PasteParameters& p)
     if (!std::isfinite(qn) || !(qn > 0)) throw UsageError("paste rotation must be a finite non-zero quaternion");
     if (!finite3(p.scale) || p.scale.x == 0 || p.scale.y == 0 || p.scale.z == 0)
         throw UsageError("paste scale factors must be finite and non-zero");
-    if (!std::isfinite(p.start_frame)) throw UsageError("paste start frame must be finite");
-    if (!(p.time_scale > 0) || !std::isfinite(p.time_scale)) throw UsageError("paste time scale must be > 0");
-    if (!(p.fade_in >= 0) || !std::isfinite(p.fade_in) || !(p.fade_out >= 0) || !std::isfinite(p.fade_out))
-        throw UsageError("paste fades must be finite and >= 0");
+    if (!std::isfinite(p.start_frame))
+        throw UsageError("paste start frame must be finite, got " + format_number(p.start_frame));
+    if (!(p.time_scale > 0) || !std::isfinite(p.time_scale))
+        throw UsageError("paste time scale must be finite and > 0, got " + format_number(p.time_scale));
+    for (const auto& [fade, name] : {std::pair{p.fade_in, "fade in"}, std::pair{p.fade_out, "fade out"}})
+        if (!(fade >= 0) || !std::isfinite(fade))
+            throw UsageError(std::string("paste ") + name + " must be finite and >= 0, got " + format_number(fade));
     for (const auto& [frame, offset] : p.trajectory)
         if (!finite3(offset)) throw UsageError("trajectory offset of clip frame " + std::to_string(frame) + " is not finite");
     validate(p.position_curve, "position");
@@ -84,16 +87,37 @@ void validate(const PasteParameters& p)
         if (k.value.x == 0 || k.value.y == 0 || k.value.z == 0) throw UsageError("scale keys must be non-zero");
 }
 
+namespace {
+
+/// How far outside the clip's time range a target frame still shows the clip's first or last
+/// frame: float rounding of (t - start_frame) * time_scale must not drop an end frame.
+constexpr float clip_time_slack = 1e-4f;
+
+/// The clip time target frame t shows, or nullopt when the paste shows nothing there. The one
+/// test both frames_touched and sample_paste use, so that invalidation matches evaluation.
+std::optional<float> paste_clip_time(const PasteParameters& p, std::uint32_t clip_frames, std::size_t t)
+{
+    if (clip_frames == 0) return std::nullopt;
+    const float tau = (float(t) - p.start_frame) * p.time_scale;
+    if (tau < -clip_time_slack || tau > float(clip_frames - 1) + clip_time_slack) return std::nullopt;
+    return std::clamp(tau, 0.0f, float(clip_frames - 1));
+}
+
+} // namespace
+
 std::vector<std::size_t> frames_touched(const Edit& edit, std::size_t frame_count)
 {
     std::vector<std::size_t> frames;
     if (const auto* paste = std::get_if<PasteEdit>(&edit)) {
-        const Clip& clip = *paste->clip.clip;
-        if (clip.frame_count() == 0 || frame_count == 0) return frames;
+        const std::uint32_t clip_frames = paste->clip.clip->frame_count();
+        if (clip_frames == 0 || frame_count == 0) return frames;
         const PasteParameters& p = paste->parameters;
-        const double last = double(p.start_frame) + double(clip.frame_count() - 1) / double(p.time_scale);
-        const double first = std::max(0.0, std::ceil(double(p.start_frame) - 1e-6));
-        for (double t = first; t <= last + 1e-6 && t < double(frame_count); t += 1) frames.push_back(std::size_t(t));
+        // Candidates one frame wider than the exact range on both sides; paste_clip_time decides.
+        const double last = double(p.start_frame) + double(clip_frames - 1) / double(p.time_scale);
+        const double first = std::max(0.0, std::floor(double(p.start_frame)) - 1);
+        const double end = std::min(double(frame_count) - 1, std::ceil(last) + 1);
+        for (double t = first; t <= end; t += 1)
+            if (paste_clip_time(p, clip_frames, std::size_t(t))) frames.push_back(std::size_t(t));
     } else {
         std::set<std::size_t> set;
         for (const CutEdit::Part& part : std::get<CutEdit>(edit).parts)
@@ -108,11 +132,9 @@ std::optional<PasteSample> sample_paste(const PasteEdit& paste, std::size_t t)
     const Clip& clip = *paste.clip.clip;
     const PasteParameters& p = paste.parameters;
     const std::uint32_t n = clip.frame_count();
-    if (n == 0) return std::nullopt;
-    const float tau = (float(t) - p.start_frame) * p.time_scale;
-    constexpr float slack = 1e-4f;
-    if (tau < -slack || tau > float(n - 1) + slack) return std::nullopt;
-    const float clip_time = std::clamp(tau, 0.0f, float(n - 1));
+    const std::optional<float> shown = paste_clip_time(p, n, t);
+    if (!shown) return std::nullopt;
+    const float clip_time = *shown;
 
     // Fades in target frames: 0 at the first frame of a fade in, 1 after it; 0 at the last frame.
     const float elapsed = float(t) - p.start_frame;
@@ -137,7 +159,7 @@ std::optional<PasteSample> sample_paste(const PasteEdit& paste, std::size_t t)
     const float source = float(clip.start()) + clip_time;
     for (std::size_t fi = 0; fi < clip.features.size(); ++fi) {
         const ClipFeature& f = clip.features[fi];
-        if (source < float(f.start) - slack || source > float(f.end) + slack) continue;
+        if (source < float(f.start) - clip_time_slack || source > float(f.end) + clip_time_slack) continue;
         const float local = std::clamp(source - float(f.start), 0.0f, float(f.frames.size() - 1));
         const auto k0 = std::size_t(std::floor(local));
         const float a = local - float(k0);

@@ -17,13 +17,13 @@ inline constexpr int max_plane_resolution = 4097;
 inline void require_positive(double value, const char* name)
 {
     if (!(std::isfinite(value) && value > 0))
-        throw UsageError(std::string(name) + " must be finite and > 0, got " + std::to_string(value));
+        throw UsageError(std::string(name) + " must be finite and > 0, got " + format_number(value));
 }
 
 inline void require_non_negative(double value, const char* name)
 {
     if (!(std::isfinite(value) && value >= 0))
-        throw UsageError(std::string(name) + " must be finite and >= 0, got " + std::to_string(value));
+        throw UsageError(std::string(name) + " must be finite and >= 0, got " + format_number(value));
 }
 
 inline void require_range(long long value, long long min, long long max, const char* name)

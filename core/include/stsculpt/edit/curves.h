@@ -13,7 +13,11 @@ namespace stsculpt {
 enum class Interpolation : unsigned char {
     linear,
     /// Cubic Hermite with Catmull-Rom tangents (one-sided at the ends); for rotations, slerp
-    /// with its parameter eased by a smoothstep.
+    /// with its parameter eased by a smoothstep. Between keys i and i + 1, with h = t[i+1] - t[i]
+    /// and s = (time - t[i]) / h:
+    ///   p = (2s^3 - 3s^2 + 1) p[i] + (s^3 - 2s^2 + s) h m[i] + (-2s^3 + 3s^2) p[i+1] + (s^3 - s^2) h m[i+1],
+    /// m[i] = (p[i+1] - p[i-1]) / (t[i+1] - t[i-1]); at the first and last key the neighbour that
+    /// does not exist is the key itself: m[0] = (p[1] - p[0]) / (t[1] - t[0]).
     smooth,
 };
 

@@ -93,7 +93,10 @@ std::vector<std::size_t> frames_touched(const Edit& edit, std::size_t frame_coun
 
 /// The placement and weight of a paste at target frame t, and the one or two clip frames it
 /// shows there (retiming: two neighbouring differential frames blended linearly; a mesh or
-/// stitched mesh frame shows only where it is the nearest frame, at the paste's weight).
+/// stitched mesh frame shows only where it is the nearest frame - the later one at exactly
+/// halfway - and then whole wherever its weight is > 0: geometry that changes the topology does
+/// not fade, see insertion.h). A target frame shows the clip when its clip time lies within 1e-4
+/// of the clip's range (rounding of start_frame and time_scale); frames_touched uses the same test.
 struct PasteSample {
     struct Layer {
         std::size_t feature = 0;  ///< index into clip.features
