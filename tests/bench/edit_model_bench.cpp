@@ -1,8 +1,11 @@
 // The edit model on a 50k-vertex target: one edited frame with 1 and with 5 overlapping pastes of
-// the crown of splash-flip-64, evaluated from scratch and again after a paste moved (a gizmo drag),
-// and a whole-sequence export.
+// the crown of splash-flip-64 (default copy: stamps, stitched meshes where a stamp cannot
+// reproduce the crown, meshes for the droplets), for a frame of each representation kind,
+// evaluated from scratch and again after a paste moved (a gizmo drag), and a whole-sequence export.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "stsculpt/edit/edit_model.h"
@@ -31,67 +34,133 @@ std::shared_ptr<const Clip> crown_clip()
     return clip;
 }
 
-/// A 225 x 225 plane (50,625 vertices) at the crown's pool level, `frames` frames.
+/// The crown's mean stamp origin height over its differential frames: pasted at anchor.z minus
+/// it, the stamps land on a plane at z = 0 (as cli_project_test's Scene::position places them).
+float crown_origin_z()
+{
+    float sum = 0;
+    int count = 0;
+    for (const ClipFrame& f : crown_clip()->features[0].frames)
+        if (f.kind == RepresentationKind::differential) {
+            sum += f.differential.frame.origin.z;
+            ++count;
+        }
+    return count ? sum / float(count) : crown_clip()->anchor().z;
+}
+
+/// A 225 x 225 plane (50,625 vertices) at z = 0, `frames` frames.
 std::vector<TriangleMesh> plane(int frames)
 {
     PlaneOptions o;
     o.size = 1.0f;
     o.resolution = 225;
     o.frames = frames;
-    std::vector<TriangleMesh> result = generate_plane(o);
-    const float z = crown_clip()->anchor().z;
-    for (TriangleMesh& m : result)
-        for (Vec3f& p : m.positions) p.z = z;
-    return result;
+    return generate_plane(o);
+}
+
+/// The clip frame (= target frame, the pastes start at 0) of the benchmark's kind, the heaviest of
+/// that kind: the differential frame with the largest displacement, the stitched mesh or mesh
+/// frame with the most vertices.
+std::size_t frame_of_kind(RepresentationKind kind)
+{
+    const ClipFeature& f = crown_clip()->features[0];
+    std::size_t best = f.frames.size();
+    float largest = -1;
+    for (std::size_t k = 0; k < f.frames.size(); ++k) {
+        if (f.frames[k].kind != kind) continue;
+        float m = float(f.frames[k].mesh.vertex_count());
+        if (kind == RepresentationKind::differential)
+            for (float v : f.frames[k].differential.displacement.texels) m = std::max(m, std::fabs(v));
+        if (m > largest) largest = m, best = k;
+    }
+    return best;
 }
 
 void add_pastes(EditModel& model, int count)
 {
     const auto clip = crown_clip();
+    const Vec3f anchor = clip->anchor();
     for (int i = 0; i < count; ++i) {
         PasteParameters p;
-        p.position = clip->anchor() + Vec3f{0.04f * float(i), -0.03f * float(i), 0};  // overlapping
+        p.position = Vec3f{anchor.x + 0.04f * float(i), anchor.y - 0.03f * float(i), anchor.z - crown_origin_z()};  // overlapping
         p.start_frame = 0;
         model.add(PasteEdit{{clip, "crown.stsclip", 0}, p});
     }
 }
 
+/// Arguments: the representation kind of the evaluated clip frame, and the number of pastes.
+/// Fails the benchmark when the frame does not change the plane (the pastes would miss it).
+bool prepare(benchmark::State& state, FrameStore& store, std::size_t& frame)
+{
+    const auto kind = RepresentationKind(state.range(0));
+    frame = frame_of_kind(kind);
+    if (frame >= crown_clip()->features[0].frames.size()) {
+        state.SkipWithError((std::string("the crown clip has no ") + to_string(kind) + " frame").c_str());
+        return false;
+    }
+    EditModel model(store);
+    add_pastes(model, int(state.range(1)));
+    const TriangleMesh& edited = *model.frame(frame);
+    const TriangleMesh& input = *store.frame(frame)->mesh;
+    std::size_t moved = 0;
+    for (std::size_t v = 0; v < std::min(edited.vertex_count(), input.vertex_count()); ++v)
+        moved += edited.positions[v] != input.positions[v];
+    if (kind != RepresentationKind::mesh && moved < 100) {
+        state.SkipWithError("the pastes do not move the plane's vertices");
+        return false;
+    }
+    if (edited.vertex_count() == input.vertex_count() && moved == 0) {
+        state.SkipWithError("the pastes leave the plane unchanged");
+        return false;
+    }
+    state.SetLabel(std::string(to_string(kind)) + " frame " + std::to_string(frame) + " (" +
+                   std::to_string(crown_clip()->features[0].frames[frame].mesh.vertex_count()) + " piece vertices), " +
+                   std::to_string(moved) + " of the first plane vertices moved, " +
+                   std::to_string(edited.vertex_count()) + " vertices");
+    return true;
+}
+
+const std::vector<std::vector<std::int64_t>> kinds_and_pastes = {
+    {std::int64_t(RepresentationKind::differential), std::int64_t(RepresentationKind::stitched_mesh),
+     std::int64_t(RepresentationKind::mesh)},
+    {1, 5}};
+
 void BM_EditedFrame(benchmark::State& state)
 {
-    const int pastes = int(state.range(0));
-    FrameStore store("plane", plane(1));
-    // The crown's frame 4 (source frame 10) lands on target frame 4: evaluate it from scratch.
-    FrameStore long_store("plane", plane(8));
+    FrameStore store("plane", plane(int(crown_clip()->frame_count())));
+    std::size_t frame = 0;
+    if (!prepare(state, store, frame)) return;
     for (auto _ : state) {
         state.PauseTiming();
-        EditModel model(long_store);
-        add_pastes(model, pastes);
+        EditModel model(store);
+        add_pastes(model, int(state.range(1)));
         state.ResumeTiming();
-        benchmark::DoNotOptimize(model.frame(4));
+        benchmark::DoNotOptimize(model.frame(frame));
     }
     state.counters["vertices"] = 225.0 * 225.0;
 }
-BENCHMARK(BM_EditedFrame)->Arg(1)->Arg(5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EditedFrame)->ArgsProduct(kinds_and_pastes)->Unit(benchmark::kMillisecond);
 
 /// The interactive case: a gizmo drag moves the first paste and the same frame is evaluated again.
 void BM_EditedFrameAfterDrag(benchmark::State& state)
 {
-    const int pastes = int(state.range(0));
-    FrameStore long_store("plane", plane(8));
-    EditModel model(long_store);
-    add_pastes(model, pastes);
-    benchmark::DoNotOptimize(model.frame(4));
+    FrameStore store("plane", plane(int(crown_clip()->frame_count())));
+    std::size_t frame = 0;
+    if (!prepare(state, store, frame)) return;
+    EditModel model(store);
+    add_pastes(model, int(state.range(1)));
+    benchmark::DoNotOptimize(model.frame(frame));
     PasteEdit dragged = std::get<PasteEdit>(model.edits()[0]);
     const Vec3f start = dragged.parameters.position;
     int step = 0;
     for (auto _ : state) {
         dragged.parameters.position = start + Vec3f{0.002f * float(++step % 8), 0, 0};
         model.replace(0, dragged);
-        benchmark::DoNotOptimize(model.frame(4));
+        benchmark::DoNotOptimize(model.frame(frame));
     }
     state.counters["vertices"] = 225.0 * 225.0;
 }
-BENCHMARK(BM_EditedFrameAfterDrag)->Arg(1)->Arg(5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EditedFrameAfterDrag)->ArgsProduct(kinds_and_pastes)->Unit(benchmark::kMillisecond);
 
 void BM_ExportWholeSequence(benchmark::State& state)
 {
