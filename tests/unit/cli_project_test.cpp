@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 #include <unordered_map>
 
@@ -17,6 +18,7 @@
 #include "api/project_json.h"
 #include "cli/arguments.h"
 #include "cli_harness.h"
+#include "hausdorff.h"
 #include "stsculpt/error.h"
 #include "stsculpt/io/mesh_io.h"
 #include "stsculpt/representation/feature_file.h"
@@ -113,6 +115,7 @@ struct Scene {
     float crown_origin_z = 0;  // mean stamp origin height of the crown frames, source coordinates
     std::uint32_t crown_first = 0, crown_last = 0;  // clip frames with a displacement above 0.01
     std::uint32_t last_mesh_frame = 0;
+    std::size_t crown_top_vertex = 0;  // the highest vertex of frame 10, which picks the crown
     static constexpr int resolution = 121;
     static constexpr float size = 2.4f;
     static constexpr std::size_t frames = 96;
@@ -146,6 +149,7 @@ void build_scene()
     std::size_t top = 0;
     for (std::size_t i = 1; i < frame10.vertex_count(); ++i)
         if (frame10.positions[i].z > frame10.positions[top].z) top = i;
+    s->crown_top_vertex = top;
     s->clip_file = s->dir / "crown.stsclip";
     s->cut_dir = s->dir / "cut";
     // Stamps only: the scene below measures the crown as the plane's displacement.
@@ -453,10 +457,48 @@ static void check_UsageErrorsExitWithTwo()
         EXPECT_EQ(r.code, 2) << line << "\n" << r.err;
         EXPECT_FALSE(r.err.empty()) << line;
     }
+    const CliResult frozen = run_cli({"paste", "--project", p, "--target", plane, "--clip", clip, "--time-scale", "0"});
+    EXPECT_NE(frozen.err.find("time scale must be finite and > 0, got 0"), std::string::npos) << frozen.err;
+    const CliResult negative = run_cli({"paste", "--project", p, "--target", plane, "--clip", clip, "--fade-out", "-1.5"});
+    EXPECT_NE(negative.err.find("fade out must be finite and >= 0, got -1.5"), std::string::npos) << negative.err;
     EXPECT_FALSE(fs::exists(s.dir / "usage.json")) << "a refused paste writes nothing";
     EXPECT_FALSE(fs::exists(s.dir / "x"));
     // The project's edits are untouched by the refused paste onto it.
     EXPECT_EQ(nlohmann::json::parse(file_text(s.project))["edits"].size(), 2u);
+}
+
+static void check_CutThenPasteInPlaceOfTheDefaultClipIsWithinOnePercentOnEveryFrame()
+{
+    // The default copy (stamps, and stitched meshes where a stamp would miss the fidelity goal):
+    // cut out and pasted back in place, every frame of the clip comes back within 1% of L(F), the
+    // goal (README, "Representation fidelity"), by an independent symmetric Hausdorff distance.
+    const Scene& s = *scene;
+    const std::string seq = test::shared_data("splash-flip-64").string();
+    const fs::path clip_file = s.dir / "crown_default.stsclip", cut_dir = s.dir / "cut_default";
+    const CliResult copy = run_cli({"copy", seq, "--frame", "10", "--vertex", std::to_string(s.crown_top_vertex), "--out",
+                                    clip_file.string(), "--cut", "--cut-out", cut_dir.string()});
+    ASSERT_EQ(copy.code, 0) << copy.err;
+    const Clip clip = read_clip_file(clip_file);
+    ASSERT_GT(clip.count(RepresentationKind::stitched_mesh), 0u) << "the default copy falls back to stitched meshes";
+    const fs::path project = s.dir / "inplace_default.json", out = s.dir / "inplace_default";
+    ASSERT_EQ(run_cli({"paste", "--project", project.string(), "--target", cut_dir.string(), "--clip", clip_file.string(), "--in-place"}).code, 0);
+    const std::size_t first = clip.start(), last = std::min<std::size_t>(clip.end() + 1, list_sequence(seq).frames.size() - 1);
+    ASSERT_EQ(run_cli({"render", "--project", project.string(), "--frames", std::to_string(first) + "-" + std::to_string(last),
+                       "--format", "ply", "--out", out.string()})
+                  .code,
+              0);
+    const float size = clip.bbox().diagonal();
+    const SequenceListing input = list_sequence(seq);
+    float worst = 0;
+    for (std::size_t t = first; t <= last; ++t) {
+        const TriangleMesh original = read_mesh(input.frames[t].path);
+        const TriangleMesh restored = read_mesh(out / frame_name(t, "ply"));
+        const float d = test::symmetric_hausdorff(restored, original);
+        EXPECT_LE(d, 0.01f * size) << "frame " << t << ": " << 100 * d / size << "% of L(F)";
+        worst = std::max(worst, d);
+    }
+    std::cout << "cut then paste in place, default clip: worst " << 100 * worst / size << "% of L(F) over frames " << first
+              << "-" << last << "\n";
 }
 
 static void check_WrongChecksumExitsWithOneNamingTheClip()
@@ -512,6 +554,10 @@ TEST(CliProject, CrownSplashProjectEndToEnd)
     {
         SCOPED_TRACE("CutThenPasteInPlaceReproducesTheInput");
         check_CutThenPasteInPlaceReproducesTheInput();
+    }
+    {
+        SCOPED_TRACE("CutThenPasteInPlaceOfTheDefaultClipIsWithinOnePercentOnEveryFrame");
+        check_CutThenPasteInPlaceOfTheDefaultClipIsWithinOnePercentOnEveryFrame();
     }
     {
         SCOPED_TRACE("UsageErrorsExitWithTwo");
