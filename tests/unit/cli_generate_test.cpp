@@ -105,7 +105,10 @@ TEST(CliGenerate, UsageErrorsExitTwo)
     EXPECT_EQ(run_cli({"generate", "plane", "--frames", "2", "--out", out, "--format", "stl"}).code, 2);
     EXPECT_EQ(run_cli({"generate", "plane", "--frames", "2", "--out", out, "--seed", "1"}).code, 2);
     EXPECT_EQ(run_cli({"generate", "ocean", "--frames", "2", "--out", out, "--resolution", "48"}).code, 2);
-    EXPECT_EQ(run_cli({"generate", "ocean", "--frames", "2", "--out", out, "--wind-speed", "0"}).code, 2);
+    const CliResult calm = run_cli({"generate", "ocean", "--frames", "2", "--out", out, "--wind-speed", "0"});
+    EXPECT_EQ(calm.code, 2);
+    EXPECT_NE(calm.err.find("wind_speed must be finite and > 0, got 0"), std::string::npos) << calm.err;
+    EXPECT_EQ(calm.err.find("0.000000"), std::string::npos) << calm.err;  // the value as given, not padded
     EXPECT_EQ(run_cli({"generate", "ocean", "--frames", "2", "--out", out, "--choppiness", "-1"}).code, 2);
     EXPECT_EQ(run_cli({"generate", "ocean", "--frames", "2", "--out", out, "--fps", "0"}).code, 2);
     EXPECT_EQ(run_cli({"generate", "ocean", "--frames", "2", "--out", out, "--seed", "-1"}).code, 2);
