@@ -322,6 +322,16 @@ struct EditModel::State {
         }
         if (differential.empty() && meshes.empty())
             return std::make_shared<const TriangleMesh>(apply_cuts(*frame->mesh, parts, t));
+        // Meshes alone are appended: no lookup into the frame, so no prepared target (its index
+        // is most of the cost of a frame evaluated from scratch).
+        const bool needs_index = !differential.empty() || std::any_of(meshes.begin(), meshes.end(), [](const auto& m) {
+            return m.first->kind == RepresentationKind::stitched_mesh;
+        });
+        if (!needs_index) {
+            InsertionTarget target(apply_cuts(*frame->mesh, parts, t));
+            for (const auto& [cf, placement] : meshes) insert_mesh(target, cf->mesh, placement);
+            return std::make_shared<const TriangleMesh>(std::move(target.mesh()));
+        }
 
         // Overlapping pastes add: every displacement is measured against the same base frame. The
         // first one is applied as it is, so that a single paste is bit for bit the insertion.

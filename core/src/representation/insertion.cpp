@@ -60,7 +60,7 @@ struct InsertionTarget::Index {
     std::size_t memory_bytes = 0;
 };
 
-InsertionTarget::InsertionTarget(TriangleMesh mesh) : mesh_(std::move(mesh)), index_(std::make_shared<const Index>(mesh_)) {}
+InsertionTarget::InsertionTarget(TriangleMesh mesh) : mesh_(std::move(mesh)) {}
 InsertionTarget::InsertionTarget(TriangleMesh mesh, std::shared_ptr<const Index> index)
     : mesh_(std::move(mesh)), index_(std::move(index))
 {
@@ -443,6 +443,7 @@ InsertionReport stitch(InsertionTarget& target, const TriangleMesh& part, std::s
     // S's side (it holds a chain edge forwards and none backwards; with no chain edge, by its
     // centroid's projection).
     std::vector<std::uint8_t> removed(mesh.triangles.size(), 0);
+    std::vector<std::uint8_t> on_removed(n, 0);  // a corner of a removed triangle: only such edges can border the hole
     std::vector<DirectedEdge> removed_edges;
     for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
         const Triangle& t = mesh.triangles[f];
@@ -458,7 +459,10 @@ InsertionReport stitch(InsertionTarget& target, const TriangleMesh& part, std::s
         }
         if (remove) {
             removed[f] = 1;
-            for (int c = 0; c < 3; ++c) removed_edges.push_back({t[c], t[(c + 1) % 3]});
+            for (int c = 0; c < 3; ++c) {
+                removed_edges.push_back({t[c], t[(c + 1) % 3]});
+                on_removed[t[c]] = 1;
+            }
         }
     }
     std::sort(removed_edges.begin(), removed_edges.end());
@@ -472,8 +476,9 @@ InsertionReport stitch(InsertionTarget& target, const TriangleMesh& part, std::s
         if (removed[f]) continue;
         for (int c = 0; c < 3; ++c) {
             still_used[t[c]] = 1;
-            if (std::binary_search(removed_edges.begin(), removed_edges.end(), DirectedEdge{t[(c + 1) % 3], t[c]}))
-                hole_edges.push_back({t[c], t[(c + 1) % 3]});
+            const std::uint32_t a = t[c], b = t[(c + 1) % 3];
+            if (on_removed[a] && on_removed[b] && std::binary_search(removed_edges.begin(), removed_edges.end(), DirectedEdge{b, a}))
+                hole_edges.push_back({a, b});
         }
     }
     std::vector<std::vector<std::uint32_t>> holes = chain_loops(std::move(hole_edges));

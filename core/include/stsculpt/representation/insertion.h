@@ -55,7 +55,8 @@ class InsertionTarget {
 public:
     struct Index;
 
-    /// Builds the index of `mesh`.
+    /// The index of `mesh` is built when first needed (adjacency(), nearest_vertex(), index()):
+    /// appending meshes alone (closed droplets) needs none.
     explicit InsertionTarget(TriangleMesh mesh);
     /// Reuses `index`. \pre index is not null and was built from a mesh identical to `mesh`
     /// (the index() of a target constructed from it, before any append).
