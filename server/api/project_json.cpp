@@ -55,6 +55,14 @@ std::string hex32(std::uint32_t v)
     return buffer;
 }
 
+std::uint32_t read_checksum(const detail::Reader& r, const json& j, const std::string& field)
+{
+    const std::string checksum = r.string(j, field);
+    if (checksum.size() != 8 || checksum.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos)
+        r.fail(field, "expected a CRC-32 as 8 hexadecimal digits, got \"" + checksum + "\"");
+    return static_cast<std::uint32_t>(std::stoul(checksum, nullptr, 16));
+}
+
 // ---------------------------------------------------------------- encoding
 
 json paste_json(const PasteParameters& p, std::size_t clip_index)
@@ -157,8 +165,17 @@ ClipReference load_clip_reference(const fs::path& file)
     return ref;
 }
 
+std::uint32_t listing_checksum(const SequenceListing& listing)
+{
+    std::string text;
+    for (const SequenceFrameFile& f : listing.frames)
+        text += f.path.filename().string() + "\t" + std::to_string(f.file_size) + "\n";
+    return static_cast<std::uint32_t>(crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(text.data()),
+                                            static_cast<uInt>(text.size())));
+}
+
 json project_json(const fs::path& target, std::size_t frames, const std::optional<DetectionParameters>& detection,
-                  std::span<const Edit> edits, const fs::path& project_file)
+                  std::span<const Edit> edits, const fs::path& project_file, std::optional<std::uint32_t> target_checksum)
 {
     json clips = json::array();
     std::map<std::pair<std::string, std::uint32_t>, std::size_t> clip_index;
@@ -180,6 +197,7 @@ json project_json(const fs::path& target, std::size_t frames, const std::optiona
     json j = {{"format", "stsculpt-project"},
               {"version", project_format_version},
               {"target", {{"sequence", relative_to(target, project_file)}, {"frames", frames}}}};
+    if (target_checksum) j["target"]["checksum"] = hex32(*target_checksum);
     if (detection) j["detection"] = detection_parameters_json(*detection);
     j["clips"] = std::move(clips);
     j["edits"] = std::move(edit_list);
@@ -198,12 +216,13 @@ Project parse_project(const json& j, const fs::path& project_file)
                               std::to_string(project_format_version) + ")");
 
     Project p;
-    const json& target = r.object(j["target"], "target", {"sequence", "frames"}, {"sequence", "frames"});
+    const json& target = r.object(j["target"], "target", {"sequence", "frames", "checksum"}, {"sequence", "frames"});
     const std::string sequence = r.string(target["sequence"], "target.sequence");
     if (sequence.empty()) r.fail("target.sequence", "empty path");
     p.target = resolve(sequence, project_file);
     p.frames = r.unsigned_integer(target["frames"], "target.frames", 0xffffffffull);
     if (p.frames == 0) r.fail("target.frames", "a target has at least one frame");
+    if (target.contains("checksum")) p.target_checksum = read_checksum(r, target["checksum"], "target.checksum");
 
     if (j.contains("detection")) {
         try {
@@ -222,10 +241,7 @@ Project parse_project(const json& j, const fs::path& project_file)
         r.object(clips[i], f, {"file", "checksum"}, {"file", "checksum"});
         const std::string file = r.string(clips[i]["file"], f + ".file");
         if (file.empty()) r.fail(f + ".file", "empty path");
-        const std::string checksum = r.string(clips[i]["checksum"], f + ".checksum");
-        if (checksum.size() != 8 || checksum.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos)
-            r.fail(f + ".checksum", "expected a CRC-32 as 8 hexadecimal digits, got \"" + checksum + "\"");
-        clip_files.emplace_back(resolve(file, project_file), static_cast<std::uint32_t>(std::stoul(checksum, nullptr, 16)));
+        clip_files.emplace_back(resolve(file, project_file), read_checksum(r, clips[i]["checksum"], f + ".checksum"));
     }
 
     const json& edits = r.array(j["edits"], "edits");
@@ -279,9 +295,10 @@ Project read_project(const fs::path& project_file)
 }
 
 void write_project(const fs::path& project_file, const fs::path& target, std::size_t frames,
-                   const std::optional<DetectionParameters>& detection, std::span<const Edit> edits)
+                   const std::optional<DetectionParameters>& detection, std::span<const Edit> edits,
+                   std::optional<std::uint32_t> target_checksum)
 {
-    write_atomically(project_file, project_json(target, frames, detection, edits, project_file).dump(2) + "\n");
+    write_atomically(project_file, project_json(target, frames, detection, edits, project_file, target_checksum).dump(2) + "\n");
 }
 
 } // namespace stsculpt::api

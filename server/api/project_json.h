@@ -6,7 +6,7 @@
 /// Layout (version 1):
 ///
 ///     {"format":"stsculpt-project","version":1,
-///      "target":{"sequence":PATH,"frames":N},
+///      "target":{"sequence":PATH,"frames":N,"checksum":"8 hex digits"},   (checksum optional)
 ///      "detection":{...},                                   (optional, PUT /detection body)
 ///      "clips":[{"file":PATH,"checksum":"8 hex digits"}],    (CRC-32 of the clip file's bytes)
 ///      "edits":[{"type":"paste","clip":i,"position":[x,y,z],"rotation":[w,x,y,z],"scale":[sx,sy,sz],
@@ -15,6 +15,10 @@
 ///                "keys":{"position"|"rotation"|"scale"|"weight":
 ///                        {"interpolation":"linear"|"smooth","keys":[[t,value],...]}}}
 ///              | {"type":"cut","label":"...","parts":[{"frame":t,"closed":b,"vertices":[...]}]}]}
+///
+/// target.checksum is listing_checksum() of the target when the project was saved: render refuses a
+/// target whose frame files changed (another sequence with the same frame count would otherwise
+/// render silently); projects written without it are not checked.
 ///
 /// Field names follow rest-api.md ("Pastes"). Paths are written relative to the project file's
 /// folder when the two share a root (so a project folder moves between machines) and absolute
@@ -32,6 +36,7 @@
 
 #include "stsculpt/edit/edit_model.h"
 #include "stsculpt/features/detection.h"
+#include "stsculpt/sequence/sequence.h"
 
 namespace stsculpt::api {
 
@@ -42,6 +47,7 @@ inline constexpr int project_format_version = 1;
 struct Project {
     std::filesystem::path target;  ///< the target sequence (folder or printf pattern)
     std::size_t frames = 0;  ///< its frame count when the project was saved
+    std::optional<std::uint32_t> target_checksum;  ///< its listing_checksum() then, when the file has one
     std::optional<DetectionParameters> detection;
     std::vector<ClipReference> clips;
     std::vector<Edit> edits;
@@ -54,7 +60,8 @@ struct Project {
 /// \pre every PasteEdit has a non-empty ClipReference::file.
 nlohmann::json project_json(const std::filesystem::path& target, std::size_t frames,
                             const std::optional<DetectionParameters>& detection, std::span<const Edit> edits,
-                            const std::filesystem::path& project_file);
+                            const std::filesystem::path& project_file,
+                            std::optional<std::uint32_t> target_checksum = std::nullopt);
 
 /// \brief Decodes a project read from `project_file`: relative paths are resolved against its
 ///        folder, and every clip is read, checked against its checksum and decoded.
@@ -72,7 +79,13 @@ Project read_project(const std::filesystem::path& project_file);
 /// Writes project_json(...) to `project_file` atomically (temporary file in the same folder,
 /// flushed, renamed over it). \throw IoError when it cannot be written.
 void write_project(const std::filesystem::path& project_file, const std::filesystem::path& target, std::size_t frames,
-                   const std::optional<DetectionParameters>& detection, std::span<const Edit> edits);
+                   const std::optional<DetectionParameters>& detection, std::span<const Edit> edits,
+                   std::optional<std::uint32_t> target_checksum = std::nullopt);
+
+/// A cheap fingerprint of a sequence: the CRC-32 of its frame files' names and sizes, in frame
+/// order ("name\tsize\n" each). Reads no frame; a frame re-exported with other geometry almost
+/// always changes size, and a different sequence has other names or sizes.
+std::uint32_t listing_checksum(const SequenceListing& listing);
 
 /// The CRC-32 (zlib) of a file's bytes. \throw IoError.
 std::uint32_t file_checksum(const std::filesystem::path& file);

@@ -66,7 +66,9 @@ int paste_command(const std::vector<std::string>& args, std::ostream& out, std::
     } else {
         if (!a.has("target")) throw UsageError(project_file.string() + " does not exist yet: give --target SEQ to create it");
         project.target = *a.value("target");
-        project.frames = list_sequence(project.target.string()).frames.size();
+        const SequenceListing listing = list_sequence(project.target.string());
+        project.frames = listing.frames.size();
+        project.target_checksum = api::listing_checksum(listing);
     }
 
     ClipReference clip = api::load_clip_reference(clip_file);
@@ -85,7 +87,7 @@ int paste_command(const std::vector<std::string>& args, std::ostream& out, std::
     const Edit edit = PasteEdit{clip, p};
     const std::vector<std::size_t> touched = frames_touched(edit, project.frames);
     project.edits.push_back(edit);
-    api::write_project(project_file, project.target, project.frames, project.detection, project.edits);
+    api::write_project(project_file, project.target, project.frames, project.detection, project.edits, project.target_checksum);
 
     const std::size_t id = project.edits.size() - 1;
     if (touched.empty())
@@ -103,7 +105,7 @@ int paste_command(const std::vector<std::string>& args, std::ostream& out, std::
 
 int render_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err)
 {
-    const Arguments a = Arguments::parse(args, {"json"}, {"project", "frames", "format", "out"});
+    const Arguments a = Arguments::parse(args, {"json"}, {"project", "frames", "format", "out", "target"});
     if (!a.positionals().empty()) throw UsageError("unexpected argument '" + a.positionals()[0] + "'");
     const fs::path project_file = a.required("project");
     const MeshFormat format = parse_format_name(a.required("format"));
@@ -113,11 +115,30 @@ int render_command(const std::vector<std::string>& args, std::ostream& out, std:
     const auto range = optional_value(a, "frames", parse_range_value);
 
     const api::Project project = api::read_project(project_file);
-    FrameStore store(list_sequence(project.target.string()));
-    if (store.frame_count() != project.frames)
+    // --target renders the project's edits onto another sequence of as many frames (a full
+    // resolution one, edited as a low resolution proxy): pastes place clips in space and time,
+    // which transfers; cuts name vertex indices of the project's own frames, which do not.
+    const auto other_target = a.value("target");
+    if (other_target) {
+        for (const Edit& e : project.edits)
+            if (std::holds_alternative<CutEdit>(e))
+                throw UsageError("--target: the project's cuts name vertices of its own target " + project.target.string() +
+                                 " and do not transfer to another sequence; render it without --target");
+    }
+    const SequenceListing listing = list_sequence(other_target ? *other_target : project.target.string());
+    if (other_target && listing.frames.size() != project.frames)
+        throw UsageError("--target " + *other_target + " has " + std::to_string(listing.frames.size()) +
+                         " frames; the project's edits were made for " + std::to_string(project.frames));
+    if (!other_target && listing.frames.size() != project.frames)
         throw InputError(project_file.string(), {},
                          "field target.frames: the project was saved for " + std::to_string(project.frames) + " frames, " +
-                             project.target.string() + " has " + std::to_string(store.frame_count()));
+                             project.target.string() + " has " + std::to_string(listing.frames.size()));
+    if (!other_target && project.target_checksum && *project.target_checksum != api::listing_checksum(listing))
+        throw InputError(project_file.string(), {},
+                         "field target.checksum: target " + project.target.string() +
+                             " changed since the project was saved (its frame files' names or sizes differ); "
+                             "render --target SEQ renders the edits onto another sequence deliberately");
+    FrameStore store(listing);
     const std::size_t first = range ? range->first : 0;
     const std::size_t last = range ? range->second : store.frame_count() - 1;
     if (last >= store.frame_count())

@@ -501,6 +501,95 @@ static void check_CutThenPasteInPlaceOfTheDefaultClipIsWithinOnePercentOnEveryFr
               << "-" << last << "\n";
 }
 
+static void check_RenderTargetRendersTheEditsOntoAFullResolutionSequence()
+{
+    // The project was edited on the 121 x 121 plane (the proxy); --target renders it on a
+    // 241 x 241 plane of as many frames.
+    const Scene& s = *scene;
+    const fs::path fine = s.dir / "plane_fine";
+    ASSERT_EQ(run_cli({"generate", "plane", "--size", "2.4", "--resolution", "241", "--frames", std::to_string(Scene::frames),
+                       "--format", "ply", "--out", fine.string()})
+                  .code,
+              0);
+    const std::size_t t = 4 + 2 * (s.crown_first + s.crown_last) / 2;  // paste A's crown
+    const fs::path out = s.dir / "fine";
+    const CliResult r = run_cli({"render", "--project", s.project.string(), "--target", fine.string(), "--frames",
+                                 std::to_string(t) + "-" + std::to_string(t), "--format", "ply", "--out", out.string()});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const TriangleMesh edited = read_mesh(out / frame_name(t, "ply"));
+    const TriangleMesh input = read_mesh(fine / frame_name(t, "ply"));
+    ASSERT_GE(edited.vertex_count(), input.vertex_count());
+    EXPECT_EQ(input.vertex_count(), 241u * 241u);
+    const Footprint near_a = s.footprint(Scene::a_x, Scene::a_y, Scene::a_scale, 0.02f);
+    const Footprint around_a = s.footprint(Scene::a_x, Scene::a_y, Scene::a_scale, 0.1f);
+    const Footprint around_b = s.footprint(Scene::b_x, Scene::b_y, Scene::b_scale, 0.06f);
+    float displaced = 0, proxy_displaced = 0;
+    std::size_t moved_far = 0;
+    for (std::size_t i = 0; i < input.vertex_count(); ++i) {
+        const float d = distance(edited.positions[i], input.positions[i]);
+        if (near_a.contains(input.positions[i])) displaced = std::max(displaced, d);
+        if (!around_a.contains(input.positions[i]) && !around_b.contains(input.positions[i])) moved_far += d > 0;
+    }
+    const TriangleMesh proxy = read_mesh(s.whole / frame_name(t, "ply")), proxy_input = read_mesh(s.plane_dir / frame_name(t, "ply"));
+    for (std::size_t i = 0; i < proxy_input.vertex_count(); ++i)
+        if (near_a.contains(proxy_input.positions[i]))
+            proxy_displaced = std::max(proxy_displaced, distance(proxy.positions[i], proxy_input.positions[i]));
+    EXPECT_GT(displaced, 0.005f);
+    EXPECT_NEAR(displaced, proxy_displaced, 0.25f * proxy_displaced) << "the crown at full resolution is the proxy's crown";
+    EXPECT_EQ(moved_far, 0u);
+
+    // Another frame count: a usage error naming both.
+    const fs::path shorter = s.dir / "plane_short";
+    ASSERT_EQ(run_cli({"generate", "plane", "--resolution", "11", "--frames", "5", "--out", shorter.string()}).code, 0);
+    const CliResult wrong = run_cli({"render", "--project", s.project.string(), "--target", shorter.string(), "--format", "ply",
+                                     "--out", (s.dir / "short_out").string()});
+    EXPECT_EQ(wrong.code, 2);
+    EXPECT_NE(wrong.err.find("has 5 frames; the project's edits were made for 96"), std::string::npos) << wrong.err;
+    EXPECT_FALSE(fs::exists(s.dir / "short_out"));
+
+    // Cuts name vertices of the project's own frames: refused with --target.
+    auto j = nlohmann::json::parse(file_text(s.project));
+    j["edits"].push_back({{"type", "cut"}, {"parts", {{{"frame", 0}, {"closed", true}, {"vertices", {0}}}}}});
+    const fs::path with_cut = s.dir / "with_cut.json";
+    std::ofstream(with_cut) << j.dump(2);
+    const CliResult cut = run_cli({"render", "--project", with_cut.string(), "--target", fine.string(), "--frames", "0-0",
+                                   "--format", "ply", "--out", (s.dir / "cut_out").string()});
+    EXPECT_EQ(cut.code, 2);
+    EXPECT_NE(cut.err.find("cuts name vertices"), std::string::npos) << cut.err;
+    EXPECT_FALSE(fs::exists(s.dir / "cut_out"));
+}
+
+static void check_AChangedTargetIsRefusedUnlessGivenAsTarget()
+{
+    const Scene& s = *scene;
+    const fs::path seq = s.dir / "small_plane", project = s.dir / "small.json";
+    ASSERT_EQ(run_cli({"generate", "plane", "--resolution", "11", "--frames", "4", "--format", "ply", "--out", seq.string()}).code, 0);
+    ASSERT_EQ(run_cli({"paste", "--project", project.string(), "--target", seq.string(), "--clip", s.clip_file.string()}).code, 0);
+    const auto j = nlohmann::json::parse(file_text(project));
+    ASSERT_TRUE(j["target"].contains("checksum"));
+    ASSERT_EQ(run_cli({"render", "--project", project.string(), "--format", "ply", "--out", (s.dir / "small_a").string()}).code, 0);
+
+    // The same names and frame count, other frames: refused, naming the target.
+    fs::remove_all(seq);
+    ASSERT_EQ(run_cli({"generate", "plane", "--resolution", "13", "--frames", "4", "--format", "ply", "--out", seq.string()}).code, 0);
+    const CliResult r = run_cli({"render", "--project", project.string(), "--format", "ply", "--out", (s.dir / "small_b").string()});
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find("changed since the project was saved"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("target.checksum"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(s.dir / "small_b"));
+    // --target renders onto it deliberately.
+    EXPECT_EQ(run_cli({"render", "--project", project.string(), "--target", seq.string(), "--format", "ply", "--out",
+                       (s.dir / "small_c").string()})
+                  .code,
+              0);
+    // A project written without a checksum (before it existed) is not checked.
+    auto old = j;
+    old["target"].erase("checksum");
+    const fs::path unchecked = s.dir / "small_old.json";
+    std::ofstream(unchecked) << old.dump(2);
+    EXPECT_EQ(run_cli({"render", "--project", unchecked.string(), "--format", "ply", "--out", (s.dir / "small_d").string()}).code, 0);
+}
+
 static void check_WrongChecksumExitsWithOneNamingTheClip()
 {
     const Scene& s = *scene;
@@ -558,6 +647,14 @@ TEST(CliProject, CrownSplashProjectEndToEnd)
     {
         SCOPED_TRACE("CutThenPasteInPlaceOfTheDefaultClipIsWithinOnePercentOnEveryFrame");
         check_CutThenPasteInPlaceOfTheDefaultClipIsWithinOnePercentOnEveryFrame();
+    }
+    {
+        SCOPED_TRACE("RenderTargetRendersTheEditsOntoAFullResolutionSequence");
+        check_RenderTargetRendersTheEditsOntoAFullResolutionSequence();
+    }
+    {
+        SCOPED_TRACE("AChangedTargetIsRefusedUnlessGivenAsTarget");
+        check_AChangedTargetIsRefusedUnlessGivenAsTarget();
     }
     {
         SCOPED_TRACE("UsageErrorsExitWithTwo");

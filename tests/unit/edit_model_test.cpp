@@ -789,4 +789,6 @@ TEST(EditModel, RetimedMeshFramesShowTheNearestFrameAndTheLaterOneAtATie)
     p.time_scale = 0.4f;  // target frame 1 at clip time 0.4: the earlier frame is nearer
     model.replace(0, paste_of(clip, p));
     EXPECT_EQ(model.frame(1)->vertex_count(), plane + small);
+    // Meshes are appended without any lookup into the frame: no insertion index was built.
+    EXPECT_EQ(model.stats().targets_prepared, 0u);
 }

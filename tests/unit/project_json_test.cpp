@@ -390,3 +390,23 @@ TEST_F(ProjectJson, ExportWritesNamedFramesWithProgressAndRefusesBadRanges)
     EXPECT_THROW(export_frames(model, 0, 4, MeshFormat::ply, dir_ / "cancelled", {.cancel = &cancel}), CancelledError);
     EXPECT_FALSE(fs::exists(dir_ / "cancelled" / "frame_0000.ply"));
 }
+
+TEST_F(ProjectJson, TargetChecksumIsTheCrc32OfTheFrameNamesAndSizesAndRoundTrips)
+{
+    SequenceListing listing;
+    listing.frames = {{0, dir_ / "seq" / "f_0000.ply", 120}, {1, dir_ / "seq" / "f_0001.ply", 7}};
+    const std::string text = "f_0000.ply\t120\nf_0001.ply\t7\n";
+    const auto crc = static_cast<std::uint32_t>(
+        crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(text.data()), static_cast<uInt>(text.size())));
+    EXPECT_EQ(api::listing_checksum(listing), crc);
+    listing.frames[1].file_size = 8;
+    EXPECT_NE(api::listing_checksum(listing), crc);
+
+    const json j = api::project_json(dir_ / "seq", 6, std::nullopt, edits(), project_file_, 0x0badf00du);
+    EXPECT_EQ(j["target"]["checksum"], "0badf00d");
+    EXPECT_EQ(api::parse_project(j, project_file_).target_checksum, 0x0badf00du);
+    EXPECT_FALSE(api::parse_project(saved(), project_file_).target_checksum.has_value()) << "optional: older projects have none";
+    json bad = j;
+    bad["target"]["checksum"] = "xyz";
+    expect_refused(bad, "target.checksum", "8 hexadecimal digits");
+}
