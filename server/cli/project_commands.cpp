@@ -7,6 +7,7 @@
 #include "cli/arguments.h"
 #include "cli/cli.h"
 #include "cli/commands.h"
+#include "cli/detection_input.h"
 #include "cli/progress.h"
 #include "stsculpt/edit/edit_model.h"
 #include "stsculpt/edit/export.h"
@@ -40,7 +41,7 @@ int paste_command(const std::vector<std::string>& args, std::ostream& out, std::
 {
     const Arguments a = Arguments::parse(args, {"in-place", "json"},
                                          {"project", "target", "clip", "position", "rotation", "scale", "start-frame",
-                                          "time-scale", "fade-in", "fade-out"});
+                                          "time-scale", "fade-in", "fade-out", "params"});
     if (!a.positionals().empty()) throw UsageError("unexpected argument '" + a.positionals()[0] + "'");
     const fs::path project_file = a.required("project");
     const fs::path clip_file = a.required("clip");
@@ -56,6 +57,10 @@ int paste_command(const std::vector<std::string>& args, std::ostream& out, std::
     const auto time_scale = optional_value(a, "time-scale", parse_float_value);
     const auto fade_in = optional_value(a, "fade-in", parse_float_value);
     const auto fade_out = optional_value(a, "fade-out", parse_float_value);
+    // The detection parameters the project records (PUT /detection's body), for whoever detects
+    // features on its target again; they do not change how the edits evaluate.
+    const std::optional<DetectionParameters> detection =
+        a.has("params") ? std::optional(load_detection_parameters(a)) : std::nullopt;
 
     api::Project project;
     const bool exists = fs::exists(project_file);
@@ -84,6 +89,7 @@ int paste_command(const std::vector<std::string>& args, std::ostream& out, std::
     p.fade_out = fade_out.value_or(0.0f);
     validate(p);
 
+    if (detection) project.detection = detection;
     const Edit edit = PasteEdit{clip, p};
     const std::vector<std::size_t> touched = frames_touched(edit, project.frames);
     project.edits.push_back(edit);

@@ -15,6 +15,7 @@
 #include <unordered_map>
 
 
+#include "api/detection_json.h"
 #include "api/project_json.h"
 #include "cli/arguments.h"
 #include "cli_harness.h"
@@ -590,6 +591,36 @@ static void check_AChangedTargetIsRefusedUnlessGivenAsTarget()
     EXPECT_EQ(run_cli({"render", "--project", unchecked.string(), "--format", "ply", "--out", (s.dir / "small_d").string()}).code, 0);
 }
 
+static void check_PasteParamsRecordsTheDetectionParameters()
+{
+    const Scene& s = *scene;
+    DetectionParameters params;
+    params.beta = 3;
+    params.gamma = 12.5f;
+    const fs::path body = s.dir / "detection.json", project = s.dir / "with_detection.json";
+    std::ofstream(body) << api::detection_parameters_json(params).dump();
+    ASSERT_EQ(run_cli({"paste", "--project", project.string(), "--target", s.plane_dir.string(), "--clip", s.clip_file.string(),
+                       "--params", body.string()})
+                  .code,
+              0);
+    const auto as_json = [](const std::optional<DetectionParameters>& d) {
+        return d ? api::detection_parameters_json(*d) : nlohmann::json();
+    };
+    EXPECT_EQ(as_json(api::read_project(project).detection), api::detection_parameters_json(params));
+    EXPECT_EQ(nlohmann::json::parse(file_text(project))["detection"]["beta"], 3);
+    // A later paste without --params keeps them.
+    ASSERT_EQ(run_cli({"paste", "--project", project.string(), "--clip", s.clip_file.string()}).code, 0);
+    const api::Project reread = api::read_project(project);
+    EXPECT_EQ(as_json(reread.detection), api::detection_parameters_json(params));
+    EXPECT_EQ(reread.edits.size(), 2u);
+    // A malformed body is refused before the project changes.
+    std::ofstream(body) << R"({"beta": -1})";
+    const CliResult bad = run_cli({"paste", "--project", project.string(), "--clip", s.clip_file.string(), "--params", body.string()});
+    EXPECT_NE(bad.code, 0);
+    EXPECT_NE(bad.err.find(body.string()), std::string::npos) << bad.err;
+    EXPECT_EQ(api::read_project(project).edits.size(), 2u);
+}
+
 static void check_WrongChecksumExitsWithOneNamingTheClip()
 {
     const Scene& s = *scene;
@@ -655,6 +686,10 @@ TEST(CliProject, CrownSplashProjectEndToEnd)
     {
         SCOPED_TRACE("AChangedTargetIsRefusedUnlessGivenAsTarget");
         check_AChangedTargetIsRefusedUnlessGivenAsTarget();
+    }
+    {
+        SCOPED_TRACE("PasteParamsRecordsTheDetectionParameters");
+        check_PasteParamsRecordsTheDetectionParameters();
     }
     {
         SCOPED_TRACE("UsageErrorsExitWithTwo");
