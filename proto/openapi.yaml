@@ -796,6 +796,59 @@ paths:
         "404": { $ref: "#/components/responses/NotFound" }
         "409": { $ref: "#/components/responses/Conflict" }
 
+  /api/v1/animations/{id}/project:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+    get:
+      tags: [pastes]
+      operationId: getProject
+      summary: The animation's edit stack as a project file for `stsculpt render`
+      description: >-
+        The project JSON of server/api/project_json.h (`stsculpt paste` writes the same format):
+        target.sequence is the animation's source, detection the current parameters, each clip
+        named "<clip id>.stsclip" with the CRC-32 of its bytes. Save it beside the clip files
+        (GET /api/v1/clips/{id}/file) and render it, on the source or, with `render --target SEQ`,
+        on a full-resolution sequence of as many frames (pastes transfer, cuts do not).
+      responses:
+        "200":
+          description: The project file.
+          content:
+            application/json:
+              schema:
+                type: object
+                required: [format, version, target, clips, edits]
+                properties:
+                  format: { type: string, enum: [stsculpt-project] }
+                  version: { type: integer }
+                  target:
+                    type: object
+                    required: [sequence, frames]
+                    properties:
+                      sequence: { type: string }
+                      frames: { type: integer }
+                      checksum: { type: string }
+                  detection: { type: object }
+                  clips:
+                    type: array
+                    items:
+                      type: object
+                      required: [file, checksum]
+                      properties:
+                        file: { type: string }
+                        checksum: { type: string }
+                  edits: { type: array, items: { type: object } }
+              example:
+                format: stsculpt-project
+                version: 1
+                target: { sequence: splash-flip-32, frames: 32 }
+                clips: [{ file: c1.stsclip, checksum: 1a2b3c4d }]
+                edits: [{ type: paste, clip: 0, position: [0.1, 0, 0.2], time_scale: 0.5 }]
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
+
   /api/v1/animations/{id}/events:
     parameters:
       - $ref: "#/components/parameters/AnimationId"

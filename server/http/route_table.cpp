@@ -35,6 +35,7 @@ const std::vector<RouteInfo>& route_table()
         {"POST", "/api/v1/animations/{id}/undo"},
         {"POST", "/api/v1/animations/{id}/redo"},
         {"GET", "/api/v1/animations/{id}/history"},
+        {"GET", "/api/v1/animations/{id}/project"},
         {"GET", "/api/v1/animations/{id}/events"},
         {"POST", "/api/v1/animations/{id}/export"},
         {"GET", "/api/v1/jobs/{job}"},

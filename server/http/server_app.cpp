@@ -381,6 +381,7 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
     h["POST /api/v1/animations/{id}/undo"] = [&sv](Context& c) { c.send(sv.undo(c.who, c.param(0))); };
     h["POST /api/v1/animations/{id}/redo"] = [&sv](Context& c) { c.send(sv.redo(c.who, c.param(0))); };
     h["GET /api/v1/animations/{id}/history"] = [&sv](Context& c) { c.send(sv.history(c.who, c.param(0))); };
+    h["GET /api/v1/animations/{id}/project"] = [&sv](Context& c) { c.send(sv.project(c.who, c.param(0))); };
     h["GET /api/v1/animations/{id}/events"] = [&sv](Context& c) {
         const std::shared_ptr<Animation> a = sv.animation(c.who, c.param(0), false);
         // Events after the one the client last saw (Last-Event-ID, as EventSource reconnects

@@ -15,6 +15,7 @@
 #include "api/detection_json.h"
 #include "api/draco_frame.h"
 #include "api/paste_json.h"
+#include "api/project_json.h"
 #include "service/requests.h"
 #include "stsculpt/edit/export.h"
 #include "stsculpt/features/edited_attributes.h"
@@ -1037,6 +1038,29 @@ json Services::history(const Principal& p, const std::string& id)
             {"can_undo", a->edits->can_undo()},
             {"can_redo", a->edits->can_redo()},
             {"entries", std::move(entries)}};
+}
+
+json Services::project(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    DetectionParameters detection;
+    {
+        std::lock_guard lock(a->detect_mutex);
+        detection = a->detector->parameters();
+    }
+    std::vector<Edit> edits;
+    std::size_t frames = 0;
+    {
+        std::lock_guard lock(a->edit_mutex);
+        edits = a->edits->edits();
+        frames = a->edits->frame_count();
+    }
+    // Clip files beside the project file: "/<id>.stsclip" relative to "/project.json".
+    for (Edit& e : edits)
+        if (auto* paste = std::get_if<PasteEdit>(&e)) paste->clip.file = "/" + paste->clip.file + ".stsclip";
+    json j = api::project_json("/" + a->source, frames, detection, edits, "/project.json");
+    j["target"]["sequence"] = a->source;  // as the server knows it; render --target names another
+    return j;
 }
 
 std::uint64_t Services::get_animation_revision(Animation& a)

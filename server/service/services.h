@@ -277,6 +277,10 @@ public:
     nlohmann::json undo(const Principal& p, const std::string& id);
     nlohmann::json redo(const Principal& p, const std::string& id);
     nlohmann::json history(const Principal& p, const std::string& id);
+    /// The animation's edit stack as a project file (project_json.h) for `stsculpt render`: clips
+    /// named "<clip id>.stsclip" with their checksums (GET /clips/{id}/file gives the bytes),
+    /// target.sequence the animation's source, the current detection parameters.
+    nlohmann::json project(const Principal& p, const std::string& id);
     /// Waits up to `timeout` for events after index `after`; returns them (maybe none) and moves
     /// `after` past them.
     std::vector<nlohmann::json> wait_events(Animation& a, std::size_t& after, std::chrono::milliseconds timeout);

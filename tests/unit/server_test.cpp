@@ -7,12 +7,16 @@
 #include <atomic>
 #include <chrono>
 #include <cstring>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <set>
 #include <thread>
 
 #include "api/draco_frame.h"
+#include "api/project_json.h"
+#include "stsculpt/edit/edit_model.h"
+#include "stsculpt/sequence/sequence.h"
 #include "stsculpt/io/mesh_io.h"
 #include "stsculpt/representation/feature_file.h"
 
@@ -471,4 +475,55 @@ TEST(ServerPastes, KeyframedPositionIsAcceptedListedAndMovesTheKeyedFrames)
     const Reply after = get(*c, base + "/pastes");
     EXPECT_EQ(after.body[0]["keys"]["position"]["keys"].size(), 2u);
     EXPECT_EQ(after.body[0]["fade_out"].get<double>(), 1.0);
+}
+
+TEST(ServerProject, TheEditStackExportsAsAProjectFileThatRendersTheSameFrames)
+{
+    TestServer s("project");
+    auto c = s.client();
+    const Detected d = load_and_detect(*c);
+    const std::string base = "/api/v1/animations/" + d.id;
+    const json clip = copy_detected(*c, d);
+    ASSERT_TRUE(clip.contains("id"));
+    const std::string cid = clip["id"];
+    const json anchor = clip["anchor"];
+    const Reply paste = post(*c, base + "/pastes",
+                             json{{"clip", cid}, {"position", {anchor[0].get<double>() + 0.1, anchor[1], anchor[2]}}, {"time_scale", 0.5}});
+    ASSERT_EQ(paste.status, 201) << paste.raw;
+
+    const Reply project = get(*c, base + "/project");
+    ASSERT_EQ(project.status, 200) << project.raw;
+    const json& j = project.body;
+    EXPECT_EQ(j["format"], "stsculpt-project");
+    EXPECT_EQ(j["target"]["sequence"], "splash-flip-32");
+    ASSERT_EQ(j["clips"].size(), 1u);
+    EXPECT_EQ(j["clips"][0]["file"], cid + ".stsclip");
+    ASSERT_EQ(j["edits"].size(), 1u);
+    EXPECT_EQ(j["edits"][0]["type"], "paste");
+    EXPECT_EQ(j["edits"][0]["time_scale"].get<double>(), 0.5);
+
+    // Saved beside the data with its clip downloaded from the clip file route, it reads back (the
+    // checksum matches those bytes) and evaluates to the frames the server serves.
+    const fs::path dir = s.root() / "data";
+    const Reply bytes = get(*c, "/api/v1/clips/" + cid + "/file");
+    ASSERT_EQ(bytes.status, 200);
+    std::ofstream(dir / (cid + ".stsclip"), std::ios::binary) << bytes.raw;
+    const api::Project reread = api::parse_project(j, dir / "project.json");
+    ASSERT_EQ(reread.edits.size(), 1u);
+    FrameStore store(list_sequence(reread.target.string()));
+    ASSERT_EQ(store.frame_count(), reread.frames);
+    EditModel model(store);
+    model.add(reread.edits[0]);
+    const std::size_t t = std::size_t(clip["start"].get<int>()) + 1;
+    const Reply served = get(*c, frame_path(d.id, int(t)), {{"Accept", "application/ply"}});
+    ASSERT_EQ(served.status, 200);
+    const fs::path ply = s.root() / "served.ply";
+    std::ofstream(ply, std::ios::binary) << served.raw;
+    const TriangleMesh from_server = read_mesh(ply);
+    const TriangleMesh& from_project = *model.frame(t);
+    EXPECT_EQ(from_server.positions, from_project.positions);
+    EXPECT_EQ(from_server.triangles, from_project.triangles);
+    EXPECT_NE(from_project.positions, store.frame(t)->mesh->positions) << "the paste shows at frame " << t;
+
+    expect_problem(get(*c, "/api/v1/animations/nope/project"), 404, "");
 }
