@@ -488,38 +488,26 @@ std::vector<std::vector<Vec3f>> evaluated_fresh(FrameStore& store, const std::ve
 
 } // namespace
 
-TEST(EditModel, AStartJustAfterAFrameInvalidatesThatFrame)
+TEST(EditModel, AStartJustOffAWholeFrameInvalidatesEveryFrameItShowsOn)
 {
-    // Frame 3 shows clip time -0.00005, within the rounding slack: clip frame 0 shows there, so
-    // frame 3 must be invalidated too.
+    // Start 3.00005: frame 3 shows clip time -0.00005, within the rounding slack, so clip frame 0
+    // shows there. Start 2.99995: frame 5 shows clip time 2.00005, the last clip frame. Either
+    // way frames 3-5 show the clip and must be invalidated.
     const auto clip = bump_clip(3);
-    FrameStore store("plane", flat_sequence(8));
-    EditModel model(store);
-    for (std::size_t t = 0; t < 8; ++t) model.frame(t);
-    PasteParameters p;
-    p.position = clip->anchor();
-    p.start_frame = 3.00005f;
-    model.add(paste_of(clip, p));
-    EXPECT_EQ(model.last_changed_frames(), (std::vector<std::size_t>{3, 4, 5}));
-    EXPECT_EQ(frames_touched(model.edits()[0], 8), (std::vector<std::size_t>{3, 4, 5}));
-    EXPECT_FALSE(same_positions(*model.frame(3), test::flat_grid(n, size)));
-    EXPECT_TRUE(model.frame(3)->positions == evaluated_fresh(store, model.edits())[3]);
-}
-
-TEST(EditModel, AStartJustBeforeAFrameInvalidatesTheLastFrame)
-{
-    // Frame 5 shows clip time 2.00005, within the slack of the last clip frame.
-    const auto clip = bump_clip(3);
-    FrameStore store("plane", flat_sequence(8));
-    EditModel model(store);
-    for (std::size_t t = 0; t < 8; ++t) model.frame(t);
-    PasteParameters p;
-    p.position = clip->anchor();
-    p.start_frame = 2.99995f;
-    model.add(paste_of(clip, p));
-    EXPECT_EQ(model.last_changed_frames(), (std::vector<std::size_t>{3, 4, 5}));
-    EXPECT_FALSE(same_positions(*model.frame(5), test::flat_grid(n, size)));
-    EXPECT_TRUE(model.frame(5)->positions == evaluated_fresh(store, model.edits())[5]);
+    for (const auto& [start, edge] : {std::pair{3.00005f, std::size_t{3}}, std::pair{2.99995f, std::size_t{5}}}) {
+        SCOPED_TRACE("start frame " + std::to_string(start));
+        FrameStore store("plane", flat_sequence(8));
+        EditModel model(store);
+        for (std::size_t t = 0; t < 8; ++t) model.frame(t);
+        PasteParameters p;
+        p.position = clip->anchor();
+        p.start_frame = start;
+        model.add(paste_of(clip, p));
+        EXPECT_EQ(model.last_changed_frames(), (std::vector<std::size_t>{3, 4, 5}));
+        EXPECT_EQ(frames_touched(model.edits()[0], 8), (std::vector<std::size_t>{3, 4, 5}));
+        EXPECT_FALSE(same_positions(*model.frame(edge), test::flat_grid(n, size)));
+        EXPECT_TRUE(model.frame(edge)->positions == evaluated_fresh(store, model.edits())[edge]);
+    }
 }
 
 TEST(EditModel, EveryFrameAChangeAltersIsInvalidated)
