@@ -525,6 +525,11 @@ std::map<std::string, RouteCases> error_matrix(World& w)
         m["GET /api/v1/animations/{id}/history"] = rc;
     }
     {
+        RouteCases rc = on_animation("GET", "/project", json());
+        rc.success = [=, &w] { return P{{"project", req(A, "GET", anim() + "/project"), 200}}; };
+        m["GET /api/v1/animations/{id}/project"] = rc;
+    }
+    {
         RouteCases rc = on_animation("GET", "/events", json(), true);
         rc.success = [=, &w] { return P{{"first event", stream(A, anim() + "/events"), 200, "", [](const Reply& r) {
                                         EXPECT_NE(r.raw.find("event: hello"), std::string::npos) << r.raw;
