@@ -10,8 +10,9 @@
 /// edits touch (before and after the change). Every change bumps the revision; undo and redo are
 /// changes too, and give back bit-identical frames.
 ///
-/// Frames that pastes touch also keep their prepared insertion target (the input frame after its
-/// cuts, with its adjacency and k-d tree) under a memory budget, so that evaluating such a frame
+/// Frames where a stamp or stitched mesh is pasted also keep their prepared insertion target (the
+/// input frame after its cuts, with its adjacency and k-d tree; meshes alone are appended and need
+/// none) under a memory budget, so that evaluating such a frame
 /// again after a paste's parameters changed (a gizmo drag) does not rebuild it. It is reused while
 /// the input frame's revision and the frame's cuts are unchanged.
 ///
