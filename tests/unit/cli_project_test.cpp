@@ -10,13 +10,16 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 #include <unordered_map>
 
 
+#include "api/detection_json.h"
 #include "api/project_json.h"
 #include "cli/arguments.h"
 #include "cli_harness.h"
+#include "hausdorff.h"
 #include "stsculpt/error.h"
 #include "stsculpt/io/mesh_io.h"
 #include "stsculpt/representation/feature_file.h"
@@ -113,6 +116,7 @@ struct Scene {
     float crown_origin_z = 0;  // mean stamp origin height of the crown frames, source coordinates
     std::uint32_t crown_first = 0, crown_last = 0;  // clip frames with a displacement above 0.01
     std::uint32_t last_mesh_frame = 0;
+    std::size_t crown_top_vertex = 0;  // the highest vertex of frame 10, which picks the crown
     static constexpr int resolution = 121;
     static constexpr float size = 2.4f;
     static constexpr std::size_t frames = 96;
@@ -146,6 +150,7 @@ void build_scene()
     std::size_t top = 0;
     for (std::size_t i = 1; i < frame10.vertex_count(); ++i)
         if (frame10.positions[i].z > frame10.positions[top].z) top = i;
+    s->crown_top_vertex = top;
     s->clip_file = s->dir / "crown.stsclip";
     s->cut_dir = s->dir / "cut";
     // Stamps only: the scene below measures the crown as the plane's displacement.
@@ -453,10 +458,167 @@ static void check_UsageErrorsExitWithTwo()
         EXPECT_EQ(r.code, 2) << line << "\n" << r.err;
         EXPECT_FALSE(r.err.empty()) << line;
     }
+    const CliResult frozen = run_cli({"paste", "--project", p, "--target", plane, "--clip", clip, "--time-scale", "0"});
+    EXPECT_NE(frozen.err.find("time scale must be finite and > 0, got 0"), std::string::npos) << frozen.err;
+    const CliResult negative = run_cli({"paste", "--project", p, "--target", plane, "--clip", clip, "--fade-out", "-1.5"});
+    EXPECT_NE(negative.err.find("fade out must be finite and >= 0, got -1.5"), std::string::npos) << negative.err;
     EXPECT_FALSE(fs::exists(s.dir / "usage.json")) << "a refused paste writes nothing";
     EXPECT_FALSE(fs::exists(s.dir / "x"));
     // The project's edits are untouched by the refused paste onto it.
     EXPECT_EQ(nlohmann::json::parse(file_text(s.project))["edits"].size(), 2u);
+}
+
+static void check_CutThenPasteInPlaceOfTheDefaultClipIsWithinOnePercentOnEveryFrame()
+{
+    // The default copy (stamps, and stitched meshes where a stamp would miss the fidelity goal):
+    // cut out and pasted back in place, every frame of the clip comes back within 1% of L(F), the
+    // goal (README, "Representation fidelity"), by an independent symmetric Hausdorff distance.
+    const Scene& s = *scene;
+    const std::string seq = test::shared_data("splash-flip-64").string();
+    const fs::path clip_file = s.dir / "crown_default.stsclip", cut_dir = s.dir / "cut_default";
+    const CliResult copy = run_cli({"copy", seq, "--frame", "10", "--vertex", std::to_string(s.crown_top_vertex), "--out",
+                                    clip_file.string(), "--cut", "--cut-out", cut_dir.string()});
+    ASSERT_EQ(copy.code, 0) << copy.err;
+    const Clip clip = read_clip_file(clip_file);
+    ASSERT_GT(clip.count(RepresentationKind::stitched_mesh), 0u) << "the default copy falls back to stitched meshes";
+    const fs::path project = s.dir / "inplace_default.json", out = s.dir / "inplace_default";
+    ASSERT_EQ(run_cli({"paste", "--project", project.string(), "--target", cut_dir.string(), "--clip", clip_file.string(), "--in-place"}).code, 0);
+    const std::size_t first = clip.start(), last = std::min<std::size_t>(clip.end() + 1, list_sequence(seq).frames.size() - 1);
+    ASSERT_EQ(run_cli({"render", "--project", project.string(), "--frames", std::to_string(first) + "-" + std::to_string(last),
+                       "--format", "ply", "--out", out.string()})
+                  .code,
+              0);
+    const float size = clip.bbox().diagonal();
+    const SequenceListing input = list_sequence(seq);
+    float worst = 0;
+    for (std::size_t t = first; t <= last; ++t) {
+        const TriangleMesh original = read_mesh(input.frames[t].path);
+        const TriangleMesh restored = read_mesh(out / frame_name(t, "ply"));
+        const float d = test::symmetric_hausdorff(restored, original);
+        EXPECT_LE(d, 0.01f * size) << "frame " << t << ": " << 100 * d / size << "% of L(F)";
+        worst = std::max(worst, d);
+    }
+    std::cout << "cut then paste in place, default clip: worst " << 100 * worst / size << "% of L(F) over frames " << first
+              << "-" << last << "\n";
+}
+
+static void check_RenderTargetRendersTheEditsOntoAFullResolutionSequence()
+{
+    // The project was edited on the 121 x 121 plane (the proxy); --target renders it on a
+    // 241 x 241 plane of as many frames.
+    const Scene& s = *scene;
+    const fs::path fine = s.dir / "plane_fine";
+    ASSERT_EQ(run_cli({"generate", "plane", "--size", "2.4", "--resolution", "241", "--frames", std::to_string(Scene::frames),
+                       "--format", "ply", "--out", fine.string()})
+                  .code,
+              0);
+    const std::size_t t = 4 + 2 * (s.crown_first + s.crown_last) / 2;  // paste A's crown
+    const fs::path out = s.dir / "fine";
+    const CliResult r = run_cli({"render", "--project", s.project.string(), "--target", fine.string(), "--frames",
+                                 std::to_string(t) + "-" + std::to_string(t), "--format", "ply", "--out", out.string()});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const TriangleMesh edited = read_mesh(out / frame_name(t, "ply"));
+    const TriangleMesh input = read_mesh(fine / frame_name(t, "ply"));
+    ASSERT_GE(edited.vertex_count(), input.vertex_count());
+    EXPECT_EQ(input.vertex_count(), 241u * 241u);
+    const Footprint near_a = s.footprint(Scene::a_x, Scene::a_y, Scene::a_scale, 0.02f);
+    const Footprint around_a = s.footprint(Scene::a_x, Scene::a_y, Scene::a_scale, 0.1f);
+    const Footprint around_b = s.footprint(Scene::b_x, Scene::b_y, Scene::b_scale, 0.06f);
+    float displaced = 0, proxy_displaced = 0;
+    std::size_t moved_far = 0;
+    for (std::size_t i = 0; i < input.vertex_count(); ++i) {
+        const float d = distance(edited.positions[i], input.positions[i]);
+        if (near_a.contains(input.positions[i])) displaced = std::max(displaced, d);
+        if (!around_a.contains(input.positions[i]) && !around_b.contains(input.positions[i])) moved_far += d > 0;
+    }
+    const TriangleMesh proxy = read_mesh(s.whole / frame_name(t, "ply")), proxy_input = read_mesh(s.plane_dir / frame_name(t, "ply"));
+    for (std::size_t i = 0; i < proxy_input.vertex_count(); ++i)
+        if (near_a.contains(proxy_input.positions[i]))
+            proxy_displaced = std::max(proxy_displaced, distance(proxy.positions[i], proxy_input.positions[i]));
+    EXPECT_GT(displaced, 0.005f);
+    EXPECT_NEAR(displaced, proxy_displaced, 0.25f * proxy_displaced) << "the crown at full resolution is the proxy's crown";
+    EXPECT_EQ(moved_far, 0u);
+
+    // Another frame count: a usage error naming both.
+    const fs::path shorter = s.dir / "plane_short";
+    ASSERT_EQ(run_cli({"generate", "plane", "--resolution", "11", "--frames", "5", "--out", shorter.string()}).code, 0);
+    const CliResult wrong = run_cli({"render", "--project", s.project.string(), "--target", shorter.string(), "--format", "ply",
+                                     "--out", (s.dir / "short_out").string()});
+    EXPECT_EQ(wrong.code, 2);
+    EXPECT_NE(wrong.err.find("has 5 frames; the project's edits were made for 96"), std::string::npos) << wrong.err;
+    EXPECT_FALSE(fs::exists(s.dir / "short_out"));
+
+    // Cuts name vertices of the project's own frames: refused with --target.
+    auto j = nlohmann::json::parse(file_text(s.project));
+    j["edits"].push_back({{"type", "cut"}, {"parts", {{{"frame", 0}, {"closed", true}, {"vertices", {0}}}}}});
+    const fs::path with_cut = s.dir / "with_cut.json";
+    std::ofstream(with_cut) << j.dump(2);
+    const CliResult cut = run_cli({"render", "--project", with_cut.string(), "--target", fine.string(), "--frames", "0-0",
+                                   "--format", "ply", "--out", (s.dir / "cut_out").string()});
+    EXPECT_EQ(cut.code, 2);
+    EXPECT_NE(cut.err.find("cuts name vertices"), std::string::npos) << cut.err;
+    EXPECT_FALSE(fs::exists(s.dir / "cut_out"));
+}
+
+static void check_AChangedTargetIsRefusedUnlessGivenAsTarget()
+{
+    const Scene& s = *scene;
+    const fs::path seq = s.dir / "small_plane", project = s.dir / "small.json";
+    ASSERT_EQ(run_cli({"generate", "plane", "--resolution", "11", "--frames", "4", "--format", "ply", "--out", seq.string()}).code, 0);
+    ASSERT_EQ(run_cli({"paste", "--project", project.string(), "--target", seq.string(), "--clip", s.clip_file.string()}).code, 0);
+    const auto j = nlohmann::json::parse(file_text(project));
+    ASSERT_TRUE(j["target"].contains("checksum"));
+    ASSERT_EQ(run_cli({"render", "--project", project.string(), "--format", "ply", "--out", (s.dir / "small_a").string()}).code, 0);
+
+    // The same names and frame count, other frames: refused, naming the target.
+    fs::remove_all(seq);
+    ASSERT_EQ(run_cli({"generate", "plane", "--resolution", "13", "--frames", "4", "--format", "ply", "--out", seq.string()}).code, 0);
+    const CliResult r = run_cli({"render", "--project", project.string(), "--format", "ply", "--out", (s.dir / "small_b").string()});
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find("changed since the project was saved"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("target.checksum"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(s.dir / "small_b"));
+    // --target renders onto it deliberately.
+    EXPECT_EQ(run_cli({"render", "--project", project.string(), "--target", seq.string(), "--format", "ply", "--out",
+                       (s.dir / "small_c").string()})
+                  .code,
+              0);
+    // A project written without a checksum (before it existed) is not checked.
+    auto old = j;
+    old["target"].erase("checksum");
+    const fs::path unchecked = s.dir / "small_old.json";
+    std::ofstream(unchecked) << old.dump(2);
+    EXPECT_EQ(run_cli({"render", "--project", unchecked.string(), "--format", "ply", "--out", (s.dir / "small_d").string()}).code, 0);
+}
+
+static void check_PasteParamsRecordsTheDetectionParameters()
+{
+    const Scene& s = *scene;
+    DetectionParameters params;
+    params.beta = 3;
+    params.gamma = 12.5f;
+    const fs::path body = s.dir / "detection.json", project = s.dir / "with_detection.json";
+    std::ofstream(body) << api::detection_parameters_json(params).dump();
+    ASSERT_EQ(run_cli({"paste", "--project", project.string(), "--target", s.plane_dir.string(), "--clip", s.clip_file.string(),
+                       "--params", body.string()})
+                  .code,
+              0);
+    const auto as_json = [](const std::optional<DetectionParameters>& d) {
+        return d ? api::detection_parameters_json(*d) : nlohmann::json();
+    };
+    EXPECT_EQ(as_json(api::read_project(project).detection), api::detection_parameters_json(params));
+    EXPECT_EQ(nlohmann::json::parse(file_text(project))["detection"]["beta"], 3);
+    // A later paste without --params keeps them.
+    ASSERT_EQ(run_cli({"paste", "--project", project.string(), "--clip", s.clip_file.string()}).code, 0);
+    const api::Project reread = api::read_project(project);
+    EXPECT_EQ(as_json(reread.detection), api::detection_parameters_json(params));
+    EXPECT_EQ(reread.edits.size(), 2u);
+    // A malformed body is refused before the project changes.
+    std::ofstream(body) << R"({"beta": -1})";
+    const CliResult bad = run_cli({"paste", "--project", project.string(), "--clip", s.clip_file.string(), "--params", body.string()});
+    EXPECT_NE(bad.code, 0);
+    EXPECT_NE(bad.err.find(body.string()), std::string::npos) << bad.err;
+    EXPECT_EQ(api::read_project(project).edits.size(), 2u);
 }
 
 static void check_WrongChecksumExitsWithOneNamingTheClip()
@@ -512,6 +674,22 @@ TEST(CliProject, CrownSplashProjectEndToEnd)
     {
         SCOPED_TRACE("CutThenPasteInPlaceReproducesTheInput");
         check_CutThenPasteInPlaceReproducesTheInput();
+    }
+    {
+        SCOPED_TRACE("CutThenPasteInPlaceOfTheDefaultClipIsWithinOnePercentOnEveryFrame");
+        check_CutThenPasteInPlaceOfTheDefaultClipIsWithinOnePercentOnEveryFrame();
+    }
+    {
+        SCOPED_TRACE("RenderTargetRendersTheEditsOntoAFullResolutionSequence");
+        check_RenderTargetRendersTheEditsOntoAFullResolutionSequence();
+    }
+    {
+        SCOPED_TRACE("AChangedTargetIsRefusedUnlessGivenAsTarget");
+        check_AChangedTargetIsRefusedUnlessGivenAsTarget();
+    }
+    {
+        SCOPED_TRACE("PasteParamsRecordsTheDetectionParameters");
+        check_PasteParamsRecordsTheDetectionParameters();
     }
     {
         SCOPED_TRACE("UsageErrorsExitWithTwo");
