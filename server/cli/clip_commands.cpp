@@ -28,16 +28,18 @@ int copy_command(const std::vector<std::string>& args, std::ostream& out, std::o
     if (a.has("cut") != a.has("cut-out")) throw UsageError("--cut needs --cut-out DIR (where the cut frames go), and only with --cut");
     const DetectionParameters p = load_detection_parameters(a);
     DetectedSequence d(a.positionals()[0]);
+    const bool by_vertex = !a.has("feature");
+    const long long frame = by_vertex ? a.required_integer("frame", 0, std::numeric_limits<std::int32_t>::max()) : 0;
+    const long long vertex = by_vertex ? a.required_integer("vertex", 0, std::numeric_limits<std::int32_t>::max()) : 0;
+    if (by_vertex) check_frame_and_vertex(d, frame, vertex);
     run_detection(d, p, err);
 
     std::uint32_t id = 0;
-    if (a.has("feature")) {
+    if (!by_vertex) {
         id = static_cast<std::uint32_t>(a.required_integer("feature", 0, std::numeric_limits<std::uint32_t>::max()));
         if (!d.detector.find_feature(id)) throw NotFoundError("no feature " + std::to_string(id) + " in " + a.positionals()[0]);
     } else {
-        const auto frame = static_cast<std::size_t>(a.required_integer("frame", 0, std::numeric_limits<std::int32_t>::max()));
-        const auto vertex = static_cast<std::uint32_t>(a.required_integer("vertex", 0, std::numeric_limits<std::int32_t>::max()));
-        const PickResult pick = d.detector.pick_vertex(frame, vertex);
+        const PickResult pick = d.detector.pick_vertex(static_cast<std::size_t>(frame), static_cast<std::uint32_t>(vertex));
         if (!pick.feature)
             throw NotFoundError("frame " + std::to_string(frame) + ", vertex " + std::to_string(vertex) + " is in no feature");
         id = d.detector.features()[*pick.feature].id;

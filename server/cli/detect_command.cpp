@@ -27,6 +27,18 @@ DetectionParameters load_detection_parameters(const Arguments& a)
     return api::parse_detection_parameters(body, *path);
 }
 
+void check_frame_and_vertex(DetectedSequence& d, long long frame, long long vertex)
+{
+    const std::size_t frames = d.store.frame_count();
+    if (frame < 0 || static_cast<std::size_t>(frame) >= frames)
+        throw UsageError("--frame " + std::to_string(frame) + " out of range: the sequence has " + std::to_string(frames) +
+                         " frames, numbered from 0");
+    const std::size_t vertices = d.store.frame(static_cast<std::size_t>(frame))->mesh->vertex_count();
+    if (vertex < 0 || static_cast<std::size_t>(vertex) >= vertices)
+        throw NotFoundError("--vertex " + std::to_string(vertex) + " out of range: frame " + std::to_string(frame) +
+                            " has " + std::to_string(vertices) + " vertices");
+}
+
 void run_detection(DetectedSequence& d, const DetectionParameters& p, std::ostream& err)
 {
     ProgressPrinter progress(err, "detecting");
@@ -76,15 +88,7 @@ int pick_command(const std::vector<std::string>& args, std::ostream& out, std::o
     const long long vertex = a.required_integer("vertex", 0, std::numeric_limits<std::int32_t>::max());
     const DetectionParameters p = load_detection_parameters(a);
     DetectedSequence d(a.positionals()[0]);
-    // Checked before the detection over every frame, so that a typo fails at once.
-    const std::size_t frames = d.store.frame_count();
-    if (static_cast<std::size_t>(frame) >= frames)
-        throw UsageError("--frame " + std::to_string(frame) + " out of range: the sequence has " + std::to_string(frames) +
-                         " frames, numbered from 0");
-    const std::size_t vertices = d.store.frame(static_cast<std::size_t>(frame))->mesh->vertex_count();
-    if (static_cast<std::size_t>(vertex) >= vertices)
-        throw NotFoundError("--vertex " + std::to_string(vertex) + " out of range: frame " + std::to_string(frame) +
-                            " has " + std::to_string(vertices) + " vertices");
+    check_frame_and_vertex(d, frame, vertex);
     run_detection(d, p, err);
     const PickResult pick =
         d.detector.pick_vertex(static_cast<std::size_t>(frame), static_cast<std::uint32_t>(vertex));

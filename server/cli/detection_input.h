@@ -22,6 +22,10 @@ struct DetectedSequence {
     FeatureDetector detector;
 };
 
+/// Refuses a `--frame T --vertex I` outside the sequence, before any detection runs, so that a
+/// typo fails at once. \throw UsageError for the frame, NotFoundError for the vertex.
+void check_frame_and_vertex(DetectedSequence& d, long long frame, long long vertex);
+
 /// Runs detection with progress on `err`.
 void run_detection(DetectedSequence& d, const DetectionParameters& p, std::ostream& err);
 

@@ -167,6 +167,17 @@ TEST_F(CliClip, UsageAndInputErrors)
 {
     EXPECT_EQ(run_cli({"copy", seq_, "--feature", "1", "--frame", "0", "--vertex", "0", "--out", "x"}).code, 2);
     EXPECT_EQ(run_cli({"copy", seq_, "--feature", "1", "--out", "x", "--cut"}).code, 2);
+    // copy checks --frame and --vertex before detecting every frame too, and writes nothing.
+    const fs::path never = dir_ / "never.stsclip";
+    const CliResult late_frame = run_cli({"copy", seq_, "--frame", "100000", "--vertex", "0", "--out", never.string()});
+    EXPECT_EQ(late_frame.code, 2);
+    EXPECT_NE(late_frame.err.find("--frame 100000 out of range"), std::string::npos) << late_frame.err;
+    EXPECT_EQ(late_frame.err.find("detecting"), std::string::npos) << "detection ran before the frame check";
+    const CliResult late_vertex = run_cli({"copy", seq_, "--frame", "0", "--vertex", "99999999", "--out", never.string()});
+    EXPECT_EQ(late_vertex.code, 1);
+    EXPECT_NE(late_vertex.err.find("--vertex 99999999 out of range"), std::string::npos) << late_vertex.err;
+    EXPECT_EQ(late_vertex.err.find("detecting"), std::string::npos) << "detection ran before the vertex check";
+    EXPECT_FALSE(fs::exists(never));
     EXPECT_EQ(run_cli({"clip", "frobnicate", "x"}).code, 2);
     const fs::path bad = dir_ / "bad.stsclip";
     std::ofstream(bad) << "not a clip";
