@@ -132,13 +132,14 @@ int render_command(const std::vector<std::string>& args, std::ostream& out, std:
                                  " and do not transfer to another sequence; render it without --target");
     }
     const SequenceListing listing = list_sequence(other_target ? *other_target : project.target.string());
-    if (other_target && listing.frames.size() != project.frames)
-        throw UsageError("--target " + *other_target + " has " + std::to_string(listing.frames.size()) +
-                         " frames; the project's edits were made for " + std::to_string(project.frames));
-    if (!other_target && listing.frames.size() != project.frames)
+    if (listing.frames.size() != project.frames) {
+        if (other_target)
+            throw UsageError("--target " + *other_target + " has " + std::to_string(listing.frames.size()) +
+                             " frames; the project's edits were made for " + std::to_string(project.frames));
         throw InputError(project_file.string(), {},
                          "field target.frames: the project was saved for " + std::to_string(project.frames) + " frames, " +
                              project.target.string() + " has " + std::to_string(listing.frames.size()));
+    }
     if (!other_target && project.target_checksum && *project.target_checksum != api::listing_checksum(listing))
         throw InputError(project_file.string(), {},
                          "field target.checksum: target " + project.target.string() +
