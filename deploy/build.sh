@@ -7,6 +7,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # The browser editor's three.js, pinned by web_client/package-lock.json and served by the server.
 [ -d "$root/web_client/node_modules/three" ] || (cd "$root/web_client" && npm ci --no-audit --no-fund)
 jobs="$(nproc 2>/dev/null || echo 2)"
-cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release "$@" > "$root/build-configure.log" 2>&1 \
+source "$root/deploy/compiler-cache.sh"
+cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release "${compiler_cache[@]}" "$@" > "$root/build-configure.log" 2>&1 \
   || { cat "$root/build-configure.log"; exit 1; }
 cmake --build "$root/build" -j "$jobs"

@@ -5,6 +5,8 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config git ca-certificates
+  # compiler cache (deploy/compiler-cache.sh): rebuilds of unchanged sources, across clones
+  ccache
   zlib1g-dev
   libopenmesh-dev
   nlohmann-json3-dev

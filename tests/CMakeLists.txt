@@ -1,30 +1,48 @@
-# Tests: every tests/unit/*_test.cpp is its own GoogleTest program; every tests/bench/*_bench.cpp a
-# Google Benchmark program. Real data is read from ../shared/data beside the checkout
-# (STSCULPT_SHARED_DATA overrides it).
-set(STSCULPT_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder with the real sequences")
+# The tests by layer (tests/README.md). One GoogleTest program per layer, each linking only the
+# libraries of its layer, every test labelled so that `ctest -L <label>` runs one layer's suite:
+#   core/    core_tests      stsculpt_core                 label core
+#            core_gl_tests   stsculpt_gl, stsculpt_images  label core (EGL stamps, EXR and PNG images)
+#   server/  server_tests    the server's libraries        label server
+#   cli/     cli_tests       stsculpt_cli                  label cli
+#   web/     web_unit        node's test runner            label web
+#   e2e/     web_e2e         headless chromium             label e2e
+#   contract/, deploy/, fuzz/: labels contract, deploy, fuzz; bench/: benchmarks, run by hand.
+# Data: the sequences committed with the repository (deploy/demo, tests/data) and, for the tests
+# that need the full real data, ../shared/data beside the checkout (STSCULPT_SHARED_DATA overrides
+# it); those tests skip, naming the folder, when it is absent (support/test_data.h).
+set(STSCULPT_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Folder with the full real sequences")
 set(STSCULPT_TEST_DATA "${CMAKE_SOURCE_DIR}/tests/data")
 
 if(STSCULPT_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  file(GLOB STSCULPT_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
-  foreach(test_source ${STSCULPT_UNIT_TESTS})
-    get_filename_component(test_name ${test_source} NAME_WE)
-    add_executable(${test_name} ${test_source})
-    set_target_properties(${test_name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-    target_include_directories(${test_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
-    target_link_libraries(${test_name} PRIVATE stsculpt_core stsculpt_gl stsculpt_images stsculpt_cli stsculpt_storage stsculpt_http GTest::gtest_main GTest::gmock
-                                               ZLIB::ZLIB OpenMeshCore stsculpt_warnings)
-    target_compile_definitions(${test_name} PRIVATE
+  # stsculpt_add_test_program(NAME LABEL FOLDER LIBRARIES... [PCH headers...]): every
+  # FOLDER/*_test.cpp in one program. Tests are listed when CTest runs (PRE_TEST), so a build never
+  # runs a test program, and the sanitizer builds compile without running anything.
+  function(stsculpt_add_test_program name label folder)
+    cmake_parse_arguments(ARG "" "" "LIBRARIES;PCH" ${ARGN})
+    file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
+    add_executable(${name} ${sources})
+    set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+    target_link_libraries(${name} PRIVATE ${ARG_LIBRARIES} GTest::gtest_main GTest::gmock stsculpt_warnings)
+    target_compile_definitions(${name} PRIVATE
       STSCULPT_SHARED_DATA="${STSCULPT_SHARED_DATA}"
       STSCULPT_TEST_DATA="${STSCULPT_TEST_DATA}"
+      STSCULPT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
       STSCULPT_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
-    gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60)
-  endforeach()
-  # server_postgres_test runs the built server binary itself.
-  add_dependencies(server_postgres_test stsculpt-server)
-  # server_crash_test starts (and kills -9) the real stsculpt-server binary.
-  add_dependencies(server_crash_test stsculpt-server)
+    # gtest (and the layer's heavy headers) parsed once per program instead of once per file.
+    target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <gmock/gmock.h> <filesystem> <string> <vector> ${ARG_PCH})
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${label})
+  endfunction()
+
+  stsculpt_add_test_program(core_tests core core LIBRARIES stsculpt_core ZLIB::ZLIB OpenMeshCore)
+  stsculpt_add_test_program(core_gl_tests core core/gl LIBRARIES stsculpt_gl stsculpt_images)
+  stsculpt_add_test_program(server_tests server server LIBRARIES stsculpt_http
+    PCH <nlohmann/json.hpp> <httplib.h>)
+  stsculpt_add_test_program(cli_tests cli cli LIBRARIES stsculpt_cli PCH <nlohmann/json.hpp>)
+  # server_postgres_test and server_crash_test run (and kill -9) the built server binary.
+  add_dependencies(server_tests stsculpt-server)
 endif()
 
 if(STSCULPT_BUILD_BENCHMARKS)
@@ -34,9 +52,10 @@ if(STSCULPT_BUILD_BENCHMARKS)
     get_filename_component(bench_name ${bench_source} NAME_WE)
     add_executable(${bench_name} ${bench_source})
     set_target_properties(${bench_name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
-    target_include_directories(${bench_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/unit)
+    target_include_directories(${bench_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
     target_link_libraries(${bench_name} PRIVATE stsculpt_core stsculpt_gl stsculpt_http benchmark::benchmark ZLIB::ZLIB OpenMeshCore)
-    target_compile_definitions(${bench_name} PRIVATE STSCULPT_SHARED_DATA="${STSCULPT_SHARED_DATA}")
+    target_compile_definitions(${bench_name} PRIVATE STSCULPT_SHARED_DATA="${STSCULPT_SHARED_DATA}"
+      STSCULPT_TEST_DATA="${STSCULPT_TEST_DATA}" STSCULPT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   endforeach()
   # draco_bench times server/api/draco_frame.cpp, which lives in stsculpt_api.
   target_link_libraries(draco_bench PRIVATE stsculpt_api)
@@ -50,7 +69,8 @@ if(STSCULPT_BUILD_TESTS)
     message(FATAL_ERROR "npm is needed for the contract tests: run deploy/install-deps.sh")
   endif()
   add_test(NAME openapi_contract COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/contract/run.sh)
-  set_tests_properties(openapi_contract PROPERTIES ENVIRONMENT "STSCULPT_SERVER_BIN=$<TARGET_FILE:stsculpt-server>")
+  set_tests_properties(openapi_contract PROPERTIES LABELS "contract;server"
+    ENVIRONMENT "STSCULPT_SERVER_BIN=$<TARGET_FILE:stsculpt-server>")
 endif()
 
 # deploy/: the farm job's frame split, the systemd units, the reverse proxy in front of two
@@ -72,7 +92,7 @@ if(STSCULPT_BUILD_TESTS)
     else()
       add_test(NAME deploy_${test_name} COMMAND bash ${test_script})
     endif()
-    set_tests_properties(deploy_${test_name} PROPERTIES ENVIRONMENT "STSCULPT_BIN_DIR=$<TARGET_FILE_DIR:stsculpt-server>")
+    set_tests_properties(deploy_${test_name} PROPERTIES LABELS deploy ENVIRONMENT "STSCULPT_BIN_DIR=$<TARGET_FILE_DIR:stsculpt-server>")
   endforeach()
 endif()
 
@@ -80,9 +100,10 @@ endif()
 # Debian's chromium headless against a real server with the demo (playwright-core pinned in
 # tests/e2e/package-lock.json, three in web_client/package-lock.json).
 if(STSCULPT_BUILD_TESTS)
-  add_test(NAME web_unit COMMAND node --test ${CMAKE_SOURCE_DIR}/web_client/test/)
+  add_test(NAME web_unit COMMAND node --test ${CMAKE_CURRENT_SOURCE_DIR}/web/)
+  set_tests_properties(web_unit PROPERTIES LABELS web)
   add_test(NAME web_e2e COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/run.sh)
-  set_tests_properties(web_e2e PROPERTIES TIMEOUT 900
+  set_tests_properties(web_e2e PROPERTIES TIMEOUT 900 LABELS e2e
     ENVIRONMENT "STSCULPT_SERVER_BIN=$<TARGET_FILE:stsculpt-server>")
 endif()
 

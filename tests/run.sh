@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
 # One command from a fresh machine to a full test run: installs what is missing, builds everything
-# (tests and benchmarks) and runs the whole suite with CTest. Real-data tests read ../shared/data
-# beside the checkout (override with STSCULPT_SHARED_DATA).
+# (tests and benchmarks) and runs the whole suite with CTest. Tests that need the full real data
+# read ../shared/data beside the checkout (override with STSCULPT_SHARED_DATA); without it they are
+# reported as skipped, by name, and everything else runs from the repository alone (tests/README.md).
 #
 # Stages, in order, each failing the run when it fails. STSCULPT_TEST_STAGES picks them (default
 # "main asan tsan"; "main" for a quick run; add "fuzz" for all four):
 #   main  build/       Release: every test (extra arguments go to this stage's ctest)
 #   asan  build-asan/  ASan + UBSan (gcc, halt on error): every unit and integration test, and
 #                      every fuzz target (tests/fuzz) replaying its seed corpus
-#   tsan  build-tsan/  TSan (gcc): the server tests (concurrency, jobs, SSE, 64-client load), the
-#                      frame store's concurrent readers and the parallel detection
+#   tsan  build-tsan/  TSan (gcc): the server's concurrent suites (flow, concurrency, jobs, SSE,
+#                      routes, 64-client load), the frame store's concurrent readers and the
+#                      parallel detection (filters over server_tests and core_tests)
 #   fuzz  build-fuzz/  libFuzzer + ASan + UBSan (clang): every fuzz target for STSCULPT_FUZZ_SECONDS
 #                      (default 10) from its seeds (tests/fuzz/run.sh)
 # (tests/sanitizers/build.sh configures each of the three builds.)
@@ -41,11 +43,13 @@ fi
 if [[ " $stages " == *" tsan "* ]]; then
   stage tsan
   source "$supp/env.sh"
-  tsan_tests=(server_test server_routes_test server_load_test frame_store_test detection_test)
-  "$supp/build.sh" tsan --target "${tsan_tests[@]}"
-  for test in "${tsan_tests[@]}"; do
-    "$root/build-tsan/tests/$test"
-  done
+  "$supp/build.sh" tsan --target server_tests core_tests
+  # The concurrent suites: the server's flow, concurrency, routes and 64-client load; the frame
+  # store's concurrent readers; the parallel detection.
+  "$root/build-tsan/tests/server_tests" --gtest_filter="$(printf '%s.*:' ServerConcurrency ServerFlow ServerPastes \
+    ServerProject ServerAnimations ServerAuth ServerFlags ServerProblems ServerRoutes ServerStatic ServerLoad)"
+  "$root/build-tsan/tests/core_tests" --gtest_filter='FrameStoreDisk.*:FrameStoreMemory.*:FrameStoreRealData.*:Detection.*'
+
 fi
 
 if [[ " $stages " == *" fuzz "* ]]; then

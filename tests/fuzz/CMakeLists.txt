@@ -2,7 +2,7 @@
 # LLVMFuzzerTestOneInput. With clang they link libFuzzer (-fsanitize=fuzzer; tests/fuzz/run.sh
 # fuzzes them); with another compiler they link replay_main.cpp, which runs each given input once.
 # Either way CTest replays each target's seed corpus (tests/fuzz/corpus/<target>), so a sanitizer
-# build checks them all. Each finding's input is a unit test of its own (tests/unit).
+# build checks them all. Each finding's input is a unit test of its own (tests/core, tests/server).
 set(STSCULPT_FUZZ_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
 
 if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
@@ -29,6 +29,7 @@ function(stsculpt_add_fuzzer name source libraries)
     endif()
   endforeach()
   add_test(NAME ${name}_corpus COMMAND ${name} ${STSCULPT_FUZZ_REPLAY_FLAGS} ${inputs})
+  set_tests_properties(${name}_corpus PROPERTIES LABELS fuzz)
 endfunction()
 
 foreach(format obj ply off stl bobj)

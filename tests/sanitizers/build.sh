@@ -19,9 +19,8 @@ case "$kind" in
   *) echo "usage: $0 asan|tsan|fuzz [--target T...]" >&2; exit 2 ;;
 esac
 "$root/deploy/install-deps.sh"
-launcher=()
-command -v ccache > /dev/null 2>&1 && launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+source "$root/deploy/compiler-cache.sh"
 mkdir -p "$dir"
 cmake -S "$root" -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTSCULPT_BUILD_BENCHMARKS=OFF "${options[@]}" \
-  "${launcher[@]}" > "$dir/configure.log" 2>&1 || { cat "$dir/configure.log"; exit 1; }
+  "${compiler_cache[@]}" > "$dir/configure.log" 2>&1 || { cat "$dir/configure.log"; exit 1; }
 cmake --build "$dir" -j "$(nproc 2>/dev/null || echo 2)" "$@"

@@ -1,0 +1,194 @@
+// `stsculpt detect`, `pick`, `copy`, `clip info` and `clip stamps` end to end through cli::run on
+// the real quarter-resolution splash (../shared/data/splash-flip-32).
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+
+#include "cli_harness.h"
+#include "stsculpt/sequence/frame_store.h"
+#include "test_meshes.h"
+
+namespace fs = std::filesystem;
+using stsculpt::test::CliResult;
+using stsculpt::test::run_cli;
+
+namespace {
+
+class CliClip : public ::testing::Test {
+protected:
+    void SetUp() override { setenv("MESA_SHADER_CACHE_DISABLE", "true", 1); }
+    stsculpt::test::TempDir tmp_{"stsculpt_cli_clip_"};
+    const fs::path dir_ = tmp_.path();
+    const std::string seq_ = stsculpt::test::repo_data("splash-flip-32").string();
+
+    /// `stsculpt detect SEQ --json`, parsed; a failed run or a non-array is a test failure.
+    nlohmann::json detect_features() const
+    {
+        const CliResult detect = run_cli({"detect", seq_, "--json"});
+        EXPECT_EQ(detect.code, 0) << detect.err;
+        const auto features = nlohmann::json::parse(detect.out);
+        EXPECT_TRUE(features.is_array());
+        return features;
+    }
+};
+
+} // namespace
+
+TEST_F(CliClip, DetectCopyInfoStampsAndCut)
+{
+    const auto features = detect_features();
+    ASSERT_FALSE(features.empty());
+    // The longest feature.
+    nlohmann::json longest = features[0];
+    for (const auto& f : features)
+        if (f["end"].get<int>() - f["start"].get<int>() > longest["end"].get<int>() - longest["start"].get<int>()) longest = f;
+    const int frames = longest["end"].get<int>() - longest["start"].get<int>() + 1;
+    ASSERT_EQ(int(longest["frames"].size()), frames);
+
+    const std::string clip = (dir_ / "wave.stsclip").string();
+    const CliResult copy = run_cli({"copy", seq_, "--feature", std::to_string(longest["id"].get<long long>()), "--out", clip,
+                                    "--cut", "--cut-out", (dir_ / "cut").string()});
+    ASSERT_EQ(copy.code, 0) << copy.err;
+    EXPECT_NE(copy.err.find("stamps: "), std::string::npos) << "the program says which rasterizer it used";
+
+    const CliResult info = run_cli({"clip", "info", clip, "--json"});
+    ASSERT_EQ(info.code, 0) << info.err;
+    const auto j = nlohmann::json::parse(info.out);
+    EXPECT_EQ(j["frames"], frames);
+    EXPECT_EQ(j["start"], longest["start"]);
+    EXPECT_EQ(j["end"], longest["end"]);
+    EXPECT_EQ(j["representations"]["mesh"].get<int>() + j["representations"]["differential"].get<int>() +
+                  j["representations"]["stitched_mesh"].get<int>(),
+              frames);
+    // Per frame: its representation, and for open parts the round trip measured at copy time
+    // (the stored representation's never worse than the stamp's).
+    ASSERT_EQ(j["features"].size(), 1u);
+    ASSERT_EQ(int(j["features"][0]["frames"].size()), frames);
+    int stitched = 0;
+    for (const auto& fr : j["features"][0]["frames"]) {
+        stitched += fr["kind"] == "stitched_mesh";
+        if (fr["kind"] == "mesh") {
+            EXPECT_TRUE(fr["stamp_error"].is_null());
+        } else if (!fr["stamp_error"].is_null()) {
+            EXPECT_LE(fr["round_trip_error"].get<double>(), fr["stamp_error"].get<double>());
+        }
+    }
+    EXPECT_EQ(j["representations"]["stitched_mesh"], stitched);
+    int closed = 0;
+    for (const auto& f : longest["frames"]) closed += f["closed"].get<bool>();
+    EXPECT_EQ(j["representations"]["mesh"], closed);
+    EXPECT_EQ(j["anchor"], longest["frames"][0]["center"]);
+    ASSERT_EQ(j["bbox"]["min"].size(), 3u);
+
+    const CliResult stamps = run_cli({"clip", "stamps", clip, "--out", (dir_ / "stamps").string()});
+    ASSERT_EQ(stamps.code, 0) << stamps.err;
+    EXPECT_TRUE(fs::exists(dir_ / "stamps" / "thumbnail.png"));
+    std::size_t exr = 0;
+    for (const auto& e : fs::directory_iterator(dir_ / "stamps")) exr += e.path().extension() == ".exr";
+    EXPECT_EQ(exr, 3u * j["representations"]["differential"].get<std::size_t>());
+
+    // --cut wrote the whole sequence, readable by `info`, with the same frame count.
+    const CliResult cut_info = run_cli({"info", (dir_ / "cut").string(), "--json"});
+    ASSERT_EQ(cut_info.code, 0) << cut_info.err;
+    const CliResult input_info = run_cli({"info", seq_, "--json"});
+    EXPECT_EQ(nlohmann::json::parse(cut_info.out)["frames"], nlohmann::json::parse(input_info.out)["frames"]);
+}
+
+TEST_F(CliClip, DetectJsonHasEveryFieldOfTheFeatureList)
+{
+    // cli.md: JSON like GET /animations/{id}/features,
+    // [{"id","start","end","frames":[{"t","vertices","closed","center":[x,y,z],"area","volume"}]}].
+    const auto features = detect_features();
+    ASSERT_FALSE(features.empty());
+    for (const auto& f : features) {
+        ASSERT_TRUE(f["id"].is_number_unsigned()) << f.dump();
+        ASSERT_TRUE(f["start"].is_number_unsigned());
+        ASSERT_TRUE(f["end"].is_number_unsigned());
+        const auto start = f["start"].get<std::size_t>(), end = f["end"].get<std::size_t>();
+        ASSERT_LE(start, end);
+        ASSERT_EQ(f["frames"].size(), end - start + 1);
+        for (std::size_t k = 0; k < f["frames"].size(); ++k) {
+            const auto& fr = f["frames"][k];
+            EXPECT_EQ(fr["t"], start + k);
+            EXPECT_GT(fr["vertices"].get<std::size_t>(), 0u);
+            EXPECT_TRUE(fr["closed"].is_boolean());
+            ASSERT_EQ(fr["center"].size(), 3u);
+            EXPECT_TRUE(fr["area"].is_number());
+            EXPECT_TRUE(fr["volume"].is_number());
+        }
+    }
+}
+
+TEST_F(CliClip, PickReportsTheFeatureOfAVertex)
+{
+    // The highest vertex of frame 0 is the top of the falling drop (the data README: a drop falls
+    // into a pool), found here from the geometry; detection makes the drop a closed feature.
+    stsculpt::FrameStore store(stsculpt::list_sequence(seq_));
+    const stsculpt::TriangleMesh& mesh = *store.frame(0)->mesh;
+    std::uint32_t top = 0;
+    for (std::uint32_t v = 0; v < mesh.vertex_count(); ++v)
+        if (mesh.positions[v].z > mesh.positions[top].z) top = v;
+
+    const CliResult pick = run_cli({"pick", seq_, "--frame", "0", "--vertex", std::to_string(top), "--json"});
+    ASSERT_EQ(pick.code, 0) << pick.err;
+    const auto j = nlohmann::json::parse(pick.out);
+    // cli.md: JSON like POST /pick, {"feature":id|null,"vertex":i,"start":s,"end":e}.
+    EXPECT_EQ(j.size(), 4u) << j.dump();
+    EXPECT_EQ(j["vertex"], top);
+    ASSERT_TRUE(j["feature"].is_number_unsigned()) << j.dump();
+    const auto features = detect_features();
+    const auto drop = std::ranges::find_if(features, [&](const nlohmann::json& f) { return f["id"] == j["feature"]; });
+    ASSERT_NE(drop, features.end()) << "the picked id is one of detect's";
+    EXPECT_EQ(j["start"], (*drop)["start"]);
+    EXPECT_EQ(j["end"], (*drop)["end"]);
+    EXPECT_EQ(j["start"], 0);
+    EXPECT_TRUE((*drop)["frames"][0]["closed"].get<bool>()) << "the drop in the air is closed";
+
+    // The plain text names the same feature.
+    const CliResult text = run_cli({"pick", seq_, "--frame", "0", "--vertex", std::to_string(top)});
+    EXPECT_NE(text.out.find("feature " + std::to_string(j["feature"].get<long long>())), std::string::npos) << text.out;
+
+    // Out of range: the frame is a usage error naming the frame count, checked before any
+    // detection (no progress printed); a vertex out of range is an input error (exit 1).
+    const CliResult frame = run_cli({"pick", seq_, "--frame", std::to_string(store.frame_count()), "--vertex", "0"});
+    EXPECT_EQ(frame.code, 2);
+    EXPECT_NE(frame.err.find("has " + std::to_string(store.frame_count()) + " frames"), std::string::npos) << frame.err;
+    EXPECT_EQ(frame.err.find("detecting"), std::string::npos) << "detection ran before the frame check: " << frame.err;
+    const CliResult vertex = run_cli({"pick", seq_, "--frame", "0", "--vertex", "99999999"});
+    EXPECT_EQ(vertex.code, 1);
+    EXPECT_NE(vertex.err.find(std::to_string(mesh.vertex_count()) + " vertices"), std::string::npos) << vertex.err;
+    EXPECT_EQ(run_cli({"pick", seq_, "--frame", "0"}).code, 2);
+}
+
+TEST_F(CliClip, UsageAndInputErrors)
+{
+    EXPECT_EQ(run_cli({"copy", seq_, "--feature", "1", "--frame", "0", "--vertex", "0", "--out", "x"}).code, 2);
+    EXPECT_EQ(run_cli({"copy", seq_, "--feature", "1", "--out", "x", "--cut"}).code, 2);
+    // copy checks --frame and --vertex before detecting every frame too, and writes nothing.
+    const fs::path never = dir_ / "never.stsclip";
+    const CliResult late_frame = run_cli({"copy", seq_, "--frame", "100000", "--vertex", "0", "--out", never.string()});
+    EXPECT_EQ(late_frame.code, 2);
+    EXPECT_NE(late_frame.err.find("--frame 100000 out of range"), std::string::npos) << late_frame.err;
+    EXPECT_EQ(late_frame.err.find("detecting"), std::string::npos) << "detection ran before the frame check";
+    const CliResult late_vertex = run_cli({"copy", seq_, "--frame", "0", "--vertex", "99999999", "--out", never.string()});
+    EXPECT_EQ(late_vertex.code, 1);
+    EXPECT_NE(late_vertex.err.find("--vertex 99999999 out of range"), std::string::npos) << late_vertex.err;
+    EXPECT_EQ(late_vertex.err.find("detecting"), std::string::npos) << "detection ran before the vertex check";
+    EXPECT_FALSE(fs::exists(never));
+    EXPECT_EQ(run_cli({"clip", "frobnicate", "x"}).code, 2);
+    const fs::path bad = dir_ / "bad.stsclip";
+    std::ofstream(bad) << "not a clip";
+    const CliResult info = run_cli({"clip", "info", bad.string()});
+    EXPECT_EQ(info.code, 1);
+    EXPECT_NE(info.err.find("bad.stsclip"), std::string::npos) << info.err;
+    const fs::path params = dir_ / "params.json";
+    std::ofstream(params) << "{\"beta\": \"ten\"}";
+    const CliResult wrong = run_cli({"detect", seq_, "--params", params.string()});
+    EXPECT_EQ(wrong.code, 1);
+    EXPECT_NE(wrong.err.find("beta"), std::string::npos) << wrong.err;
+    std::ofstream(params) << "{\"beta\": ";
+    EXPECT_EQ(run_cli({"detect", seq_, "--params", params.string()}).code, 1);
+}

@@ -1,0 +1,40 @@
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { problemToWords, networkErrorToWords } from '../../web_client/js/core/problem.js';
+import { actionFor, chordOf, SHORTCUTS } from '../../web_client/js/core/keymap.js';
+import { parseAttributesHeader, dracoAttributeMaps } from '../../web_client/js/core/attributes.js';
+
+test('a problem becomes a sentence with the action and the detail', () => {
+	assert.equal(problemToWords(409, { type: 'about:blank', title: 'Conflict', status: 409, detail: 'nothing to undo' }, 'undo'),
+		'Could not undo: not possible right now (nothing to undo).');
+	assert.equal(problemToWords(401, null), 'The token is missing or not valid: enter a valid token.');
+	assert.equal(problemToWords(418, { detail: '' }, 'brew'), 'Could not brew: the request failed (HTTP 418).');
+	assert.match(networkErrorToWords('paste', new Error('Failed to fetch')), /^Could not paste: the server cannot be reached/);
+});
+
+test('the keyboard map covers the shortcuts of the issue', () => {
+	const key = (k, mods = {}) => actionFor({ key: k, ctrlKey: false, metaKey: false, shiftKey: false, ...mods });
+	assert.equal(key(' '), 'togglePlay');
+	assert.equal(key('ArrowLeft'), 'stepBack');
+	assert.equal(key('ArrowRight'), 'stepForward');
+	assert.equal(key('z', { ctrlKey: true }), 'undo');
+	assert.equal(key('Z', { ctrlKey: true, shiftKey: true }), 'redo');
+	assert.equal(key('z', { metaKey: true }), 'undo', 'Cmd on a Mac');
+	assert.equal(key('c', { ctrlKey: true }), 'copy');
+	assert.equal(key('x', { ctrlKey: true }), 'cut');
+	assert.equal(key('v', { ctrlKey: true }), 'paste');
+	assert.equal(key('Delete'), 'delete');
+	assert.equal(key('?', { shiftKey: true }), 'help', 'shift is part of "?" itself');
+	assert.equal(key('q'), null);
+	assert.equal(chordOf({ key: 'ArrowLeft', shiftKey: true }), 'Shift+Left');
+	for (const s of SHORTCUTS) assert.ok(s.describe.length > 0);
+});
+
+test('X-Attributes entries follow the position as unique ids 1, 2, 3', () => {
+	const e = parseAttributesHeader('curvature:1:float32q10,region:1:float32q10,feature:1:float32');
+	assert.deepEqual(e.map((a) => [a.name, a.uniqueId, a.encoding]), [['curvature', 1, 'float32q10'], ['region', 2, 'float32q10'], ['feature', 3, 'float32']]);
+	assert.deepEqual(dracoAttributeMaps(e).ids, { position: 0, curvature: 1, region: 2, feature: 3 });
+	assert.deepEqual(parseAttributesHeader(''), []);
+	assert.throws(() => parseAttributesHeader('curvature:x:float32'), /curvature:x:float32/);
+	assert.throws(() => parseAttributesHeader('curvature:1:int8'), /int8/);
+});
