@@ -136,6 +136,15 @@ void write_stamp_exr(const fs::path& path, const StampImage& image)
     write_image(path, "openexr", spec, flip_rows(image.texels, image.width, image.height, image.channels));
 }
 
+void write_png(const fs::path& path, const StampImage& image)
+{
+    if (image.width < 1 || image.height < 1 || (image.channels != 1 && image.channels != 3 && image.channels != 4) ||
+        image.texels.size() != std::size_t(image.width) * image.height * image.channels)
+        throw UsageError("write_png: " + path.string() + ": expected a 1, 3 or 4 channel image with one value per texel and channel");
+    OIIO::ImageSpec spec(int(image.width), int(image.height), int(image.channels), OIIO::TypeDesc::UINT8);
+    write_image(path, "png", spec, flip_rows(image.texels, image.width, image.height, image.channels));
+}
+
 StampImage read_stamp_exr(const fs::path& path)
 {
     auto in = OIIO::ImageInput::open(path.string());

@@ -61,6 +61,7 @@ json paste_parameters_json(const PasteParameters& p)
     json j = {{"position", vec3(p.position)},
               {"rotation", quat(p.rotation)},
               {"scale", vec3(p.scale)},
+              {"height", number(p.height)},
               {"start_frame", number(p.start_frame)},
               {"time_scale", number(p.time_scale)},
               {"fade_in", number(p.fade_in)},
@@ -85,7 +86,7 @@ PasteParameters parse_paste_parameters(const json& j, const PasteParameters& bas
         r.fail(field_prefix, "expected an object");
     }
     r.object(j, field_prefix,
-             {"position", "rotation", "scale", "start_frame", "time_scale", "fade_in", "fade_out", "trajectory", "keys"});
+             {"position", "rotation", "scale", "height", "start_frame", "time_scale", "fade_in", "fade_out", "trajectory", "keys"});
     PasteParameters p = base;
     if (j.contains("position")) p.position = r.vec3(j["position"], name("position"));
     if (j.contains("rotation")) p.rotation = r.quat(j["rotation"], name("rotation"));
@@ -98,6 +99,7 @@ PasteParameters parse_paste_parameters(const json& j, const PasteParameters& bas
             p.scale = r.vec3(j["scale"], name("scale"));
         }
     }
+    if (j.contains("height")) p.height = r.real(j["height"], name("height"));
     if (j.contains("start_frame")) p.start_frame = r.real(j["start_frame"], name("start_frame"));
     if (j.contains("time_scale")) p.time_scale = r.real(j["time_scale"], name("time_scale"));
     if (j.contains("fade_in")) p.fade_in = r.real(j["fade_in"], name("fade_in"));

@@ -18,14 +18,33 @@ namespace stsculpt::cli {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+/// "3 mesh, 0 differential, 0 stitched mesh and 41 relative mesh".
+std::string representation_counts(const Clip& clip)
+{
+    return std::to_string(clip.count(RepresentationKind::mesh)) + " mesh, " +
+           std::to_string(clip.count(RepresentationKind::differential)) + " differential, " +
+           std::to_string(clip.count(RepresentationKind::stitched_mesh)) + " stitched mesh and " +
+           std::to_string(clip.count(RepresentationKind::relative_mesh)) + " relative mesh";
+}
+
+} // namespace
+
 int copy_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err)
 {
-    const Arguments a = Arguments::parse(args, {"cut", "json", "stamps-only"}, {"feature", "frame", "vertex", "params", "out", "cut-out"});
+    const Arguments a =
+        Arguments::parse(args, {"cut", "json", "stamps-only"}, {"feature", "frame", "vertex", "params", "out", "cut-out", "representation"});
     if (a.positionals().size() != 1) throw UsageError("expected one SEQ argument (a folder or a printf pattern)");
     const std::string clip_path = a.required("out");
     if (a.has("feature") == (a.has("frame") || a.has("vertex")))
         throw UsageError("give either --feature ID or --frame T --vertex I");
     if (a.has("cut") != a.has("cut-out")) throw UsageError("--cut needs --cut-out DIR (where the cut frames go), and only with --cut");
+    // --stamps-only is --representation stamps: every open frame a stamp, as in the paper.
+    if (a.has("stamps-only") && a.has("representation")) throw UsageError("give --representation or --stamps-only, not both");
+    RepresentationOptions options;
+    if (a.has("representation")) options.mode = representation_mode_from_string(a.required("representation"));
+    if (a.has("stamps-only")) options.mode = RepresentationMode::stamps;
     const DetectionParameters p = load_detection_parameters(a);
     DetectedSequence d(a.positionals()[0]);
     const bool by_vertex = !a.has("feature");
@@ -49,10 +68,6 @@ int copy_command(const std::vector<std::string>& args, std::ostream& out, std::o
     const std::unique_ptr<Rasterizer> rasterizer = default_rasterizer(&chosen);
     err << "stamps: " << chosen << "\n";
     ProgressPrinter progress(err, "representing frames");
-    // --stamps-only: every open frame a stamp, as in the paper, without the per-frame fallback to a
-    // stitched mesh where the stamp misses by more than 1% of L(F).
-    StampOptions options;
-    if (a.has("stamps-only")) options.fidelity_threshold = INFINITY;
     Clip clip = copy_features(d.detector, d.store, std::vector<std::uint32_t>{id}, *rasterizer, options,
                               {.on_progress = progress.callback()});
     clip.name = fs::path(clip_path).stem().string();
@@ -76,9 +91,8 @@ int copy_command(const std::vector<std::string>& args, std::ostream& out, std::o
         out << api::clip_json(clip.name, clip).dump(2) << "\n";
         return exit_ok;
     }
-    out << "feature " << id << ": frames " << clip.start() << "-" << clip.end() << ", "
-        << clip.count(RepresentationKind::mesh) << " mesh, " << clip.count(RepresentationKind::differential)
-        << " differential and " << clip.count(RepresentationKind::stitched_mesh) << " stitched mesh frames -> " << clip_path << "\n";
+    out << "feature " << id << ": frames " << clip.start() << "-" << clip.end() << ", " << representation_counts(clip) << " frames ("
+        << to_string(clip.mode) << ") -> " << clip_path << "\n";
     return exit_ok;
 }
 
@@ -97,15 +111,16 @@ int clip_command(const std::vector<std::string>& args, std::ostream& out, std::o
         }
         out << a.positionals()[0] << ": " << clip.features.size() << " feature(s) from " << clip.source_animation
             << ", source frames " << clip.start() << "-" << clip.end() << " (" << clip.frame_count() << " frames), "
-            << clip.count(RepresentationKind::mesh) << " mesh, " << clip.count(RepresentationKind::differential)
-            << " differential and " << clip.count(RepresentationKind::stitched_mesh) << " stitched mesh; anchor "
-            << j["anchor"].dump() << "\n";
-        // Per open frame: its representation and the round trip measured at copy time.
+            << representation_counts(clip) << " (representation " << to_string(clip.mode) << "); base " << j["anchor"].dump()
+            << ", up " << j["up"].dump() << "\n";
+        // Per frame: its representation, why, and the errors measured at copy time.
         for (const ClipFeature& f : clip.features)
-            for (const ClipFrame& fr : f.frames)
-                if (fr.stamp_error >= 0)
-                    out << "  feature " << f.source_feature_id << " frame " << fr.source_frame << ": " << to_string(fr.kind)
-                        << ", round trip " << 100 * fr.round_trip_error << "% of L(F) (stamp " << 100 * fr.stamp_error << "%)\n";
+            for (const ClipFrame& fr : f.frames) {
+                out << "  feature " << f.source_feature_id << " frame " << fr.source_frame << ": " << to_string(fr.kind) << " ("
+                    << api::representation_reason(fr, clip.mode) << ")";
+                if (fr.round_trip_error >= 0) out << ", round trip " << 100 * fr.round_trip_error << "% of L(F)";
+                out << "\n";
+            }
         return exit_ok;
     }
     if (args[0] == "stamps") {

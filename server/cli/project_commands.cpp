@@ -40,19 +40,20 @@ auto optional_value(const Arguments& a, const char* name, Parse parse) -> std::o
 int paste_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err)
 {
     const Arguments a = Arguments::parse(args, {"in-place", "json"},
-                                         {"project", "target", "clip", "position", "rotation", "scale", "start-frame",
+                                         {"project", "target", "clip", "position", "rotation", "scale", "height", "start-frame",
                                           "time-scale", "fade-in", "fade-out", "params"});
     if (!a.positionals().empty()) throw UsageError("unexpected argument '" + a.positionals()[0] + "'");
     const fs::path project_file = a.required("project");
     const fs::path clip_file = a.required("clip");
     if (a.has("in-place"))
-        for (const char* o : {"position", "rotation", "scale", "start-frame", "time-scale"})
+        for (const char* o : {"position", "rotation", "scale", "height", "start-frame", "time-scale"})
             if (a.has(o)) throw UsageError(std::string("--in-place pastes the clip exactly where and when it was taken from; it cannot take --") + o);
 
     // Every option is parsed before anything is read, so that a typo costs nothing.
     const auto position = optional_value(a, "position", parse_vec3_value);
     const auto rotation = optional_value(a, "rotation", parse_quat_value);
     const auto scale = optional_value(a, "scale", parse_vec3_value);
+    const auto height = optional_value(a, "height", parse_float_value);
     const auto start = optional_value(a, "start-frame", parse_float_value);
     const auto time_scale = optional_value(a, "time-scale", parse_float_value);
     const auto fade_in = optional_value(a, "fade-in", parse_float_value);
@@ -79,8 +80,9 @@ int paste_command(const std::vector<std::string>& args, std::ostream& out, std::
     ClipReference clip = api::load_clip_reference(clip_file);
     if (clip.clip->frame_count() == 0) throw InputError(clip_file.string(), {}, "the clip has no frames");
     PasteParameters p;
-    // Defaults: where and when the clip was taken from (its anchor, its first source frame).
-    p.position = position.value_or(clip.clip->anchor());
+    // Defaults: where and when the clip was taken from (its base, its first source frame).
+    p.position = position.value_or(clip.clip->base);
+    p.height = height.value_or(0.0f);
     p.start_frame = start.value_or(static_cast<float>(clip.clip->start()));
     p.rotation = rotation ? normalized(*rotation) : Quat{};
     p.scale = scale.value_or(Vec3f{1, 1, 1});

@@ -225,7 +225,7 @@ PickRequest parse_pick_request(const json& body, std::size_t frame_count, const 
 ClipRequest parse_clip_request(const json& body)
 {
     require_object(body, "the body");
-    refuse_unknown(body, {"animation", "features", "mode", "name"});
+    refuse_unknown(body, {"animation", "features", "mode", "name", "representation"});
     ClipRequest r;
     r.animation = required_string(body, "animation");
     if (!body.contains("features")) bad("field 'features' is required");
@@ -236,6 +236,14 @@ ClipRequest parse_clip_request(const json& body)
     if (mode != "copy" && mode != "cut") bad("field 'mode' must be \"copy\" or \"cut\"");
     r.cut = mode == "cut";
     r.name = optional_name(body, "clip");
+    if (body.contains("representation")) {
+        const std::string representation = string_value(body["representation"], "representation");
+        try {
+            r.representation = representation_mode_from_string(representation);
+        } catch (const UsageError&) {
+            bad("field 'representation' must be \"auto\", \"stamps\" or \"relative\"");
+        }
+    }
     return r;
 }
 

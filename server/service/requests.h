@@ -67,6 +67,7 @@ struct ClipRequest {
     std::vector<std::uint32_t> features;  ///< non-empty
     bool cut = false;
     std::string name = "clip";
+    RepresentationMode representation = RepresentationMode::automatic;
 };
 ClipRequest parse_clip_request(const nlohmann::json& body);
 

@@ -858,7 +858,7 @@ json Services::create_clip(const Principal& p, const json& body)
     if (!a->detector->has_result()) throw ConflictError("copy needs a detection: PUT .../detection first");
     for (std::uint32_t id : ids)
         if (!a->detector->find_feature(id)) throw NotFoundError("no feature " + std::to_string(id) + " in animation '" + anim + "'");
-    Clip clip = copy_features(*a->detector, *a->frames, ids, rasterizer());
+    Clip clip = copy_features(*a->detector, *a->frames, ids, rasterizer(), {.mode = r.representation});
     clip.name = r.name;
     clip.source_animation = a->name;
     std::vector<std::byte> file = encode_clip(clip);
@@ -873,8 +873,14 @@ json Services::create_clip(const Principal& p, const json& body)
                 const std::size_t t = feature.start + k;
                 const auto comps = a->detector->components(t);
                 CutEdit::Part part{static_cast<std::uint32_t>(t), feature.frames[k].closed, {}};
-                for (std::size_t v = 0; v < comps.size(); ++v)
-                    if (comps[v] == static_cast<std::int32_t>(feature.components[k])) part.vertices.push_back(static_cast<std::uint32_t>(v));
+                const auto component = static_cast<std::int32_t>(feature.components[k]);
+                if (part.closed) {
+                    for (std::size_t v = 0; v < comps.size(); ++v)
+                        if (comps[v] == component) part.vertices.push_back(static_cast<std::uint32_t>(v));
+                } else {
+                    // What copy represented: the open part with its inner holes filled.
+                    part.vertices = feature_part(*a->frames->frame(t)->mesh, a->detector->adjacency(t), comps, component).source_vertex;
+                }
                 cut.parts.push_back(std::move(part));
             }
         }
@@ -942,7 +948,7 @@ json Services::add_paste(const Principal& p, const std::string& id, const json& 
     const std::shared_ptr<Animation> a = animation(p, id);
     const auto c = clip(p, *parse_paste_clip(body, true));
     PasteParameters defaults;
-    defaults.position = c->clip->anchor();
+    defaults.position = c->clip->base;
     defaults.start_frame = static_cast<float>(c->clip->start());
     const PasteParameters params = parse_paste_fields(body, defaults);
     std::lock_guard lock(a->edit_mutex);

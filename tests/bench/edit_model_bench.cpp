@@ -45,7 +45,7 @@ float crown_origin_z()
             sum += f.differential.frame.origin.z;
             ++count;
         }
-    return count ? sum / float(count) : crown_clip()->anchor().z;
+    return count ? sum / float(count) : crown_clip()->base.z;
 }
 
 /// A 225 x 225 plane (50,625 vertices) at z = 0, `frames` frames.
@@ -79,7 +79,7 @@ std::size_t frame_of_kind(RepresentationKind kind)
 void add_pastes(EditModel& model, int count)
 {
     const auto clip = crown_clip();
-    const Vec3f anchor = clip->anchor();
+    const Vec3f anchor = clip->base;
     for (int i = 0; i < count; ++i) {
         PasteParameters p;
         p.position = Vec3f{anchor.x + 0.04f * float(i), anchor.y - 0.03f * float(i), anchor.z - crown_origin_z()};  // overlapping

@@ -158,7 +158,7 @@ void build_scene()
                                     "--cut", "--cut-out", s->cut_dir.string(), "--stamps-only"});
     ASSERT_EQ(copy.code, 0) << copy.err;
     s->clip = read_clip_file(s->clip_file);
-    s->anchor = s->clip.anchor();
+    s->anchor = s->clip.base;
     s->bbox = s->clip.bbox();
     ASSERT_EQ(s->clip.features.size(), 1u);
     int crown = 0;

@@ -6,7 +6,8 @@
 
 #include "stsculpt/edit/edit_model.h"
 #include "stsculpt/error.h"
-#include "stsculpt/representation/representation.h"
+#include "stsculpt/representation/copy.h"
+#include "stsculpt/representation/seating.h"
 #include "test_meshes.h"
 
 using namespace stsculpt;
@@ -43,7 +44,7 @@ std::shared_ptr<const Clip> bump_clip(int frames)
             if (std::hypot(m.positions[v].x - cx, m.positions[v].y) <= 3.5f * sigma) labels[v] = 0;
         FrameFeatureStats stats;
         stats.center = {cx, 0, 0};
-        feature.frames.push_back(represent_frame_feature(m, vertex_adjacency(m), labels, 0, stats, std::uint32_t(k), *raster, 2.83f));
+        feature.frames.push_back(represent_frame_feature(m, vertex_adjacency(m), labels, 0, stats, std::uint32_t(k), *raster, 2.83f, ClipBase{}));
     }
     clip->features.push_back(std::move(feature));
     return clip;
@@ -100,7 +101,7 @@ TEST(EditModel, IdentityPasteEqualsTheInsertion)
     FrameStore store("plane", flat_sequence(4));
     EditModel model(store);
     PasteParameters p;
-    p.position = clip->anchor();
+    p.position = clip->base;
     model.add(paste_of(clip, p));
     for (std::size_t t = 0; t < 3; ++t)
         EXPECT_TRUE(same_positions(*model.frame(t), inserted_alone(clip->features[0].frames[t], {}))) << t;
@@ -114,11 +115,11 @@ TEST(EditModel, TranslationMovesTheDisplacedRegionByTheOffset)
     FrameStore store("plane", flat_sequence(1));
     EditModel model(store);
     PasteParameters p;
-    p.position = clip->anchor();
+    p.position = clip->base;
     model.add(paste_of(clip, p));
     const TriangleMesh here = *model.frame(0);
     const int di = 6, dj = -4;  // a whole number of grid cells
-    p.position = clip->anchor() + Vec3f{di * spacing, dj * spacing, 0};
+    p.position = clip->base + Vec3f{di * spacing, dj * spacing, 0};
     model.replace(0, paste_of(clip, p));
     const TriangleMesh there = *model.frame(0);
     std::size_t raised = 0;
@@ -166,7 +167,7 @@ TEST(EditModel, HalfTimeScaleDoublesTheDurationAndBlendsNeighbouringStamps)
     FrameStore store("plane", flat_sequence(12));
     EditModel model(store);
     PasteParameters p;
-    p.position = clip->anchor();
+    p.position = clip->base;
     p.start_frame = 2;
     p.time_scale = 0.5f;
     model.add(paste_of(clip, p));
@@ -324,15 +325,15 @@ TEST(EditModel, CutThenPasteInPlaceReproducesTheInput)
     FrameFeatureStats open_stats, closed_stats;
     open_stats.center = {-0.3f, 0, 0};
     closed_stats.closed = true;
-    clip->features.push_back({1, 0, 0, {represent_frame_feature(frame, adjacency, labels, 0, open_stats, 0, *raster, 2.83f)}});
-    clip->features.push_back({2, 0, 0, {represent_frame_feature(frame, adjacency, labels, 1, closed_stats, 0, *raster, 2.83f)}});
+    clip->features.push_back({1, 0, 0, {represent_frame_feature(frame, adjacency, labels, 0, open_stats, 0, *raster, 2.83f, ClipBase{})}});
+    clip->features.push_back({2, 0, 0, {represent_frame_feature(frame, adjacency, labels, 1, closed_stats, 0, *raster, 2.83f, ClipBase{})}});
 
     EditModel model(store);
     model.add(cut, "cut");
     const TriangleMesh& cut_frame = *model.frame(0);
     EXPECT_EQ(cut_frame.vertex_count(), plane_vertices);
     PasteParameters in_place;
-    in_place.position = clip->anchor();
+    in_place.position = clip->base;
     model.add(paste_of(clip, in_place), "paste in place");
     const TriangleMesh& restored = *model.frame(0);
     ASSERT_EQ(restored.vertex_count(), frame.vertex_count());
@@ -347,8 +348,8 @@ TEST(EditModel, AMovedPasteReusesThePreparedTargetAndGivesTheFrameEvaluatedFromS
     FrameStore store("plane", flat_sequence(1));
     EditModel model(store);
     PasteParameters a, b;
-    a.position = clip->anchor();
-    b.position = clip->anchor() + Vec3f{0.2f, 0.1f, 0};
+    a.position = clip->base;
+    b.position = clip->base + Vec3f{0.2f, 0.1f, 0};
     model.add(paste_of(clip, a));
     model.add(paste_of(clip, b));  // overlapping, so both insertions run on the reused target
     model.frame(0);
@@ -374,7 +375,7 @@ TEST(EditModel, ACutOrANewInputFrameInvalidatesThePreparedTarget)
     FrameStore store("plane", flat_sequence(1));
     EditModel model(store);
     PasteParameters p;
-    p.position = clip->anchor();
+    p.position = clip->base;
     model.add(paste_of(clip, p));
     const std::vector<Vec3f> pasted = model.frame(0)->positions;
 
@@ -412,7 +413,7 @@ TEST(EditModel, PreparedTargetsOverTheBudgetAreDroppedLeastRecentlyUsedFirst)
     FrameStore store("plane", flat_sequence(2));
     EditModel model(store, {.prepared_target_budget_bytes = 1});  // room for the last one only
     PasteParameters p;
-    p.position = clip->anchor();
+    p.position = clip->base;
     model.add(paste_of(clip, p));
     model.frame(0);
     model.frame(1);
@@ -500,7 +501,7 @@ TEST(EditModel, AStartJustOffAWholeFrameInvalidatesEveryFrameItShowsOn)
         EditModel model(store);
         for (std::size_t t = 0; t < 8; ++t) model.frame(t);
         PasteParameters p;
-        p.position = clip->anchor();
+        p.position = clip->base;
         p.start_frame = start;
         model.add(paste_of(clip, p));
         EXPECT_EQ(model.last_changed_frames(), (std::vector<std::size_t>{3, 4, 5}));
@@ -528,7 +529,7 @@ TEST(EditModel, EveryFrameAChangeAltersIsInvalidated)
         std::vector<std::vector<Vec3f>> before;
         for (std::size_t t = 0; t < frames; ++t) before.push_back(model.frame(t)->positions);
         PasteParameters p;
-        p.position = clip->anchor() + Vec3f{0.4f * uniform() - 0.2f, 0.4f * uniform() - 0.2f, 0};
+        p.position = clip->base + Vec3f{0.4f * uniform() - 0.2f, 0.4f * uniform() - 0.2f, 0};
         p.start_frame = std::floor(8 * uniform()) - 1 + nudges[std::size_t(7 * uniform()) % 7];
         const float scales[] = {1.0f, 0.5f, 2.0f, 1.0f / 3.0f, 0.7f};
         p.time_scale = scales[std::size_t(5 * uniform()) % 5];
@@ -554,7 +555,7 @@ TEST(EditModel, ATrajectoryOffsetMovesTheDisplacedRegionByTheInterpolatedOffset)
     FrameStore store("plane", flat_sequence(3));
     EditModel plain(store), offset(store);
     PasteParameters p;
-    p.position = clip->anchor();
+    p.position = clip->base;
     plain.add(paste_of(clip, p));
     // Offsets at clip frames 0 and 2; frame 1 is halfway: (4, -2) grid cells.
     p.trajectory = {{0, Vec3f{0, 0, 0}}, {2, Vec3f{8 * spacing, -4 * spacing, 0}}};
@@ -579,7 +580,7 @@ TEST(EditModel, AWeightCurveOfOneHalfHalvesTheDisplacement)
     FrameStore store("plane", flat_sequence(2));
     EditModel full(store), half(store);
     PasteParameters p;
-    p.position = clip->anchor();
+    p.position = clip->base;
     full.add(paste_of(clip, p));
     p.weight_curve.keys = {{0, 0.5f}};
     half.add(paste_of(clip, p));
@@ -685,9 +686,9 @@ TEST(EditModel, UndoAndRedoOfARemoveAreBitIdenticalAndInvalidateExactly)
     FrameStore store("plane", flat_sequence(10));
     EditModel model(store);
     PasteParameters a, b;
-    a.position = clip->anchor();
+    a.position = clip->base;
     a.start_frame = 1;
-    b.position = clip->anchor() + Vec3f{0.1f, 0, 0};
+    b.position = clip->base + Vec3f{0.1f, 0, 0};
     b.start_frame = 5;
     model.add(paste_of(clip, a));
     model.add(paste_of(clip, b));
@@ -723,7 +724,7 @@ TEST(EditModel, RedoOfACutIsBitIdenticalAndInvalidatesOnlyItsFrames)
     FrameStore store("plane", flat_sequence(4));
     EditModel model(store);
     PasteParameters p;
-    p.position = clip->anchor();
+    p.position = clip->base;
     p.start_frame = 2;
     model.add(paste_of(clip, p));
     CutEdit cut;
@@ -768,7 +769,7 @@ TEST(EditModel, RetimedMeshFramesShowTheNearestFrameAndTheLaterOneAtATie)
     FrameStore store("plane", flat_sequence(6));
     EditModel model(store);
     PasteParameters p;
-    p.position = clip->anchor();
+    p.position = clip->base;
     p.time_scale = 0.5f;
     model.add(paste_of(clip, p));
     EXPECT_EQ(model.frame(0)->vertex_count(), plane + small);  // clip time 0

@@ -10,7 +10,7 @@
 
 #include "stsculpt/features/detection.h"
 #include "stsculpt/representation/insertion.h"
-#include "stsculpt/representation/representation.h"
+#include "stsculpt/representation/copy.h"
 #include "hausdorff.h"
 #include "test_meshes.h"
 
@@ -61,19 +61,25 @@ protected:
     }
 
     /// Cuts frame feature (t, component) and inserts its representation back in place.
-    static RoundTrip round_trip(std::size_t t, std::int32_t component, const StampOptions& options = {})
+    static RoundTrip round_trip(std::size_t t, std::int32_t component, const RepresentationOptions& options = {})
     {
         const TriangleMesh& frame = *store_->frame(t)->mesh;
         const VertexAdjacency adjacency = vertex_adjacency(frame);
         const std::span<const std::int32_t> labels = detector_->components(t);
         const SpaceTimeFeature& f = detector_->features()[std::size_t(detector_->aggregation().feature_of[t][std::size_t(component)])];
         auto raster = cpu_rasterizer();
+        const SpaceTimeFeature* feature = &f;
+        const ClipBase base = clip_base(*detector_, *store_, std::span<const SpaceTimeFeature* const>(&feature, 1));
         const ClipFrame clip = represent_frame_feature(frame, adjacency, labels, component, f.frames[t - f.start],
-                                                       std::uint32_t(t), *raster, detector_->characteristic_length(), options);
-        const MeshPart part = extract_part(frame, adjacency, labels, component);
+                                                       std::uint32_t(t), *raster, detector_->characteristic_length(), base, options);
+        const MeshPart part = clip.kind == RepresentationKind::mesh ? extract_part(frame, adjacency, labels, component)
+                                                                    : feature_part(frame, adjacency, labels, component);
         const TriangleMesh cut = cut_part(frame, part, clip.kind);
         InsertionTarget target(cut);
-        const InsertionReport report = insert_clip_frame(target, clip, {});
+        Placement in_place;
+        in_place.pivot = base.point;
+        in_place.up = base.up;
+        const InsertionReport report = insert_clip_frame(target, clip, in_place);
         if (clip.kind == RepresentationKind::stitched_mesh)
             std::printf("  stitched: %zu loops, region %zu, removed %zu, appended %zu, loops stitched %zu open %zu, copy-time error %.3f%%\n",
                         clip.boundary_loops.size(), report.region_vertices, report.removed_vertices, report.moved_vertices,
@@ -92,8 +98,7 @@ protected:
     /// stamp alone (the paper's representation), printed for the README.
     static std::vector<RoundTrip> round_trip_feature(const SpaceTimeFeature& f, const char* name)
     {
-        StampOptions stamp_only;
-        stamp_only.fidelity_threshold = INFINITY;
+        const RepresentationOptions stamp_only{.mode = RepresentationMode::stamps};
         std::vector<RoundTrip> result;
         for (std::uint32_t t = f.start; t <= f.end; ++t) {
             if (f.frames[t - f.start].closed) continue;

@@ -8,7 +8,8 @@
 #include "stsculpt/error.h"
 #include "stsculpt/features/segmentation.h"
 #include "stsculpt/representation/insertion.h"
-#include "stsculpt/representation/representation.h"
+#include "stsculpt/representation/copy.h"
+#include "stsculpt/representation/seating.h"
 #include "hausdorff.h"
 #include "test_meshes.h"
 
@@ -244,9 +245,9 @@ struct Mushroom {
     ClipFrame represent() const
     {
         auto raster = cpu_rasterizer();
-        StampOptions coarse;
-        coarse.max_resolution = 8;
-        return represent_frame_feature(mesh, adjacency, labels, 0, {}, 0, *raster, 2.83f, coarse);
+        RepresentationOptions coarse;
+        coarse.stamp.max_resolution = 8;
+        return represent_frame_feature(mesh, adjacency, labels, 0, {}, 0, *raster, 2.83f, ClipBase{}, coarse);
     }
 };
 

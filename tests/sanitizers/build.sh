@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Configures and builds one of the sanitizer builds (RelWithDebInfo):
+# Configures and builds one of the sanitizer builds (RelWithDebInfo at -O1 -g1: half the compile
+# time of -O2 -g, with line tables enough for symbolized reports):
 #   asan: build-asan/, gcc, ASan + UBSan: tests, and the fuzz targets over the replay driver
 #   tsan: build-tsan/, gcc, TSan: tests
 #   fuzz: build-fuzz/, clang, libFuzzer + ASan + UBSan: the fuzz targets only (tests/fuzz/run.sh)
@@ -21,6 +22,6 @@ esac
 "$root/deploy/install-deps.sh"
 source "$root/deploy/compiler-cache.sh"
 mkdir -p "$dir"
-cmake -S "$root" -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTSCULPT_BUILD_BENCHMARKS=OFF "${options[@]}" \
+cmake -S "$root" -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DSTSCULPT_BUILD_BENCHMARKS=OFF "${options[@]}" \
   "${compiler_cache[@]}" > "$dir/configure.log" 2>&1 || { cat "$dir/configure.log"; exit 1; }
 cmake --build "$dir" -j "$(nproc 2>/dev/null || echo 2)" "$@"

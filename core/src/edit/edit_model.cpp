@@ -3,10 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <tuple>
 #include <unordered_map>
 
 #include "stsculpt/error.h"
 #include "stsculpt/geometry/topology.h"
+#include "stsculpt/representation/inbetween.h"
+#include "stsculpt/representation/representation.h"
+#include "stsculpt/representation/copy.h"
 
 namespace stsculpt {
 
@@ -70,6 +74,7 @@ void validate(const PasteParameters& p)
     if (!std::isfinite(qn) || !(qn > 0)) throw UsageError("paste rotation must be a finite non-zero quaternion");
     if (!finite3(p.scale) || p.scale.x == 0 || p.scale.y == 0 || p.scale.z == 0)
         throw UsageError("paste scale factors must be finite and non-zero");
+    if (!std::isfinite(p.height)) throw UsageError("paste height must be finite, got " + format_number(p.height));
     if (!std::isfinite(p.start_frame))
         throw UsageError("paste start frame must be finite, got " + format_number(p.start_frame));
     if (!(p.time_scale > 0) || !std::isfinite(p.time_scale))
@@ -145,17 +150,17 @@ std::optional<PasteSample> sample_paste(const PasteEdit& paste, std::size_t t)
     if (!p.weight_curve.empty()) weight *= p.weight_curve.at(clip_time);
 
     PasteSample sample;
-    const Vec3f anchor = clip.anchor();
     const Vec3f position = (p.position_curve.empty() ? p.position : p.position_curve.at(clip_time)) +
                            trajectory_offset(p.trajectory, clip_time);
-    sample.placement.pivot = anchor;
-    sample.placement.translation = position - anchor;
+    sample.placement.pivot = clip.base;
+    sample.placement.up = clip.up;
     sample.placement.rotation = normalized(p.rotation_curve.empty() ? p.rotation : p.rotation_curve.at(clip_time));
     sample.placement.scale = p.scale_curve.empty() ? p.scale : p.scale_curve.at(clip_time);
+    sample.placement.translation = position - clip.base;
+    if (p.height != 0) sample.placement.translation += sample.placement.placed_up() * p.height;
 
-    // Source frame shown, and the two neighbouring frames of each feature blended linearly;
-    // mesh and stitched mesh representations cannot be blended without correspondences: the
-    // nearest frame shows.
+    // Source frame shown: the two neighbouring stamps of each feature blended linearly; of the
+    // mesh kinds, the nearest frame moved toward the other.
     const float source = float(clip.start()) + clip_time;
     for (std::size_t fi = 0; fi < clip.features.size(); ++fi) {
         const ClipFeature& f = clip.features[fi];
@@ -167,7 +172,11 @@ std::optional<PasteSample> sample_paste(const PasteEdit& paste, std::size_t t)
         const std::size_t nearest = a < 0.5f ? k0 : k1;
         auto add = [&](std::size_t k, float blend) {
             if (f.frames[k].kind != RepresentationKind::differential) {
-                if (k == nearest) sample.layers.push_back({fi, k, weight});
+                if (k != nearest) return;
+                const std::size_t other = k == k0 ? k1 : k0;
+                const float share = k == k0 ? a : 1 - a;
+                const bool morph = other != k && share > 0 && f.frames[other].kind == f.frames[k].kind;
+                sample.layers.push_back({fi, k, weight, morph ? other : k, morph ? share : 0.0f});
             } else if (blend > 0) {
                 sample.layers.push_back({fi, k, blend * weight});
             }
@@ -294,6 +303,29 @@ struct EditModel::State {
         return target;
     }
 
+    /// The clip frame a layer shows: the frame itself, or an in-between (inbetween.h) through a
+    /// correspondence kept for later frames (a slowed paste shows each pair of clip frames
+    /// several times).
+    std::shared_ptr<const ClipFrame> layer_frame(const ClipReference& clip, const PasteSample::Layer& layer)
+    {
+        const ClipFeature& feature = clip.clip->features[layer.feature];
+        const ClipFrame& frame = feature.frames[layer.frame];
+        if (layer.share <= 0) return std::shared_ptr<const ClipFrame>(clip.clip, &frame);
+        const ClipFrame& other = feature.frames[layer.toward];
+        const CorrespondenceKey key{clip.clip.get(), layer.feature, layer.frame, layer.toward};
+        auto it = correspondences.find(key);
+        if (it == correspondences.end()) {
+            while (correspondences.size() >= correspondence_capacity)
+                correspondences.erase(std::min_element(correspondences.begin(), correspondences.end(), [](const auto& a, const auto& b) {
+                    return a.second.last_use < b.second.last_use;
+                }));
+            it = correspondences.emplace(key, CachedCorrespondence{clip.clip, correspond(frame, other), 0}).first;
+            ++stats.correspondences;
+        }
+        it->second.last_use = ++use_clock;
+        return std::make_shared<const ClipFrame>(inbetween(frame, other, it->second.correspondence, layer.share));
+    }
+
     std::shared_ptr<const TriangleMesh> evaluate(std::size_t t)
     {
         const std::shared_ptr<const Frame> frame = input.frame(t);
@@ -303,61 +335,70 @@ struct EditModel::State {
                 for (const CutEdit::Part& part : cut->parts)
                     if (part.frame == t) parts.push_back(&part);
 
-        std::vector<std::pair<const ClipFrame*, PasteSample>> differential;
-        std::vector<std::pair<const ClipFrame*, Placement>> meshes;
+        struct Piece {
+            std::shared_ptr<const ClipFrame> frame;
+            Placement placement;
+            float weight = 1;
+        };
+        std::vector<Piece> stamps, stitched, relative, meshes;
         for (const Edit& e : edits) {
             const auto* paste = std::get_if<PasteEdit>(&e);
             if (!paste) continue;
             const std::optional<PasteSample> sample = sample_paste(*paste, t);
             if (!sample) continue;
             for (const PasteSample::Layer& layer : sample->layers) {
-                const ClipFrame& cf = paste->clip.clip->features[layer.feature].frames[layer.frame];
-                if (cf.kind != RepresentationKind::differential) {
-                    if (layer.weight > 0) meshes.push_back({&cf, sample->placement});
-                } else {
-                    PasteSample one{{layer}, sample->placement};
-                    differential.push_back({&cf, one});
-                }
+                const RepresentationKind kind = paste->clip.clip->features[layer.feature].frames[layer.frame].kind;
+                if (kind != RepresentationKind::differential && !(layer.weight > 0)) continue;
+                Piece piece{layer_frame(paste->clip, layer), sample->placement, layer.weight};
+                (kind == RepresentationKind::differential    ? stamps
+                 : kind == RepresentationKind::stitched_mesh ? stitched
+                 : kind == RepresentationKind::relative_mesh ? relative
+                                                             : meshes)
+                    .push_back(std::move(piece));
             }
         }
-        if (differential.empty() && meshes.empty())
+        if (stamps.empty() && stitched.empty() && relative.empty() && meshes.empty())
             return std::make_shared<const TriangleMesh>(apply_cuts(*frame->mesh, parts, t));
-        // Meshes alone are appended: no lookup into the frame, so no prepared target (its index
-        // is most of the cost of a frame evaluated from scratch).
-        const bool needs_index = !differential.empty() || std::any_of(meshes.begin(), meshes.end(), [](const auto& m) {
-            return m.first->kind == RepresentationKind::stitched_mesh;
-        });
-        if (!needs_index) {
-            InsertionTarget target(apply_cuts(*frame->mesh, parts, t));
-            for (const auto& [cf, placement] : meshes) insert_mesh(target, cf->mesh, placement);
-            return std::make_shared<const TriangleMesh>(std::move(target.mesh()));
-        }
-
-        // Overlapping pastes add: every displacement is measured against the same base frame. The
+        // Stamps and stitched meshes look the frame up through its k-d tree and adjacency (the
+        // prepared target, kept across evaluations); relative and closed meshes only scan it.
+        InsertionTarget target = stamps.empty() && stitched.empty() ? InsertionTarget(apply_cuts(*frame->mesh, parts, t))
+                                                                    : prepare_target(t, *frame, parts);
+        // Overlapping stamps add: every displacement is measured against the same base frame. The
         // first one is applied as it is, so that a single paste is bit for bit the insertion.
-        InsertionTarget target = prepare_target(t, *frame, parts);
-        if (!differential.empty()) {
+        if (!stamps.empty()) {
             const std::vector<Vec3f> start = target.mesh().positions;
-            insert_clip_frame(target, *differential[0].first, differential[0].second.placement,
-                              differential[0].second.layers[0].weight);
+            insert_clip_frame(target, *stamps[0].frame, stamps[0].placement, stamps[0].weight);
             std::vector<Vec3f> result = target.mesh().positions;
-            for (std::size_t i = 1; i < differential.size(); ++i) {
+            for (std::size_t i = 1; i < stamps.size(); ++i) {
                 target.mesh().positions = start;
-                insert_clip_frame(target, *differential[i].first, differential[i].second.placement,
-                                  differential[i].second.layers[0].weight);
+                insert_clip_frame(target, *stamps[i].frame, stamps[i].placement, stamps[i].weight);
                 const std::vector<Vec3f>& moved = target.mesh().positions;
                 for (std::size_t v = 0; v < moved.size(); ++v) result[v] += moved[v] - start[v];
             }
             target.mesh().positions = std::move(result);
         }
-        // Then the pieces that change the topology: stitched meshes first, so that their holes are
-        // cut in the target and not in a droplet pasted beside them.
-        for (const auto& [cf, placement] : meshes)
-            if (cf->kind == RepresentationKind::stitched_mesh) insert_clip_frame(target, *cf, placement);
-        for (const auto& [cf, placement] : meshes)
-            if (cf->kind == RepresentationKind::mesh) insert_mesh(target, cf->mesh, placement);
+        // Then the pieces that change the topology: the open ones cut their holes in the target,
+        // then the closed ones, merged where they touch or enter the surface as it is then.
+        for (const std::vector<Piece>* list : {&stitched, &relative, &meshes})
+            for (const Piece& piece : *list) insert_clip_frame(target, *piece.frame, piece.placement, piece.weight);
         return std::make_shared<const TriangleMesh>(std::move(target.mesh()));
     }
+
+    struct CorrespondenceKey {
+        const Clip* clip;
+        std::size_t feature, from, to;
+        friend bool operator<(const CorrespondenceKey& a, const CorrespondenceKey& b)
+        {
+            return std::tie(a.clip, a.feature, a.from, a.to) < std::tie(b.clip, b.feature, b.from, b.to);
+        }
+    };
+    struct CachedCorrespondence {
+        std::shared_ptr<const Clip> clip;  ///< keeps the key's address from being reused
+        FrameCorrespondence correspondence;
+        std::uint64_t last_use = 0;
+    };
+    static constexpr std::size_t correspondence_capacity = 64;
+    std::map<CorrespondenceKey, CachedCorrespondence> correspondences;
 };
 
 EditModel::EditModel(FrameStore& input, EditModelOptions options) : state_(std::make_unique<State>(input, options)) {}

@@ -88,4 +88,67 @@ VertexAdjacency vertex_adjacency(const TriangleMesh& mesh)
     return result;
 }
 
+std::vector<std::vector<std::uint32_t>> chain_loops(std::vector<DirectedEdge> edges)
+{
+    std::sort(edges.begin(), edges.end());
+    std::vector<std::uint8_t> used(edges.size(), 0);
+    auto unused_from = [&](std::uint32_t v) {
+        for (auto it = std::lower_bound(edges.begin(), edges.end(), DirectedEdge{v, 0u}); it != edges.end() && it->first == v; ++it)
+            if (!used[std::size_t(it - edges.begin())]) return std::size_t(it - edges.begin());
+        return edges.size();
+    };
+    std::vector<std::vector<std::uint32_t>> loops;
+    for (std::size_t e = 0; e < edges.size(); ++e) {
+        if (used[e]) continue;
+        std::vector<std::uint32_t> loop;
+        for (std::size_t at = e; at < edges.size();) {
+            used[at] = 1;
+            loop.push_back(edges[at].first);
+            if (edges[at].second == edges[e].first) break;
+            at = unused_from(edges[at].second);
+        }
+        // A walk through a vertex where two loops touch (a pinch) may go round both: split it at
+        // every vertex it visits twice, so that the loops of the part and of the hole, walked
+        // from different triangles, come out the same.
+        std::vector<std::pair<std::uint32_t, std::size_t>> seen;  // (vertex, position in `simple`)
+        std::vector<std::uint32_t> simple;
+        for (std::uint32_t v : loop) {
+            const auto again = std::find_if(seen.begin(), seen.end(), [&](const auto& entry) { return entry.first == v; });
+            if (again == seen.end()) {
+                seen.push_back({v, simple.size()});
+                simple.push_back(v);
+                continue;
+            }
+            const std::size_t from = again->second;
+            if (simple.size() - from >= 3) loops.emplace_back(simple.begin() + std::ptrdiff_t(from), simple.end());
+            for (std::size_t k = from + 1; k < simple.size(); ++k)
+                seen.erase(std::find_if(seen.begin(), seen.end(), [&](const auto& entry) { return entry.first == simple[k]; }));
+            simple.resize(from + 1);
+        }
+        if (simple.size() >= 3) loops.push_back(std::move(simple));
+    }
+    return loops;
+}
+
+std::vector<std::vector<std::uint32_t>> boundary_loops(const TriangleMesh& mesh)
+{
+    // An undirected edge used by one triangle, kept with that triangle's direction.
+    std::vector<std::pair<std::uint64_t, DirectedEdge>> edges;
+    edges.reserve(mesh.triangles.size() * 3);
+    for (const Triangle& t : mesh.triangles)
+        for (int c = 0; c < 3; ++c) {
+            const std::uint32_t a = t[c], b = t[(c + 1) % 3];
+            edges.push_back({(std::uint64_t(std::min(a, b)) << 32) | std::max(a, b), {a, b}});
+        }
+    std::sort(edges.begin(), edges.end());
+    std::vector<DirectedEdge> boundary;
+    for (std::size_t i = 0; i < edges.size();) {
+        std::size_t j = i;
+        while (j < edges.size() && edges[j].first == edges[i].first) ++j;
+        if (j - i == 1) boundary.push_back(edges[i].second);
+        i = j;
+    }
+    return chain_loops(std::move(boundary));
+}
+
 } // namespace stsculpt

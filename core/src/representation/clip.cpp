@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <limits>
+#include <string>
+
+#include "stsculpt/error.h"
 
 namespace stsculpt {
 
@@ -11,8 +14,26 @@ const char* to_string(RepresentationKind kind)
     case RepresentationKind::mesh: return "mesh";
     case RepresentationKind::differential: return "differential";
     case RepresentationKind::stitched_mesh: return "stitched_mesh";
+    case RepresentationKind::relative_mesh: return "relative_mesh";
     }
     return "unknown";
+}
+
+const char* to_string(RepresentationMode mode)
+{
+    switch (mode) {
+    case RepresentationMode::automatic: return "auto";
+    case RepresentationMode::stamps: return "stamps";
+    case RepresentationMode::relative: return "relative";
+    }
+    return "unknown";
+}
+
+RepresentationMode representation_mode_from_string(std::string_view name)
+{
+    for (RepresentationMode m : {RepresentationMode::automatic, RepresentationMode::stamps, RepresentationMode::relative})
+        if (name == to_string(m)) return m;
+    throw UsageError("unknown representation \"" + std::string(name) + "\": expected auto, stamps or relative");
 }
 
 std::uint32_t Clip::start() const
@@ -30,14 +51,6 @@ std::uint32_t Clip::end() const
 }
 
 std::uint32_t Clip::frame_count() const { return features.empty() ? 0 : end() - start() + 1; }
-
-Vec3f Clip::anchor() const
-{
-    const ClipFeature* first = nullptr;
-    for (const ClipFeature& f : features)
-        if (!f.frames.empty() && (!first || f.start < first->start)) first = &f;
-    return first ? first->frames.front().stats.center : Vec3f{};
-}
 
 BoundingBox Clip::bbox() const
 {

@@ -1,15 +1,93 @@
 #include "stsculpt/representation/copy.h"
 
 #include <algorithm>
+#include <cmath>
+#include <memory>
 #include <set>
 
+#include "representation/insertion_detail.h"
 #include "stsculpt/error.h"
+#include "stsculpt/geometry/closest_point.h"
+#include "stsculpt/geometry/topology.h"
 #include "stsculpt/parallel.h"
 #include "stsculpt/representation/insertion.h"
+#include "stsculpt/representation/seating.h"
 
 namespace stsculpt {
 
+using detail::absent;
+
 namespace {
+
+Placement in_place(const ClipBase& base)
+{
+    Placement p;
+    p.pivot = base.point;
+    p.up = base.up;
+    return p;
+}
+
+/// The stamp pasted on a flat target at the height of its base (ClipFrame::stamp_transfer_error):
+/// a grid over the stamp window and a fifth around it, spaced like S's median edge, in the plane
+/// of the stamp's frame; the truth is S with S' moved onto that plane.
+float stamp_transfer_error(const MeshPart& part, std::span<const Vec3f> smoothed, const DifferentialRepresentation& stamp,
+                           float feature_length)
+{
+    const LocalFrame& f = stamp.frame;
+    std::vector<float> edges;
+    for (const Triangle& t : part.mesh.triangles)
+        for (int c = 0; c < 3; ++c) edges.push_back(distance(part.mesh.positions[t[c]], part.mesh.positions[t[(c + 1) % 3]]));
+    if (edges.empty() || !(f.half_u > 0) || !(f.half_v > 0)) return 0;
+    std::nth_element(edges.begin(), edges.begin() + std::ptrdiff_t(edges.size() / 2), edges.end());
+    const float half_u = 1.2f * f.half_u, half_v = 1.2f * f.half_v;
+    const float spacing = std::max(edges[edges.size() / 2], std::max(half_u, half_v) / 256.0f);
+    const auto nu = std::uint32_t(std::ceil(2 * half_u / spacing)) + 1, nv = std::uint32_t(std::ceil(2 * half_v / spacing)) + 1;
+    TriangleMesh plane;
+    plane.positions.reserve(std::size_t(nu) * nv);
+    for (std::uint32_t j = 0; j < nv; ++j)
+        for (std::uint32_t i = 0; i < nu; ++i) {
+            const float u = -half_u + 2 * half_u * float(i) / float(nu - 1), v = -half_v + 2 * half_v * float(j) / float(nv - 1);
+            plane.positions.push_back(f.origin + f.tangent * u + f.bitangent * v);
+        }
+    for (std::uint32_t j = 0; j + 1 < nv; ++j)
+        for (std::uint32_t i = 0; i + 1 < nu; ++i) {
+            const std::uint32_t a = j * nu + i, b = a + 1, c = a + nu, d = c + 1;
+            plane.triangles.push_back({a, b, d});
+            plane.triangles.push_back({a, d, c});
+        }
+    InsertionTarget target(std::move(plane));
+    insert_differential(target, stamp, {}, feature_length);
+    const ClosestPoint to_result(target.mesh());
+    float worst = 0;
+    for (std::size_t i = 0; i < smoothed.size(); ++i) {
+        const Vec3f on_plane = smoothed[i] - f.normal * dot(smoothed[i] - f.origin, f.normal);
+        worst = std::max(worst, to_result(part.mesh.positions[i] - smoothed[i] + on_plane).distance);
+    }
+    return worst / std::max(feature_length, 1e-30f);
+}
+
+/// Where the drop of a clip with no open frame stands: straight below its centre on the rest of
+/// its source frame (the highest surface point under it), else the centre.
+ClipBase base_below(const TriangleMesh& frame, std::span<const std::int32_t> labels, std::int32_t component, const Vec3f& centre)
+{
+    ClipBase base;
+    base.point = centre;
+    float best = -INFINITY;
+    for (const Triangle& t : frame.triangles) {
+        if (labels[t[0]] == component || labels[t[1]] == component || labels[t[2]] == component) continue;
+        const Vec3f &a = frame.positions[t[0]], &b = frame.positions[t[1]], &c = frame.positions[t[2]];
+        const float area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+        if (area == 0) continue;
+        const float l0 = ((b.x - centre.x) * (c.y - centre.y) - (b.y - centre.y) * (c.x - centre.x)) / area;
+        const float l1 = ((c.x - centre.x) * (a.y - centre.y) - (c.y - centre.y) * (a.x - centre.x)) / area;
+        const float l2 = 1 - l0 - l1;
+        if (l0 < 0 || l1 < 0 || l2 < 0) continue;
+        const float z = l0 * a.z + l1 * b.z + l2 * c.z;
+        if (z <= centre.z && z > best) best = z;
+    }
+    if (best > -INFINITY) base.point.z = best;
+    return base;
+}
 
 std::vector<const SpaceTimeFeature*> resolve(const FeatureDetector& detector, std::span<const std::uint32_t> ids)
 {
@@ -28,13 +106,91 @@ std::vector<const SpaceTimeFeature*> resolve(const FeatureDetector& detector, st
 
 } // namespace
 
+ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacency& adjacency,
+                                  std::span<const std::int32_t> labels, std::int32_t component, const FrameFeatureStats& stats,
+                                  std::uint32_t source_frame, Rasterizer& rasterizer, float characteristic_length,
+                                  const ClipBase& base, const RepresentationOptions& options)
+{
+    ClipFrame result;
+    result.source_frame = source_frame;
+    result.stats = stats;
+    MeshPart part = stats.closed ? extract_part(frame, adjacency, labels, component) : feature_part(frame, adjacency, labels, component);
+    result.bbox = part.mesh.bounding_box();
+    if (stats.closed) {
+        result.kind = RepresentationKind::mesh;
+        result.mesh = std::move(part.mesh);
+        return result;
+    }
+    result.kind = RepresentationKind::differential;
+    // A component no triangle lies in (a strip one vertex wide) has no surface to represent: its
+    // representation is empty and inserts nothing.
+    if (part.mesh.triangles.empty()) return result;
+    const std::vector<Vec3f> smoothed = smooth_interior(part.mesh, part.fixed);
+    auto relative = [&](const ClipFrame& measured) {
+        ClipFrame r = build_relative(part, smoothed);
+        r.source_frame = source_frame;
+        r.stats = stats;
+        r.bbox = result.bbox;
+        r.stamp_error = measured.stamp_error;
+        r.stamp_transfer_error = measured.stamp_transfer_error;
+        r.base_normal = footprint_normal(InsertionTarget(cut_part(frame, part, RepresentationKind::relative_mesh)), r, in_place(base));
+        r.round_trip_error = round_trip_error(frame, part, r, base);
+        return r;
+    };
+    if (options.mode == RepresentationMode::relative) return relative(result);
+    result.differential = build_differential(part, smoothed, rasterizer, characteristic_length, options.stamp);
+    result.stamp_error = result.round_trip_error = round_trip_error(frame, part, result, base);
+    if (options.mode == RepresentationMode::stamps) return result;
+    if (!(result.stamp_error > options.fidelity_threshold)) {
+        result.stamp_transfer_error = stamp_transfer_error(part, smoothed, result.differential, result.bbox.diagonal());
+        if (!(result.stamp_transfer_error > options.fidelity_threshold)) return result;
+    }
+    return relative(result);
+}
+
+ClipBase clip_base(FeatureDetector& detector, FrameStore& frames, std::span<const SpaceTimeFeature* const> features)
+{
+    // The earliest open frame feature, else the first frame of the earliest feature.
+    const SpaceTimeFeature* open = nullptr;
+    std::size_t open_k = 0;
+    const SpaceTimeFeature* first = nullptr;
+    for (const SpaceTimeFeature* f : features) {
+        if (!first || f->start < first->start) first = f;
+        for (std::size_t k = 0; k < f->frames.size(); ++k)
+            if (!f->frames[k].closed && (!open || f->start + k < open->start + open_k)) {
+                open = f;
+                open_k = k;
+                break;
+            }
+    }
+    if (!first) return {};
+    const SpaceTimeFeature& f = open ? *open : *first;
+    const std::size_t k = open ? open_k : 0;
+    const std::size_t t = f.start + k;
+    const std::shared_ptr<const Frame> frame = frames.frame(t);
+    const auto labels = detector.components(t);
+    const auto component = std::int32_t(f.components[k]);
+    if (!open) return base_below(*frame->mesh, labels, component, f.frames[0].center);
+    const MeshPart part = feature_part(*frame->mesh, detector.adjacency(t), labels, component);
+    if (part.mesh.triangles.empty()) return base_below(*frame->mesh, labels, component, f.frames[k].center);
+    TriangleMesh s_prime;
+    s_prime.positions = smooth_interior(part.mesh, part.fixed);
+    s_prime.triangles = part.mesh.triangles;
+    const LocalFrame local = fit_local_frame(s_prime);
+    return {local.origin, local.normal};
+}
+
 Clip copy_features(FeatureDetector& detector, FrameStore& frames, std::span<const std::uint32_t> ids,
-                   Rasterizer& rasterizer, const StampOptions& options, const ProgressControl& control)
+                   Rasterizer& rasterizer, const RepresentationOptions& options, const ProgressControl& control)
 {
     const std::vector<const SpaceTimeFeature*> features = resolve(detector, ids);
     Clip clip;
     clip.source_animation = frames.listing().name;
     clip.source_characteristic_length = detector.characteristic_length();
+    clip.mode = options.mode;
+    const ClipBase base = clip_base(detector, frames, features);
+    clip.base = base.point;
+    clip.up = base.up;
     struct Job {
         std::size_t feature, k;
     };
@@ -54,7 +210,7 @@ Clip copy_features(FeatureDetector& detector, FrameStore& frames, std::span<cons
             clip.features[jobs[j].feature].frames[jobs[j].k] =
                 represent_frame_feature(*frame->mesh, adjacency, detector.components(t), std::int32_t(f.components[jobs[j].k]),
                                         f.frames[jobs[j].k], std::uint32_t(t), rasterizer, detector.characteristic_length(),
-                                        options);
+                                        base, options);
         },
         control);
     return clip;
@@ -82,7 +238,9 @@ std::vector<std::pair<std::size_t, TriangleMesh>> cut_features(FeatureDetector& 
             if (t < f->start || t > f->end) continue;
             touched = true;
             const std::size_t k = t - f->start;
-            const MeshPart part = extract_part(*frame->mesh, adjacency, detector.components(t), std::int32_t(f->components[k]));
+            const MeshPart part = f->frames[k].closed
+                                      ? extract_part(*frame->mesh, adjacency, detector.components(t), std::int32_t(f->components[k]))
+                                      : feature_part(*frame->mesh, adjacency, detector.components(t), std::int32_t(f->components[k]));
             if (f->frames[k].closed) {
                 removed.source_vertex.insert(removed.source_vertex.end(), part.source_vertex.begin(), part.source_vertex.end());
             } else if (!part.mesh.triangles.empty()) {
@@ -97,12 +255,79 @@ std::vector<std::pair<std::size_t, TriangleMesh>> cut_features(FeatureDetector& 
     return result;
 }
 
+TriangleMesh cut_part(const TriangleMesh& frame, const MeshPart& part, RepresentationKind kind)
+{
+    TriangleMesh result;
+    if (kind != RepresentationKind::mesh) {
+        result = frame;
+        const std::vector<Vec3f> smoothed = smooth_interior(part.mesh, part.fixed);
+        for (std::size_t i = 0; i < part.source_vertex.size(); ++i) result.positions[part.source_vertex[i]] = smoothed[i];
+        return result;
+    }
+    std::vector<std::uint8_t> removed(frame.vertex_count(), 0);
+    for (std::uint32_t v : part.source_vertex) removed[v] = 1;
+    constexpr std::uint32_t gone = ~0u;
+    std::vector<std::uint32_t> remap(frame.vertex_count(), gone);
+    for (std::uint32_t v = 0; v < frame.vertex_count(); ++v)
+        if (!removed[v]) {
+            remap[v] = static_cast<std::uint32_t>(result.positions.size());
+            result.positions.push_back(frame.positions[v]);
+        }
+    for (const Triangle& t : frame.triangles)
+        if (remap[t[0]] != gone && remap[t[1]] != gone && remap[t[2]] != gone)
+            result.triangles.push_back({remap[t[0]], remap[t[1]], remap[t[2]]});
+    for (const VertexAttribute& a : frame.attributes) {
+        VertexAttribute kept{a.name, a.components, {}};
+        for (std::uint32_t v = 0; v < frame.vertex_count(); ++v)
+            if (!removed[v])
+                kept.values.insert(kept.values.end(), a.values.begin() + std::ptrdiff_t(v) * a.components,
+                                   a.values.begin() + std::ptrdiff_t(v + 1) * a.components);
+        result.attributes.push_back(std::move(kept));
+    }
+    return result;
+}
+
+float round_trip_error(const TriangleMesh& frame, const MeshPart& part, const ClipFrame& representation, const ClipBase& base)
+{
+    if (representation.kind == RepresentationKind::mesh) throw UsageError("round_trip_error: a mesh representation has no round trip to measure");
+    const float length = std::max(representation.bbox.diagonal(), 1e-30f);
+    InsertionTarget target(cut_part(frame, part, representation.kind));
+    float worst = 0;
+    if (representation.kind == RepresentationKind::differential) {
+        insert_differential(target, representation.differential, in_place(base), representation.bbox.diagonal());
+        for (std::size_t v = 0; v < frame.vertex_count(); ++v)
+            worst = std::max(worst, distance(frame.positions[v], target.mesh().positions[v]));
+        return worst / length;
+    }
+    detail::PieceMap map;
+    const InsertionReport report =
+        representation.kind == RepresentationKind::stitched_mesh
+            ? detail::stitch(target, representation.mesh, representation.boundary_loops, in_place(base), &map)
+            : detail::seat_relative(target, representation, in_place(base), 1.0f, &map);
+    if (report.open_loops > 0) return INFINITY;  // a crack: not a round trip at all
+    const std::vector<Vec3f>& result = target.mesh().positions;
+    std::vector<std::uint32_t> part_of(frame.vertex_count(), absent);
+    for (std::uint32_t i = 0; i < part.source_vertex.size(); ++i) part_of[part.source_vertex[i]] = i;
+    std::unique_ptr<ClosestPoint> surface;  // for target vertices taken out and not put back
+    for (std::uint32_t v = 0; v < frame.vertex_count(); ++v) {
+        const Vec3f& p = frame.positions[v];
+        if (map.target_to_result[v] != absent) worst = std::max(worst, distance(p, result[map.target_to_result[v]]));
+        if (part_of[v] != absent) {
+            worst = std::max(worst, distance(p, result[map.part_to_result[part_of[v]]]));
+        } else if (map.target_to_result[v] == absent) {
+            if (!surface) surface = std::make_unique<ClosestPoint>(target.mesh());
+            worst = std::max(worst, (*surface)(p).distance);
+        }
+    }
+    return worst / length;
+}
+
 ClipSize clip_size(const Clip& clip, const StampOptions& options)
 {
     ClipSize size;
     for (const ClipFeature& f : clip.features)
         for (const ClipFrame& fr : f.frames) {
-            if (fr.kind == RepresentationKind::mesh) {
+            if (fr.kind != RepresentationKind::differential) {
                 size.mesh_vertices += fr.mesh.vertex_count();
             } else {
                 size.texels += std::size_t(fr.differential.displacement.width) * fr.differential.displacement.height;

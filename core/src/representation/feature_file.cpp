@@ -39,7 +39,39 @@ constexpr Tag tag_fram = {'F', 'R', 'A', 'M'};
 constexpr std::uint32_t required_flag_mask = 0xffff0000u;
 // Version 1.1, required: the file holds stitched mesh frames (kind 2), which 1.0 readers cannot read.
 constexpr std::uint32_t flag_stitched_frames = 0x00010000u;
-constexpr std::uint32_t known_flags = flag_stitched_frames;
+// Version 1.2, required: the file holds relative mesh frames (kind 3).
+constexpr std::uint32_t flag_relative_frames = 0x00020000u;
+constexpr std::uint32_t known_flags = flag_stitched_frames | flag_relative_frames;
+
+/// The flags a file of this minor version may set.
+std::uint32_t flags_defined_by(std::uint16_t minor) { return minor == 0 ? 0u : minor == 1 ? flag_stitched_frames : known_flags; }
+
+/// The base of a clip written before version 1.2 stored it: the smoothed base of its earliest
+/// open frame (a stamp's frame, or the centroid of a stitched frame's loops), else the centre of
+/// its first frame (the anchor those versions placed), with up = +z unless a stamp says otherwise.
+void derive_base(Clip& clip)
+{
+    const ClipFrame* first = nullptr;
+    const ClipFrame* open = nullptr;
+    for (const ClipFeature& f : clip.features)
+        for (const ClipFrame& fr : f.frames) {
+            if (!first || fr.source_frame < first->source_frame) first = &fr;
+            if (fr.kind != RepresentationKind::mesh && (!open || fr.source_frame < open->source_frame)) open = &fr;
+        }
+    clip.up = {0, 0, 1};
+    if (open && open->kind == RepresentationKind::differential && open->differential.displacement.width > 0) {
+        clip.base = open->differential.frame.origin;
+        clip.up = open->differential.frame.normal;
+    } else if (open && open->kind == RepresentationKind::stitched_mesh && !open->boundary_loops.empty()) {
+        Vec3f sum{};
+        std::size_t n = 0;
+        for (const auto& loop : open->boundary_loops)
+            for (std::uint32_t v : loop) sum += open->mesh.positions[v], ++n;
+        clip.base = sum / float(n);
+    } else if (first) {
+        clip.base = first->stats.center;
+    }
+}
 
 enum class TexelEncoding : std::uint8_t { raw = 0, shuffled_zlib = 1 };
 
@@ -80,6 +112,10 @@ public:
     void check(const Clip& clip)
     {
         check_string(clip.name, "the clip name");
+        finite(clip.base, "the clip base");
+        finite(clip.up, "the clip up direction");
+        if (!(std::fabs(norm(clip.up) - 1) < 1e-3f)) fail("the clip up direction is not a unit vector");
+        if (static_cast<std::uint8_t>(clip.mode) > 2) fail("unknown representation mode");
         check_string(clip.source_animation, "the source animation name");
         if (!std::isfinite(clip.source_characteristic_length) || clip.source_characteristic_length < 0)
             fail("source_characteristic_length must be finite and >= 0");
@@ -129,13 +165,20 @@ private:
             if (std::isnan(fr.bbox.min[i]) || std::isnan(fr.bbox.max[i])) fail("the bounding box holds a NaN");
         finite(fr.stamp_error, "stamp_error");
         finite(fr.round_trip_error, "round_trip_error");
+        finite(fr.stamp_transfer_error, "stamp_transfer_error");
         if (fr.kind == RepresentationKind::mesh) {
             check(fr.mesh);
         } else if (fr.kind == RepresentationKind::differential) {
             check(fr.differential);
-        } else if (fr.kind == RepresentationKind::stitched_mesh) {
+        } else if (fr.kind == RepresentationKind::stitched_mesh || fr.kind == RepresentationKind::relative_mesh) {
             check(fr.mesh);
             check_loops(fr.boundary_loops, fr.mesh.vertex_count());
+            if (fr.kind == RepresentationKind::relative_mesh) {
+                if (fr.base_positions.size() != fr.mesh.vertex_count()) fail("not one base position per vertex");
+                for (const Vec3f& b : fr.base_positions) finite(b, "a base position");
+                finite(fr.base_normal, "base_normal");
+                if (!(std::fabs(norm(fr.base_normal) - 1) < 1e-3f)) fail("base_normal is not a unit vector");
+            }
         } else {
             fail("unknown representation kind " + std::to_string(static_cast<int>(fr.kind)));
         }
@@ -323,12 +366,16 @@ public:
                 put(static_cast<std::uint32_t>(a.components));
                 put_words(a.values.data(), a.values.size());
             }
-            if (fr.kind == RepresentationKind::stitched_mesh) {
+            if (fr.kind == RepresentationKind::stitched_mesh || fr.kind == RepresentationKind::relative_mesh) {
                 put(static_cast<std::uint32_t>(fr.boundary_loops.size()));
                 for (const std::vector<std::uint32_t>& loop : fr.boundary_loops) {
                     put(static_cast<std::uint32_t>(loop.size()));
                     put_words(loop.data(), loop.size());
                 }
+            }
+            if (fr.kind == RepresentationKind::relative_mesh) {
+                put_words(fr.base_positions.data(), fr.base_positions.size() * 3);
+                put(fr.base_normal);
             }
         } else {
             const DifferentialRepresentation& d = fr.differential;
@@ -343,9 +390,10 @@ public:
             put_image(d.normal);
             put_image(d.support);
         }
-        // Version 1.1 fields.
+        // Version 1.1 fields, then 1.2.
         put(fr.stamp_error);
         put(fr.round_trip_error);
+        put(fr.stamp_transfer_error);
         end_section(at);
     }
 };
@@ -412,6 +460,7 @@ public:
         if (clip.features.size() != feature_count)
             body.fail_at(body.offset(), "truncated: META declares " + std::to_string(feature_count) + " features, only " +
                                             std::to_string(clip.features.size()) + " FEAT sections follow");
+        if (minor_ < 2) derive_base(clip);
         return clip;
     }
 
@@ -421,6 +470,7 @@ private:
     std::uint16_t minor_ = 0;
     bool newer_minor_ = false;
     bool stitched_allowed_ = false;
+    bool relative_allowed_ = false;
 
     [[noreturn]] void fail(std::size_t offset, std::string problem) const
     {
@@ -461,15 +511,17 @@ private:
             std::snprintf(text, sizeof text, " (stored %08x, computed %08x)", stored_crc, crc);
             fail(crc_offset, std::string("checksum mismatch") + text);
         }
-        // Version 1.0 defines no flag, 1.1 the required bit 16 (stitched mesh frames).
-        const std::uint32_t defined = minor_ == 0 ? 0u : known_flags;
+        // Version 1.0 defines no flag, 1.1 the required bit 16 (stitched mesh frames), 1.2 bit 17
+        // (relative mesh frames).
+        const std::uint32_t defined = flags_defined_by(minor_);
         if (!newer_minor_ && (flags & ~defined) != 0)
             fail(12, "flags " + std::to_string(flags) + " set in a version 1." + std::to_string(minor_) + " file (" +
-                         (minor_ == 0 ? std::string("none are defined") : "only " + std::to_string(known_flags) + " is defined") + ")");
+                         (minor_ == 0 ? std::string("none are defined") : "only " + std::to_string(defined) + " are defined") + ")");
         if (flags & required_flag_mask & ~known_flags)
             fail(12, "the file needs features this reader does not know (required flag bits " +
                          std::to_string(flags & required_flag_mask & ~known_flags) + ")");
         stitched_allowed_ = (flags & flag_stitched_frames) != 0;
+        relative_allowed_ = (flags & flag_relative_frames) != 0;
         return static_cast<std::size_t>(body_length);
     }
 
@@ -554,6 +606,17 @@ private:
         clip.source_characteristic_length = read_finite(p, "source_characteristic_length");
         if (clip.source_characteristic_length < 0) p.fail_at(at, "negative source_characteristic_length");
         feature_count = p.read<std::uint32_t>("the feature count");
+        if (minor_ >= 2) {
+            clip.base = read_vec(p, "the clip base");
+            const std::size_t up_at = p.offset();
+            clip.up = read_vec(p, "the clip up direction");
+            if (!(std::fabs(norm(clip.up) - 1) < 1e-3f)) p.fail_at(up_at, "the clip up direction is not a unit vector");
+            const std::size_t mode_at = p.offset();
+            const auto mode = p.read<std::uint8_t>("the representation mode");
+            if (mode > 2) p.fail_at(mode_at, "unknown representation mode " + std::to_string(mode));
+            clip.mode = static_cast<RepresentationMode>(mode);
+            reserved_zero(p, 3, "the reserved META field");
+        }
         end_payload(p, "META");
     }
 
@@ -582,9 +645,11 @@ private:
         fr.source_frame = p.read<std::uint32_t>("source_frame");
         const std::size_t kind_at = p.offset();
         const auto kind = p.read<std::uint8_t>("the representation kind");
-        if (kind > 2) p.fail_at(kind_at, "unknown representation kind " + std::to_string(kind));
+        if (kind > 3) p.fail_at(kind_at, "unknown representation kind " + std::to_string(kind));
         if (kind == 2 && !stitched_allowed_)
             p.fail_at(kind_at, "a stitched mesh frame (kind 2) in a file whose flags do not declare them (bit 16)");
+        if (kind == 3 && !relative_allowed_)
+            p.fail_at(kind_at, "a relative mesh frame (kind 3) in a file whose flags do not declare them (bit 17)");
         fr.kind = static_cast<RepresentationKind>(kind);
         const auto closed = p.read<std::uint8_t>("stats.closed");
         if (closed > 1) p.fail_at(kind_at + 1, "stats.closed is " + std::to_string(closed) + ", not 0 or 1");
@@ -602,12 +667,27 @@ private:
             read_differential(p, fr.differential);
         } else {
             read_mesh(p, fr.mesh);
-            if (fr.kind == RepresentationKind::stitched_mesh) read_loops(p, fr.boundary_loops, fr.mesh.vertex_count());
+            if (fr.kind != RepresentationKind::mesh) read_loops(p, fr.boundary_loops, fr.mesh.vertex_count());
+            if (fr.kind == RepresentationKind::relative_mesh) {
+                const std::size_t nv = fr.mesh.vertex_count();
+                p.require(nv * 12, "the base positions");
+                const std::size_t at = p.offset();
+                fr.base_positions.resize(nv);
+                copy_words(fr.base_positions.data(), p.here(), nv * 3);
+                p.skip(nv * 12, "the base positions");
+                for (std::size_t v = 0; v < nv; ++v)
+                    if (!is_finite(fr.base_positions[v]))
+                        p.fail_at(at + 12 * v, "base position " + std::to_string(v) + " is not finite");
+                const std::size_t normal_at = p.offset();
+                fr.base_normal = read_vec(p, "base_normal");
+                if (!(std::fabs(norm(fr.base_normal) - 1) < 1e-3f)) p.fail_at(normal_at, "base_normal is not a unit vector");
+            }
         }
         if (minor_ >= 1) {
             fr.stamp_error = read_finite(p, "stamp_error");
             fr.round_trip_error = read_finite(p, "round_trip_error");
         }
+        if (minor_ >= 2) fr.stamp_transfer_error = read_finite(p, "stamp_transfer_error");
         end_payload(p, "FRAM");
         return fr;
     }
@@ -805,10 +885,13 @@ std::vector<std::byte> encode_clip(const Clip& clip)
     w.put_bytes(file_magic.data(), file_magic.size());
     w.put(clip_file_major_version);
     w.put(clip_file_minor_version);
-    bool stitched = false;
+    std::uint32_t flags = 0;
     for (const ClipFeature& f : clip.features)
-        for (const ClipFrame& fr : f.frames) stitched = stitched || fr.kind == RepresentationKind::stitched_mesh;
-    w.put(stitched ? flag_stitched_frames : std::uint32_t{0});
+        for (const ClipFrame& fr : f.frames) {
+            if (fr.kind == RepresentationKind::stitched_mesh) flags |= flag_stitched_frames;
+            if (fr.kind == RepresentationKind::relative_mesh) flags |= flag_relative_frames;
+        }
+    w.put(flags);
     w.put(std::uint64_t{0});  // body length, patched below
     w.put(std::uint32_t{0});  // CRC, patched below
 
@@ -817,6 +900,10 @@ std::vector<std::byte> encode_clip(const Clip& clip)
     w.put_string(clip.source_animation);
     w.put(clip.source_characteristic_length);
     w.put(static_cast<std::uint32_t>(clip.features.size()));
+    w.put(clip.base);
+    w.put(clip.up);
+    w.put(static_cast<std::uint8_t>(clip.mode));
+    w.put_bytes("\0\0\0", 3);
     w.end_section(meta);
     for (const ClipFeature& f : clip.features) {
         const std::size_t feat = w.begin_section(tag_feat);

@@ -8,7 +8,6 @@
 #include <numeric>
 
 #include "stsculpt/error.h"
-#include "stsculpt/representation/insertion.h"
 
 namespace stsculpt {
 
@@ -58,6 +57,219 @@ MeshPart extract_part(const TriangleMesh& frame, const VertexAdjacency& adjacenc
             part.fixed[edges[i].first & 0xffffffffu] = 1;
         }
         i = j;
+    }
+    return part;
+}
+
+namespace {
+
+/// Fills the holes of the vertex set labelled `component` (see feature_part).
+void fill_holes(const TriangleMesh& frame, const VertexAdjacency& adjacency, std::vector<std::int32_t>& labels, std::int32_t component)
+{
+    // The component's extent across the normal of its area: a crater may lie deeper than its rim.
+    Vec3f area{};
+    for (const Triangle& t : frame.triangles)
+        if (labels[t[0]] == component && labels[t[1]] == component && labels[t[2]] == component)
+            area += cross(frame.positions[t[1]] - frame.positions[t[0]], frame.positions[t[2]] - frame.positions[t[0]]);
+    const Vec3f axis = sqrnorm(area) > 0 ? normalized(area) : Vec3f{0, 0, 1};
+    const Vec3f helper = std::fabs(axis.x) < 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0};
+    const Vec3f tu = normalized(helper - axis * dot(helper, axis)), tv = cross(axis, tu);
+    float min_u = INFINITY, max_u = -INFINITY, min_v = INFINITY, max_v = -INFINITY;
+    std::size_t members = 0;
+    for (std::size_t v = 0; v < labels.size(); ++v)
+        if (labels[v] == component) {
+            const float u = dot(frame.positions[v], tu), w = dot(frame.positions[v], tv);
+            min_u = std::min(min_u, u), max_u = std::max(max_u, u), min_v = std::min(min_v, w), max_v = std::max(max_v, w);
+            ++members;
+        }
+    const float slack = 0.01f * std::hypot(max_u - min_u, max_v - min_v);
+    auto within = [&](const Vec3f& p) {
+        const float u = dot(p, tu), w = dot(p, tv);
+        return u >= min_u - slack && u <= max_u + slack && w >= min_v - slack && w <= max_v + slack;
+    };
+    // Pieces of other vertices next to the component, each grown until it leaves the box or gets
+    // too large; the ones that do neither are holes.
+    enum : std::uint8_t { unseen = 0, hole = 1, open = 2 };
+    std::vector<std::uint8_t> state(frame.vertex_count(), unseen);
+    std::vector<std::uint32_t> piece, filled;
+    const std::size_t largest_hole = 8 * members;
+    for (std::size_t v = 0; v < labels.size(); ++v) {
+        if (labels[v] != component) continue;
+        for (std::uint32_t seed : adjacency.neighbors_of(std::uint32_t(v))) {
+            if (labels[seed] == component || state[seed] != unseen) continue;
+            state[seed] = hole;
+            piece.assign(1, seed);
+            bool enclosed = within(frame.positions[seed]);
+            for (std::size_t q = 0; q < piece.size() && enclosed; ++q)
+                for (std::uint32_t w : adjacency.neighbors_of(piece[q])) {
+                    if (labels[w] == component || state[w] == hole) continue;
+                    if (state[w] == open || !within(frame.positions[w]) || piece.size() >= largest_hole) {
+                        enclosed = false;
+                        break;
+                    }
+                    state[w] = hole;
+                    piece.push_back(w);
+                }
+            for (std::uint32_t w : piece) {
+                if (!enclosed) state[w] = open;
+                else filled.push_back(w);
+            }
+        }
+    }
+    for (std::uint32_t w : filled) labels[w] = component;
+}
+
+/// Whether a part's border lies on the surface it stands on: seen along the normal of the area
+/// its loops enclose, no loop crosses itself, and the frame's normals at the border vertices lean
+/// from that axis by less than 30 degrees on average (a border up the side of a drop or a wall
+/// fails both).
+bool border_seats(const TriangleMesh& frame, const MeshPart& part)
+{
+    const auto loops = boundary_loops(part.mesh);
+    Vec3f area{};
+    for (const auto& loop : loops)
+        for (std::size_t i = 0; i < loop.size(); ++i)
+            area += cross(part.mesh.positions[loop[i]], part.mesh.positions[loop[(i + 1) % loop.size()]]);
+    if (loops.empty() || !(sqrnorm(area) > 0)) return true;
+    const Vec3f axis = normalized(area);
+    const Vec3f helper = std::fabs(axis.x) < 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0};
+    const Vec3f tu = normalized(helper - axis * dot(helper, axis)), tv = cross(axis, tu);
+    auto orient = [](const std::array<float, 2>& a, const std::array<float, 2>& b, const std::array<float, 2>& c) {
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+    };
+    std::vector<std::uint8_t> on_border(frame.vertex_count(), 0);
+    for (const auto& loop : loops) {
+        std::vector<std::array<float, 2>> q;
+        for (std::uint32_t v : loop) {
+            q.push_back({dot(part.mesh.positions[v], tu), dot(part.mesh.positions[v], tv)});
+            on_border[part.source_vertex[v]] = 1;
+        }
+        const std::size_t n = q.size();
+        for (std::size_t i = 0; i < n; ++i)
+            for (std::size_t j = i + 2; j < n; ++j) {
+                if (i == 0 && j == n - 1) continue;
+                const auto &a = q[i], &b = q[(i + 1) % n], &c = q[j], &d = q[(j + 1) % n];
+                if ((orient(a, b, c) > 0) != (orient(a, b, d) > 0) && (orient(c, d, a) > 0) != (orient(c, d, b) > 0)) return false;
+            }
+    }
+    std::vector<Vec3f> normals(frame.vertex_count());
+    for (const Triangle& t : frame.triangles)
+        if (on_border[t[0]] || on_border[t[1]] || on_border[t[2]]) {
+            const Vec3f n = cross(frame.positions[t[1]] - frame.positions[t[0]], frame.positions[t[2]] - frame.positions[t[0]]);
+            for (std::uint32_t v : t) normals[v] += n;
+        }
+    double lean = 0;
+    std::size_t count = 0;
+    for (std::size_t v = 0; v < frame.vertex_count(); ++v)
+        if (on_border[v]) {
+            lean += std::fabs(dot(normalized(normals[v]), axis));
+            ++count;
+        }
+    return lean >= 0.866 * double(count);
+}
+
+} // namespace
+
+namespace {
+
+/// The convex hull of 2D points (Andrew's monotone chain), counter-clockwise.
+std::vector<std::array<float, 2>> convex_hull(std::vector<std::array<float, 2>> points)
+{
+    std::sort(points.begin(), points.end());
+    points.erase(std::unique(points.begin(), points.end()), points.end());
+    if (points.size() < 3) return points;
+    auto cross2 = [](const std::array<float, 2>& o, const std::array<float, 2>& a, const std::array<float, 2>& b) {
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    };
+    std::vector<std::array<float, 2>> hull(2 * points.size());
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        while (k >= 2 && cross2(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+        hull[k++] = points[i];
+    }
+    for (std::size_t i = points.size() - 1, lower = k + 1; i-- > 0;) {
+        while (k >= lower && cross2(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+        hull[k++] = points[i];
+    }
+    hull.resize(k - 1);
+    return hull;
+}
+
+/// Adds to the component every frame vertex that, seen along its area's normal, lies inside the
+/// convex hull of the component and is joined to it through such vertices; nothing when that
+/// would take more than 8 times the component's vertices (a ring along the walls encloses the
+/// whole pool). Returns whether it added them.
+bool fill_hull(const TriangleMesh& frame, const VertexAdjacency& adjacency, std::vector<std::int32_t>& labels, std::int32_t component)
+{
+    Vec3f area{};
+    double magnitude = 0;
+    std::vector<std::uint32_t> members;
+    for (const Triangle& t : frame.triangles)
+        if (labels[t[0]] == component && labels[t[1]] == component && labels[t[2]] == component) {
+            const Vec3f n = cross(frame.positions[t[1]] - frame.positions[t[0]], frame.positions[t[2]] - frame.positions[t[0]]);
+            area += n;
+            magnitude += norm(n);
+        }
+    for (std::uint32_t v = 0; v < labels.size(); ++v)
+        if (labels[v] == component) members.push_back(v);
+    if (members.empty()) return false;
+    // A closed-looking piece has no clear normal: the world's +z is the up of liquid caches.
+    const Vec3f axis = norm(area) > 0.2 * magnitude ? normalized(area) : Vec3f{0, 0, 1};
+    const Vec3f helper = std::fabs(axis.x) < 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0};
+    const Vec3f tu = normalized(helper - axis * dot(helper, axis)), tv = cross(axis, tu);
+    auto project = [&](std::uint32_t v) { return std::array<float, 2>{dot(frame.positions[v], tu), dot(frame.positions[v], tv)}; };
+    std::vector<std::array<float, 2>> points;
+    for (std::uint32_t v : members) points.push_back(project(v));
+    const std::vector<std::array<float, 2>> hull = convex_hull(std::move(points));
+    if (hull.size() < 3) return false;
+    float extent = 0;
+    for (const auto& p : hull) extent = std::max({extent, std::fabs(p[0] - hull[0][0]), std::fabs(p[1] - hull[0][1])});
+    const float slack = 1e-4f * extent;
+    auto inside = [&](const std::array<float, 2>& p) {
+        for (std::size_t i = 0; i < hull.size(); ++i) {
+            const auto& a = hull[i];
+            const auto& b = hull[(i + 1) % hull.size()];
+            const float ex = b[0] - a[0], ey = b[1] - a[1];
+            if (ex * (p[1] - a[1]) - ey * (p[0] - a[0]) < -slack * std::hypot(ex, ey)) return false;
+        }
+        return true;
+    };
+    std::vector<std::uint8_t> seen(frame.vertex_count(), 0);
+    std::vector<std::uint32_t> added, queue = members;
+    for (std::uint32_t v : members) seen[v] = 1;
+    const std::size_t limit = 8 * members.size();
+    for (std::size_t q = 0; q < queue.size(); ++q)
+        for (std::uint32_t w : adjacency.neighbors_of(queue[q])) {
+            if (seen[w]) continue;
+            seen[w] = 1;
+            if (labels[w] == component || !inside(project(w))) continue;
+            added.push_back(w);
+            queue.push_back(w);
+            if (added.size() > limit) return false;
+        }
+    for (std::uint32_t w : added) labels[w] = component;
+    return true;
+}
+
+} // namespace
+
+MeshPart feature_part(const TriangleMesh& frame, const VertexAdjacency& adjacency, std::span<const std::int32_t> labels,
+                      std::int32_t component)
+{
+    if (labels.size() != frame.vertex_count()) throw UsageError("feature_part: one label per frame vertex expected");
+    std::vector<std::int32_t> grown(labels.begin(), labels.end());
+    if (!fill_hull(frame, adjacency, grown, component)) fill_holes(frame, adjacency, grown, component);
+    MeshPart part = extract_part(frame, adjacency, grown, component);
+    constexpr int max_rings = 8;
+    for (int ring = 0; ring < max_rings && !border_seats(frame, part); ++ring) {
+        // One more ring of the frame's vertices, toward the surface the part stands on.
+        std::vector<std::uint32_t> next;
+        for (std::uint32_t v : part.source_vertex)
+            for (std::uint32_t w : adjacency.neighbors_of(v))
+                if (grown[w] != component) next.push_back(w);
+        for (std::uint32_t w : next) grown[w] = component;
+        fill_holes(frame, adjacency, grown, component);
+        part = extract_part(frame, adjacency, grown, component);
     }
     return part;
 }
@@ -248,41 +460,16 @@ void sample_bilinear(const StampImage& image, const LocalFrame& frame, float u, 
                  ay * ((1 - ax) * image.at(x0, y1, k) + ax * image.at(x1, y1, k));
 }
 
-ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacency& adjacency,
-                                  std::span<const std::int32_t> labels, std::int32_t component, const FrameFeatureStats& stats,
-                                  std::uint32_t source_frame, Rasterizer& rasterizer, float characteristic_length,
-                                  const StampOptions& options)
+ClipFrame build_relative(const MeshPart& part, std::span<const Vec3f> smoothed)
 {
-    ClipFrame result;
-    result.source_frame = source_frame;
-    result.stats = stats;
-    MeshPart part = extract_part(frame, adjacency, labels, component);
-    result.bbox = part.mesh.bounding_box();
-    if (stats.closed) {
-        result.kind = RepresentationKind::mesh;
-        result.mesh = std::move(part.mesh);
-        return result;
-    }
-    result.kind = RepresentationKind::differential;
-    // A component no triangle lies in (a strip one vertex wide) has no surface to stamp: its
-    // representation is empty and inserts nothing.
-    if (part.mesh.triangles.empty()) return result;
-    const std::vector<Vec3f> smoothed = smooth_interior(part.mesh, part.fixed);
-    result.differential = build_differential(part, smoothed, rasterizer, characteristic_length, options);
-    if (!(options.fidelity_threshold < INFINITY)) return result;
-    result.stamp_error = result.round_trip_error = round_trip_error(frame, part, result);
-    if (!(result.stamp_error > options.fidelity_threshold)) return result;
-
-    ClipFrame stitched;
-    stitched.source_frame = source_frame;
-    stitched.stats = stats;
-    stitched.bbox = result.bbox;
-    stitched.kind = RepresentationKind::stitched_mesh;
-    stitched.boundary_loops = boundary_loops(part.mesh);
-    stitched.mesh = part.mesh;
-    stitched.stamp_error = result.stamp_error;
-    stitched.round_trip_error = round_trip_error(frame, part, stitched);
-    return stitched.round_trip_error < result.stamp_error ? stitched : result;
+    if (smoothed.size() != part.mesh.vertex_count()) throw UsageError("build_relative: one smoothed position per vertex expected");
+    ClipFrame frame;
+    frame.kind = RepresentationKind::relative_mesh;
+    frame.mesh.positions = part.mesh.positions;
+    frame.mesh.triangles = part.mesh.triangles;
+    frame.boundary_loops = boundary_loops(part.mesh);
+    frame.base_positions.assign(smoothed.begin(), smoothed.end());
+    return frame;
 }
 
 } // namespace stsculpt

@@ -55,10 +55,10 @@ protected:
     static inline Clip* clip_ = nullptr;  ///< with the per-frame choice (stamps and stitched meshes)
     static inline Clip* stamps_ = nullptr;  ///< every open frame a stamp (the paper's representation)
 
-    static StampOptions stamp_only()
+    static RepresentationOptions stamp_only()
     {
-        StampOptions o;
-        o.fidelity_threshold = INFINITY;
+        RepresentationOptions o;
+        o.mode = RepresentationMode::stamps;
         return o;
     }
 };
@@ -123,7 +123,7 @@ TEST_F(CrownClip, ClipHoldsEveryFrameOfTheFeature)
     EXPECT_EQ(clip_->count(RepresentationKind::mesh), closed);
     EXPECT_EQ(clip_->count(RepresentationKind::differential) + clip_->count(RepresentationKind::stitched_mesh), f.frames.size() - closed);
     EXPECT_GT(clip_->count(RepresentationKind::stitched_mesh), 0u);
-    EXPECT_EQ(clip_->anchor(), f.frames[0].center);
+    EXPECT_EQ(clip_->base, f.frames[0].center);
     const BoundingBox box = clip_->bbox();
     for (const ClipFrame& fr : c.frames) {
         if (fr.bbox.empty()) continue;

@@ -36,9 +36,15 @@ namespace stsculpt {
 /// Where and when a clip is pasted (spec cli.md `paste`). Clip time runs over the clip's frames
 /// 0 .. frame_count - 1; target frame t shows clip time (t - start_frame) * time_scale.
 struct PasteParameters {
-    Vec3f position{};  ///< where the clip's anchor lands
-    Quat rotation{};  ///< about the anchor
-    Vec3f scale{1, 1, 1};  ///< about the anchor, along the clip's source axes
+    /// Where the clip's base (Clip::base) lands: a point of the target's surface seats the clip on
+    /// it. Open frames are seated on the target surface wherever they land (seating.h); closed
+    /// parts (a falling drop) keep their height above the base.
+    Vec3f position{};
+    Quat rotation{};  ///< about the base
+    Vec3f scale{1, 1, 1};  ///< about the base, along the clip's source axes
+    /// Raises (or, negative, lowers) the base above `position` along the clip's placed up axis:
+    /// closed parts move with it; open frames stay seated on the target surface.
+    float height = 0;
     float start_frame = 0;  ///< target frame of the clip's first frame
     float time_scale = 1;  ///< > 0; 0.5 lasts twice as long
     float fade_in = 0;  ///< target frames over which the weight rises linearly from 0 to 1
@@ -93,16 +99,20 @@ using Edit = std::variant<PasteEdit, CutEdit>;
 std::vector<std::size_t> frames_touched(const Edit& edit, std::size_t frame_count);
 
 /// The placement and weight of a paste at target frame t, and the one or two clip frames it
-/// shows there (retiming: two neighbouring differential frames blended linearly; a mesh or
-/// stitched mesh frame shows only where it is the nearest frame - the later one at exactly
-/// halfway - and then whole wherever its weight is > 0: geometry that changes the topology does
-/// not fade, see insertion.h). A target frame shows the clip when its clip time lies within 1e-4
-/// of the clip's range (rounding of start_frame and time_scale); frames_touched uses the same test.
+/// shows there. Retiming: two neighbouring differential frames are blended linearly; a mesh,
+/// stitched or relative mesh frame shows where it is the nearest frame (the later one at exactly
+/// halfway), moved `share` of the way toward the other frame (an in-between, inbetween.h) when
+/// both have its kind. Meshes and stitched meshes show whole wherever the weight is > 0 (geometry
+/// that changes the topology cannot fade); a relative mesh's offsets are multiplied by it. A target
+/// frame shows the clip when its clip time lies within 1e-4 of the clip's range (rounding of
+/// start_frame and time_scale); frames_touched uses the same test.
 struct PasteSample {
     struct Layer {
         std::size_t feature = 0;  ///< index into clip.features
         std::size_t frame = 0;  ///< index into that feature's frames
         float weight = 0;  ///< blend weight times fade and weight curve
+        std::size_t toward = 0;  ///< mesh kinds: the neighbouring frame moved toward (when share > 0)
+        float share = 0;  ///< mesh kinds: how far toward it, below 0.5
     };
     std::vector<Layer> layers;
     Placement placement;
@@ -162,6 +172,7 @@ public:
         std::uint64_t cache_hits = 0;
         std::uint64_t targets_prepared = 0;  ///< insertion targets built (cuts applied, index built)
         std::uint64_t targets_reused = 0;  ///< evaluations that reused a prepared target
+        std::uint64_t correspondences = 0;  ///< in-between correspondences computed (the rest were cached)
     };
     Stats stats() const;
 

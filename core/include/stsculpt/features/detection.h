@@ -46,21 +46,11 @@ namespace stsculpt {
 /// 1 / L(M), with L(M) the diagonal of the bounding box of the whole input sequence, so the same
 /// gamma serves sequences in metres and in normalised units.
 ///
-/// Defaults, chosen on ../shared/data (numbers in README, "Detection defaults"): beta = 10,
-/// gamma = 25, then a closing of order 4. On splash-flip-64 they select the falling drop whole
-/// and closed in every frame it falls (its curvature, about 2/r = 38 in these units, exceeds
-/// gamma; the closing fills the flattened patches of its oscillation), the crown and the jet as
-/// features of 8 frames and more, about 19% of all vertices. The drop's feature continues into the
-/// crown: at impact the drop's region joins the pool's surface and grows into the crown's rim,
-/// frame features close enough in centre and size to be linked, so one space-time feature holds
-/// the fall and the splash, as the crown splash of paper Figure 9 does; the crown is open (a
-/// patch of the pool's surface) in every frame from impact on. The Worthington jet, which rises
-/// later from the collapsing crater, is a feature of its own, and so is the meniscus along the
-/// tank's walls, present in every frame (tests/unit/detection_real_test.cpp). On ocean-tessendorf, whose 20 m patch
-/// makes its waves small against L(M), they select the swell's crests as broad regions (about
-/// 55% of the vertices, 63% of them above their frame's median height where a choice blind to the
-/// shape would give 50%); gamma = 50 isolates the sharpest crests (27% of the vertices, 78% of them
-/// above the median). Numbers printed by OceanDetection.DefaultsSelectTheCrests.
+/// Defaults (paper section 4.1, equations 2-3, and section 4.3, equation 5): beta = 10,
+/// lambda = 1, gamma = 25 with the signed threshold, then a closing of order 4, and the
+/// AggregationOptions defaults (greedy, weights (0.6, 0.2, 0.2), epsilon = 0.3). They were chosen
+/// on real splash and ocean simulations; what they select there is in core/README.md,
+/// "Detection defaults".
 struct DetectionParameters {
     int beta = 10;  ///< diffusion iterations (equation 2), >= 0
     float lambda = 1.0f;  ///< diffusion factor, in (0, 1]

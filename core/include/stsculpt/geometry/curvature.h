@@ -11,9 +11,9 @@
 ///     auto diffused = diffuse_curvature(curv, vertex_adjacency(frame));  // equation 2, beta = 10
 ///     auto region = curvature_region(diffused);           // equation 3, gamma = default
 ///
-/// The defaults (beta, gamma) were chosen on the real sequences in ../shared/data so that, in
-/// scale-free units, they select the crown, jet and droplets of a splash and the crests of an ocean
-/// without tuning; see CurvatureThresholdOptions::gamma.
+/// The defaults (beta, gamma) are meant for scale-free values (units of 1/L(M)) and are the
+/// detection pipeline's (DetectionParameters); what they select on real sequences is in
+/// core/README.md, "Detection defaults".
 
 #include <cstddef>
 #include <cstdint>
@@ -28,8 +28,8 @@ namespace stsculpt {
 /// What vertex_curvature() reports at a vertex whose fan of triangles does not close up.
 enum class BoundaryCurvature {
     /// 0. The one-sided cotangent sum at such a vertex is dominated by a tangential term of order
-    ///    1/edge-length that any tilt of the normal turns into a large spurious value (on the
-    ///    ocean patch it would outline the whole border as a "feature").
+    ///    1/edge-length that any tilt of the normal turns into a large spurious value (on an open
+    ///    patch such as a procedural ocean it would outline the whole border as a "feature").
     zero,
     /// The same formula over the incident triangles: finite but biased (the one-ring is cut).
     one_sided,
@@ -119,15 +119,11 @@ enum class CurvatureThresholdMode {
 };
 
 struct CurvatureThresholdOptions {
-    /// gamma, in the units of the values given; the default is meant for scale-free values (units
-    /// of 1/L(M)) after beta = 10 diffusion, and is the pipeline's (DetectionParameters, which adds
-    /// a closing of order 4). 25 is the curvature 2/r of a sphere of radius L/12.5: the falling
-    /// drop of splash-flip-64 (about 38 in these units) is selected whole. Measured on
-    /// ../shared/data at gamma = 50: on splash-flip-64 about 5% of the vertices, none of the flat
-    /// pool, the small droplets whole, the crown's rim and the jet's top, but only 1-26% of the
-    /// falling drop; the rounded edges where the liquid meets the domain's walls are truly curved
-    /// and selected at any useful gamma. Curvature depends on the simulation's resolution even in
-    /// these units: on the quarter-resolution splash-flip-32 droplets sit near 33.
+    /// gamma (equation 3), in the units of the values given; the default is meant for scale-free
+    /// values (units of 1/L(M)) after beta = 10 diffusion, and is the pipeline's
+    /// (DetectionParameters, which adds a closing of order 4). 25 is the curvature 2/r of a sphere
+    /// of radius L/12.5. Curvature still depends on the simulation's resolution in these units
+    /// (measurements: core/README.md, "Detection defaults").
     float gamma = 25.0f;
     CurvatureThresholdMode mode = CurvatureThresholdMode::signed_value;
 };

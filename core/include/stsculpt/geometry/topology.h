@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "stsculpt/triangle_mesh.h"
@@ -42,5 +43,19 @@ struct VertexFaces {
 ///      sequence's frames reuse it instead of faulting in fresh pages for each.
 VertexAdjacency vertex_adjacency(const TriangleMesh& mesh);
 VertexFaces vertex_faces(const TriangleMesh& mesh);
+
+/// A directed edge (from, to).
+using DirectedEdge = std::pair<std::uint32_t, std::uint32_t>;
+
+/// Chains directed edges into simple closed cycles: from each unused edge, the walk follows an
+/// unused edge leaving the vertex it arrived at until it is back where it started; a walk through
+/// a vertex it visits twice (where two loops touch) is split there. Cycles of fewer than 3
+/// vertices are dropped; a walk that finds no edge to go on with (the edges do not all form
+/// cycles) is kept as the open chain it walked.
+std::vector<std::vector<std::uint32_t>> chain_loops(std::vector<DirectedEdge> edges);
+
+/// The boundary loops of a mesh: its edges used by one triangle, directed as that triangle
+/// orients them (the mesh lies to the left), chained by chain_loops.
+std::vector<std::vector<std::uint32_t>> boundary_loops(const TriangleMesh& mesh);
 
 } // namespace stsculpt

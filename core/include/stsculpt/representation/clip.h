@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "stsculpt/features/frame_feature.h"
@@ -67,13 +68,26 @@ struct DifferentialRepresentation {
 };
 
 /// mesh: a closed part copied as it is (paper 5.1). differential: the stamp (paper 5.1).
-/// stitched_mesh: our fallback for an open part that the stamp cannot reproduce (a fold, an
-/// overhang, a jet): S itself kept as a mesh with its boundary loops; insertion removes the target
-/// region the loops enclose and zips S's loops to the hole's (insert_stitched_mesh, insertion.h).
-enum class RepresentationKind : std::uint8_t { mesh = 0, differential = 1, stitched_mesh = 2 };
+/// stitched_mesh: an open part kept as a mesh with its boundary loops and placed rigidly; insertion
+/// removes the target region the loops enclose and zips S's loops to the hole's
+/// (insert_stitched_mesh, insertion.h). Written by version 1.1; read and pasted as before.
+/// relative_mesh: an open part kept as a mesh relative to its smoothed base S' (seating.h): pasted,
+/// it is re-seated on the target surface, keeping overhangs, folds and crowns.
+enum class RepresentationKind : std::uint8_t { mesh = 0, differential = 1, stitched_mesh = 2, relative_mesh = 3 };
 
-/// "mesh", "differential", "stitched_mesh".
+/// "mesh", "differential", "stitched_mesh", "relative_mesh".
 const char* to_string(RepresentationKind kind);
+
+/// How copy represents open frame features (RepresentationOptions::mode):
+/// automatic: the stamp where it reproduces the frame in place and on a flat target within the
+/// fidelity threshold, else the relative mesh; stamps: every open frame a stamp (the paper);
+/// relative: every open frame a relative mesh. Closed frames are meshes in every mode.
+enum class RepresentationMode : std::uint8_t { automatic = 0, stamps = 1, relative = 2 };
+
+/// "auto", "stamps", "relative".
+const char* to_string(RepresentationMode mode);
+/// The inverse of to_string. 	hrow UsageError naming the accepted values.
+RepresentationMode representation_mode_from_string(std::string_view name);
 
 /// One frame of one copied feature.
 struct ClipFrame {
@@ -81,11 +95,18 @@ struct ClipFrame {
     RepresentationKind kind = RepresentationKind::mesh;
     FrameFeatureStats stats;
     BoundingBox bbox;  ///< of S in source coordinates
-    /// kind == mesh: the independent mesh M(F^t); kind == stitched_mesh: the part S. Source coordinates.
+    /// kind == mesh: the independent mesh M(F^t); kind == stitched_mesh or relative_mesh: the
+    /// part S. Source coordinates.
     TriangleMesh mesh;
-    /// kind == stitched_mesh: S's boundary loops, each a closed cycle of indices into `mesh`
-    /// following the direction of S's boundary edges (as S's triangles orient them).
+    /// kind == stitched_mesh or relative_mesh: S's boundary loops, each a closed cycle of indices
+    /// into `mesh` following the direction of S's boundary edges (as S's triangles orient them).
     std::vector<std::vector<std::uint32_t>> boundary_loops;
+    /// kind == relative_mesh: per vertex of `mesh`, its point on the smoothed base S' (equal to the
+    /// vertex on S's boundary), source coordinates.
+    std::vector<Vec3f> base_positions;
+    /// kind == relative_mesh: the footprint normal of the source frame with S cut (seating.h),
+    /// unit length, source coordinates.
+    Vec3f base_normal{0, 0, 1};
     DifferentialRepresentation differential;  ///< kind == differential
     /// Open parts, measured at copy time on the input frame cut then inserted back in place: the
     /// largest per-vertex distance to the input relative to L(F) (bbox.diagonal()), an upper bound
@@ -95,6 +116,11 @@ struct ClipFrame {
     /// better. Negative when not measured (closed parts, files written before version 1.1).
     float stamp_error = -1;
     float round_trip_error = -1;
+    /// Open parts in automatic mode (version 1.2): the stamp pasted on a flat target at the
+    /// height of its base, the largest distance from a vertex of S to the result, relative to L(F)
+    /// (a stamp flattens overhangs and crowns that a transfer should keep). Negative when not
+    /// measured.
+    float stamp_transfer_error = -1;
 };
 
 /// One copied space-time feature.
@@ -110,15 +136,19 @@ struct Clip {
     std::string source_animation;  ///< a display name or path of the source sequence
     float source_characteristic_length = 0;  ///< L(M) of the source animation
     std::vector<ClipFeature> features;
+    /// The base: the point of the undisturbed surface the clip stands on, which a paste's position
+    /// places, and the surface's unit normal there (source coordinates). Set by copy (clip_base in
+    /// copy.h); files before version 1.2 get it from their frames when read.
+    Vec3f base{};
+    Vec3f up{0, 0, 1};
+    /// The mode the open frames were represented in.
+    RepresentationMode mode = RepresentationMode::automatic;
 
     /// Earliest start and latest end over the features (source frames).
     std::uint32_t start() const;
     std::uint32_t end() const;
     /// end() - start() + 1, or 0 for an empty clip.
     std::uint32_t frame_count() const;
-    /// The point that a paste's position places: the centre of the clip's first frame (the
-    /// area-weighted centre of the earliest feature's first frame feature).
-    Vec3f anchor() const;
     /// Extent over all frames in source coordinates.
     BoundingBox bbox() const;
     /// Frames of each representation kind over all features.

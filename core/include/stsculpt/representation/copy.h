@@ -17,19 +17,70 @@
 
 namespace stsculpt {
 
-/// Builds the clip of the features with these ids (in the order given), one ClipFeature each.
-/// Frames are represented in parallel over every core; the rasterizer is shared (both
-/// implementations are thread-safe).
+struct RepresentationOptions {
+    RepresentationMode mode = RepresentationMode::automatic;
+    StampOptions stamp;
+    /// automatic mode: a stamp is kept where its round trip in place (ClipFrame::stamp_error) and
+    /// its paste on a flat target (ClipFrame::stamp_transfer_error) both stay within this share
+    /// of L(F); the relative mesh is used elsewhere.
+    float fidelity_threshold = 0.01f;
+};
+
+/// Where a clip stands (Clip::base, Clip::up): the smoothed base S' of the earliest open frame
+/// feature, its area-weighted centre and normal (fit_local_frame): for a crown that starts as a
+/// falling drop, the point of the pool where the drop lands, not the drop. A clip with no open
+/// frame stands where its first frame's centre, seen straight down (-z), meets the rest of that
+/// source frame (a drop above a pool: the pool under it), with up = +z; with nothing below, at
+/// that centre.
+struct ClipBase {
+    Vec3f point{};
+    Vec3f up{0, 0, 1};
+};
+
+/// One frame feature as a clip frame. A closed part is a mesh. An open part (feature_part: inner
+/// holes filled) is, by options.mode, a stamp, a relative mesh (seating.h), or in automatic mode
+/// the stamp where it passes both fidelity measures (RepresentationOptions) and the relative mesh
+/// otherwise. Every error measured is kept in the clip frame (stamp_error, stamp_transfer_error,
+/// round_trip_error of the kind chosen). `base` is the clip's: the round trips paste in place
+/// about it, projecting along its up axis as a paste does.
+ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacency& adjacency,
+                                  std::span<const std::int32_t> labels, std::int32_t component,
+                                  const FrameFeatureStats& stats, std::uint32_t source_frame,
+                                  Rasterizer& rasterizer, float characteristic_length, const ClipBase& base,
+                                  const RepresentationOptions& options = {});
+
+/// The base of a clip of these features (see ClipBase). \pre detector.has_result().
+ClipBase clip_base(FeatureDetector& detector, FrameStore& frames, std::span<const SpaceTimeFeature* const> features);
+
+/// Builds the clip of the features with these ids (in the order given), one ClipFeature each,
+/// with its base (ClipBase) and options.mode. Frames are represented in parallel over every core;
+/// the rasterizer is shared (both implementations are thread-safe).
 /// \pre detector.has_result(); the frames have not changed since detection ran.
 /// \throw NotFoundError for an unknown id; UsageError for an empty list or a repeated id.
 Clip copy_features(FeatureDetector& detector, FrameStore& frames, std::span<const std::uint32_t> ids,
-                   Rasterizer& rasterizer, const StampOptions& options = {}, const ProgressControl& control = {});
+                   Rasterizer& rasterizer, const RepresentationOptions& options = {}, const ProgressControl& control = {});
 
-/// The frames of the animation with the features' parts cut out (cut_part), as (frame index, new
-/// mesh) pairs in frame order; a frame several features touch is cut once for all of them.
-/// The frame store is not changed: the caller (the edit model) decides what to do with them.
+/// The frames of the animation with the features' parts (feature_part) cut out (cut_part), as
+/// (frame index, new mesh) pairs in frame order; a frame several features touch is cut once for
+/// all of them. The frame store is not changed: the caller (the edit model) decides what to do
+/// with them.
 std::vector<std::pair<std::size_t, TriangleMesh>> cut_features(FeatureDetector& detector, FrameStore& frames,
                                                                std::span<const std::uint32_t> ids);
+
+/// Cuts a frame feature out of its frame (paper section 6, "cut"): a closed part's vertices and
+/// triangles are deleted (the remaining vertices keep their order), a part with a boundary has its
+/// free vertices moved to S' (smooth_interior), whatever its representation. Returns the new frame;
+/// the input is untouched, so it stays recoverable.
+TriangleMesh cut_part(const TriangleMesh& frame, const MeshPart& part, RepresentationKind kind);
+
+/// The round trip of an open part's representation (ClipFrame::stamp_error, round_trip_error):
+/// `part` cut out of `frame` (cut_part), `representation` inserted back in place about `base`, and
+/// the largest distance from an input vertex to where it ended up
+/// (or, for one no longer in the result, to the result's surface), relative to L(F).
+/// \pre representation.kind is differential, stitched_mesh or relative_mesh and was built from this
+///      part of this frame.
+float round_trip_error(const TriangleMesh& frame, const MeshPart& part, const ClipFrame& representation,
+                       const ClipBase& base = {});
 
 /// The size of a clip's stamps and meshes, for reports: texels over all stamps and mesh vertices.
 struct ClipSize {

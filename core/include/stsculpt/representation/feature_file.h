@@ -27,12 +27,15 @@
 
 namespace stsculpt {
 
-/// The version this library writes. It reads every 1.x file: 1.0 and 1.1 exactly, newer minors by
+/// The version this library writes. It reads every 1.x file: 1.0 to 1.2 exactly, newer minors by
 /// skipping what it does not know. 1.1 adds stitched mesh frames (kind 2, announced by the required
 /// flag bit 16 so that 1.0 readers refuse such files clearly) and two trailing FRAM fields (the
-/// round-trip errors measured at copy time).
+/// round-trip errors measured at copy time). 1.2 adds relative mesh frames (kind 3, required flag
+/// bit 17), the clip's base, up direction and representation mode (trailing META fields) and the
+/// stamp's transfer error (a trailing FRAM field); files before 1.2 get their base from their
+/// frames when read (proto/feature-file.md, "Versions").
 inline constexpr std::uint16_t clip_file_major_version = 1;
-inline constexpr std::uint16_t clip_file_minor_version = 1;
+inline constexpr std::uint16_t clip_file_minor_version = 2;
 
 /// Limits shared by the encoder and the decoder (see proto/feature-file.md, "Limits"): the encoder
 /// refuses a clip that exceeds them so that everything written can be read back.
@@ -48,18 +51,21 @@ struct ClipFileLimits {
     static constexpr std::uint64_t max_deflate_ratio = 1032;
 };
 
-/// \brief Encodes a clip into the current version (1.1) of the feature file format.
+/// \brief Encodes a clip into the current version (1.2) of the feature file format.
 ///
 /// Only the representation that `kind` names is stored for each frame: a mesh frame's
 /// `differential` and a differential frame's `mesh` are not written (they read back as defaults);
-/// `boundary_loops` only for a stitched mesh frame.
+/// `boundary_loops` only for a stitched or relative mesh frame, `base_positions` and `base_normal`
+/// only for a relative mesh frame.
 /// Texel blocks are stored byte-shuffled and zlib-compressed where that is smaller, raw otherwise.
 /// \pre every feature has frames.size() == end - start + 1; every mesh satisfies the TriangleMesh
 ///      invariant; every image has texels.size() == width * height * channels and is either empty
 ///      (0 x 0 x 0) or has 3 (displacement, normal) or 1 (support) channels, the non-empty images of
 ///      one frame sharing width and height; positions, stats, frame vectors, attribute values and
-///      texels, stamp_error and round_trip_error are finite, bounding boxes free of NaN; a stitched
-///      frame's loops have at least 3 indices each, all below its vertex count; sizes within
+///      texels, stamp_error, round_trip_error and stamp_transfer_error are finite, bounding boxes
+///      free of NaN; a stitched or relative frame's loops have at least 3 indices each, all below
+///      its vertex count; a relative frame has one finite base position per vertex and a unit
+///      base_normal; the clip's base is finite and its up a unit vector; sizes within
 ///      ClipFileLimits.
 /// \post decode_clip(encode_clip(c)) equals c (as restricted above) bit for bit, and encoding that
 ///       result again gives the same bytes.

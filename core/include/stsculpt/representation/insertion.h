@@ -1,39 +1,34 @@
 #pragma once
 /// \file insertion.h
-/// \brief Inserting frame-feature representations into a target frame (paper section 5.2), and
-///        cutting a frame feature out of its frame.
+/// \brief Inserting frame-feature representations into a target frame (paper section 5.2).
 ///
-/// Differential insertion, following the paper: the target vertex n0 nearest to the placed stamp's
-/// centre p (a k-d tree, not a scan); Pi grown breadth-first from n0 over the vertices inside the
-/// box of size L(F) centred at p, oriented like the placed stamp; Pi' = Pi smoothed with its
-/// border fixed (smooth_interior); at each vertex of Pi, its projection onto the stamp plane
-/// samples both textures bilinearly; the rotation taking the stored normal of S' onto the normal
-/// of Pi' orients the displacement, which is added to the vertex.
-/// Readings and choices: the displacement is added to Pi (the target as it is), not to Pi', so the
-/// target keeps its own detail under the feature and no vertex outside the stamp's support moves;
-/// the displacement is 0 on the support's border (S' shares its border with S), and bilinear
-/// sampling against the zero texels outside the support brings it to 0 continuously there, so no
-/// step or crack appears. Vertices are looked up by their Pi' position (the paper's choice, which
-/// counters the target's small-scale relief) only for normals; the projection uses Pi so that a
-/// feature cut and pasted back in place lands exactly where it was.
+/// The differential representation (the stamp) follows the paper: Pi grown from the target vertex
+/// n0 nearest to the placed stamp's centre over the vertices inside the box of size L(F) oriented
+/// like the placed stamp; Pi' = Pi smoothed with its border fixed (smooth_interior); each vertex of
+/// Pi samples both textures at its projection onto the stamp plane, and the rotation taking the
+/// stored normal of S' onto the normal of Pi' orients the displacement. The relative mesh and
+/// closed meshes are seated on the target surface (seating.h); the stitched mesh of version 1.1
+/// files is placed rigidly and zipped to the hole it cuts (stitching.cpp).
 
 #include <cstdint>
 #include <memory>
 #include <span>
 #include <vector>
 
+#include "stsculpt/geometry/topology.h"
 #include "stsculpt/representation/clip.h"
-#include "stsculpt/representation/representation.h"
 
 namespace stsculpt {
 
 /// A similarity-like placement: world = rotation(scale * (x - pivot)) + pivot + translation, with
-/// a non-uniform scale along the source axes.
+/// a non-uniform scale along the source axes. `up` is the direction, in source coordinates, that
+/// the placed geometry stands along (the clip's Clip::up): seating projects along it, placed.
 struct Placement {
     Vec3f pivot{};
     Vec3f translation{};
     Quat rotation{};
     Vec3f scale{1, 1, 1};
+    Vec3f up{0, 0, 1};
 
     Vec3f apply(const Vec3f& x) const
     {
@@ -42,7 +37,15 @@ struct Placement {
     }
     /// A direction (no translation), scaled then rotated; not normalised.
     Vec3f apply_direction(const Vec3f& d) const { return rotation.rotate({d.x * scale.x, d.y * scale.y, d.z * scale.z}); }
-    bool is_identity() const { return translation == Vec3f{} && rotation == Quat{} && scale == Vec3f{1, 1, 1}; }
+    /// A normal: by the inverse transpose (rotation of the inversely scaled vector), normalised.
+    Vec3f apply_normal(const Vec3f& n) const
+    {
+        return normalized(rotation.rotate({n.x / scale.x, n.y / scale.y, n.z / scale.z}));
+    }
+    /// The placed up direction, unit length.
+    Vec3f placed_up() const { return apply_normal(up); }
+    /// An odd number of negative scale factors mirrors the geometry (and flips its orientation).
+    bool mirrors() const { return scale.x * scale.y * scale.z < 0; }
 };
 
 /// A target frame prepared for insertions: its adjacency and a k-d tree over its positions (the
@@ -88,14 +91,15 @@ private:
 };
 
 struct InsertionReport {
-    std::size_t region_vertices = 0;  ///< |Pi|
-    std::size_t moved_vertices = 0;  ///< vertices whose position changed
+    std::size_t region_vertices = 0;  ///< |Pi|, or the target vertices under a seated or stitched piece
+    std::size_t moved_vertices = 0;  ///< vertices whose position changed (appended ones included)
     float max_displacement = 0;
-    // Stitched meshes only:
-    std::size_t removed_vertices = 0;  ///< target vertices taken out under the part
-    std::size_t stitched_loops = 0;  ///< boundary loops of the part zipped to a loop of the hole (or welded whole)
-    std::size_t open_loops = 0;  ///< boundary loops left open: no hole loop to zip them to, not welded whole
-    std::size_t capped_holes = 0;  ///< hole loops no loop of the part matched, closed by a fan
+    // Pieces that change the topology (stitched, relative and merging meshes):
+    std::size_t removed_vertices = 0;  ///< target vertices taken out under the piece
+    std::size_t stitched_loops = 0;  ///< boundary loops of the piece joined to the target
+    std::size_t open_loops = 0;  ///< boundary loops left open: nothing to join them to
+    std::size_t capped_holes = 0;  ///< hole loops no loop of the piece matched, closed by a fan
+    std::size_t seam_triangles = 0;  ///< triangles made between the piece's border and the target
 };
 
 /// Inserts a differential representation, placed, with its displacement multiplied by `weight`
@@ -104,62 +108,20 @@ struct InsertionReport {
 InsertionReport insert_differential(InsertionTarget& target, const DifferentialRepresentation& stamp,
                                     const Placement& placement, float feature_length, float weight = 1.0f);
 
-/// Inserts a mesh representation: M(F^t) copied into the target, placed (the paper's "trivially
-/// inserted by copying"). Per-vertex attributes of the piece are dropped.
-void insert_mesh(InsertionTarget& target, const TriangleMesh& piece, const Placement& placement);
-
-/// Inserts a stitched mesh representation: the part S, placed, replaces the target region that its
-/// boundary loops enclose, and each of its loops is zipped to a loop of the hole left behind.
-///  1. The placed loops are projected on their mean plane (centre: the loops' centroid; normal: the
-///     sum of S's triangle normals, which equals the loops' vector area); the box is the loops'
-///     extent in that plane and L(S)/2 along the normal.
-///  2. Anchors: the target vertex nearest to each loop vertex, chained along each loop by shortest
-///     target edge paths into a barrier. S lies to the left of its loops, so a target triangle
-///     holding a barrier edge in the loop's direction votes for the piece of its third vertex, one
-///     holding it backwards against. Taken out: the pieces of the box that the barrier cuts off
-///     (they never reach out of it) and that win their vote (a part cut and put back where it was
-///     is found exactly, however it folds); where there is none (the barrier leaks), the target
-///     vertices inside the loops' projection (even-odd rule), grown from the barrier through such
-///     vertices. Every triangle touching them goes, and so does a triangle of barrier vertices on
-///     S's side.
-///  3. The hole's boundary (edges of removed triangles whose other side stays) is chained into
-///     loops; each loop of S is matched to the hole loop nearest to it (centroids, greedily).
-///  4. Zipping: a loop vertex of S within 1e-5 L(S) of its anchor on the matched hole loop is
-///     welded to it (for a loop that no hole loop matches, to an anchor that stays: a loop along
-///     the target's own open boundary, as where the input mesh is open); the two loops, walked
-///     the same way round from their closest pair of vertices, are joined by a triangle strip
-///     that advances along whichever loop is behind in arc-length fraction; triangles that
-///     welding made degenerate are dropped. Cut and inserted back where
-///     it was, every loop vertex welds and the input comes back exactly.
-///  5. A hole loop that no loop of S matched is capped by a fan about its centroid (one vertex
-///     added), so that the result has no crack where the target was closed.
-/// Target vertices that are not taken out keep their positions and their order (the ones removed
-/// are compacted away); S's vertices are appended. Per-vertex attributes are dropped.
+/// Inserts a stitched mesh representation (version 1.1 files): the part S, placed rigidly,
+/// replaces the target region that its boundary loops enclose (found by a barrier of target edges
+/// along the placed loops and a vote on which side S lies, else by projection), and each loop is
+/// zipped to the loop of the hole nearest to it by a triangle strip (welded where it meets the
+/// hole's vertices: cut and put back in place, the input comes back exactly); a hole loop no loop
+/// matched is capped by a fan. Target vertices that stay keep their positions and order, S's are
+/// appended; per-vertex attributes are dropped.
 /// \pre every loop index < part.vertex_count(). \throw UsageError for an empty target.
 InsertionReport insert_stitched_mesh(InsertionTarget& target, const TriangleMesh& part,
                                      std::span<const std::vector<std::uint32_t>> boundary_loops, const Placement& placement);
 
-/// The boundary loops of a mesh with boundary: its edges used by one triangle, directed as that
-/// triangle orients them, chained into simple closed cycles (a walk through a vertex where loops
-/// touch is split there). Loops of fewer than 3 vertices are dropped.
-std::vector<std::vector<std::uint32_t>> boundary_loops(const TriangleMesh& mesh);
-
-/// The round trip of an open part's representation (ClipFrame::stamp_error): `part` cut out of
-/// `frame` (cut_part), `representation` inserted back in place, and the largest distance from an
-/// input vertex to where it ended up (or, for one no longer in the result, to the nearest result
-/// vertex), relative to L(F). \pre representation.kind is differential or stitched_mesh and was
-/// built from this part of this frame.
-float round_trip_error(const TriangleMesh& frame, const MeshPart& part, const ClipFrame& representation);
-
-/// Inserts one clip frame of any kind. \param feature_length as above (ignored for meshes).
-/// A stitched mesh, like a mesh, cannot fade: it is present at any weight > 0.
+/// Inserts one clip frame of any kind (relative and closed meshes: seating.h). Stitched and closed
+/// meshes cannot fade: they are present at any weight > 0. \param frame.bbox gives L(F) for stamps.
 InsertionReport insert_clip_frame(InsertionTarget& target, const ClipFrame& frame, const Placement& placement,
                                   float weight = 1.0f);
-
-/// Cuts a frame feature out of its frame (paper section 6, "cut"): a closed part's vertices and
-/// triangles are deleted (the remaining vertices keep their order), a part with a boundary has its
-/// free vertices moved to S' (smooth_interior), for either of its representations. Returns the new frame; the input is untouched, so it
-/// stays recoverable.
-TriangleMesh cut_part(const TriangleMesh& frame, const MeshPart& part, RepresentationKind kind);
 
 } // namespace stsculpt

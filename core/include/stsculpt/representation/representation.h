@@ -38,6 +38,23 @@ struct MeshPart {
 MeshPart extract_part(const TriangleMesh& frame, const VertexAdjacency& adjacency,
                       std::span<const std::int32_t> labels, std::int32_t component);
 
+/// The part of an open frame feature as copy and cut take it: extract_part of the component with
+/// its inner holes filled, grown ring by ring (at most 8) until its border lies on the surface it
+/// stands on.
+/// - A hole is a connected piece of other frame vertices that the component encloses: every
+///   neighbour outside the piece is a component vertex, the piece lies within the component's
+///   extent across the normal of its area (1% of slack), at any depth, and it has at most 8 times
+///   the component's vertices (so the pool inside a ring along the walls is not taken). The crater inside a
+///   crown's rim is such a hole: filled, the feature's base S' is spanned by its outer border
+///   alone and keeps the crater's depth as displacement.
+/// - The border lies on the surface when, seen along the normal of the area its loops enclose, no
+///   loop crosses itself and the frame's normals at its vertices lean from that axis by less than
+///   30 degrees on average. A drop that has just touched the pool is a feature whose border runs
+///   up its neck: grown, the border reaches the pool, where a paste can seat it.
+/// \pre as extract_part.
+MeshPart feature_part(const TriangleMesh& frame, const VertexAdjacency& adjacency, std::span<const std::int32_t> labels,
+                      std::int32_t component);
+
 /// S' or Pi': positions of `mesh` with every vertex not `fixed` replaced by the solution of the
 /// uniform Laplace equation (each free vertex at the mean of its neighbours) given the fixed ones.
 /// A connected piece with no fixed vertex keeps its positions (nothing anchors the membrane).
@@ -62,11 +79,6 @@ struct StampOptions {
     std::uint32_t max_resolution = 512;
     /// Share of overlapping projected area above which a frame is reported as folded.
     float fold_report_threshold = 0.01f;
-    /// The per-frame choice of represent_frame_feature: the stamp's round trip error on its own
-    /// frame (ClipFrame::stamp_error, relative to L(F)) above which the stitched mesh is used
-    /// instead (the fidelity target: 1% of L(F)). Infinity keeps every open part a stamp
-    /// and skips the measurement.
-    float fidelity_threshold = 0.01f;
 };
 
 /// The differential representation of a part with a boundary: S' (smooth_interior), its local
@@ -86,15 +98,9 @@ std::array<std::uint32_t, 2> stamp_resolution(const TriangleMesh& smoothed, cons
 /// the border texels; 0 outside the window). Writes `image.channels` values to `out`.
 void sample_bilinear(const StampImage& image, const LocalFrame& frame, float u, float v, float* out);
 
-/// One frame feature as a clip frame: the mesh representation when it is closed, else the
-/// differential one (with empty stamps when no triangle lies in the component), measured by
-/// cutting it from `frame` and inserting it back in place (round_trip_error, insertion.h); where
-/// that error exceeds options.fidelity_threshold, the stitched mesh (S and its boundary loops)
-/// if its own round trip is better. Both errors are kept in the clip frame.
-ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacency& adjacency,
-                                  std::span<const std::int32_t> labels, std::int32_t component,
-                                  const FrameFeatureStats& stats, std::uint32_t source_frame,
-                                  Rasterizer& rasterizer, float characteristic_length,
-                                  const StampOptions& options = {});
+/// The relative mesh representation of an open part (seating.h): S with its boundary loops and,
+/// per vertex, its point on S' (`smoothed`). base_normal is left to the caller (footprint_normal
+/// on the frame with S cut). \pre smoothed.size() == part.mesh.vertex_count().
+ClipFrame build_relative(const MeshPart& part, std::span<const Vec3f> smoothed);
 
 } // namespace stsculpt

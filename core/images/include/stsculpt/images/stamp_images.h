@@ -24,6 +24,11 @@ namespace stsculpt {
 /// \throw UsageError when the preconditions do not hold; IoError when the file cannot be written.
 void write_stamp_exr(const std::filesystem::path& path, const StampImage& image);
 
+/// \brief Writes a picture (1, 3 or 4 channels, values in [0, 1], row 0 the bottom) as an 8-bit PNG,
+///        as `stsculpt preview` writes its contact sheets.
+/// \throw UsageError for a malformed image; IoError when the file cannot be written.
+void write_png(const std::filesystem::path& path, const StampImage& image);
+
 /// \brief Reads an image file as float texels, row 0 the bottom: the inverse of write_stamp_exr.
 ///        Any format OpenImageIO reads works (8-bit formats such as PNG read as values in [0, 1]),
 ///        which is how tests look at thumbnails.
