@@ -61,27 +61,48 @@ TEST_F(CliClip, DetectCopyInfoStampsAndCut)
     EXPECT_EQ(j["start"], longest["start"]);
     EXPECT_EQ(j["end"], longest["end"]);
     EXPECT_EQ(j["representations"]["mesh"].get<int>() + j["representations"]["differential"].get<int>() +
-                  j["representations"]["stitched_mesh"].get<int>(),
+                  j["representations"]["stitched_mesh"].get<int>() + j["representations"]["relative_mesh"].get<int>(),
               frames);
-    // Per frame: its representation, and for open parts the round trip measured at copy time
+    EXPECT_EQ(j["representations"]["stitched_mesh"], 0) << "copy writes no stitched mesh since version 1.2";
+    EXPECT_EQ(j["representation"], "auto");
+    // Per frame: its representation, why, and for open parts the round trip measured at copy time
     // (the stored representation's never worse than the stamp's).
     ASSERT_EQ(j["features"].size(), 1u);
     ASSERT_EQ(int(j["features"][0]["frames"].size()), frames);
-    int stitched = 0;
+    int relative = 0;
     for (const auto& fr : j["features"][0]["frames"]) {
-        stitched += fr["kind"] == "stitched_mesh";
+        relative += fr["kind"] == "relative_mesh";
+        EXPECT_FALSE(fr["reason"].get<std::string>().empty());
         if (fr["kind"] == "mesh") {
             EXPECT_TRUE(fr["stamp_error"].is_null());
         } else if (!fr["stamp_error"].is_null()) {
             EXPECT_LE(fr["round_trip_error"].get<double>(), fr["stamp_error"].get<double>());
         }
     }
-    EXPECT_EQ(j["representations"]["stitched_mesh"], stitched);
+    EXPECT_EQ(j["representations"]["relative_mesh"], relative);
     int closed = 0;
     for (const auto& f : longest["frames"]) closed += f["closed"].get<bool>();
     EXPECT_EQ(j["representations"]["mesh"], closed);
-    EXPECT_EQ(j["anchor"], longest["frames"][0]["center"]);
+    // The base (anchor): within the clip's extent, and the clip stands up.
     ASSERT_EQ(j["bbox"]["min"].size(), 3u);
+    for (int c = 0; c < 2; ++c) {
+        EXPECT_GE(j["anchor"][c].get<double>(), j["bbox"]["min"][c].get<double>());
+        EXPECT_LE(j["anchor"][c].get<double>(), j["bbox"]["max"][c].get<double>());
+    }
+    EXPECT_GT(j["up"][2].get<double>(), 0.9);
+
+    // --representation stamps (as --stamps-only): every open frame a stamp, and the text says why.
+    const std::string stamp_clip = (dir_ / "stamped.stsclip").string();
+    ASSERT_EQ(run_cli({"copy", seq_, "--feature", std::to_string(longest["id"].get<long long>()), "--out", stamp_clip,
+                       "--representation", "stamps"})
+                  .code,
+              0);
+    const auto s = nlohmann::json::parse(run_cli({"clip", "info", stamp_clip, "--json"}).out);
+    EXPECT_EQ(s["representation"], "stamps");
+    EXPECT_EQ(s["representations"]["differential"].get<int>() + s["representations"]["mesh"].get<int>(), frames);
+    const CliResult text = run_cli({"clip", "info", stamp_clip});
+    EXPECT_NE(text.out.find("stamps asked for"), std::string::npos) << text.out;
+    EXPECT_EQ(run_cli({"copy", seq_, "--feature", "1", "--out", stamp_clip, "--representation", "wavy"}).code, 2);
 
     const CliResult stamps = run_cli({"clip", "stamps", clip, "--out", (dir_ / "stamps").string()});
     ASSERT_EQ(stamps.code, 0) << stamps.err;

@@ -111,9 +111,8 @@ struct Scene {
     const fs::path dir = tmp.path();
     fs::path clip_file, cut_dir, plane_dir, project, whole;
     Clip clip;
-    Vec3f anchor{};
+    Vec3f anchor{};  ///< the clip's base
     BoundingBox bbox;
-    float crown_origin_z = 0;  // mean stamp origin height of the crown frames, source coordinates
     std::uint32_t crown_first = 0, crown_last = 0;  // clip frames with a displacement above 0.01
     std::uint32_t last_mesh_frame = 0;
     std::size_t crown_top_vertex = 0;  // the highest vertex of frame 10, which picks the crown
@@ -124,11 +123,9 @@ struct Scene {
     static constexpr float a_x = 0.5f, a_y = -0.1f, a_scale = 1.0f, a_start = 4;
     static constexpr float b_x = -0.55f, b_y = 0.35f, b_scale = 0.6f, b_fade = 80;
     std::string paste_a_out;
-    Vec3f position(float x, float y, float s) const
-    {
-        // Height chosen so that the crown's stamps (at the pool surface) land on the plane z = 0.
-        return {x, y, s * (anchor.z - crown_origin_z)};
-    }
+    /// A point of the plane (z = 0): the clip's base lands there, so its stamps (at the pool's
+    /// surface in the source) land on the plane and its drop falls onto it from its own height.
+    Vec3f position(float x, float y, float) const { return {x, y, 0}; }
     Footprint footprint(float x, float y, float s, float margin) const
     {
         return {x + s * (bbox.min.x - anchor.x) - margin, x + s * (bbox.max.x - anchor.x) + margin,
@@ -169,18 +166,22 @@ void build_scene()
             s->last_mesh_frame = k;
             continue;
         }
+        // The crown's frames: a displacement along the stamp's normal above 0.01 somewhere, over a
+        // stamp at least 0.1 wide (five of the plane's vertex spacings: smaller bits the paper's
+        // stamp cannot show on it at all); the first run of them.
         float largest = 0;
-        for (float v : f.differential.displacement.texels) largest = std::max(largest, std::fabs(v));
-        if (largest > 0.01f) {
+        const std::vector<float>& d = f.differential.displacement.texels;
+        for (std::size_t i = 2; i < d.size(); i += 3) largest = std::max(largest, std::fabs(d[i]));
+        const bool wide = 2 * std::min(f.differential.frame.half_u, f.differential.frame.half_v) >= 0.1f;
+        if (!first && !(largest > 0.01f && wide)) break;
+        if (largest > 0.01f && wide) {
             if (first) s->crown_first = k;
             first = false;
             s->crown_last = k;
-            s->crown_origin_z += f.differential.frame.origin.z;
             ++crown;
         }
     }
     ASSERT_GT(crown, 3) << "the crown has several frames of real displacement";
-    s->crown_origin_z /= float(crown);
 
     s->plane_dir = s->dir / "plane";
     const CliResult plane = run_cli({"generate", "plane", "--size", "2.4", "--resolution", std::to_string(Scene::resolution),
@@ -470,7 +471,7 @@ static void check_UsageErrorsExitWithTwo()
 
 static void check_CutThenPasteInPlaceOfTheDefaultClipIsWithinOnePercentOnEveryFrame()
 {
-    // The default copy (stamps, and stitched meshes where a stamp would miss the fidelity goal):
+    // The default copy (stamps, and relative meshes where a stamp would miss the fidelity goal):
     // cut out and pasted back in place, every frame of the clip comes back within 1% of L(F), the
     // goal (README, "Representation fidelity"), by an independent symmetric Hausdorff distance.
     const Scene& s = *scene;
@@ -480,7 +481,7 @@ static void check_CutThenPasteInPlaceOfTheDefaultClipIsWithinOnePercentOnEveryFr
                                     clip_file.string(), "--cut", "--cut-out", cut_dir.string()});
     ASSERT_EQ(copy.code, 0) << copy.err;
     const Clip clip = read_clip_file(clip_file);
-    ASSERT_GT(clip.count(RepresentationKind::stitched_mesh), 0u) << "the default copy falls back to stitched meshes";
+    EXPECT_GT(clip.count(RepresentationKind::relative_mesh), 0u) << "the default copy keeps the crown as relative meshes";
     const fs::path project = s.dir / "inplace_default.json", out = s.dir / "inplace_default";
     ASSERT_EQ(run_cli({"paste", "--project", project.string(), "--target", cut_dir.string(), "--clip", clip_file.string(), "--in-place"}).code, 0);
     const std::size_t first = clip.start(), last = std::min<std::size_t>(clip.end() + 1, list_sequence(seq).frames.size() - 1);

@@ -125,8 +125,8 @@ TEST_F(SplashRoundTrip, CrownComesBackWithin1PercentOnEveryFrame)
     // highest vertex is on the feature (see detection_real_test). Every open frame of the feature
     // is cut and inserted back. The stamp alone misses by up to about 5% of L(F) where the crown's
     // wall folds over the pool or the pool around its base lies under its leaning wall; those
-    // frames are stitched meshes, so that every frame comes back within 1% of L(F) (the issue's
-    // fidelity target), and the stamp is kept where its own round trip is within that.
+    // frames are relative meshes, so that every frame comes back within 1% of L(F), and the stamp
+    // is kept where both its round trip and its paste on a flat target are within that.
     const TriangleMesh& probe = *store_->frame(10)->mesh;
     std::uint32_t top = 0;
     for (std::uint32_t v = 0; v < probe.vertex_count(); ++v)
@@ -135,7 +135,7 @@ TEST_F(SplashRoundTrip, CrownComesBackWithin1PercentOnEveryFrame)
     ASSERT_TRUE(pick.feature.has_value());
     const std::vector<RoundTrip> frames = round_trip_feature(detector_->features()[*pick.feature], "crown");
     ASSERT_GE(frames.size(), 20u);
-    std::size_t stamps = 0, stitched = 0;
+    std::size_t stamps = 0, relative = 0;
     for (const RoundTrip& r : frames) {
         EXPECT_LE(r.hausdorff, 0.01f);
         EXPECT_NE(r.kind, RepresentationKind::mesh);
@@ -143,7 +143,8 @@ TEST_F(SplashRoundTrip, CrownComesBackWithin1PercentOnEveryFrame)
         // has nothing to stamp or stitch: empty, unmeasured, and the frame comes back as it was.
         if (r.kind == RepresentationKind::differential && r.stamp_error < 0) continue;
         EXPECT_GE(r.stamp_error, 0.0f);
-        stitched += r.kind == RepresentationKind::stitched_mesh;
+        EXPECT_NE(r.kind, RepresentationKind::stitched_mesh);
+        relative += r.kind == RepresentationKind::relative_mesh;
         if (r.kind == RepresentationKind::differential) {
             ++stamps;
             // The copy-time measure bounds the round trip's Hausdorff distance.
@@ -151,16 +152,17 @@ TEST_F(SplashRoundTrip, CrownComesBackWithin1PercentOnEveryFrame)
             EXPECT_LE(r.hausdorff, r.stamp_error + 1e-6f);
         }
     }
-    // Both occur: the stamp is kept where its own round trip is within 1% of L(F) (3 frames), the
-    // stitched mesh takes the others (29 of the 32 with triangles).
+    // Both occur: the stamp is kept where it is within 1% of L(F) in place and on a flat target
+    // (the small parts late in the feature), the relative mesh takes the crown's frames.
+    std::printf("crown: %zu stamp frames, %zu relative mesh frames\n", stamps, relative);
     EXPECT_GE(stamps, 1u);
-    EXPECT_GE(stitched, 20u);
+    EXPECT_GE(relative, 20u);
 }
 
 TEST_F(SplashRoundTrip, JetComesBackWithin1PercentOnEveryFrame)
 {
     // The Worthington jet (detection_real_test): the open feature holding the highest vertex of
-    // frame 26 not on a closed piece. A height-field stamp collapses the column; stitched meshes
+    // frame 26 not on a closed piece. A height-field stamp collapses the column; relative meshes
     // keep it.
     const std::size_t t = 26;
     const TriangleMesh& probe = *store_->frame(t)->mesh;
@@ -192,7 +194,8 @@ TEST_F(SplashRoundTrip, ClosedDropletComesBackExactly)
         if (!f.frames[0].closed) continue;
         const RoundTrip r = round_trip(0, std::int32_t(c));
         EXPECT_EQ(r.kind, RepresentationKind::mesh);
-        EXPECT_EQ(r.error, 0.0f);
+        // Placed about the clip's base: (x - base) + base rounds, within float precision.
+        EXPECT_LE(r.error, 1e-6f);
         EXPECT_GT(r.cut_error, 0.0f);
         return;
     }

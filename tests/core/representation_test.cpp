@@ -11,6 +11,7 @@
 #include "stsculpt/representation/copy.h"
 #include "stsculpt/representation/seating.h"
 #include "hausdorff.h"
+#include "mesh_checks.h"
 #include "test_meshes.h"
 
 using namespace stsculpt;
@@ -219,7 +220,7 @@ TEST(Placement, InverseAndRotation)
     EXPECT_NEAR(distance(rotation_between({0, 0, 1}, {0, 0, -1}).rotate({0, 0, 1}), {0, 0, -1}), 0.0f, 1e-5f);
 }
 
-// ---- the stitched mesh fallback ---------------------------------------------------------------
+// ---- overhangs: the relative mesh, and the stitched mesh of version 1.1 files ----------------
 
 namespace {
 
@@ -227,7 +228,7 @@ namespace {
 /// beyond r = sigma the radius shrinks again as it rises, so the sides overhang the plane. (The
 /// stamp holds vector displacements from the flat S', so it can follow such an overhang given
 /// texels enough; represent() gives it 8 a side, which it cannot, so that the per-frame choice
-/// falls back to the stitched mesh.)
+/// falls back to the relative mesh.)
 struct Mushroom {
     TriangleMesh mesh;
     VertexAdjacency adjacency;
@@ -241,6 +242,20 @@ struct Mushroom {
             p = {p.x * k, p.y * k, p.z};
         }
         adjacency = vertex_adjacency(mesh);
+    }
+    /// The part as copy takes it (feature_part: the disc is convex, so nothing is added).
+    MeshPart part() const { return feature_part(mesh, adjacency, labels, 0); }
+    /// The same part as a version 1.1 stitched mesh frame.
+    ClipFrame stitched() const
+    {
+        const MeshPart p = part();
+        ClipFrame fr;
+        fr.kind = RepresentationKind::stitched_mesh;
+        fr.mesh = p.mesh;
+        fr.boundary_loops = boundary_loops(p.mesh);
+        fr.bbox = p.mesh.bounding_box();
+        fr.stats.center = {0, 0, 0};
+        return fr;
     }
     ClipFrame represent() const
     {
@@ -269,19 +284,159 @@ void expect_kept_outside(const TriangleMesh& before, const TriangleMesh& after, 
 
 } // namespace
 
-TEST(StitchedMesh, AnOverhangIsStitchedAndComesBackExactly)
+TEST(RelativeMesh, AnOverhangIsARelativeMeshAndComesBackExactly)
 {
     const Mushroom m;
     const ClipFrame fr = m.represent();
-    ASSERT_EQ(fr.kind, RepresentationKind::stitched_mesh) << fr.stamp_error << " " << fr.round_trip_error;
+    ASSERT_EQ(fr.kind, RepresentationKind::relative_mesh) << fr.stamp_error << " " << fr.round_trip_error;
     EXPECT_GT(fr.stamp_error, 0.01f) << "8 texels a side cannot hold the overhang";
-    EXPECT_EQ(fr.round_trip_error, 0.0f);
+    EXPECT_LE(fr.round_trip_error, 1e-6f);
     ASSERT_EQ(fr.boundary_loops.size(), 1u);
-    const MeshPart part = extract_part(m.mesh, m.adjacency, m.labels, 0);
+    const MeshPart part = m.part();
     EXPECT_EQ(fr.mesh.positions, part.mesh.positions);
-    // Every loop vertex is on the part's border (fixed), and the loop follows boundary edges.
-    for (std::uint32_t v : fr.boundary_loops[0]) EXPECT_TRUE(part.fixed[v]);
+    ASSERT_EQ(fr.base_positions.size(), fr.mesh.vertex_count());
+    // The base is the membrane spanned by the border: the border's own vertices, and inside the
+    // heights between the border's lowest and highest (a harmonic function's maximum principle;
+    // the border lies on the bump's tail, below h / 100); the normal measured on the cut frame is
+    // the plane's.
+    float low = INFINITY, high = -INFINITY;
+    for (std::uint32_t v : fr.boundary_loops[0]) {
+        EXPECT_TRUE(part.fixed[v]);
+        EXPECT_EQ(fr.base_positions[v], fr.mesh.positions[v]);
+        low = std::min(low, fr.mesh.positions[v].z), high = std::max(high, fr.mesh.positions[v].z);
+    }
+    EXPECT_LT(high, h / 100);
+    for (const Vec3f& b : fr.base_positions) {
+        EXPECT_GE(b.z, low - 1e-6f);
+        EXPECT_LE(b.z, high + 1e-6f);
+    }
+    EXPECT_NEAR(fr.base_normal.z, 1.0f, 1e-4f);
 
+    InsertionTarget target(cut_part(m.mesh, part, fr.kind));
+    const InsertionReport report = insert_clip_frame(target, fr, {});
+    EXPECT_EQ(report.stitched_loops, 1u);
+    EXPECT_EQ(report.open_loops, 0u);
+    const TriangleMesh& out = target.mesh();
+    validate(out, "restored");
+    const test::MeshCheck before = test::check_mesh(m.mesh), after = test::check_mesh(out);
+    EXPECT_EQ(after.boundary_loops, before.boundary_loops) << "no crack, no gap";
+    EXPECT_EQ(after.non_manifold_edges, 0u);
+    EXPECT_EQ(after.inconsistent_edges, 0u);
+    EXPECT_EQ(after.degenerate_triangles, 0u);
+    EXPECT_LE(test::symmetric_hausdorff(out, m.mesh), 1e-5f * fr.bbox.diagonal());
+}
+
+TEST(RelativeMesh, PastedOnAWavyTargetItFollowsTheSurfaceAndKeepsItsOverhang)
+{
+    // A plane with a long wave z = a sin(k x) (wavelength 2, amplitude 0.15, grid spacing 0.025):
+    // seated where the surface rises, the border lies on the wave and the mushroom stands on it,
+    // its cap as far above the surface as on the flat plane it came from.
+    const Mushroom m;
+    const ClipFrame fr = m.represent();
+    ASSERT_EQ(fr.kind, RepresentationKind::relative_mesh);
+    TriangleMesh wave = test::flat_grid(121, 3.0f);
+    const float a = 0.15f, k = 3.14159265f;
+    auto height = [&](float x) { return a * std::sin(k * x); };
+    for (Vec3f& p : wave.positions) p.z = height(p.x);
+    for (float x0 : {0.0f, 0.5f, -0.4f}) {
+        SCOPED_TRACE("at x = " + std::to_string(x0));
+        Placement placement;
+        placement.translation = {x0, 0.1f, 0};
+        InsertionTarget target(wave);
+        const InsertionReport report = insert_clip_frame(target, fr, placement);
+        EXPECT_EQ(report.open_loops, 0u);
+        const TriangleMesh& out = target.mesh();
+        const test::MeshCheck c = test::check_mesh(out);
+        EXPECT_EQ(c.boundary_loops, 1u) << "the wave's own border only";
+        EXPECT_EQ(c.non_manifold_edges, 0u);
+        EXPECT_EQ(c.inconsistent_edges, 0u);
+        EXPECT_EQ(c.degenerate_triangles, 0u);
+        // Every vertex of the result lies on the wave, or as far above the wave under the placed
+        // base point as the source vertex was above its own base (the plane, z = 0), within the
+        // tilt the surface gives the offsets (the wave's slope under the footprint is at most ak).
+        std::size_t feature = 0;
+        float worst = 0;
+        for (std::size_t i = 0; i < fr.mesh.vertex_count(); ++i) {
+            const Vec3f base = placement.apply(fr.base_positions[i]);
+            const Vec3f offset = fr.mesh.positions[i] - fr.base_positions[i];
+            const Vec3f expected = Vec3f{base.x, base.y, height(base.x)} + offset;
+            // Find the vertex appended for i: the nearest result vertex to where it should be.
+            float best = INFINITY;
+            for (const Vec3f& p : out.positions) best = std::min(best, distance(p, expected));
+            worst = std::max(worst, best / std::max(norm(offset), 1e-3f));
+            ++feature;
+        }
+        EXPECT_GT(feature, 100u);
+        EXPECT_LE(worst, a * k) << "an offset turned by more than the surface's slope";
+        // The cap keeps its overhang: some vertices lie outside the footprint and above the
+        // surface by more than half the cap's height.
+        const float cap = fr.bbox.max.z;
+        std::size_t overhanging = 0;
+        for (const Vec3f& p : out.positions) overhanging += p.z - height(p.x) > 0.5f * cap && std::hypot(p.x - x0, p.y - 0.1f) > 3.5f * sigma * 0.9f;
+        EXPECT_GT(overhanging, 0u);
+    }
+}
+
+TEST(RelativeMesh, PastedElsewhereWithTransformsItIsWatertightAndConfined)
+{
+    const Mushroom m;
+    const ClipFrame fr = m.represent();
+    ASSERT_EQ(fr.kind, RepresentationKind::relative_mesh);
+    const TriangleMesh flat = test::flat_grid(121, 3.0f);
+    const float spacing = 3.0f / 120;
+    const float c = std::cos(0.2618f), s = std::sin(0.2618f);  // 30 degrees, halved
+    struct Case {
+        const char* name;
+        Vec3f translation;
+        Quat rotation;
+        Vec3f scale;
+    };
+    const Case cases[] = {
+        {"translated", {0.5f, -0.4f, 0}, {}, {1, 1, 1}},
+        {"rotated about z", {-0.3f, 0.2f, 0}, {c, 0, 0, s}, {1, 1, 1}},
+        {"scaled by 2", {0, 0, 0}, {}, {2, 2, 2}},
+        {"scaled non-uniformly", {0.2f, 0, 0}, {}, {1.5f, 0.7f, 1.2f}},
+        {"mirrored", {0, 0.3f, 0}, {}, {-1, 1, 1}},
+        {"based above the plane", {0, 0, 0.05f}, {}, {0.6f, 0.6f, 0.6f}},
+    };
+    for (const Case& k : cases) {
+        SCOPED_TRACE(k.name);
+        Placement placement{{}, k.translation, k.rotation, k.scale};
+        InsertionTarget target(flat);
+        const InsertionReport report = insert_clip_frame(target, fr, placement);
+        const TriangleMesh& out = target.mesh();
+        validate(out, k.name);
+        EXPECT_EQ(report.open_loops, 0u);
+        EXPECT_EQ(report.stitched_loops, 1u);
+        EXPECT_GT(report.removed_vertices, 10u);
+        const test::MeshCheck check = test::check_mesh(out);
+        EXPECT_EQ(check.boundary_loops, 1u) << "the plane's own border is the only boundary";
+        EXPECT_EQ(check.boundary_edges, test::boundary_edge_count(flat));
+        EXPECT_EQ(check.non_manifold_edges, 0u);
+        EXPECT_EQ(check.inconsistent_edges, 0u);
+        EXPECT_EQ(check.degenerate_triangles, 0u);
+        // Seated: the border lies on the plane (z = 0) wherever the base was placed, and nothing
+        // of the plane moves beyond the placed footprint and one ring.
+        for (std::uint32_t v : fr.boundary_loops[0]) {
+            const Vec3f b = placement.apply(fr.base_positions[v]);
+            float best = INFINITY;
+            for (const Vec3f& p : out.positions) best = std::min(best, distance(p, Vec3f{b.x, b.y, 0}));
+            EXPECT_LE(best, 1e-5f);
+        }
+        BoundingBox box;
+        for (const Vec3f& p : fr.base_positions) box.add(placement.apply(p));
+        expect_kept_outside(flat, out, box, 2 * spacing);
+    }
+}
+
+TEST(StitchedMesh, AnOverhangComesBackExactly)
+{
+    // Version 1.1 clips hold stitched meshes; they still paste as before.
+    const Mushroom m;
+    const ClipFrame fr = m.stitched();
+    ASSERT_EQ(fr.boundary_loops.size(), 1u);
+    const MeshPart part = m.part();
+    for (std::uint32_t v : fr.boundary_loops[0]) EXPECT_TRUE(part.fixed[v]);
     const TriangleMesh cut = cut_part(m.mesh, part, fr.kind);
     InsertionTarget target(cut);
     const InsertionReport report = insert_clip_frame(target, fr, {});
@@ -298,8 +453,7 @@ TEST(StitchedMesh, AnOverhangIsStitchedAndComesBackExactly)
 TEST(StitchedMesh, PastedElsewhereWithTransformsItIsWatertightAndConfined)
 {
     const Mushroom m;
-    const ClipFrame fr = m.represent();
-    ASSERT_EQ(fr.kind, RepresentationKind::stitched_mesh);
+    const ClipFrame fr = m.stitched();
     const TriangleMesh flat = test::flat_grid(121, 3.0f);
     const float spacing = 3.0f / 120;
     const Vec3f pivot = fr.stats.center;

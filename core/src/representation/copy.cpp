@@ -145,7 +145,10 @@ ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacen
         result.stamp_transfer_error = stamp_transfer_error(part, smoothed, result.differential, result.bbox.diagonal());
         if (!(result.stamp_transfer_error > options.fidelity_threshold)) return result;
     }
-    return relative(result);
+    // The relative mesh, unless it does worse in place (a part it cannot seat: a ring up the
+    // tank's walls seen from above).
+    ClipFrame seated = relative(result);
+    return seated.round_trip_error <= result.stamp_error ? seated : result;
 }
 
 ClipBase clip_base(FeatureDetector& detector, FrameStore& frames, std::span<const SpaceTimeFeature* const> features)
@@ -176,8 +179,10 @@ ClipBase clip_base(FeatureDetector& detector, FrameStore& frames, std::span<cons
     TriangleMesh s_prime;
     s_prime.positions = smooth_interior(part.mesh, part.fixed);
     s_prime.triangles = part.mesh.triangles;
+    // The smoothed base's normal, unless it leans more than 60 degrees from +z, the up axis of
+    // liquid caches (a ring along the tank's walls has no base to stand on).
     const LocalFrame local = fit_local_frame(s_prime);
-    return {local.origin, local.normal};
+    return {local.origin, local.normal.z >= 0.5f ? local.normal : Vec3f{0, 0, 1}};
 }
 
 Clip copy_features(FeatureDetector& detector, FrameStore& frames, std::span<const std::uint32_t> ids,

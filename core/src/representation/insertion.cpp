@@ -100,14 +100,18 @@ InsertionReport insert_differential(InsertionTarget& target, const DifferentialR
     if (weight == 0) return report;
     TriangleMesh& mesh = target.mesh();
     const LocalFrame& frame = stamp.frame;
+    // Pi: breadth-first from n0 over the vertices inside the placed box. The box is centred on the
+    // target's surface at n0's height along the stamp's normal, not at the stamp's own centre: a
+    // stamp placed above or below the surface (a paste whose base is not at the height this
+    // frame's S' had) still sits on it.
+    const std::uint32_t n0 = target.nearest_vertex(placement.apply(frame.origin));
     const float half_n = 0.5f * feature_length;
+    const float seat = frame.to_local(unplace(placement, mesh.positions[n0])).z;
     auto inside_box = [&](const Vec3f& q) {
         const Vec3f l = frame.to_local(unplace(placement, q));
-        return std::fabs(l.x) <= frame.half_u && std::fabs(l.y) <= frame.half_v && std::fabs(l.z) <= half_n;
+        return std::fabs(l.x) <= frame.half_u && std::fabs(l.y) <= frame.half_v && std::fabs(l.z - seat) <= half_n;
     };
 
-    // Pi: breadth-first from n0 over the vertices inside the placed box.
-    const std::uint32_t n0 = target.nearest_vertex(placement.apply(frame.origin));
     std::vector<std::int32_t> labels(mesh.vertex_count(), -1);
     std::vector<std::uint32_t> queue{n0};
     labels[n0] = 0;

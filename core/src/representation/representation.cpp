@@ -120,9 +120,10 @@ void fill_holes(const TriangleMesh& frame, const VertexAdjacency& adjacency, std
 }
 
 /// Whether a part's border lies on the surface it stands on: seen along the normal of the area
-/// its loops enclose, no loop crosses itself, and the frame's normals at the border vertices lean
-/// from that axis by less than 30 degrees on average (a border up the side of a drop or a wall
-/// fails both).
+/// its loops enclose, no loop crosses itself, no triangle of the part with two corners on the
+/// border is steeper than 60 degrees or faces down, and the frame's normals at the border vertices
+/// lean from that axis by less than 30 degrees on average (a border up the side of a drop or a
+/// wall fails all three).
 bool border_seats(const TriangleMesh& frame, const MeshPart& part)
 {
     const auto loops = boundary_loops(part.mesh);
@@ -151,6 +152,15 @@ bool border_seats(const TriangleMesh& frame, const MeshPart& part)
                 const auto &a = q[i], &b = q[(i + 1) % n], &c = q[j], &d = q[(j + 1) % n];
                 if ((orient(a, b, c) > 0) != (orient(a, b, d) > 0) && (orient(c, d, a) > 0) != (orient(c, d, b) > 0)) return false;
             }
+    }
+    // A triangle of the part with two corners on the border would stand on its edge once seated
+    // (the border is laid on the target surface): none may be steeper than 60 degrees.
+    for (const Triangle& t : part.mesh.triangles) {
+        const int corners = int(on_border[part.source_vertex[t[0]]]) + int(on_border[part.source_vertex[t[1]]]) +
+                            int(on_border[part.source_vertex[t[2]]]);
+        if (corners < 2) continue;
+        const Vec3f n = cross(part.mesh.positions[t[1]] - part.mesh.positions[t[0]], part.mesh.positions[t[2]] - part.mesh.positions[t[0]]);
+        if (dot(n, axis) < 0.5f * norm(n)) return false;
     }
     std::vector<Vec3f> normals(frame.vertex_count());
     for (const Triangle& t : frame.triangles)

@@ -13,6 +13,7 @@
 #include "stsculpt/gl/egl_rasterizer.h"
 #include "stsculpt/representation/copy.h"
 #include "stsculpt/representation/insertion.h"
+#include "mesh_checks.h"
 #include "test_meshes.h"
 
 using namespace stsculpt;
@@ -121,9 +122,17 @@ TEST_F(CrownClip, ClipHoldsEveryFrameOfTheFeature)
         closed += f.frames[k].closed;
     }
     EXPECT_EQ(clip_->count(RepresentationKind::mesh), closed);
-    EXPECT_EQ(clip_->count(RepresentationKind::differential) + clip_->count(RepresentationKind::stitched_mesh), f.frames.size() - closed);
-    EXPECT_GT(clip_->count(RepresentationKind::stitched_mesh), 0u);
-    EXPECT_EQ(clip_->base, f.frames[0].center);
+    EXPECT_EQ(clip_->count(RepresentationKind::differential) + clip_->count(RepresentationKind::relative_mesh), f.frames.size() - closed);
+    EXPECT_GT(clip_->count(RepresentationKind::relative_mesh), 0u);
+    EXPECT_EQ(clip_->count(RepresentationKind::stitched_mesh), 0u);
+    // The base is where the drop lands: on the pool (the data README: its surface near
+    // z = -0.25), under the falling drop of the first frame, and the clip stands up (+z).
+    const Vec3f drop = f.frames[0].center;
+    std::printf("base (%g, %g, %g), up (%g, %g, %g), drop at (%g, %g, %g)\n", clip_->base.x, clip_->base.y, clip_->base.z,
+                clip_->up.x, clip_->up.y, clip_->up.z, drop.x, drop.y, drop.z);
+    EXPECT_NEAR(clip_->base.z, -0.25f, 0.015f);
+    EXPECT_LT(std::hypot(clip_->base.x - drop.x, clip_->base.y - drop.y), 0.05f);
+    EXPECT_GT(clip_->up.z, std::cos(5 * 3.14159265f / 180));
     const BoundingBox box = clip_->bbox();
     for (const ClipFrame& fr : c.frames) {
         if (fr.bbox.empty()) continue;
@@ -190,9 +199,12 @@ TEST_F(CrownClip, CutRemovesTheFeatureAndKeepsTheRest)
             continue;
         }
         ASSERT_EQ(mesh.vertex_count(), input.vertex_count());
-        // Only vertices of the feature's component moved.
+        // Only vertices of the part copy represents moved: the component with what it encloses.
         const auto labels = detector_->components(t);
-        for (std::uint32_t v : moved(input, mesh)) EXPECT_EQ(labels[v], std::int32_t(f.components[t - f.start]));
+        const MeshPart part = feature_part(input, detector_->adjacency(t), labels, std::int32_t(f.components[t - f.start]));
+        std::vector<std::uint8_t> in_part(input.vertex_count(), 0);
+        for (std::uint32_t v : part.source_vertex) in_part[v] = 1;
+        for (std::uint32_t v : moved(input, mesh)) EXPECT_TRUE(in_part[v]) << "frame " << t << " vertex " << v;
     }
     EXPECT_THROW(cut_features(*detector_, *store_, std::vector<std::uint32_t>{f.id, f.id}), UsageError);
     EXPECT_THROW(cut_features(*detector_, *store_, std::vector<std::uint32_t>{}), UsageError);
@@ -223,7 +235,13 @@ TEST_F(CrownClip, PasteOnAFlatPlane)
     for (const Vec3f& p : target.mesh().positions) pasted_peak = std::max(pasted_peak, p.z);
     std::printf("stamp peak %g, pasted peak %g\n", stamp_peak, pasted_peak);
     EXPECT_NEAR(pasted_peak, stamp_peak, 0.1f * stamp_peak);
-    EXPECT_NEAR(report.max_displacement, stamp_peak, 0.25f * stamp_peak);
+    // No vertex moves further than the stamp's largest displacement (its tangential part too: the
+    // membrane spanned by the outer border draws the crater's vertices toward its middle).
+    float longest = 0;
+    for (std::size_t i = 0; i < std::size_t(d.width) * d.height; ++i)
+        longest = std::max(longest, norm({d.texels[i * 3], d.texels[i * 3 + 1], d.texels[i * 3 + 2]}));
+    EXPECT_LE(report.max_displacement, longest * 1.001f);
+    EXPECT_GE(report.max_displacement, stamp_peak);
 }
 
 TEST_F(CrownClip, PasteOnTheOcean)
@@ -254,19 +272,34 @@ TEST_F(CrownClip, PasteOnTheOcean)
     EXPECT_GT(report.max_displacement, 0.5f * 8 * stamp_peak);
 }
 
-/// Checks a stitched paste: valid, finite, no crack (the target's own border is the only boundary
-/// left), and every target vertex farther than `margin` from the placed part's box (in x, y) kept.
-void expect_stitch_confined(const TriangleMesh& before, const TriangleMesh& after, const ClipFrame& fr,
-                            const Placement& placement, const InsertionReport& report, float margin)
+/// Checks a seated paste: valid, finite, the target's own boundary loops only (no crack, no hole),
+/// no non-manifold edge, no flip, no degenerate triangle, and every target vertex farther than
+/// `margin` from the placed part's box (in x, y) kept.
+void expect_seat_clean(const TriangleMesh& before, const TriangleMesh& after, const ClipFrame& fr, const Placement& placement,
+                       const InsertionReport& report, float margin)
 {
     EXPECT_NO_THROW(validate(after, "pasted frame"));
-    std::printf("stitched frame %u: %zu loops, region %zu, removed %zu, appended %zu, %zu hole loops capped\n", fr.source_frame,
-                fr.boundary_loops.size(), report.region_vertices, report.removed_vertices, report.moved_vertices, report.capped_holes);
+    std::printf("relative frame %u: %zu loops, region %zu, removed %zu, appended %zu, %zu seam triangles\n", fr.source_frame,
+                fr.boundary_loops.size(), report.region_vertices, report.removed_vertices, report.moved_vertices, report.seam_triangles);
     EXPECT_EQ(report.open_loops, 0u);
-    EXPECT_EQ(report.stitched_loops, fr.boundary_loops.size());
-    EXPECT_EQ(test::boundary_edge_count(after), test::boundary_edge_count(before));
+    const test::MeshCheck b = test::check_mesh(before), a = test::check_mesh(after);
+    EXPECT_EQ(a.boundary_loops, b.boundary_loops);
+    EXPECT_EQ(a.non_manifold_edges, b.non_manifold_edges);
+    EXPECT_EQ(a.inconsistent_edges, b.inconsistent_edges);
+    // No degenerate triangle where the target was or where the seam joins it: the triangles with a
+    // target vertex (kept target vertices come first in the result). The piece's own triangles are
+    // the source's (marching cubes leaves a few slivers).
+    const std::size_t kept = before.vertex_count() - report.removed_vertices;
+    const float length = fr.bbox.diagonal() * std::max({std::fabs(placement.scale.x), std::fabs(placement.scale.y), std::fabs(placement.scale.z)});
+    std::size_t degenerate = 0;
+    for (const Triangle& t : after.triangles) {
+        if (t[0] >= kept && t[1] >= kept && t[2] >= kept) continue;
+        const Vec3f n = cross(after.positions[t[1]] - after.positions[t[0]], after.positions[t[2]] - after.positions[t[0]]);
+        degenerate += 0.5f * norm(n) < 1e-10f * length * length;
+    }
+    EXPECT_EQ(degenerate, 0u);
     BoundingBox box;
-    for (const Vec3f& p : fr.mesh.positions) box.add(placement.apply(p));
+    for (const Vec3f& p : fr.base_positions) box.add(placement.apply(p));
     InsertionTarget index(after);
     for (const Vec3f& p : before.positions) {
         const float dx = std::max({box.min.x - p.x, p.x - box.max.x, 0.0f});
@@ -275,44 +308,46 @@ void expect_stitch_confined(const TriangleMesh& before, const TriangleMesh& afte
     }
 }
 
-const ClipFrame* largest_stitched(const Clip& clip)
+const ClipFrame* largest_relative(const Clip& clip)
 {
     const ClipFrame* best = nullptr;
     for (const ClipFrame& fr : clip.features[0].frames)
-        if (fr.kind == RepresentationKind::stitched_mesh && (!best || fr.mesh.vertex_count() > best->mesh.vertex_count())) best = &fr;
+        if (fr.kind == RepresentationKind::relative_mesh && (!best || fr.mesh.vertex_count() > best->mesh.vertex_count())) best = &fr;
     return best;
 }
 
-TEST_F(CrownClip, StitchedFramePastedOnAFlatPlaneAndOnTheOcean)
+TEST_F(CrownClip, RelativeFramePastedOnAFlatPlaneAndOnTheOcean)
 {
-    STSCULPT_NEEDS_SHARED_DATA("ocean-tessendorf");
-    const ClipFrame* fr = largest_stitched(*clip_);
+    const ClipFrame* fr = largest_relative(*clip_);
     ASSERT_NE(fr, nullptr);
     ASSERT_FALSE(fr->boundary_loops.empty());
     {
-        // On a plane, at its own size, its centre on the plane.
+        // On a plane (z = 0), at its own size, its base on the plane, turned 17 degrees about z.
         const TriangleMesh plane = test::flat_grid(401, 2.0f);
         Placement placement;
-        placement.pivot = fr->stats.center;
-        placement.translation = -fr->stats.center;
-        placement.rotation = normalized(Quat{std::cos(0.3f), 0, 0, std::sin(0.3f)});
+        placement.pivot = clip_->base;
+        placement.up = clip_->up;
+        placement.translation = -clip_->base;
+        placement.rotation = normalized(Quat{std::cos(0.15f), 0, 0, std::sin(0.15f)});
         InsertionTarget target(plane);
         const InsertionReport report = insert_clip_frame(target, *fr, placement);
         EXPECT_GT(report.removed_vertices, 10u);
-        expect_stitch_confined(plane, target.mesh(), *fr, placement, report, 0.5f * fr->bbox.diagonal() * 0.2f + 0.01f);
+        expect_seat_clean(plane, target.mesh(), *fr, placement, report, 2 * 2.0f / 400);
     }
+    STSCULPT_NEEDS_SHARED_DATA("ocean-tessendorf");
     {
-        // On the ocean as the stamps are: scaled by 8, rotated 30 degrees about z, at (2, -3).
+        // On the ocean: scaled by 8, rotated 30 degrees about z, its base at (2, -3) on the sea.
         FrameStore ocean(list_sequence(test::shared_data("ocean-tessendorf").string()));
         const TriangleMesh& frame = *ocean.frame(10)->mesh;
         Placement placement;
-        placement.pivot = fr->stats.center;
+        placement.pivot = clip_->base;
+        placement.up = clip_->up;
         placement.scale = {8, 8, 8};
         placement.rotation = normalized(Quat{std::cos(0.2618f), 0, 0, std::sin(0.2618f)});
-        placement.translation = Vec3f{2, -3, 0.2f} - fr->stats.center;
+        placement.translation = Vec3f{2, -3, 0} - clip_->base;
         InsertionTarget target(frame);
         const InsertionReport report = insert_clip_frame(target, *fr, placement);
         EXPECT_GT(report.removed_vertices, 10u);
-        expect_stitch_confined(frame, target.mesh(), *fr, placement, report, 8 * fr->bbox.diagonal() * 0.5f);
+        expect_seat_clean(frame, target.mesh(), *fr, placement, report, 0.5f);
     }
 }

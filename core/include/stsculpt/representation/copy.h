@@ -28,10 +28,11 @@ struct RepresentationOptions {
 
 /// Where a clip stands (Clip::base, Clip::up): the smoothed base S' of the earliest open frame
 /// feature, its area-weighted centre and normal (fit_local_frame): for a crown that starts as a
-/// falling drop, the point of the pool where the drop lands, not the drop. A clip with no open
-/// frame stands where its first frame's centre, seen straight down (-z), meets the rest of that
-/// source frame (a drop above a pool: the pool under it), with up = +z; with nothing below, at
-/// that centre.
+/// falling drop, the point of the pool where the drop lands, not the drop. +z is the up axis of
+/// liquid caches (Mantaflow's, the generators'): a base normal leaning more than 60 degrees from it
+/// (a ring along the tank's walls) gives up = +z. A clip with no open frame stands where its
+/// first frame's centre, seen straight down (-z), meets the rest of that source frame (a drop
+/// above a pool: the pool under it), with up = +z; with nothing below, at that centre.
 struct ClipBase {
     Vec3f point{};
     Vec3f up{0, 0, 1};
@@ -40,7 +41,8 @@ struct ClipBase {
 /// One frame feature as a clip frame. A closed part is a mesh. An open part (feature_part: inner
 /// holes filled) is, by options.mode, a stamp, a relative mesh (seating.h), or in automatic mode
 /// the stamp where it passes both fidelity measures (RepresentationOptions) and the relative mesh
-/// otherwise. Every error measured is kept in the clip frame (stamp_error, stamp_transfer_error,
+/// otherwise, unless the relative mesh's own round trip is worse than the stamp's (a part it
+/// cannot seat). Every error measured is kept in the clip frame (stamp_error, stamp_transfer_error,
 /// round_trip_error of the kind chosen). `base` is the clip's: the round trips paste in place
 /// about it, projecting along its up axis as a paste does.
 ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacency& adjacency,

@@ -4,7 +4,7 @@
 ///
 /// The differential representation (the stamp) follows the paper: Pi grown from the target vertex
 /// n0 nearest to the placed stamp's centre over the vertices inside the box of size L(F) oriented
-/// like the placed stamp; Pi' = Pi smoothed with its border fixed (smooth_interior); each vertex of
+/// like the placed stamp (centred on the target surface at n0's height along the stamp's normal); Pi' = Pi smoothed with its border fixed (smooth_interior); each vertex of
 /// Pi samples both textures at its projection onto the stamp plane, and the rotation taking the
 /// stored normal of S' onto the normal of Pi' orients the displacement. The relative mesh and
 /// closed meshes are seated on the target surface (seating.h); the stitched mesh of version 1.1

@@ -48,8 +48,8 @@ MeshPart extract_part(const TriangleMesh& frame, const VertexAdjacency& adjacenc
 ///   crown's rim is such a hole: filled, the feature's base S' is spanned by its outer border
 ///   alone and keeps the crater's depth as displacement.
 /// - The border lies on the surface when, seen along the normal of the area its loops enclose, no
-///   loop crosses itself and the frame's normals at its vertices lean from that axis by less than
-///   30 degrees on average. A drop that has just touched the pool is a feature whose border runs
+///   loop crosses itself, no triangle with two corners on it is steeper than 60 degrees, and the
+///   frame's normals at its vertices lean from that axis by less than 30 degrees on average. A drop that has just touched the pool is a feature whose border runs
 ///   up its neck: grown, the border reaches the pool, where a paste can seat it.
 /// \pre as extract_part.
 MeshPart feature_part(const TriangleMesh& frame, const VertexAdjacency& adjacency, std::span<const std::int32_t> labels,
