@@ -1,7 +1,9 @@
 // The feature file format (feature_file.h, proto/feature-file.md): round trips, the committed v1.0
-// vector, and the decoder's behaviour on truncated, corrupted, hostile and newer-minor input. Files
-// are taken apart and assembled here by the spec's layout (section walker, CRC via zlib), not by
-// the encoder, so the expectations are independent of the code under test.
+// vector and v1.2 seed, the decoder's behaviour on truncated, corrupted, hostile and newer-minor
+// input, and files of the older minors 1.0 and 1.1 (made here from a 1.2 file by taking the fields
+// those versions lack off, as the spec lays them out). Files are taken apart and assembled here by
+// the spec's layout (section walker, CRC via zlib), not by the encoder, so the expectations are
+// independent of the code under test.
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -140,6 +142,38 @@ Bytes assemble(std::uint16_t major, std::uint16_t minor, std::uint32_t flags, co
     return f;
 }
 
+/// The file offset of the payload of section `index` (0 = the first section after the header).
+std::size_t payload_offset(const Bytes& file, std::size_t index)
+{
+    std::size_t at = 28;
+    for (std::size_t i = 0; i < index; ++i) at += 12 + get<std::uint64_t>(file, at + 4);
+    return at + 12;
+}
+
+/// The index of the first FRAM section whose kind byte (payload offset 4) is `kind`.
+std::size_t first_frame_of_kind(const std::vector<Section>& s, int kind)
+{
+    for (std::size_t i = 0; i < s.size(); ++i)
+        if (s[i].tag == "FRAM" && std::to_integer<int>(s[i].payload[4]) == kind) return i;
+    ADD_FAILURE() << "no FRAM of kind " << kind;
+    return 0;
+}
+
+/// The sections of a version 1.2 file as a writer of version 1.`minor` (0 or 1) lays them out
+/// (proto/feature-file.md, "Versions"): META without the 28 bytes of base, up, mode and reserved
+/// bytes; FRAM without stamp_transfer_error (4 bytes) and, for 1.0, without stamp_error and
+/// round_trip_error (8 more).
+std::vector<Section> sections_as(const Bytes& v1_2_file, std::uint16_t minor)
+{
+    EXPECT_EQ(get<std::uint16_t>(v1_2_file, 10), 2);
+    std::vector<Section> s = split_sections(v1_2_file);
+    for (Section& x : s) {
+        if (x.tag == "META") x.payload.resize(x.payload.size() - 28);
+        if (x.tag == "FRAM") x.payload.resize(x.payload.size() - (minor == 0 ? 12 : 4));
+    }
+    return s;
+}
+
 // ---- clips with known content --------------------------------------------------------------------
 
 StampImage image(std::uint32_t w, std::uint32_t h, std::uint32_t c, float (*value)(std::uint32_t, std::uint32_t, std::uint32_t))
@@ -221,9 +255,33 @@ ClipFrame stitched_frame(std::uint32_t source_frame)
     return fr;
 }
 
+/// A relative mesh frame (version 1.2): a pyramid over the unit square (an open part S of 5
+/// vertices, its one boundary loop), each vertex's point on the smoothed base S' (the loop's
+/// vertices on themselves, the apex over a base point at z = 0.125), a tilted base normal, and the
+/// three errors measured at copy time (all exact in binary).
+ClipFrame relative_frame(std::uint32_t source_frame)
+{
+    ClipFrame fr;
+    fr.source_frame = source_frame;
+    fr.kind = RepresentationKind::relative_mesh;
+    fr.mesh.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5f, 0.5f, 0.75f}};
+    fr.mesh.triangles = {{0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}};
+    fr.boundary_loops = {{0, 1, 2, 3}};
+    fr.base_positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5f, 0.5f, 0.125f}};
+    fr.base_normal = {0, 0.6f, 0.8f};
+    fr.stats = {5, 60, false, {0.5f, 0.5f, 0.15f}, 1.25f, 0};
+    fr.bbox = fr.mesh.bounding_box();
+    fr.stamp_error = 0.25f;
+    fr.round_trip_error = 0.001953125f;
+    fr.stamp_transfer_error = 0.375f;
+    return fr;
+}
+
 /// mixed_clip() with a stitched frame: what a 1.1 writer sets the required flag bit 16 for.
 Clip stitched_clip();
 
+/// Its base, up and mode differ from what a reader derives for a file before 1.2 (the stamp of
+/// source frame 4: origin (2, 3, 0.1), normal +z, automatic), so a test can tell them apart.
 Clip mixed_clip()
 {
     Clip c;
@@ -234,6 +292,27 @@ Clip mixed_clip()
     a.frames = {mesh_frame(3, 0), differential_frame(4, 10, 8, false), differential_frame(5, 6, 5, true)};
     ClipFeature b{9, 4, 4, {mesh_frame(4, 2.0f)}};
     c.features = {a, b};
+    c.base = {2, 3, -0.5f};
+    c.up = {0.6f, 0, 0.8f};
+    c.mode = RepresentationMode::stamps;
+    return c;
+}
+
+/// mixed_clip() with relative mesh frames (version 1.2, required flag bit 17) around a stamp, in
+/// automatic mode.
+Clip relative_clip()
+{
+    Clip c = mixed_clip();
+    ClipFeature r{13, 30, 32, {relative_frame(30), differential_frame(31, 4, 3, false), relative_frame(32)}};
+    r.frames[1].stamp_error = r.frames[1].round_trip_error = 0.005f;
+    r.frames[1].stamp_transfer_error = 0.0078125f;
+    r.frames[2].mesh.positions[4].z = 0.5f;
+    r.frames[2].base_normal = {0, 0, 1};
+    r.frames[2].bbox = r.frames[2].mesh.bounding_box();
+    c.features.push_back(r);
+    c.base = {0.5f, 0.5f, 0.125f};
+    c.up = {0, 0.6f, 0.8f};
+    c.mode = RepresentationMode::automatic;
     return c;
 }
 
@@ -246,7 +325,8 @@ Clip stitched_clip()
 }
 
 /// The clip committed as tests/data/clips/v1_0_small.stsclip. Never change it: the file on disk was
-/// written from it by a 1.0 encoder, and every later reader must decode it to exactly this.
+/// written from it by a 1.0 encoder, and every later reader must decode it to exactly this (with
+/// the base a reader derives for it, v1_0_vector_as_read()).
 Clip v1_0_vector_clip()
 {
     Clip c;
@@ -256,6 +336,39 @@ Clip v1_0_vector_clip()
     ClipFeature a{7, 3, 4, {mesh_frame(3, 0), differential_frame(4, 5, 4, false)}};
     ClipFeature b{11, 10, 10, {differential_frame(10, 3, 2, true)}};
     c.features = {a, b};
+    return c;
+}
+
+/// v1_0_vector_clip() as a 1.2 reader returns it: the base of a file before 1.2 is derived from its
+/// earliest open frame, here the stamp of source frame 4 (differential_frame: origin (2, 3, 0.1),
+/// normal +z); the mode reads as automatic; the 1.1 and 1.2 error fields as -1 (not measured).
+Clip v1_0_vector_as_read()
+{
+    Clip c = v1_0_vector_clip();
+    c.base = {2, 3, 0.1f};
+    c.up = {0, 0, 1};
+    c.mode = RepresentationMode::automatic;
+    return c;
+}
+
+/// The clip committed as the fuzz seed tests/fuzz/corpus/fuzz_clip_file/v1_2_relative.stsclip:
+/// relative mesh frames (bit 17), a stitched frame (bit 16) and a closed mesh, no stamp (whose
+/// compressed bytes would depend on the zlib version). Written once by this version's encoder
+/// (STSCULPT_WRITE_CLIP_SEED=1); every later 1.x encoder must write the same bytes for it.
+Clip v1_2_seed_clip()
+{
+    Clip c;
+    c.name = "v1.2 seed";
+    c.source_animation = "seed";
+    c.source_characteristic_length = 0.5f;
+    ClipFeature a{21, 5, 6, {relative_frame(5), relative_frame(6)}};
+    a.frames[1].base_positions[4] = {0.25f, 0.5f, 0.0625f};
+    ClipFeature b{22, 6, 6, {stitched_frame(6)}};
+    ClipFeature m{23, 7, 7, {mesh_frame(7, 0)}};
+    c.features = {a, b, m};
+    c.base = {0.5f, 0.5f, 0.125f};
+    c.up = {0, 0.6f, 0.8f};
+    c.mode = RepresentationMode::automatic;
     return c;
 }
 
@@ -316,8 +429,13 @@ std::string diff_frame(const ClipFrame& a, const ClipFrame& b)
     STS_DIFF(diff_image(p.normal, q.normal, "normal image"));
     STS_DIFF(diff_image(p.support, q.support, "support"));
     if (a.boundary_loops != b.boundary_loops) return "boundary_loops";
+    if (a.base_positions.size() != b.base_positions.size()) return "base position count";
+    STS_DIFF(diff_floats(reinterpret_cast<const float*>(a.base_positions.data()), reinterpret_cast<const float*>(b.base_positions.data()),
+                         a.base_positions.size() * 3, "base_positions"));
+    STS_DIFF(diff_vec(a.base_normal, b.base_normal, "base_normal"));
     STS_DIFF(diff_floats(&a.stamp_error, &b.stamp_error, 1, "stamp_error"));
     STS_DIFF(diff_floats(&a.round_trip_error, &b.round_trip_error, 1, "round_trip_error"));
+    STS_DIFF(diff_floats(&a.stamp_transfer_error, &b.stamp_transfer_error, 1, "stamp_transfer_error"));
     return {};
 }
 
@@ -326,6 +444,9 @@ std::string diff_clip(const Clip& a, const Clip& b)
     if (a.name != b.name) return "name";
     if (a.source_animation != b.source_animation) return "source_animation";
     STS_DIFF(diff_floats(&a.source_characteristic_length, &b.source_characteristic_length, 1, "L"));
+    STS_DIFF(diff_vec(a.base, b.base, "base"));
+    STS_DIFF(diff_vec(a.up, b.up, "up"));
+    if (a.mode != b.mode) return "mode";
     if (a.features.size() != b.features.size()) return "feature count";
     for (std::size_t k = 0; k < a.features.size(); ++k) {
         const ClipFeature &x = a.features[k], &y = b.features[k];
@@ -368,6 +489,27 @@ InputError expect_input_error(const Bytes& b)
     InputError e("", {}, "");
     EXPECT_EQ(outcome(b, &e), "input error");
     return e;
+}
+
+/// As outcome(), and what decodes must meet encode_clip's preconditions and re-encode to bytes
+/// that decode and encode again to the same bytes (decode_clip's \post, the fuzz target's check).
+std::string outcome_reencoded(const Bytes& b)
+{
+    Clip clip;
+    try {
+        clip = decode_clip(b, "test");
+    } catch (const InputError&) {
+        return "input error";
+    } catch (const std::exception& e) {
+        return std::string("other exception: ") + e.what();
+    }
+    try {
+        const Bytes once = encode_clip(clip);
+        if (encode_clip(decode_clip(once, "re-encoded")) != once) return "re-encoding differs";
+    } catch (const std::exception& e) {
+        return std::string("re-encoding failed: ") + e.what();
+    }
+    return "ok";
 }
 
 // ---- round trips ----------------------------------------------------------------------------------
@@ -416,9 +558,45 @@ TEST(FeatureFileRoundTrip, OnlyTheNamedRepresentationIsStored)
 {
     Clip c = mixed_clip();
     c.features[0].frames[0].differential = c.features[0].frames[1].differential;  // on a mesh frame
+    c.features[0].frames[0].boundary_loops = {{0, 1, 2}};                          // only kinds 2 and 3
+    c.features[0].frames[0].base_positions.assign(4, Vec3f{1, 2, 3});               // only kind 3
+    c.features[0].frames[0].base_normal = {1, 0, 0};
+    c.features[0].frames[1].mesh = c.features[0].frames[0].mesh;                    // on a stamp frame
+    c.features[0].frames[1].base_positions.assign(4, Vec3f{1, 2, 3});
     const Clip back = decode_clip(encode_clip(c), "t");
     EXPECT_TRUE(back.features[0].frames[0].differential.displacement.texels.empty());
     EXPECT_EQ(diff_frame(back.features[0].frames[0], mixed_clip().features[0].frames[0]), "");
+    EXPECT_EQ(diff_frame(back.features[0].frames[1], mixed_clip().features[0].frames[1]), "");
+    // A stitched frame stores its loops but no base.
+    Clip st = stitched_clip();
+    ClipFrame& f = st.features[2].frames[0];
+    f.base_positions.assign(4, Vec3f{1, 2, 3});
+    f.base_normal = {1, 0, 0};
+    EXPECT_EQ(diff_frame(decode_clip(encode_clip(st), "t").features[2].frames[0], stitched_clip().features[2].frames[0]), "");
+}
+
+TEST(FeatureFileRoundTrip, RelativeMeshFramesBitForBit)
+{
+    const Clip c = relative_clip();
+    expect_round_trip(c);
+    const Clip back = decode_clip(encode_clip(c), "t");
+    const ClipFrame& f = back.features[2].frames[0];
+    EXPECT_EQ(f.kind, RepresentationKind::relative_mesh);
+    ASSERT_EQ(f.base_positions.size(), 5u);
+    EXPECT_EQ(std::bit_cast<std::uint32_t>(f.base_positions[4].z), std::bit_cast<std::uint32_t>(0.125f));
+    EXPECT_EQ(std::bit_cast<std::uint32_t>(f.base_normal.y), std::bit_cast<std::uint32_t>(0.6f));
+    EXPECT_EQ(f.boundary_loops, (std::vector<std::vector<std::uint32_t>>{{0, 1, 2, 3}}));
+    EXPECT_EQ(f.stamp_transfer_error, 0.375f);
+    // Edge cases: -0.0 and the extremes of the float range in the base, no loop, no vertex.
+    Clip e;
+    ClipFrame r = relative_frame(0);
+    r.base_positions[1] = {-0.0f, std::numeric_limits<float>::max(), std::numeric_limits<float>::denorm_min()};
+    r.boundary_loops.clear();
+    ClipFrame empty;
+    empty.kind = RepresentationKind::relative_mesh;
+    e.features = {{0, 0, 1, {r, empty}}};
+    e.up = {0, 0, -1};
+    expect_round_trip(e);
 }
 
 TEST(FeatureFile, HeaderLayoutFollowsTheSpec)
@@ -427,8 +605,8 @@ TEST(FeatureFile, HeaderLayoutFollowsTheSpec)
     ASSERT_GT(b.size(), 40u);
     EXPECT_EQ(std::memcmp(b.data(), "STSCLIP\0", 8), 0);
     EXPECT_EQ(get<std::uint16_t>(b, 8), 1);
-    EXPECT_EQ(get<std::uint16_t>(b, 10), 1);
-    EXPECT_EQ(get<std::uint32_t>(b, 12), 0u);  // no stitched frame
+    EXPECT_EQ(get<std::uint16_t>(b, 10), 2);
+    EXPECT_EQ(get<std::uint32_t>(b, 12), 0u);  // no stitched or relative frame
     EXPECT_EQ(get<std::uint64_t>(b, 16), b.size() - 28);
     EXPECT_EQ(get<std::uint32_t>(b, 24), spec_crc(b));
     const std::vector<Section> s = split_sections(b);
@@ -436,11 +614,21 @@ TEST(FeatureFile, HeaderLayoutFollowsTheSpec)
     ASSERT_EQ(s.size(), 7u);
     const char* tags[] = {"META", "FEAT", "FRAM", "FRAM", "FRAM", "FEAT", "FRAM"};
     for (std::size_t i = 0; i < s.size(); ++i) EXPECT_EQ(s[i].tag, tags[i]);
-    // META: name, source, L, feature count.
+    // META: name, source, L, feature count, then (1.2) base, up, mode and 3 reserved bytes.
     const std::string name = "crown splash", src = "runs/crown/frame_%04d.obj";
-    EXPECT_EQ(s[0].payload.size(), 4 + name.size() + 4 + src.size() + 4 + 4);
-    EXPECT_EQ(get<float>(s[0].payload, 4 + name.size() + 4 + src.size()), 2.5f);
-    EXPECT_EQ(get<std::uint32_t>(s[0].payload, s[0].payload.size() - 4), 2u);
+    const Bytes& meta = s[0].payload;
+    const std::size_t l_at = 4 + name.size() + 4 + src.size();
+    EXPECT_EQ(meta.size(), l_at + 4 + 4 + 12 + 12 + 1 + 3);
+    EXPECT_EQ(get<float>(meta, l_at), 2.5f);
+    EXPECT_EQ(get<std::uint32_t>(meta, l_at + 4), 2u);
+    EXPECT_EQ(get<float>(meta, l_at + 8), 2.0f);  // base (2, 3, -0.5)
+    EXPECT_EQ(get<float>(meta, l_at + 12), 3.0f);
+    EXPECT_EQ(get<float>(meta, l_at + 16), -0.5f);
+    EXPECT_EQ(get<float>(meta, l_at + 20), 0.6f);  // up (0.6, 0, 0.8)
+    EXPECT_EQ(get<float>(meta, l_at + 24), 0.0f);
+    EXPECT_EQ(get<float>(meta, l_at + 28), 0.8f);
+    EXPECT_EQ(std::to_integer<int>(meta[l_at + 32]), 1);  // mode: stamps
+    for (std::size_t i = l_at + 33; i < meta.size(); ++i) EXPECT_EQ(std::to_integer<int>(meta[i]), 0) << i;
     // FEAT: id 7, start 3, end 5, 3 frames.
     ASSERT_EQ(s[1].payload.size(), 16u);
     EXPECT_EQ(get<std::uint32_t>(s[1].payload, 0), 7u);
@@ -458,9 +646,10 @@ TEST(FeatureFile, HeaderLayoutFollowsTheSpec)
     EXPECT_EQ(get<std::uint64_t>(m, 116), 4u);
     const std::size_t attrs = 124 + 4 * 12;
     EXPECT_EQ(get<std::uint32_t>(m, attrs), 2u);
-    EXPECT_EQ(m.size(), attrs + 4 + (4 + 9 + 4 + 16) + (4 + 6 + 4 + 48) + 8);
-    EXPECT_EQ(get<float>(m, m.size() - 8), -1.0f);  // stamp_error: not measured (a closed part)
-    EXPECT_EQ(get<float>(m, m.size() - 4), -1.0f);  // round_trip_error
+    EXPECT_EQ(m.size(), attrs + 4 + (4 + 9 + 4 + 16) + (4 + 6 + 4 + 48) + 12);
+    EXPECT_EQ(get<float>(m, m.size() - 12), -1.0f);  // stamp_error: not measured (a closed part)
+    EXPECT_EQ(get<float>(m, m.size() - 8), -1.0f);   // round_trip_error
+    EXPECT_EQ(get<float>(m, m.size() - 4), -1.0f);   // stamp_transfer_error (1.2)
     // The sparse differential frame is compressed, the noisy one raw (the writer keeps the smaller).
     const Bytes& d = s[3].payload;
     EXPECT_EQ(std::to_integer<int>(d[4]), 1);
@@ -484,17 +673,55 @@ TEST(FeatureFile, HeaderLayoutFollowsTheSpec)
 TEST(FeatureFile, TheSpecsWorkedExampleIsByteExact)
 {
     // proto/feature-file.md, "Worked example", copied byte for byte.
-    const unsigned char spec[] = {0x53, 0x54, 0x53, 0x43, 0x4C, 0x49, 0x50, 0x00, 0x01, 0x00, 0x01, 0x00, 0x00, 0x00, 0x00,
-                                  0x00, 0x1D, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x53, 0xCE, 0x1F, 0x85, 0x4D, 0x45,
-                                  0x54, 0x41, 0x11, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x61,
-                                  0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x80, 0x3F, 0x00, 0x00, 0x00, 0x00};
+    const unsigned char spec[] = {
+        0x53, 0x54, 0x53, 0x43, 0x4C, 0x49, 0x50, 0x00,  // magic
+        0x01, 0x00, 0x02, 0x00,                          // major 1, minor 2
+        0x00, 0x00, 0x00, 0x00,                          // flags
+        0x39, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // body_length 57
+        0x8C, 0x01, 0x00, 0x78,                          // crc 0x7800018C
+        0x4D, 0x45, 0x54, 0x41,                          // "META"
+        0x2D, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // payload length 45
+        0x01, 0x00, 0x00, 0x00, 0x61,                    // name "a"
+        0x00, 0x00, 0x00, 0x00,                          // source_animation ""
+        0x00, 0x00, 0x80, 0x3F,                          // L = 1.0
+        0x00, 0x00, 0x00, 0x00,                          // feature_count 0
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // base (0, 0, 0)
+        0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x80, 0x3F,  // up (0, 0, 1)
+        0x00,                                            // mode 0 (automatic)
+        0x00, 0x00, 0x00,                                // reserved
+    };
+    static_assert(sizeof spec == 85);
     Clip c;
     c.name = "a";
     c.source_characteristic_length = 1;
+    c.base = {0, 0, 0};
+    c.up = {0, 0, 1};
+    c.mode = RepresentationMode::automatic;
     const Bytes expected(reinterpret_cast<const std::byte*>(spec), reinterpret_cast<const std::byte*>(spec) + sizeof spec);
     EXPECT_EQ(encode_clip(c), expected);
-    EXPECT_EQ(spec_crc(expected), 0x851FCE53u);
+    EXPECT_EQ(spec_crc(expected), 0x7800018Cu);
     EXPECT_EQ(diff_clip(decode_clip(expected, "spec"), c), "");
+}
+
+TEST(FeatureFile, TheSpecsWorkedExampleAsVersions1_0And1_1StillReads)
+{
+    // The same clip as a 1.1 writer wrote it (the spec's worked example of version 1.1, and of 1.0
+    // with minor 0 and crc 0xC20C38A8): no base, up or mode in META. An empty clip's derived base is
+    // the origin with up +z.
+    const unsigned char v1_1[] = {0x53, 0x54, 0x53, 0x43, 0x4C, 0x49, 0x50, 0x00, 0x01, 0x00, 0x01, 0x00, 0x00, 0x00, 0x00,
+                                  0x00, 0x1D, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x53, 0xCE, 0x1F, 0x85, 0x4D, 0x45,
+                                  0x54, 0x41, 0x11, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x61,
+                                  0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x80, 0x3F, 0x00, 0x00, 0x00, 0x00};
+    Bytes b(reinterpret_cast<const std::byte*>(v1_1), reinterpret_cast<const std::byte*>(v1_1) + sizeof v1_1);
+    EXPECT_EQ(spec_crc(b), 0x851FCE53u);
+    Clip c;
+    c.name = "a";
+    c.source_characteristic_length = 1;
+    EXPECT_EQ(diff_clip(decode_clip(b, "spec 1.1"), c), "");
+    set(b, 10, std::uint16_t{0});
+    set(b, 24, std::uint32_t{0xC20C38A8u});
+    EXPECT_EQ(spec_crc(b), 0xC20C38A8u);
+    EXPECT_EQ(diff_clip(decode_clip(b, "spec 1.0"), c), "");
 }
 
 TEST(FeatureFile, SparseStampsCompressWell)
@@ -509,12 +736,9 @@ TEST(FeatureFile, SparseStampsCompressWell)
 
 TEST(FeatureFileV1_0, CommittedVectorDecodes)
 {
+    // Written once by a 1.0 encoder and committed; the current encoder writes 1.2, so it cannot be
+    // regenerated (and must never be).
     const fs::path path = fs::path(STSCULPT_TEST_DATA) / "clips" / "v1_0_small.stsclip";
-    if (std::getenv("STSCULPT_WRITE_CLIP_VECTOR")) {
-        // One-off generation (STSCULPT_WRITE_CLIP_VECTOR=1); the file is then committed and never rewritten.
-        fs::create_directories(path.parent_path());
-        write_clip_file(path, v1_0_vector_clip());
-    }
     ASSERT_TRUE(fs::exists(path)) << path << " is missing: it is part of the repository";
     std::ifstream in(path, std::ios::binary);
     Bytes b;
@@ -522,14 +746,42 @@ TEST(FeatureFileV1_0, CommittedVectorDecodes)
     ASSERT_GE(b.size(), 28u);
     EXPECT_EQ(get<std::uint16_t>(b, 8), 1);
     EXPECT_EQ(get<std::uint16_t>(b, 10), 0);
-    EXPECT_EQ(diff_clip(decode_clip(b, path.string()), v1_0_vector_clip()), "");
-    EXPECT_EQ(diff_clip(read_clip_file(path), v1_0_vector_clip()), "");
+    EXPECT_EQ(b.size(), 996u);
+    EXPECT_EQ(diff_clip(decode_clip(b, path.string()), v1_0_vector_as_read()), "");
+    EXPECT_EQ(diff_clip(read_clip_file(path), v1_0_vector_as_read()), "");
     // It exercises both texel encodings.
     int encodings[2] = {0, 0};
     for (const Section& s : split_sections(b))
         if (s.tag == "FRAM" && std::to_integer<int>(s.payload[4]) == 1) ++encodings[std::to_integer<int>(s.payload[132])];
     EXPECT_GT(encodings[0], 0);
     EXPECT_GT(encodings[1], 0);
+}
+
+TEST(FeatureFileV1_2, CommittedRelativeSeedDecodesAndIsWhatTheEncoderWrites)
+{
+    const fs::path path = fs::path(STSCULPT_TEST_DATA).parent_path() / "fuzz" / "corpus" / "fuzz_clip_file" / "v1_2_relative.stsclip";
+    if (std::getenv("STSCULPT_WRITE_CLIP_SEED")) {
+        // One-off generation (STSCULPT_WRITE_CLIP_SEED=1); the file is then committed.
+        fs::create_directories(path.parent_path());
+        write_clip_file(path, v1_2_seed_clip());
+    }
+    ASSERT_TRUE(fs::exists(path)) << path << " is missing: it is part of the repository";
+    std::ifstream in(path, std::ios::binary);
+    Bytes b;
+    for (char ch; in.get(ch);) b.push_back(std::byte(ch));
+    ASSERT_GE(b.size(), 28u);
+    EXPECT_EQ(get<std::uint16_t>(b, 10), 2);
+    EXPECT_EQ(get<std::uint32_t>(b, 12), 0x00030000u);  // stitched (bit 16) and relative (bit 17) frames
+    EXPECT_EQ(get<std::uint32_t>(b, 24), spec_crc(b));
+    EXPECT_EQ(diff_clip(decode_clip(b, path.string()), v1_2_seed_clip()), "");
+    EXPECT_EQ(encode_clip(v1_2_seed_clip()), b);
+    const std::vector<Section> s = split_sections(b);
+    int kinds[4] = {0, 0, 0, 0};
+    for (const Section& x : s)
+        if (x.tag == "FRAM") ++kinds[std::to_integer<int>(x.payload[4])];
+    EXPECT_EQ(kinds[0], 1);
+    EXPECT_EQ(kinds[2], 1);
+    EXPECT_EQ(kinds[3], 2);
 }
 
 // ---- truncation and corruption -----------------------------------------------------------------
@@ -662,31 +914,63 @@ TEST(FeatureFileVersions, MajorVersionBumpIsRefusedClearly)
     EXPECT_NE(expect_input_error(b).problem().find("unsupported major version 2"), std::string::npos);
 }
 
-/// The file of mixed_clip() as a newer minor version would write it: an unknown section after META
-/// and between frames, extra trailing fields in FEAT and FRAM, and an ignorable flag bit.
+/// The file of mixed_clip() as version 1.`minor` would write it with additions of a newer minor: an
+/// unknown section after META and between frames, extra trailing fields in META, FEAT and FRAM,
+/// and the flags given. Its sections are laid out as 1.`minor` (1.2 for a newer minor) lays them out.
 Bytes newer_minor_file(std::uint16_t minor, std::uint32_t flags)
 {
-    std::vector<Section> s = split_sections(encode_clip(mixed_clip()));
+    const Bytes v1_2 = encode_clip(mixed_clip());
+    std::vector<Section> s = minor >= 2 ? split_sections(v1_2) : sections_as(v1_2, minor);
     Section extra{"XTRA", {}};
     for (int i = 0; i < 37; ++i) extra.payload.push_back(std::byte(i * 7));
     s.insert(s.begin() + 1, extra);
     s.insert(s.begin() + 4, Section{"ZZZ0", {}});
-    put(s[2].payload, std::uint64_t{0x1234});  // FEAT grew a field
-    put(s[3].payload, 3.5f);                   // FRAM grew a field
+    if (minor > 2) put(s[0].payload, std::uint32_t{0xabcdef01});  // META grew a field (read first: see below)
+    put(s[2].payload, std::uint64_t{0x1234});      // FEAT grew a field
+    put(s[3].payload, 3.5f);                       // FRAM grew a field
     return assemble(1, minor, flags, s);
 }
 
 TEST(FeatureFileVersions, NewerMinorVersionSectionsAndFieldsAreSkipped)
 {
-    const Clip back = decode_clip(newer_minor_file(2, 0x0001), "v1.2");
+    // Base, up and mode are read from META (mixed_clip's differ from what a reader derives).
+    const Clip back = decode_clip(newer_minor_file(3, 0x0001), "v1.3");
     EXPECT_EQ(diff_clip(back, mixed_clip()), "");
     EXPECT_EQ(diff_clip(decode_clip(newer_minor_file(7, 0), "v1.7"), mixed_clip()), "");
+    // A newer minor's reserved META bytes are ignored too.
+    std::vector<Section> s = split_sections(encode_clip(mixed_clip()));
+    s[0].payload.back() = std::byte{0x5a};
+    EXPECT_EQ(diff_clip(decode_clip(assemble(1, 3, 0, s), "v1.3"), mixed_clip()), "");
+    EXPECT_NE(expect_input_error(assemble(1, 2, 0, s)).problem().find("reserved META"), std::string::npos);
+}
+
+TEST(FeatureFileVersions, TheSameAdditionsInAVersion1_2FileAreRefused)
+{
+    EXPECT_NE(expect_input_error(newer_minor_file(2, 0)).problem().find("unknown section tag 'XTRA'"), std::string::npos);
+    std::vector<Section> grown = split_sections(encode_clip(mixed_clip()));
+    put(grown[0].payload, std::uint32_t{0xabcdef01});
+    EXPECT_NE(expect_input_error(assemble(1, 2, 0, grown)).problem().find("4 bytes after the last field of the META section"),
+              std::string::npos);
+    for (std::uint32_t flags : {0x00000001u, 0x00008000u}) {  // optional bits 1.2 does not define
+        const InputError e = expect_input_error(assemble(1, 2, flags, split_sections(encode_clip(mixed_clip()))));
+        EXPECT_EQ(e.location().value, 12u);
+        EXPECT_NE(e.problem().find("flags"), std::string::npos) << e.what();
+    }
+    // Bits 16 and 17 are 1.2's: set without such frames, the file still reads.
+    EXPECT_EQ(diff_clip(decode_clip(assemble(1, 2, 0x00030000, split_sections(encode_clip(mixed_clip()))), "t"), mixed_clip()), "");
 }
 
 TEST(FeatureFileVersions, TheSameAdditionsInAVersion1_1FileAreRefused)
 {
     EXPECT_NE(expect_input_error(newer_minor_file(1, 0)).problem().find("unknown section tag 'XTRA'"), std::string::npos);
-    EXPECT_NE(expect_input_error(assemble(1, 1, 1, split_sections(encode_clip(mixed_clip())))).problem().find("flags"),
+    EXPECT_NE(expect_input_error(assemble(1, 1, 1, sections_as(encode_clip(mixed_clip()), 1))).problem().find("flags"),
+              std::string::npos);
+    // 1.2's META and FRAM fields in a file labelled 1.1 are trailing bytes there.
+    const InputError e = expect_input_error(assemble(1, 1, 0, split_sections(encode_clip(mixed_clip()))));
+    EXPECT_NE(e.problem().find("28 bytes after the last field of the META section"), std::string::npos) << e.what();
+    std::vector<Section> s = sections_as(encode_clip(mixed_clip()), 1);
+    put(s[2].payload, -1.0f);  // a stamp_transfer_error in 1.1's first FRAM
+    EXPECT_NE(expect_input_error(assemble(1, 1, 0, s)).problem().find("4 bytes after the last field of the FRAM section"),
               std::string::npos);
 }
 
@@ -697,7 +981,7 @@ TEST(FeatureFileVersions, StitchedFramesRoundTripAndSetTheRequiredFlag)
     const Bytes b = encode_clip(c);
     EXPECT_EQ(get<std::uint32_t>(b, 12), 0x00010000u);
     // The stitched FRAM: 60 fixed bytes, the mesh (4 vertices, 2 triangles, no attribute), one loop
-    // of 4, then stamp_error and round_trip_error.
+    // of 4, then stamp_error, round_trip_error and stamp_transfer_error.
     const std::vector<Section> s = split_sections(b);
     const Bytes& f = s[s.size() - 2].payload;
     EXPECT_EQ(std::to_integer<int>(f[4]), 2);
@@ -706,21 +990,29 @@ TEST(FeatureFileVersions, StitchedFramesRoundTripAndSetTheRequiredFlag)
     EXPECT_EQ(get<std::uint32_t>(f, loops + 4), 4u);
     EXPECT_EQ(get<std::uint32_t>(f, loops + 8 + 3 * 4), 3u);
     EXPECT_EQ(get<float>(f, loops + 8 + 4 * 4), 0.0375f);
-    EXPECT_EQ(f.size(), loops + 8 + 4 * 4 + 8);
+    EXPECT_EQ(get<float>(f, loops + 8 + 4 * 4 + 8), -1.0f);
+    EXPECT_EQ(f.size(), loops + 8 + 4 * 4 + 12);
 }
 
 TEST(FeatureFileVersions, StitchedFramesAreRefusedWithoutTheFlagOrInA1_0File)
 {
-    std::vector<Section> s = split_sections(encode_clip(stitched_clip()));
+    const Bytes good = encode_clip(stitched_clip());
+    std::vector<Section> s = split_sections(good);
     // The same bytes without the flag: the frame's kind is refused, at its offset.
-    const InputError e = expect_input_error(assemble(1, 1, 0, s));
+    const std::size_t k = first_frame_of_kind(s, 2);
+    const Bytes b = assemble(1, 2, 0, s);
+    const InputError e = expect_input_error(b);
     EXPECT_NE(e.problem().find("kind 2"), std::string::npos) << e.what();
+    EXPECT_EQ(e.location().value, payload_offset(b, k) + 4);
+    // In a 1.1 file likewise; with the flag the 1.1 file reads.
+    EXPECT_NE(expect_input_error(assemble(1, 1, 0, sections_as(good, 1))).problem().find("kind 2"), std::string::npos);
+    EXPECT_EQ(outcome(assemble(1, 1, 0x00010000, sections_as(good, 1))), "ok");
     // Labelled 1.0: the flag is refused (1.0 defines none), as a 1.0 reader refuses the file.
-    EXPECT_NE(expect_input_error(assemble(1, 0, 0x00010000, s)).problem().find("flags"), std::string::npos);
+    EXPECT_NE(expect_input_error(assemble(1, 0, 0x00010000, sections_as(good, 0))).problem().find("flags"), std::string::npos);
     // A loop index out of range, behind a valid checksum.
-    Bytes& f = s[s.size() - 2].payload;
+    Bytes& f = s[k].payload;
     set(f, 60 + 8 + 4 * 12 + 8 + 2 * 12 + 4 + 8, std::uint32_t{4});
-    const InputError range = expect_input_error(assemble(1, 1, 0x00010000, s));
+    const InputError range = expect_input_error(assemble(1, 2, 0x00010000, s));
     EXPECT_NE(range.problem().find("references vertex 4"), std::string::npos) << range.what();
 }
 
@@ -738,18 +1030,365 @@ TEST(FeatureFileVersions, TheSameAdditionsInAVersion1_0FileAreRefused)
 {
     const InputError e = expect_input_error(newer_minor_file(0, 0));
     EXPECT_NE(e.problem().find("unknown section tag 'XTRA'"), std::string::npos) << e.what();
-    std::vector<Section> s = split_sections(encode_clip(mixed_clip()));
+    std::vector<Section> s = sections_as(encode_clip(mixed_clip()), 0);
+    EXPECT_EQ(outcome(assemble(1, 0, 0, s)), "ok");
     put(s[1].payload, std::uint32_t{0});
     EXPECT_NE(expect_input_error(assemble(1, 0, 0, s)).problem().find("after the last field of the FEAT"), std::string::npos);
-    EXPECT_NE(expect_input_error(assemble(1, 0, 1, split_sections(encode_clip(mixed_clip())))).problem().find("flags"),
+    EXPECT_NE(expect_input_error(assemble(1, 0, 1, sections_as(encode_clip(mixed_clip()), 0))).problem().find("flags"),
               std::string::npos);
 }
 
 TEST(FeatureFileVersions, RequiredFlagBitsAreRefusedEvenInNewerMinors)
 {
-    const InputError e = expect_input_error(newer_minor_file(3, 0x00020000));  // bit 16 is 1.1's
-    EXPECT_EQ(e.location().value, 12u);
-    EXPECT_NE(e.problem().find("required flag"), std::string::npos) << e.what();
+    // Bits 16 (1.1) and 17 (1.2) are known; 18 and 31 are not.
+    for (std::uint32_t bit : {0x00040000u, 0x80000000u}) {
+        const InputError e = expect_input_error(newer_minor_file(3, bit));
+        EXPECT_EQ(e.location().value, 12u);
+        EXPECT_NE(e.problem().find("required flag"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(outcome(newer_minor_file(3, 0x00030000)), "ok");
+}
+
+// ---- version 1.2: relative mesh frames, base, up, mode ----------------------------------------------
+
+TEST(FeatureFileVersions, RelativeFramesRoundTripAndSetTheRequiredFlag)
+{
+    const Clip c = relative_clip();
+    expect_round_trip(c);
+    const Bytes b = encode_clip(c);
+    EXPECT_EQ(get<std::uint16_t>(b, 10), 2);
+    EXPECT_EQ(get<std::uint32_t>(b, 12), 0x00020000u);  // bit 17 only: no stitched frame
+    // The relative FRAM: 60 fixed bytes, the mesh (5 vertices, 4 triangles, no attribute), one
+    // loop of 4, 5 base positions, the base normal, then the three error fields.
+    const std::vector<Section> s = split_sections(b);
+    const Bytes& f = s[first_frame_of_kind(s, 3)].payload;
+    EXPECT_EQ(get<std::uint32_t>(f, 0), 30u);
+    EXPECT_EQ(std::to_integer<int>(f[4]), 3);
+    EXPECT_EQ(std::to_integer<int>(f[5]), 0);  // open
+    EXPECT_EQ(get<std::uint64_t>(f, 60), 5u);
+    EXPECT_EQ(get<float>(f, 68 + 4 * 12 + 8), 0.75f);  // z of the apex
+    EXPECT_EQ(get<std::uint64_t>(f, 68 + 5 * 12), 4u);
+    const std::size_t loops = 60 + 8 + 5 * 12 + 8 + 4 * 12 + 4;
+    EXPECT_EQ(get<std::uint32_t>(f, loops - 4), 0u);  // no attribute
+    EXPECT_EQ(get<std::uint32_t>(f, loops), 1u);
+    EXPECT_EQ(get<std::uint32_t>(f, loops + 4), 4u);
+    EXPECT_EQ(get<std::uint32_t>(f, loops + 8 + 3 * 4), 3u);
+    const std::size_t base = loops + 8 + 4 * 4;
+    EXPECT_EQ(get<float>(f, base + 1 * 12), 1.0f);       // x of base position 1
+    EXPECT_EQ(get<float>(f, base + 4 * 12 + 8), 0.125f);  // z of base position 4
+    const std::size_t normal = base + 5 * 12;
+    EXPECT_EQ(get<float>(f, normal), 0.0f);
+    EXPECT_EQ(get<float>(f, normal + 4), 0.6f);
+    EXPECT_EQ(get<float>(f, normal + 8), 0.8f);
+    EXPECT_EQ(get<float>(f, normal + 12), 0.25f);          // stamp_error
+    EXPECT_EQ(get<float>(f, normal + 16), 0.001953125f);   // round_trip_error
+    EXPECT_EQ(get<float>(f, normal + 20), 0.375f);         // stamp_transfer_error
+    EXPECT_EQ(f.size(), normal + 24);
+    // The stamp between them ends with its stamp_transfer_error too.
+    const Bytes& d = s[first_frame_of_kind(s, 3) + 1].payload;
+    EXPECT_EQ(std::to_integer<int>(d[4]), 1);
+    EXPECT_EQ(get<float>(d, d.size() - 4), 0.0078125f);
+    // With a stitched frame as well, both required bits.
+    Clip both = relative_clip();
+    both.features.push_back(stitched_clip().features[2]);
+    expect_round_trip(both);
+    EXPECT_EQ(get<std::uint32_t>(encode_clip(both), 12), 0x00030000u);
+}
+
+TEST(FeatureFileVersions, RelativeFramesAreRefusedWithoutTheFlagNamingTheOffset)
+{
+    const std::vector<Section> s = split_sections(encode_clip(relative_clip()));
+    const std::size_t k = first_frame_of_kind(s, 3);
+    for (std::uint32_t flags : {0u, 0x00010000u}) {
+        const Bytes b = assemble(1, 2, flags, s);
+        const InputError e = expect_input_error(b);
+        EXPECT_NE(e.problem().find("kind 3"), std::string::npos) << e.what();
+        EXPECT_NE(e.problem().find("bit 17"), std::string::npos) << e.what();
+        EXPECT_EQ(e.location().value, payload_offset(b, k) + 4) << e.what();
+    }
+    EXPECT_EQ(outcome(assemble(1, 2, 0x00020000, s)), "ok");
+    // A kind beyond 3 is unknown.
+    std::vector<Section> t = s;
+    t[k].payload[4] = std::byte{4};
+    const Bytes b = assemble(1, 2, 0x00020000, t);
+    const InputError e = expect_input_error(b);
+    EXPECT_NE(e.problem().find("unknown representation kind 4"), std::string::npos) << e.what();
+    EXPECT_EQ(e.location().value, payload_offset(b, k) + 4);
+}
+
+TEST(FeatureFileVersions, Bit17InA1_1Or1_0FileIsRefused)
+{
+    const Bytes good = encode_clip(relative_clip());
+    for (std::uint16_t minor : {std::uint16_t{1}, std::uint16_t{0}})
+        for (std::uint32_t flags : {0x00020000u, 0x00030000u}) {
+            const InputError e = expect_input_error(assemble(1, minor, flags, sections_as(good, minor)));
+            EXPECT_EQ(e.location().value, 12u) << e.what();
+            EXPECT_NE(e.problem().find("flags " + std::to_string(flags) + " set in a version 1." + std::to_string(minor)),
+                      std::string::npos)
+                << e.what();
+        }
+    // Without the flag the kind-3 frame of the 1.1-shaped file is refused at its kind byte.
+    const std::vector<Section> s = sections_as(good, 1);
+    const Bytes b = assemble(1, 1, 0, s);
+    const InputError e = expect_input_error(b);
+    EXPECT_EQ(e.location().value, payload_offset(b, first_frame_of_kind(s, 3)) + 4) << e.what();
+}
+
+TEST(FeatureFileVersions, BaseUpAndModeRoundTrip)
+{
+    const RepresentationMode modes[] = {RepresentationMode::automatic, RepresentationMode::stamps, RepresentationMode::relative};
+    const int mode_bytes[] = {0, 1, 2};
+    for (int i = 0; i < 3; ++i) {
+        Clip c = mixed_clip();
+        c.base = {-1.5f, 0.001f, 7};
+        c.up = {0, -1, 0};
+        c.mode = modes[i];
+        expect_round_trip(c);
+        const Bytes b = encode_clip(c);
+        const Bytes& meta = split_sections(b)[0].payload;
+        const std::size_t base_at = meta.size() - 28;
+        EXPECT_EQ(get<float>(meta, base_at), -1.5f);
+        EXPECT_EQ(get<float>(meta, base_at + 4), 0.001f);
+        EXPECT_EQ(get<float>(meta, base_at + 8), 7.0f);
+        EXPECT_EQ(get<float>(meta, base_at + 12), 0.0f);
+        EXPECT_EQ(get<float>(meta, base_at + 16), -1.0f);
+        EXPECT_EQ(get<float>(meta, base_at + 20), 0.0f);
+        EXPECT_EQ(std::to_integer<int>(meta[base_at + 24]), mode_bytes[i]);
+        const Clip back = decode_clip(b, "t");
+        EXPECT_EQ(back.mode, modes[i]);
+        EXPECT_EQ(std::bit_cast<std::uint32_t>(back.base.y), std::bit_cast<std::uint32_t>(0.001f));
+    }
+    // An up within 1e-3 of unit length is accepted as it is.
+    Clip c = mixed_clip();
+    c.up = {0, 0, 1.0005f};
+    expect_round_trip(c);
+}
+
+TEST(FeatureFileHostile, BadBaseUpModeAndRelativeFieldsAreRefusedAtTheirOffsets)
+{
+    const Bytes good = encode_clip(relative_clip());
+    const std::vector<Section> s = split_sections(good);
+    // META: name "crown splash" (12 bytes), source (25 bytes), L, feature count, then base at 53.
+    const std::size_t base_at = payload_offset(good, 0) + 4 + 12 + 4 + 25 + 4 + 4;
+    ASSERT_EQ(base_at, payload_offset(good, 0) + s[0].payload.size() - 28);
+    struct Edit {
+        std::size_t at;
+        Bytes bytes;
+        std::size_t expected_at;
+        std::string problem;
+    };
+    auto f32 = [](float v) {
+        Bytes b;
+        put(b, v);
+        return b;
+    };
+    auto vec = [](float x, float y, float z) {
+        Bytes b;
+        put(b, x);
+        put(b, y);
+        put(b, z);
+        return b;
+    };
+    const std::size_t k = first_frame_of_kind(s, 3);
+    const std::size_t frame = payload_offset(good, k);
+    const std::size_t base_positions = frame + 60 + 8 + 5 * 12 + 8 + 4 * 12 + 4 + 8 + 4 * 4;
+    const std::size_t base_normal = base_positions + 5 * 12;
+    const std::vector<Edit> edits = {
+        {base_at + 24, {std::byte{3}}, base_at + 24, "unknown representation mode 3"},
+        {base_at + 24, {std::byte{255}}, base_at + 24, "unknown representation mode 255"},
+        {base_at + 12, vec(0, 0, 2), base_at + 12, "the clip up direction is not a unit vector"},
+        {base_at + 12, vec(0, 0, 0.99f), base_at + 12, "the clip up direction is not a unit vector"},
+        {base_at + 12, vec(0, 0, 0), base_at + 12, "the clip up direction is not a unit vector"},
+        {base_at + 12, vec(NAN, 0, 1), base_at + 12, "the clip up direction is not finite"},
+        {base_at, f32(NAN), base_at, "the clip base is not finite"},
+        {base_at + 8, f32(INFINITY), base_at, "the clip base is not finite"},
+        {base_at + 26, {std::byte{1}}, base_at + 26, "the reserved META field is not zero"},
+        {base_positions + 2 * 12 + 4, f32(NAN), base_positions + 2 * 12, "base position 2 is not finite"},
+        {base_positions + 4 * 12, f32(-INFINITY), base_positions + 4 * 12, "base position 4 is not finite"},
+        {base_normal, vec(0, 0, 0.5f), base_normal, "base_normal is not a unit vector"},
+        {base_normal + 4, f32(INFINITY), base_normal, "base_normal is not finite"},
+        {base_normal + 20, f32(NAN), base_normal + 20, "stamp_transfer_error is not finite"},
+    };
+    for (const Edit& e : edits) {
+        Bytes b = good;
+        std::memcpy(b.data() + e.at, e.bytes.data(), e.bytes.size());
+        fix_header(b);
+        const InputError err = expect_input_error(b);
+        EXPECT_EQ(err.location().value, e.expected_at) << err.what();
+        EXPECT_NE(err.problem().find(e.problem), std::string::npos) << err.what();
+    }
+    // The baseline is valid, and an up just within the tolerance reads.
+    EXPECT_EQ(outcome(good), "ok");
+    Bytes b = good;
+    const Bytes near_unit = vec(0, 0, 1.0005f);
+    std::memcpy(b.data() + base_at + 12, near_unit.data(), 12);
+    fix_header(b);
+    EXPECT_EQ(outcome(b), "ok");
+    // A relative frame whose base positions or base normal run past the section.
+    std::vector<Section> t = s;
+    t[k].payload.resize(60 + 8 + 5 * 12 + 8 + 4 * 12 + 4 + 8 + 4 * 4 + 5 * 12 - 1);
+    const InputError cut = expect_input_error(assemble(1, 2, 0x00020000, t));
+    EXPECT_NE(cut.problem().find("truncated: the base positions"), std::string::npos) << cut.what();
+}
+
+TEST(FeatureFileVersions, EveryTruncatedPrefixOfARelativeFileIsRefused)
+{
+    const Bytes full = encode_clip(relative_clip());
+    for (std::size_t len = 0; len < full.size(); ++len) {
+        const Bytes cut(full.begin(), full.begin() + std::ptrdiff_t(len));
+        const InputError e = expect_input_error(cut);
+        ASSERT_EQ(e.location().kind, InputLocation::Kind::byte_offset) << len;
+        if (len >= 28) {
+            EXPECT_EQ(e.location().value, len) << "data runs out at the end of the input";
+            EXPECT_NE(e.problem().find("truncated"), std::string::npos) << e.what();
+        }
+    }
+    // With the header rewritten to match each prefix, the section parser must notice.
+    for (std::size_t len = 28; len < full.size(); ++len) {
+        Bytes cut(full.begin(), full.begin() + std::ptrdiff_t(len));
+        fix_header(cut);
+        const InputError e = expect_input_error(cut);
+        EXPECT_LE(e.location().value, len) << e.what();
+    }
+}
+
+TEST(FeatureFileVersions, HeaderBitFlipsOfARelativeFileAreRefusedWithTheRightMessage)
+{
+    const Bytes good = encode_clip(relative_clip());
+    for (std::size_t at = 0; at < 28; ++at)
+        for (int bit = 0; bit < 8; ++bit) {
+            Bytes b = good;
+            b[at] ^= std::byte(1 << bit);
+            const InputError e = expect_input_error(b);
+            const std::string& p = e.problem();
+            if (at < 8) {
+                EXPECT_NE(p.find("not a stsculpt clip file"), std::string::npos) << at << ": " << p;
+                EXPECT_EQ(e.location().value, at);
+            } else if (at < 10) {
+                EXPECT_NE(p.find("unsupported major version"), std::string::npos) << at << ": " << p;
+            } else if (at >= 16 && at < 24) {
+                EXPECT_TRUE(p.find("truncated") != std::string::npos || p.find("after the end of the body") != std::string::npos)
+                    << at << ": " << p;
+            } else {
+                EXPECT_NE(p.find("checksum mismatch"), std::string::npos) << at << ": " << p;
+                EXPECT_EQ(e.location().value, 24u);
+            }
+            // Behind a repaired checksum, a flipped minor version or flags field either decodes
+            // or is refused, never anything else.
+            if (at >= 10 && at < 16) {
+                fix_header(b);
+                const std::string o = outcome_reencoded(b);
+                EXPECT_TRUE(o == "ok" || o == "input error") << at << " bit " << bit << ": " << o;
+            }
+        }
+}
+
+TEST(FeatureFileVersions, CorruptionOfARelativeFileBehindAValidChecksumDecodesOrIsRefused)
+{
+    const Bytes good = encode_clip(relative_clip());
+    AllocationProbe probe;
+    std::size_t refused = 0, decoded = 0;
+    for (std::size_t at = 28; at < good.size(); ++at)
+        for (std::byte p : {std::byte{0xff}, std::byte{0x01}, std::byte{0x80}}) {
+            Bytes b = good;
+            b[at] ^= p;
+            fix_header(b);
+            const std::string o = outcome_reencoded(b);
+            ASSERT_TRUE(o == "ok" || o == "input error") << at << ": " << o;
+            (o == "ok" ? decoded : refused)++;
+        }
+    EXPECT_GT(refused, 0u);
+    EXPECT_GT(decoded, 0u);
+    EXPECT_LT(probe.largest(), good.size() * ClipFileLimits::max_deflate_ratio);
+}
+
+/// Decodes a file laid out as 1.`minor` from `c` (flags as a writer of that version sets them).
+Clip decode_as(const Clip& c, std::uint16_t minor)
+{
+    std::uint32_t flags = 0;
+    for (const ClipFeature& f : c.features)
+        for (const ClipFrame& fr : f.frames)
+            if (fr.kind == RepresentationKind::stitched_mesh) flags |= 0x00010000u;
+    return decode_clip(assemble(1, minor, flags, sections_as(encode_clip(c), minor)), "1." + std::to_string(minor));
+}
+
+TEST(FeatureFileVersions, A1_1FileDecodesWithTheBaseDerivedFromItsFrames)
+{
+    // The earliest open frame is the stamp of source frame 4 (feature 7's second frame): the base
+    // is its frame origin (2, 3, 0.1), up its frame normal; mixed_clip's own base, up and mode
+    // are not in a 1.1 file, the mode reads as automatic, stamp_transfer_error as -1.
+    Clip c = stitched_clip();
+    c.features[0].frames[1].differential.frame.normal = {0, -0.6f, 0.8f};
+    c.features[2].frames[1].stamp_transfer_error = 0.5f;
+    Clip expected = c;
+    expected.base = {2, 3, 0.1f};
+    expected.up = {0, -0.6f, 0.8f};
+    expected.mode = RepresentationMode::automatic;
+    expected.features[2].frames[1].stamp_transfer_error = -1;
+    EXPECT_EQ(diff_clip(decode_as(c, 1), expected), "");
+    // As 1.0 (no stitched frame there), with the 1.1 error fields -1 too.
+    Clip c0 = mixed_clip();
+    Clip expected0 = c0;
+    expected0.base = {2, 3, 0.1f};
+    expected0.up = {0, 0, 1};
+    expected0.mode = RepresentationMode::automatic;
+    EXPECT_EQ(diff_clip(decode_as(c0, 0), expected0), "");
+
+    // Earliest open frame a stitched one (listed after a closed frame that comes later): the
+    // centroid of its loop (0,0,0) (1,0,0) (1,1,0.25) (0,1,0), up +z.
+    Clip st;
+    st.features = {{1, 25, 25, {mesh_frame(25, 0)}}, {12, 20, 20, {stitched_frame(20)}}};
+    st.base = {9, 9, 9};
+    Clip st_expected = st;
+    st_expected.base = {0.5f, 0.5f, 0.0625f};
+    st_expected.up = {0, 0, 1};
+    EXPECT_EQ(diff_clip(decode_as(st, 1), st_expected), "");
+
+    // Closed frames only: the centre of the earliest frame (source frame 3, listed second).
+    Clip closed;
+    closed.features = {{9, 4, 4, {mesh_frame(4, 2.0f)}}, {7, 3, 3, {mesh_frame(3, 0)}}};
+    closed.up = {1, 0, 0};
+    Clip closed_expected = closed;
+    closed_expected.base = {0.25f, 0.25f, 0.375f};
+    closed_expected.up = {0, 0, 1};
+    EXPECT_EQ(diff_clip(decode_as(closed, 1), closed_expected), "");
+    EXPECT_EQ(diff_clip(decode_as(closed, 0), closed_expected), "");
+}
+
+TEST(FeatureFileVersions, TheDerivedBaseMeetsTheEncodersPreconditions)
+{
+    // Files before 1.2 do not require a unit stamp normal, nor bound a loop centroid's sum: the
+    // derived up is the normal normalized (+z where it cannot be), the base finite.
+    struct Case {
+        Vec3f normal, up;
+    };
+    for (const Case& k : {Case{{0, 0, 2}, {0, 0, 1}}, Case{{0, 0, 0}, {0, 0, 1}}, Case{{0, 3, 4}, {0, 0.6f, 0.8f}},
+                          Case{{1e-30f, 0, 0}, {0, 0, 1}}, Case{{3e38f, 3e38f, 0}, {0, 0, 1}}}) {
+        Clip c;
+        c.features = {{0, 0, 0, {differential_frame(0, 2, 2, false)}}};
+        c.features[0].frames[0].differential.frame.normal = k.normal;
+        for (std::uint16_t minor : {std::uint16_t{0}, std::uint16_t{1}}) {
+            const Bytes b = assemble(1, minor, 0, sections_as(encode_clip(c), minor));
+            EXPECT_EQ(outcome_reencoded(b), "ok") << k.normal.x;
+            const Clip back = decode_clip(b, "t");
+            EXPECT_NEAR(back.up.x, k.up.x, 1e-6f) << k.normal.x << " " << k.normal.y << " " << k.normal.z;
+            EXPECT_NEAR(back.up.y, k.up.y, 1e-6f) << k.normal.x << " " << k.normal.y << " " << k.normal.z;
+            EXPECT_NEAR(back.up.z, k.up.z, 1e-6f) << k.normal.x << " " << k.normal.y << " " << k.normal.z;
+        }
+    }
+    // A stitched loop near the top of the float range: its centroid is finite.
+    Clip st;
+    ClipFrame f = stitched_frame(0);
+    const float big = 3e38f;
+    f.mesh.positions = {{big, big, 0}, {big, big, 1}, {big, -big, 0}, {big, big, 0}};
+    f.bbox = f.mesh.bounding_box();
+    st.features = {{0, 0, 0, {f}}};
+    const Bytes b = assemble(1, 1, 0x00010000, sections_as(encode_clip(st), 1));
+    EXPECT_EQ(outcome_reencoded(b), "ok");
+    const Clip back = decode_clip(b, "t");
+    EXPECT_EQ(back.base.x, big);
+    EXPECT_FLOAT_EQ(back.base.y, big / 2);
+    EXPECT_EQ(back.base.z, 0.25f);
 }
 
 // ---- hostile content behind a valid checksum --------------------------------------------------
@@ -895,6 +1534,32 @@ TEST(FeatureFileEncoder, RefusesClipsItCouldNotReadBack)
     c = mixed_clip();
     c.features[0].frames[1].kind = RepresentationKind(5);
     EXPECT_THROW(encode_clip(c), UsageError);
+    // Version 1.2 fields.
+    c = mixed_clip();
+    c.up = {0, 0, 2};
+    EXPECT_THROW(encode_clip(c), UsageError);
+    c = mixed_clip();
+    c.base.y = INFINITY;
+    EXPECT_THROW(encode_clip(c), UsageError);
+    c = mixed_clip();
+    c.mode = RepresentationMode(3);
+    EXPECT_THROW(encode_clip(c), UsageError);
+    c = mixed_clip();
+    c.features[0].frames[0].stamp_transfer_error = NAN;
+    EXPECT_THROW(encode_clip(c), UsageError);
+    c = relative_clip();
+    c.features[2].frames[0].base_positions.pop_back();
+    EXPECT_THROW(encode_clip(c), UsageError);
+    c = relative_clip();
+    c.features[2].frames[0].base_positions[1].x = NAN;
+    EXPECT_THROW(encode_clip(c), UsageError);
+    c = relative_clip();
+    c.features[2].frames[0].base_normal = {0, 0, 0.5f};
+    EXPECT_THROW(encode_clip(c), UsageError);
+    c = relative_clip();
+    c.features[2].frames[0].boundary_loops[0][2] = 5;
+    EXPECT_THROW(encode_clip(c), UsageError);
+    EXPECT_NO_THROW(encode_clip(relative_clip()));
 }
 
 class TempDir {

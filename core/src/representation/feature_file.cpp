@@ -49,6 +49,8 @@ std::uint32_t flags_defined_by(std::uint16_t minor) { return minor == 0 ? 0u : m
 /// The base of a clip written before version 1.2 stored it: the smoothed base of its earliest
 /// open frame (a stamp's frame, or the centroid of a stitched frame's loops), else the centre of
 /// its first frame (the anchor those versions placed), with up = +z unless a stamp says otherwise.
+/// Those versions did not require a unit stamp normal: up is that normal normalized, or +z where
+/// it cannot be, so the result always meets encode_clip's preconditions (a unit up, a finite base).
 void derive_base(Clip& clip)
 {
     const ClipFrame* first = nullptr;
@@ -61,13 +63,21 @@ void derive_base(Clip& clip)
     clip.up = {0, 0, 1};
     if (open && open->kind == RepresentationKind::differential && open->differential.displacement.width > 0) {
         clip.base = open->differential.frame.origin;
-        clip.up = open->differential.frame.normal;
+        Vec3f up = open->differential.frame.normal;
+        const auto unit = [](const Vec3f& v) { return std::fabs(norm(v) - 1) < 1e-3f; };
+        if (!unit(up) && norm(up) > 0 && std::isfinite(norm(up))) up = up / norm(up);
+        if (unit(up)) clip.up = up;
     } else if (open && open->kind == RepresentationKind::stitched_mesh && !open->boundary_loops.empty()) {
-        Vec3f sum{};
+        // In double: a float sum of finite coordinates near the float range can overflow, while
+        // their mean cannot leave it.
+        double sum[3] = {0, 0, 0};
         std::size_t n = 0;
         for (const auto& loop : open->boundary_loops)
-            for (std::uint32_t v : loop) sum += open->mesh.positions[v], ++n;
-        clip.base = sum / float(n);
+            for (std::uint32_t v : loop) {
+                const Vec3f& p = open->mesh.positions[v];
+                sum[0] += p.x, sum[1] += p.y, sum[2] += p.z, ++n;
+            }
+        clip.base = {float(sum[0] / double(n)), float(sum[1] / double(n)), float(sum[2] / double(n))};
     } else if (first) {
         clip.base = first->stats.center;
     }
