@@ -42,6 +42,10 @@ std::string usage()
            "                                 write the edited frames A..B as DIR/frame_%04d.EXT;\n"
            "                                 --target renders the pastes onto another sequence of as\n"
            "                                 many frames (a full-resolution one; cuts do not transfer)\n"
+           "  preview --project P.json [--target SEQ] [--frames A-B] [--every N] --out SHEET.png\n"
+           "        [--columns C] [--size WxH] [--elevation DEG] [--azimuth DEG] [--whole]\n"
+           "                                 a contact sheet of the edited frames, looking at the\n"
+           "                                 pastes (--whole: at the whole frame), drawn by headless EGL\n"
            "\n"
            "SEQ is a folder of numbered frames (OBJ, PLY, OFF, STL, .bobj.gz) or a printf pattern\n"
            "such as run/frame_%04d.obj. --params takes the JSON body of PUT /animations/{id}/detection.\n"
@@ -60,6 +64,7 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
         {"generate", generate_command},
         {"paste", paste_command},
         {"render", render_command},
+        {"preview", preview_command},
     };
     if (args.empty()) {
         err << usage();

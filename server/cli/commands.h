@@ -16,5 +16,6 @@ int clip_command(const std::vector<std::string>& args, std::ostream& out, std::o
 int generate_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int paste_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int render_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+int preview_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 } // namespace stsculpt::cli

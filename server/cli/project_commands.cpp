@@ -9,6 +9,7 @@
 #include "cli/commands.h"
 #include "cli/detection_input.h"
 #include "cli/progress.h"
+#include "cli/project_target.h"
 #include "stsculpt/edit/edit_model.h"
 #include "stsculpt/edit/export.h"
 #include "stsculpt/error.h"
@@ -111,29 +112,18 @@ int paste_command(const std::vector<std::string>& args, std::ostream& out, std::
     return exit_ok;
 }
 
-int render_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err)
+SequenceListing project_target(const api::Project& project, const fs::path& project_file, const std::optional<std::string>& other_target)
 {
-    const Arguments a = Arguments::parse(args, {"json"}, {"project", "frames", "format", "out", "target"});
-    if (!a.positionals().empty()) throw UsageError("unexpected argument '" + a.positionals()[0] + "'");
-    const fs::path project_file = a.required("project");
-    const MeshFormat format = parse_format_name(a.required("format"));
-    if (format != MeshFormat::obj && format != MeshFormat::ply && format != MeshFormat::bobj)
-        throw UsageError("--format must be obj, ply or bobj (no writer for " + std::string(format_name(format)) + ")");
-    const fs::path dir = a.required("out");
-    const auto range = optional_value(a, "frames", parse_range_value);
-
-    const api::Project project = api::read_project(project_file);
     // --target renders the project's edits onto another sequence of as many frames (a full
     // resolution one, edited as a low resolution proxy): pastes place clips in space and time,
     // which transfers; cuts name vertex indices of the project's own frames, which do not.
-    const auto other_target = a.value("target");
     if (other_target) {
         for (const Edit& e : project.edits)
             if (std::holds_alternative<CutEdit>(e))
                 throw UsageError("--target: the project's cuts name vertices of its own target " + project.target.string() +
                                  " and do not transfer to another sequence; render it without --target");
     }
-    const SequenceListing listing = list_sequence(other_target ? *other_target : project.target.string());
+    SequenceListing listing = list_sequence(other_target ? *other_target : project.target.string());
     if (listing.frames.size() != project.frames) {
         if (other_target)
             throw UsageError("--target " + *other_target + " has " + std::to_string(listing.frames.size()) +
@@ -147,7 +137,22 @@ int render_command(const std::vector<std::string>& args, std::ostream& out, std:
                          "field target.checksum: target " + project.target.string() +
                              " changed since the project was saved (its frame files' names or sizes differ); "
                              "render --target SEQ renders the edits onto another sequence deliberately");
-    FrameStore store(listing);
+    return listing;
+}
+
+int render_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err)
+{
+    const Arguments a = Arguments::parse(args, {"json"}, {"project", "frames", "format", "out", "target"});
+    if (!a.positionals().empty()) throw UsageError("unexpected argument '" + a.positionals()[0] + "'");
+    const fs::path project_file = a.required("project");
+    const MeshFormat format = parse_format_name(a.required("format"));
+    if (format != MeshFormat::obj && format != MeshFormat::ply && format != MeshFormat::bobj)
+        throw UsageError("--format must be obj, ply or bobj (no writer for " + std::string(format_name(format)) + ")");
+    const fs::path dir = a.required("out");
+    const auto range = optional_value(a, "frames", parse_range_value);
+
+    const api::Project project = api::read_project(project_file);
+    FrameStore store(project_target(project, project_file, a.value("target")));
     const std::size_t first = range ? range->first : 0;
     const std::size_t last = range ? range->second : store.frame_count() - 1;
     if (last >= store.frame_count())

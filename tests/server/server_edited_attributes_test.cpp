@@ -96,11 +96,13 @@ TEST(ServerEditedAttributes, PastedFramesGetAttributesOfTheirOwnVerticesAndUntou
     const std::size_t frames = get(*c, base).body["frame_info"].size();
     const float l = characteristic_length(*c, d.id);
 
-    const Reply clip = post(*c, "/api/v1/clips", json{{"animation", d.id}, {"features", {d.feature}}, {"mode", "copy"}});
+    // Relative meshes: their paste changes the vertex count.
+    const Reply clip =
+        post(*c, "/api/v1/clips", json{{"animation", d.id}, {"features", {d.feature}}, {"mode", "copy"}, {"representation", "relative"}});
     ASSERT_EQ(clip.status, 201) << clip.raw;
+    EXPECT_EQ(clip.body["representation"], "relative");
     const json& kinds = clip.body["representations"];
-    ASSERT_GT(kinds["mesh"].get<int>() + kinds["stitched_mesh"].get<int>(), 0)
-        << "the longest feature needs a mesh or stitched frame, whose paste changes the vertex count: " << kinds.dump();
+    ASSERT_GT(kinds["relative_mesh"].get<int>(), 0) << kinds.dump();
     const int start = clip.body["start"];
     const int clip_frames = clip.body["frames"];
     const Vec3f anchor{clip.body["anchor"][0], clip.body["anchor"][1], clip.body["anchor"][2]};

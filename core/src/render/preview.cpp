@@ -26,6 +26,7 @@ PreviewCamera framing_camera(const BoundingBox& box, float elevation_degrees, fl
     const Vec3f direction{std::sin(az) * std::cos(el), -std::cos(az) * std::cos(el), std::sin(el)};
     c.eye = c.target + direction * distance;
     c.up = {0, 0, 1};
+    if (!box.empty()) c.low = box.min.z, c.high = box.max.z;
     return c;
 }
 
@@ -39,9 +40,7 @@ StampImage render_preview(const TriangleMesh& mesh, const PreviewCamera& camera,
     const float focal = 0.5f * float(height) / std::tan(0.5f * camera.fov_degrees * degrees);
 
     const std::vector<Vec3f> normals = vertex_normals(mesh);
-    float top = -INFINITY, bottom = INFINITY;
-    for (const Vec3f& p : mesh.positions) top = std::max(top, p.z), bottom = std::min(bottom, p.z);
-    const float depth_range = std::max(top - bottom, 1e-6f);
+    const float depth_range = std::max(camera.high - camera.low, 1e-6f);
     const Vec3f key = normalized(Vec3f{-0.4f, -0.6f, 0.8f}), fill = normalized(Vec3f{0.7f, 0.3f, 0.4f});
 
     RasterInput input;
@@ -58,7 +57,7 @@ StampImage render_preview(const TriangleMesh& mesh, const PreviewCamera& camera,
         // Both sides lit: a surface seen from inside (a hole's far wall) still reads as a surface.
         const Vec3f& n = normals[v];
         const float light = 0.22f + 0.6f * std::fabs(dot(n, key)) + 0.25f * std::fabs(dot(n, fill));
-        const float shade = 0.55f + 0.45f * (mesh.positions[v].z - bottom) / depth_range;
+        const float shade = 0.55f + 0.45f * std::clamp((mesh.positions[v].z - camera.low) / depth_range, 0.0f, 1.0f);
         const Vec3f colour = Vec3f{0.55f, 0.75f, 0.95f} * (light * shade);
         for (int c = 0; c < 3; ++c) input.attributes[v * 3 + std::size_t(c)] = std::min(colour[c], 1.0f);
     }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 #include "stsculpt/error.h"
 
@@ -206,9 +207,10 @@ std::vector<std::array<float, 2>> convex_hull(std::vector<std::array<float, 2>> 
 }
 
 /// Adds to the component every frame vertex that, seen along its area's normal, lies inside the
-/// convex hull of the component and is joined to it through such vertices; nothing when that
-/// would take more than 8 times the component's vertices (a ring along the walls encloses the
-/// whole pool). Returns whether it added them.
+/// convex hull of the component, on its sheet (no face around it looking down, no deeper than a
+/// quarter of the hull's width below the component) and joined to it through such vertices;
+/// nothing when that would take more than 8 times the component's vertices (a ring along the
+/// walls encloses the whole pool). Returns whether it added them.
 bool fill_hull(const TriangleMesh& frame, const VertexAdjacency& adjacency, std::vector<std::int32_t>& labels, std::int32_t component)
 {
     Vec3f area{};
@@ -244,6 +246,18 @@ bool fill_hull(const TriangleMesh& frame, const VertexAdjacency& adjacency, std:
         }
         return true;
     };
+    // Only the sheet the component lies on: not down a tank's wall to its floor. A vertex joins
+    // when no face around it looks down along the axis and it lies no deeper below the component
+    // than a quarter of the hull's width (a crater's floor does, the tank's floor does not).
+    float low = INFINITY;
+    for (std::uint32_t v : members) low = std::min(low, dot(frame.positions[v], axis));
+    const float deepest = low - 0.25f * extent;
+    std::vector<std::uint8_t> faces_down(frame.vertex_count(), 0);
+    for (const Triangle& t : frame.triangles) {
+        const Vec3f n = cross(frame.positions[t[1]] - frame.positions[t[0]], frame.positions[t[2]] - frame.positions[t[0]]);
+        if (dot(n, axis) < -0.5f * norm(n))
+            for (std::uint32_t v : t) faces_down[v] = 1;
+    }
     std::vector<std::uint8_t> seen(frame.vertex_count(), 0);
     std::vector<std::uint32_t> added, queue = members;
     for (std::uint32_t v : members) seen[v] = 1;
@@ -252,13 +266,68 @@ bool fill_hull(const TriangleMesh& frame, const VertexAdjacency& adjacency, std:
         for (std::uint32_t w : adjacency.neighbors_of(queue[q])) {
             if (seen[w]) continue;
             seen[w] = 1;
-            if (labels[w] == component || !inside(project(w))) continue;
+            if (labels[w] == component || !inside(project(w)) || faces_down[w] || dot(frame.positions[w], axis) < deepest) continue;
             added.push_back(w);
             queue.push_back(w);
             if (added.size() > limit) return false;
         }
     for (std::uint32_t w : added) labels[w] = component;
     return true;
+}
+
+} // namespace
+
+namespace {
+
+/// The part with one more ring of the frame's vertices around it (and the holes that closes).
+MeshPart grow_ring(const TriangleMesh& frame, const VertexAdjacency& adjacency, std::vector<std::int32_t>& grown, std::int32_t component,
+                   const MeshPart& part)
+{
+    std::vector<std::uint32_t> next;
+    for (std::uint32_t v : part.source_vertex)
+        for (std::uint32_t w : adjacency.neighbors_of(v))
+            if (grown[w] != component) next.push_back(w);
+    for (std::uint32_t w : next) grown[w] = component;
+    fill_holes(frame, adjacency, grown, component);
+    return extract_part(frame, adjacency, grown, component);
+}
+
+/// The axis a part stands along: the normal of the area its loops enclose (+z without loops).
+Vec3f part_axis(const MeshPart& part, const std::vector<std::vector<std::uint32_t>>& loops)
+{
+    Vec3f area{};
+    for (const auto& loop : loops)
+        for (std::size_t i = 0; i < loop.size(); ++i)
+            area += cross(part.mesh.positions[loop[i]], part.mesh.positions[loop[(i + 1) % loop.size()]]);
+    return sqrnorm(area) > 0 ? normalized(area) : Vec3f{0, 0, 1};
+}
+
+/// The mean height of the part's border along `axis`.
+float border_height(const MeshPart& part, const Vec3f& axis)
+{
+    double sum = 0;
+    std::size_t count = 0;
+    for (const auto& loop : boundary_loops(part.mesh))
+        for (std::uint32_t v : loop) sum += dot(part.mesh.positions[v], axis), ++count;
+    return count ? float(sum / double(count)) : 0.0f;
+}
+
+/// The undisturbed level of a frame along `axis`: the median height of its vertices whose
+/// surface faces within 2.5 degrees of the axis (the flat pool of a tank), if a tenth of the frame
+/// is such; nullopt otherwise (an ocean has no flat level).
+std::optional<float> undisturbed_level(const TriangleMesh& frame, const Vec3f& axis)
+{
+    std::vector<Vec3f> normals(frame.vertex_count());
+    for (const Triangle& t : frame.triangles) {
+        const Vec3f n = cross(frame.positions[t[1]] - frame.positions[t[0]], frame.positions[t[2]] - frame.positions[t[0]]);
+        for (std::uint32_t v : t) normals[v] += n;
+    }
+    std::vector<float> heights;
+    for (std::size_t v = 0; v < frame.vertex_count(); ++v)
+        if (dot(normalized(normals[v]), axis) > 0.999f) heights.push_back(dot(frame.positions[v], axis));
+    if (heights.size() * 10 < frame.vertex_count()) return std::nullopt;
+    std::nth_element(heights.begin(), heights.begin() + std::ptrdiff_t(heights.size() / 2), heights.end());
+    return heights[heights.size() / 2];
 }
 
 } // namespace
@@ -270,16 +339,22 @@ MeshPart feature_part(const TriangleMesh& frame, const VertexAdjacency& adjacenc
     std::vector<std::int32_t> grown(labels.begin(), labels.end());
     if (!fill_hull(frame, adjacency, grown, component)) fill_holes(frame, adjacency, grown, component);
     MeshPart part = extract_part(frame, adjacency, grown, component);
+    // Toward the surface the part stands on: until the border lies on it...
     constexpr int max_rings = 8;
-    for (int ring = 0; ring < max_rings && !border_seats(frame, part); ++ring) {
-        // One more ring of the frame's vertices, toward the surface the part stands on.
-        std::vector<std::uint32_t> next;
-        for (std::uint32_t v : part.source_vertex)
-            for (std::uint32_t w : adjacency.neighbors_of(v))
-                if (grown[w] != component) next.push_back(w);
-        for (std::uint32_t w : next) grown[w] = component;
-        fill_holes(frame, adjacency, grown, component);
-        part = extract_part(frame, adjacency, grown, component);
+    for (int ring = 0; ring < max_rings && !border_seats(frame, part); ++ring) part = grow_ring(frame, adjacency, grown, component, part);
+    // ...and down the swell the feature raises around it (or up the trough it digs) until the
+    // border is at the frame's undisturbed level, where a paste seats it.
+    const Vec3f axis = part_axis(part, boundary_loops(part.mesh));
+    const std::optional<float> level = undisturbed_level(frame, axis);
+    if (!level) return part;
+    const float tolerance = 0.0025f * part.mesh.bounding_box().diagonal();
+    constexpr int max_settle_rings = 24;
+    for (int ring = 0; ring < max_settle_rings && std::fabs(border_height(part, axis) - *level) > tolerance; ++ring) {
+        std::vector<std::int32_t> trial = grown;
+        MeshPart next = grow_ring(frame, adjacency, trial, component, part);
+        if (next.source_vertex.size() == part.source_vertex.size() || !border_seats(frame, next)) break;
+        part = std::move(next);
+        grown = std::move(trial);
     }
     return part;
 }

@@ -7,7 +7,8 @@
 /// A picture is a 3-channel StampImage (linear RGB in [0, 1], row 0 at the bottom, as every image
 /// of the library): the liquid in a light blue shaded by two directional lights (Lambert, both
 /// sides lit, so that a hole shows as the background behind it and a crack as a dark line), its
-/// tint darkening with depth below the view's highest point.
+/// tint darkening with height below the top of the camera's box (the same for every frame of a
+/// sheet).
 
 #include <cstdint>
 #include <span>
@@ -24,10 +25,13 @@ struct PreviewCamera {
     Vec3f target{};
     Vec3f up{0, 0, 1};
     float fov_degrees = 30;
+    /// Heights (z) the tint spans: darkest at `low`, lightest at `high`.
+    float low = -1, high = 1;
 };
 
 /// A camera looking at the box's centre from `elevation` degrees above its horizontal (xy) plane
-/// and `azimuth` degrees about z (0: from -y), far enough to see the whole box.
+/// and `azimuth` degrees about z (0: from -y), far enough to see the whole box; the tint spans the
+/// box's heights.
 PreviewCamera framing_camera(const BoundingBox& box, float elevation_degrees = 35, float azimuth_degrees = -30,
                              float fov_degrees = 30);
 

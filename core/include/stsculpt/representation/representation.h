@@ -39,9 +39,15 @@ MeshPart extract_part(const TriangleMesh& frame, const VertexAdjacency& adjacenc
                       std::span<const std::int32_t> labels, std::int32_t component);
 
 /// The part of an open frame feature as copy and cut take it: extract_part of the component with
-/// its inner holes filled, grown ring by ring (at most 8) until its border lies on the surface it
-/// stands on.
-/// - A hole is a connected piece of other frame vertices that the component encloses: every
+/// what it encloses, grown ring by ring (at most 8) until its border lies on the surface it stands
+/// on.
+/// - What it encloses: the frame's vertices that, seen along the normal of the component's area
+///   (+z for a closed-looking one), lie inside the component's convex hull, on its sheet (no face
+///   around them looking down, no deeper below it than a quarter of the hull's width) and joined
+///   to it through such vertices: the crater inside a crown's rim, the pool between a broken
+///   crown's arms. Where that would take more than 8 times the component's vertices (a ring along
+///   the walls encloses the whole pool), only its holes are filled:
+///   a hole is a connected piece of other frame vertices that the component encloses: every
 ///   neighbour outside the piece is a component vertex, the piece lies within the component's
 ///   extent across the normal of its area (1% of slack), at any depth, and it has at most 8 times
 ///   the component's vertices (so the pool inside a ring along the walls is not taken). The crater inside a
