@@ -543,11 +543,13 @@ paths:
                 frames: 12
                 start: 9
                 end: 20
-                anchor: [0.5, 0.5, 0.3]
+                anchor: [0.5, 0.5, 0.25]
+                up: [0, 0, 1]
+                representation: auto
                 bbox: { min: [0.3, 0.3, 0.2], max: [0.7, 0.7, 0.6] }
-                representations: { mesh: 5, differential: 6, stitched_mesh: 1 }
+                representations: { mesh: 5, differential: 6, stitched_mesh: 0, relative_mesh: 1 }
                 folded_frames: 0
-                features: [{ id: 4, start: 9, end: 20, frames: [{ frame: 9, kind: mesh, stamp_error: null, round_trip_error: null }, { frame: 10, kind: stitched_mesh, stamp_error: 0.021, round_trip_error: 0 }] }]
+                features: [{ id: 4, start: 9, end: 20, frames: [{ frame: 9, kind: mesh, reason: "closed part", stamp_error: null, stamp_transfer_error: null, round_trip_error: null }, { frame: 10, kind: relative_mesh, reason: "the stamp misses 2.1% of L(F) in place", stamp_error: 0.021, stamp_transfer_error: null, round_trip_error: 0 }] }]
         "401": { $ref: "#/components/responses/Unauthorized" }
         "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
@@ -1695,6 +1697,18 @@ components:
           description: Feature ids of the detection in force.
         mode: { type: string, enum: [copy, cut], default: copy }
         name: { type: string }
+        representation:
+          type: string
+          enum: [auto, stamps, relative]
+          default: auto
+          description: |
+            How open frames are stored. `stamps`: the paper's differential representation (a
+            height field over the feature's smoothed base S'). `relative`: the part's own mesh with,
+            per vertex, its point on the base; a paste re-seats it on the target's surface, so it
+            follows the target's waves and keeps overhangs (a crown's walls, a jet). `auto`: a
+            stamp where both its round trip and its paste on a flat target are within 1% of L(F),
+            else the relative mesh (unless that does worse in place). Closed parts are meshes in
+            every mode.
 
     ClipFeature:
       type: object
@@ -1711,26 +1725,30 @@ components:
     ClipFrameInfo:
       type: object
       description: |
-        How one frame of a copied feature is stored, and its round trip measured at copy time: the
-        frame cut from its source and inserted back in place, the largest distance from a source
-        vertex to where it ended up, relative to L(F) (null for closed parts and for clips from
-        version 1.0 files). An open part is stored as a stitched mesh where the stamp's error
-        exceeds 1% of L(F) and the stitched mesh does better.
-      required: [frame, kind, stamp_error, round_trip_error]
+        How one frame of a copied feature is stored, and why, with the errors measured at copy
+        time relative to L(F) (null where not measured: closed parts, files before 1.1 or 1.2).
+        The round trip: the frame cut from its source and inserted back in place, the largest
+        distance from a source vertex to where it ended up. The stamp's transfer error: the stamp
+        pasted on a flat plane at its base, against the part moved there. `stitched_mesh` frames
+        come only from clips made before version 1.2.
+      required: [frame, kind, reason, stamp_error, stamp_transfer_error, round_trip_error]
       properties:
         frame: { type: integer, minimum: 0, description: Source frame. }
-        kind: { type: string, enum: [mesh, differential, stitched_mesh] }
+        kind: { type: string, enum: [mesh, differential, stitched_mesh, relative_mesh] }
+        reason: { type: string, description: "Why this representation, in words (as `stsculpt clip info` prints it), e.g. \"the stamp misses 4.2% of L(F) in place\"." }
         stamp_error: { type: number, nullable: true, minimum: 0, description: The differential representation's round trip error. }
+        stamp_transfer_error: { type: number, nullable: true, minimum: 0, description: The differential representation's error pasted on a flat target. }
         round_trip_error: { type: number, nullable: true, minimum: 0, description: The stored representation's round trip error. }
 
     Clip:
       type: object
       description: |
         A copied or cut feature (encoder `server/api/clip_json.cpp`, as `stsculpt clip info --json`).
-        `start`/`end` are source frames; `anchor` is the point of the clip that a paste's
-        `position` places (the centre of its first frame); `bbox` its extent over all frames in
-        source coordinates.
-      required: [id, name, source, frames, start, end, anchor, bbox, representations, folded_frames, features]
+        `start`/`end` are source frames. `anchor` is the clip's base: the point of the undisturbed
+        surface the feature stands on (for a crown that starts as a falling drop, where the drop
+        lands), which a paste's `position` places; `up` is that surface's normal, the axis a
+        paste's `height` offsets along. `bbox` is its extent over all frames in source coordinates.
+      required: [id, name, source, frames, start, end, anchor, up, representation, bbox, representations, folded_frames, features]
       properties:
         id: { type: string }
         name: { type: string }
@@ -1739,15 +1757,18 @@ components:
         start: { type: integer, minimum: 0 }
         end: { type: integer, minimum: 0 }
         anchor: { $ref: "#/components/schemas/Vec3" }
+        up: { $ref: "#/components/schemas/Vec3" }
+        representation: { type: string, enum: [auto, stamps, relative], description: The mode the clip was copied with. }
         bbox: { $ref: "#/components/schemas/BBox" }
         representations:
           type: object
-          description: Frames stored as a mesh, as a differential (stamp) representation and as a stitched mesh (an open part the stamp cannot reproduce within 1% of L(F)).
-          required: [mesh, differential, stitched_mesh]
+          description: How many frames are stored in each kind (ClipFrameInfo.kind).
+          required: [mesh, differential, stitched_mesh, relative_mesh]
           properties:
             mesh: { type: integer, minimum: 0 }
             differential: { type: integer, minimum: 0 }
             stitched_mesh: { type: integer, minimum: 0 }
+            relative_mesh: { type: integer, minimum: 0 }
         folded_frames: { type: integer, minimum: 0, description: Frames whose stamps fold over. }
         features:
           type: array
@@ -1799,10 +1820,13 @@ components:
       type: object
       description: |
         Where and when a clip is pasted. Clip time runs over the clip's frames 0..frames-1;
-        target frame t shows clip time (t - start_frame) * time_scale. Rotation and scale apply
-        about the clip's anchor.
+        target frame t shows clip time (t - start_frame) * time_scale. `position` places the
+        clip's base (`anchor`): a point of the target's surface seats the feature on that surface,
+        its open parts re-seated on the surface around it and its drops at their height above
+        the base. Rotation and scale apply about the base.
       properties:
         position: { $ref: "#/components/schemas/Vec3" }
+        height: { type: number, default: 0, description: "Raises (> 0) or lowers the base above `position` along the clip's rotated `up`, in target units: closed parts (a falling drop) move with it; open frames stay seated on the target surface." }
         rotation: { $ref: "#/components/schemas/Quat" }
         scale:
           description: "Per-axis factors [sx, sy, sz], none 0 (default [1, 1, 1]); a single number is a uniform scale (read as [s, s, s])."
@@ -1845,7 +1869,7 @@ components:
       allOf:
         - $ref: "#/components/schemas/PasteFields"
         - type: object
-          required: [id, clip, position, rotation, scale, start_frame, time_scale, fade_in, fade_out, trajectory]
+          required: [id, clip, position, height, rotation, scale, start_frame, time_scale, fade_in, fade_out, trajectory]
           properties:
             id: { type: string }
             clip: { type: string }

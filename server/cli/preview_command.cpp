@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <tuple>
 
 #include "api/project_json.h"
 #include "cli/arguments.h"
@@ -74,7 +75,6 @@ int preview_command(const std::vector<std::string>& args, std::ostream& out, std
     if (!a.positionals().empty()) throw UsageError("unexpected argument '" + a.positionals()[0] + "'");
     const fs::path project_file = a.required("project");
     const fs::path sheet = a.required("out");
-    const auto range = a.value("frames") ? std::optional(parse_range_value("frames", *a.value("frames"))) : std::nullopt;
     const long long every = a.has("every") ? a.required_integer("every", 1, 100000) : 1;
     const long long columns = a.has("columns") ? a.required_integer("columns", 1, 64) : 4;
     const auto [width, height] = a.has("size") ? parse_size(a.required("size")) : std::pair<std::uint32_t, std::uint32_t>{320, 240};
@@ -83,8 +83,8 @@ int preview_command(const std::vector<std::string>& args, std::ostream& out, std
 
     const api::Project project = api::read_project(project_file);
     FrameStore store(project_target(project, project_file, a.value("target")));
-    const std::size_t first = range ? range->first : 0;
-    const std::size_t last = range ? range->second : store.frame_count() - 1;
+    std::size_t first = 0, last = store.frame_count() - 1;
+    if (a.value("frames")) std::tie(first, last) = parse_range_value("frames", *a.value("frames"));
     if (last >= store.frame_count())
         throw UsageError("--frames " + *a.value("frames") + " is beyond the target's frames 0-" + std::to_string(store.frame_count() - 1));
     const std::size_t pictures = (last - first) / std::size_t(every) + 1;

@@ -866,24 +866,8 @@ json Services::create_clip(const Principal& p, const json& body)
     if (r.cut) {
         CutEdit cut;
         std::string label = "cut feature";
-        for (std::uint32_t id : ids) {
-            label += " " + std::to_string(id);
-            const SpaceTimeFeature& feature = a->detector->features()[*a->detector->find_feature(id)];
-            for (std::size_t k = 0; k < feature.components.size(); ++k) {
-                const std::size_t t = feature.start + k;
-                const auto comps = a->detector->components(t);
-                CutEdit::Part part{static_cast<std::uint32_t>(t), feature.frames[k].closed, {}};
-                const auto component = static_cast<std::int32_t>(feature.components[k]);
-                if (part.closed) {
-                    for (std::size_t v = 0; v < comps.size(); ++v)
-                        if (comps[v] == component) part.vertices.push_back(static_cast<std::uint32_t>(v));
-                } else {
-                    // What copy represented: the open part with its inner holes filled.
-                    part.vertices = feature_part(*a->frames->frame(t)->mesh, a->detector->adjacency(t), comps, component).source_vertex;
-                }
-                cut.parts.push_back(std::move(part));
-            }
-        }
+        for (std::uint32_t id : ids) label += " " + std::to_string(id);
+        for (CutPart& part : cut_parts(*a->detector, *a->frames, ids)) cut.parts.push_back({part.frame, part.closed, std::move(part.vertices)});
         cut.label = label;
         std::lock_guard el(a->edit_mutex);
         cut.id = "cut" + std::to_string(a->next_paste++);

@@ -393,9 +393,10 @@ static void check_CutThenPasteInPlaceReproducesTheInput()
                        (s.dir / "inplace").string()})
                   .code,
               0);
-    // Within 1% of the feature's size L(F) (its bounding box diagonal) for 99% of the vertices of
-    // every frame, and everywhere within 3%: the stamps' documented fidelity (README,
-    // "Representation fidelity": worst crown frame 2.8%, where the pool lies under the crown's
+    // The scene's clip is stamps only (the paper's representation): within 1.5% of the feature's
+    // size L(F) (its bounding box diagonal) for 99% of the vertices of every frame, and everywhere
+    // within 3% (core/README.md, "Representations and transfer": the stamp's round trip reaches
+    // 1.4% on the crown's widest frames and 2.6-3.2% per vertex where the pool lies under its
     // leaning wall). The closed drop frames (mesh representation) come back to float rounding.
     const float size = s.bbox.diagonal();
     const SequenceListing input = list_sequence(test::shared_data("splash-flip-64").string());
@@ -408,7 +409,7 @@ static void check_CutThenPasteInPlaceReproducesTheInput()
         for (const auto& d : {nearest_distances(restored.positions, original.positions, 0.03f * size),
                               nearest_distances(original.positions, restored.positions, 0.03f * size)}) {
             const float p99 = d[d.size() * 99 / 100], worst = d.back();
-            EXPECT_LE(p99, 0.01f * size);
+            EXPECT_LE(p99, 0.015f * size);
             EXPECT_LE(worst, 0.03f * size);
             if (t - s.clip.start() <= s.last_mesh_frame) {
                 // (x - anchor) + anchor rounds: exact to float precision, not bit for bit.

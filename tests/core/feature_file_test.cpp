@@ -257,7 +257,7 @@ ClipFrame stitched_frame(std::uint32_t source_frame)
 
 /// A relative mesh frame (version 1.2): a pyramid over the unit square (an open part S of 5
 /// vertices, its one boundary loop), each vertex's point on the smoothed base S' (the loop's
-/// vertices on themselves, the apex over a base point at z = 0.125), a tilted base normal, and the
+/// vertices on themselves, the apex over a base point at z = 0.125), and the
 /// three errors measured at copy time (all exact in binary).
 ClipFrame relative_frame(std::uint32_t source_frame)
 {
@@ -268,7 +268,6 @@ ClipFrame relative_frame(std::uint32_t source_frame)
     fr.mesh.triangles = {{0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}};
     fr.boundary_loops = {{0, 1, 2, 3}};
     fr.base_positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5f, 0.5f, 0.125f}};
-    fr.base_normal = {0, 0.6f, 0.8f};
     fr.stats = {5, 60, false, {0.5f, 0.5f, 0.15f}, 1.25f, 0};
     fr.bbox = fr.mesh.bounding_box();
     fr.stamp_error = 0.25f;
@@ -307,7 +306,6 @@ Clip relative_clip()
     r.frames[1].stamp_error = r.frames[1].round_trip_error = 0.005f;
     r.frames[1].stamp_transfer_error = 0.0078125f;
     r.frames[2].mesh.positions[4].z = 0.5f;
-    r.frames[2].base_normal = {0, 0, 1};
     r.frames[2].bbox = r.frames[2].mesh.bounding_box();
     c.features.push_back(r);
     c.base = {0.5f, 0.5f, 0.125f};
@@ -432,7 +430,6 @@ std::string diff_frame(const ClipFrame& a, const ClipFrame& b)
     if (a.base_positions.size() != b.base_positions.size()) return "base position count";
     STS_DIFF(diff_floats(reinterpret_cast<const float*>(a.base_positions.data()), reinterpret_cast<const float*>(b.base_positions.data()),
                          a.base_positions.size() * 3, "base_positions"));
-    STS_DIFF(diff_vec(a.base_normal, b.base_normal, "base_normal"));
     STS_DIFF(diff_floats(&a.stamp_error, &b.stamp_error, 1, "stamp_error"));
     STS_DIFF(diff_floats(&a.round_trip_error, &b.round_trip_error, 1, "round_trip_error"));
     STS_DIFF(diff_floats(&a.stamp_transfer_error, &b.stamp_transfer_error, 1, "stamp_transfer_error"));
@@ -560,7 +557,6 @@ TEST(FeatureFileRoundTrip, OnlyTheNamedRepresentationIsStored)
     c.features[0].frames[0].differential = c.features[0].frames[1].differential;  // on a mesh frame
     c.features[0].frames[0].boundary_loops = {{0, 1, 2}};                          // only kinds 2 and 3
     c.features[0].frames[0].base_positions.assign(4, Vec3f{1, 2, 3});               // only kind 3
-    c.features[0].frames[0].base_normal = {1, 0, 0};
     c.features[0].frames[1].mesh = c.features[0].frames[0].mesh;                    // on a stamp frame
     c.features[0].frames[1].base_positions.assign(4, Vec3f{1, 2, 3});
     const Clip back = decode_clip(encode_clip(c), "t");
@@ -571,7 +567,6 @@ TEST(FeatureFileRoundTrip, OnlyTheNamedRepresentationIsStored)
     Clip st = stitched_clip();
     ClipFrame& f = st.features[2].frames[0];
     f.base_positions.assign(4, Vec3f{1, 2, 3});
-    f.base_normal = {1, 0, 0};
     EXPECT_EQ(diff_frame(decode_clip(encode_clip(st), "t").features[2].frames[0], stitched_clip().features[2].frames[0]), "");
 }
 
@@ -584,7 +579,6 @@ TEST(FeatureFileRoundTrip, RelativeMeshFramesBitForBit)
     EXPECT_EQ(f.kind, RepresentationKind::relative_mesh);
     ASSERT_EQ(f.base_positions.size(), 5u);
     EXPECT_EQ(std::bit_cast<std::uint32_t>(f.base_positions[4].z), std::bit_cast<std::uint32_t>(0.125f));
-    EXPECT_EQ(std::bit_cast<std::uint32_t>(f.base_normal.y), std::bit_cast<std::uint32_t>(0.6f));
     EXPECT_EQ(f.boundary_loops, (std::vector<std::vector<std::uint32_t>>{{0, 1, 2, 3}}));
     EXPECT_EQ(f.stamp_transfer_error, 0.375f);
     // Edge cases: -0.0 and the extremes of the float range in the base, no loop, no vertex.
@@ -1059,7 +1053,7 @@ TEST(FeatureFileVersions, RelativeFramesRoundTripAndSetTheRequiredFlag)
     EXPECT_EQ(get<std::uint16_t>(b, 10), 2);
     EXPECT_EQ(get<std::uint32_t>(b, 12), 0x00020000u);  // bit 17 only: no stitched frame
     // The relative FRAM: 60 fixed bytes, the mesh (5 vertices, 4 triangles, no attribute), one
-    // loop of 4, 5 base positions, the base normal, then the three error fields.
+    // loop of 4, 5 base positions, then the three error fields.
     const std::vector<Section> s = split_sections(b);
     const Bytes& f = s[first_frame_of_kind(s, 3)].payload;
     EXPECT_EQ(get<std::uint32_t>(f, 0), 30u);
@@ -1076,14 +1070,11 @@ TEST(FeatureFileVersions, RelativeFramesRoundTripAndSetTheRequiredFlag)
     const std::size_t base = loops + 8 + 4 * 4;
     EXPECT_EQ(get<float>(f, base + 1 * 12), 1.0f);       // x of base position 1
     EXPECT_EQ(get<float>(f, base + 4 * 12 + 8), 0.125f);  // z of base position 4
-    const std::size_t normal = base + 5 * 12;
-    EXPECT_EQ(get<float>(f, normal), 0.0f);
-    EXPECT_EQ(get<float>(f, normal + 4), 0.6f);
-    EXPECT_EQ(get<float>(f, normal + 8), 0.8f);
-    EXPECT_EQ(get<float>(f, normal + 12), 0.25f);          // stamp_error
-    EXPECT_EQ(get<float>(f, normal + 16), 0.001953125f);   // round_trip_error
-    EXPECT_EQ(get<float>(f, normal + 20), 0.375f);         // stamp_transfer_error
-    EXPECT_EQ(f.size(), normal + 24);
+    const std::size_t errors = base + 5 * 12;
+    EXPECT_EQ(get<float>(f, errors), 0.25f);              // stamp_error
+    EXPECT_EQ(get<float>(f, errors + 4), 0.001953125f);   // round_trip_error
+    EXPECT_EQ(get<float>(f, errors + 8), 0.375f);         // stamp_transfer_error
+    EXPECT_EQ(f.size(), errors + 12);
     // The stamp between them ends with its stamp_transfer_error too.
     const Bytes& d = s[first_frame_of_kind(s, 3) + 1].payload;
     EXPECT_EQ(std::to_integer<int>(d[4]), 1);
@@ -1192,7 +1183,7 @@ TEST(FeatureFileHostile, BadBaseUpModeAndRelativeFieldsAreRefusedAtTheirOffsets)
     const std::size_t k = first_frame_of_kind(s, 3);
     const std::size_t frame = payload_offset(good, k);
     const std::size_t base_positions = frame + 60 + 8 + 5 * 12 + 8 + 4 * 12 + 4 + 8 + 4 * 4;
-    const std::size_t base_normal = base_positions + 5 * 12;
+    const std::size_t after_bases = base_positions + 5 * 12;  // stamp_error, round_trip_error, stamp_transfer_error
     const std::vector<Edit> edits = {
         {base_at + 24, {std::byte{3}}, base_at + 24, "unknown representation mode 3"},
         {base_at + 24, {std::byte{255}}, base_at + 24, "unknown representation mode 255"},
@@ -1205,9 +1196,7 @@ TEST(FeatureFileHostile, BadBaseUpModeAndRelativeFieldsAreRefusedAtTheirOffsets)
         {base_at + 26, {std::byte{1}}, base_at + 26, "the reserved META field is not zero"},
         {base_positions + 2 * 12 + 4, f32(NAN), base_positions + 2 * 12, "base position 2 is not finite"},
         {base_positions + 4 * 12, f32(-INFINITY), base_positions + 4 * 12, "base position 4 is not finite"},
-        {base_normal, vec(0, 0, 0.5f), base_normal, "base_normal is not a unit vector"},
-        {base_normal + 4, f32(INFINITY), base_normal, "base_normal is not finite"},
-        {base_normal + 20, f32(NAN), base_normal + 20, "stamp_transfer_error is not finite"},
+        {after_bases + 8, f32(NAN), after_bases + 8, "stamp_transfer_error is not finite"},
     };
     for (const Edit& e : edits) {
         Bytes b = good;
@@ -1224,7 +1213,7 @@ TEST(FeatureFileHostile, BadBaseUpModeAndRelativeFieldsAreRefusedAtTheirOffsets)
     std::memcpy(b.data() + base_at + 12, near_unit.data(), 12);
     fix_header(b);
     EXPECT_EQ(outcome(b), "ok");
-    // A relative frame whose base positions or base normal run past the section.
+    // A relative frame whose base positions run past the section.
     std::vector<Section> t = s;
     t[k].payload.resize(60 + 8 + 5 * 12 + 8 + 4 * 12 + 4 + 8 + 4 * 4 + 5 * 12 - 1);
     const InputError cut = expect_input_error(assemble(1, 2, 0x00020000, t));
@@ -1552,9 +1541,6 @@ TEST(FeatureFileEncoder, RefusesClipsItCouldNotReadBack)
     EXPECT_THROW(encode_clip(c), UsageError);
     c = relative_clip();
     c.features[2].frames[0].base_positions[1].x = NAN;
-    EXPECT_THROW(encode_clip(c), UsageError);
-    c = relative_clip();
-    c.features[2].frames[0].base_normal = {0, 0, 0.5f};
     EXPECT_THROW(encode_clip(c), UsageError);
     c = relative_clip();
     c.features[2].frames[0].boundary_loops[0][2] = 5;

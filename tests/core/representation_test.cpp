@@ -295,22 +295,27 @@ TEST(RelativeMesh, AnOverhangIsARelativeMeshAndComesBackExactly)
     const MeshPart part = m.part();
     EXPECT_EQ(fr.mesh.positions, part.mesh.positions);
     ASSERT_EQ(fr.base_positions.size(), fr.mesh.vertex_count());
-    // The base is the membrane spanned by the border: the border's own vertices, and inside the
-    // heights between the border's lowest and highest (a harmonic function's maximum principle;
-    // the border lies on the bump's tail, below h / 100); the normal measured on the cut frame is
-    // the plane's.
-    float low = INFINITY, high = -INFINITY;
+    // The base: the border's own vertices (on the bump's tail, below h / 100), and inside the
+    // membrane they span lowered onto the calm plane around the bump (z = 0 to float precision:
+    // the Gaussian is below 1e-9 at the grid's flat part), fully from base_blend_rings rings in.
+    // So every base height lies between 0 and the border's highest (the membrane's maximum
+    // principle), and the bump's centre stands on z = 0.
+    float high = -INFINITY;
     for (std::uint32_t v : fr.boundary_loops[0]) {
         EXPECT_TRUE(part.fixed[v]);
         EXPECT_EQ(fr.base_positions[v], fr.mesh.positions[v]);
-        low = std::min(low, fr.mesh.positions[v].z), high = std::max(high, fr.mesh.positions[v].z);
+        high = std::max(high, fr.mesh.positions[v].z);
     }
     EXPECT_LT(high, h / 100);
-    for (const Vec3f& b : fr.base_positions) {
-        EXPECT_GE(b.z, low - 1e-6f);
+    std::size_t centre = 0;
+    for (std::size_t i = 0; i < fr.mesh.vertex_count(); ++i) {
+        const Vec3f& b = fr.base_positions[i];
+        EXPECT_GE(b.z, -1e-6f);
         EXPECT_LE(b.z, high + 1e-6f);
+        auto radius = [&](std::size_t k) { return std::hypot(fr.mesh.positions[k].x, fr.mesh.positions[k].y); };
+        if (radius(i) < radius(centre)) centre = i;
     }
-    EXPECT_NEAR(fr.base_normal.z, 1.0f, 1e-4f);
+    EXPECT_NEAR(fr.base_positions[centre].z, 0.0f, 1e-6f);
 
     InsertionTarget target(cut_part(m.mesh, part, fr.kind));
     const InsertionReport report = insert_clip_frame(target, fr, {});
@@ -363,11 +368,14 @@ TEST(RelativeMesh, PastedOnAWavyTargetItFollowsTheSurfaceAndKeepsItsOverhang)
             // Find the vertex appended for i: the nearest result vertex to where it should be.
             float best = INFINITY;
             for (const Vec3f& p : out.positions) best = std::min(best, distance(p, expected));
-            worst = std::max(worst, best / std::max(norm(offset), 1e-3f));
+            worst = std::max(worst, best / std::max(norm(offset), 0.05f * h));  // tiny offsets against a twentieth of the bump
             ++feature;
         }
         EXPECT_GT(feature, 100u);
-        EXPECT_LE(worst, a * k) << "an offset turned by more than the surface's slope";
+        // The slope bounds it, plus the grid's linear interpolation of the sine (a k^2 s^2 / 8 =
+        // 1.2e-4 at spacing s = 0.025, over the smallest offset measured, h / 20).
+        const float interpolation = a * k * k * 0.025f * 0.025f / 8 / (0.05f * h);
+        EXPECT_LE(worst, a * k + interpolation) << "an offset turned by more than the surface's slope";
         // The cap keeps its overhang: some vertices lie outside the footprint and above the
         // surface by more than half the cap's height.
         const float cap = fr.bbox.max.z;

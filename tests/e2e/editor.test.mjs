@@ -694,4 +694,50 @@ describe('browser editor', { timeout: 840000 }, () => {
 		await shot('13-loaded');
 		assert.deepEqual(pageErrors, [], 'no uncaught error in the page');
 	});
+
+	it('a library clip is placed by clicking a point of another animation\'s surface, and is seated there', async () => {
+		// Another animation: a flat plane at z = 0, 2 units wide, as many frames as the demo.
+		const created = await server.api('POST', '/animations', { name: 'plane', procedural: { kind: 'plane', size: 2, resolution: 129, frames: 30 } });
+		assert.equal(created.status, 202);
+		const id = created.body.id;
+		for (let k = 0; k < 600 && (await server.api('GET', `/animations/${id}`)).body.state !== 'ready'; ++k) await new Promise((r) => setTimeout(r, 100));
+		await page.evaluate(() => window.__stsculpt.animations.refresh());
+		await page.locator('#animation-select').selectOption(id);
+		await page.waitForFunction((i) => window.__stsculpt.editor.animationId === i, id, { timeout: READY_MS });
+		await page.evaluate(() => window.__stsculpt.editor.setFrame(0));
+		await waitFrameCurrent();
+
+		// The library item's "place": the next click on the plane pastes it there.
+		await page.locator('#library-items li button.place').first().click();
+		await page.waitForFunction(() => window.__stsculpt.editor.placing);
+		const read = await readCanvasClasses(page);
+		const [point] = clickPoints(read, 'surface');
+		assert.ok(point, 'the plane is drawn');
+		const posted = page.waitForResponse((r) => r.url().endsWith(`/animations/${id}/pastes`) && r.request().method() === 'POST', { timeout: READY_MS });
+		await page.mouse.click(point.x, point.y);
+		const res = await posted;
+		assert.equal(res.status(), 201);
+		const sent = JSON.parse(res.request().postData());
+		assert.ok(Math.abs(sent.position[2]) < 1e-4 && Math.abs(sent.position[0]) <= 1 && Math.abs(sent.position[1]) <= 1, `the clicked point is on the plane: ${sent.position}`);
+		assert.equal(await page.evaluate(() => window.__stsculpt.editor.placing), false);
+
+		// The server's paste has its base there, and the frame shows the feature there: every
+		// vertex off the plane lies in the clip's box moved so that its base is on the clicked
+		// point (a drop above the plane as high as it was above the pool, a splash on the plane).
+		const [paste] = (await server.api('GET', `/animations/${id}/pastes`)).body;
+		paste.position.forEach((v, i) => assert.ok(Math.abs(v - sent.position[i]) < 1e-6));
+		const clip = (await server.api('GET', `/clips/${paste.clip}`)).body;
+		const shift = clip.anchor.map((a, i) => paste.position[i] - a);
+		const frame = await server.api('GET', `/animations/${id}/frames/${paste.start_frame}?format=obj`);
+		assert.equal(frame.status, 200);
+		const off = frame.body.split('\n').filter((l) => l.startsWith('v ')).map((l) => l.split(/\s+/).slice(1, 4).map(Number)).filter((v) => Math.abs(v[2]) > 1e-4);
+		assert.ok(off.length > 10, `the paste shows in frame ${paste.start_frame}: ${off.length} vertices off the plane`);
+		const margin = 0.02;
+		for (const v of off)
+			for (let i = 0; i < 3; ++i)
+				assert.ok(v[i] >= clip.bbox.min[i] + shift[i] - margin && v[i] <= clip.bbox.max[i] + shift[i] + margin, `vertex ${v} is outside the placed clip's box`);
+		await waitFrameCurrent();
+		await shot('14-placed-on-another-animation');
+		assert.deepEqual(pageErrors, [], 'no uncaught error in the page');
+	});
 });

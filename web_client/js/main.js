@@ -1,7 +1,7 @@
 // Boots the editor: the token (from ?token=, this tab's storage, or a form), the Api, the Editor
 // state, the panels, the keyboard, and the live updates of the open animation (SSE).
 //
-// Test hook: `window.__stsculpt` = {editor, cache, viewport, drawn, ready, firstDrawMs}. `drawn` is
+// Test hook: `window.__stsculpt` = {editor, cache, viewport, animations, drawn, ready, firstDrawMs}. `drawn` is
 // the set of frames the viewport has rendered with their geometry; `ready` becomes true once the
 // first frame of the opened animation is drawn, `firstDrawMs` then holds the time since the
 // navigation started. tests/e2e and tests/bench read it; nothing else does.
@@ -112,7 +112,7 @@ async function main() {
 	const mainArea = el('main', {}, [viewport.dom, timeline.dom, status.dom]);
 	document.getElementById('app').replaceChildren(mainArea, side, help.dom);
 
-	const hook = { editor, cache, viewport, drawn: new Set(), ready: false, firstDrawMs: null };
+	const hook = { editor, cache, viewport, animations, drawn: new Set(), ready: false, firstDrawMs: null };
 	window.__stsculpt = hook;
 	editor.signals.frameDrawn.add((t) => {
 		hook.drawn.add(t);
@@ -138,7 +138,7 @@ async function main() {
 		gizmoRotate: () => ((tools.gizmoMode = 'rotate'), viewport.placeGizmo()),
 		gizmoScale: () => ((tools.gizmoMode = 'scale'), viewport.placeGizmo()),
 		frameAll: () => viewport.frameAll(),
-		deselect: () => (editor.select(null), editor.selectPaste(null)),
+		deselect: () => (editor.cancelPlacement(), editor.select(null), editor.selectPaste(null)),
 		help: () => help.toggle(),
 	};
 	document.addEventListener('keydown', (e) => {

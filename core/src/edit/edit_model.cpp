@@ -52,8 +52,8 @@ TriangleMesh apply_cuts(const TriangleMesh& input, const std::vector<const CutEd
         }
         const MeshPart p = extract_part(input, adjacency, labels, 0);
         if (p.mesh.triangles.empty()) continue;
-        const std::vector<Vec3f> smoothed = smooth_interior(p.mesh, p.fixed);
-        for (std::size_t i = 0; i < p.source_vertex.size(); ++i) mesh.positions[p.source_vertex[i]] = smoothed[i];
+        const std::vector<Vec3f> base = feature_base(input, p);
+        for (std::size_t i = 0; i < p.source_vertex.size(); ++i) mesh.positions[p.source_vertex[i]] = base[i];
     }
     if (!removed.source_vertex.empty()) {
         std::sort(removed.source_vertex.begin(), removed.source_vertex.end());

@@ -114,8 +114,10 @@ bool clip_ears(std::span<const Point2> points, const std::vector<std::uint32_t>&
         node = next[node];
         if (++since_last_ear > remaining) return false;
     }
+    // The last three: a proper triangle, or the polygon was not simple (folded) after all.
     const std::size_t a = prev[node], c = next[node];
-    if (orient(pt(a), pt(node), pt(c)) > 0) out.push_back({polygon[a], polygon[node], polygon[c]});
+    if (!(orient(pt(a), pt(node), pt(c)) > 0)) return false;
+    out.push_back({polygon[a], polygon[node], polygon[c]});
     return true;
 }
 

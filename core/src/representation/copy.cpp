@@ -127,13 +127,12 @@ ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacen
     if (part.mesh.triangles.empty()) return result;
     const std::vector<Vec3f> smoothed = smooth_interior(part.mesh, part.fixed);
     auto relative = [&](const ClipFrame& measured) {
-        ClipFrame r = build_relative(part, smoothed);
+        ClipFrame r = build_relative(part, feature_base(frame, part));
         r.source_frame = source_frame;
         r.stats = stats;
         r.bbox = result.bbox;
         r.stamp_error = measured.stamp_error;
         r.stamp_transfer_error = measured.stamp_transfer_error;
-        r.base_normal = footprint_normal(InsertionTarget(cut_part(frame, part, RepresentationKind::relative_mesh)), r, in_place(base));
         r.round_trip_error = round_trip_error(frame, part, r, base);
         return r;
     };
@@ -177,13 +176,54 @@ ClipBase clip_base(FeatureDetector& detector, FrameStore& frames, std::span<cons
     const MeshPart part = feature_part(*frame->mesh, detector.adjacency(t), labels, component);
     if (part.mesh.triangles.empty()) return base_below(*frame->mesh, labels, component, f.frames[k].center);
     TriangleMesh s_prime;
-    s_prime.positions = smooth_interior(part.mesh, part.fixed);
+    s_prime.positions = feature_base(*frame->mesh, part);
     s_prime.triangles = part.mesh.triangles;
-    // The smoothed base's normal, unless it leans more than 60 degrees from +z, the up axis of
-    // liquid caches (a ring along the tank's walls has no base to stand on).
+    // Up: the normal of the surface the feature stands on, not of its own base (a small base
+    // beside a hull leans): the mean normal of the frame's triangles facing within 30 degrees of
+    // the base's normal, where that leans less than 60 degrees from +z, the up axis of liquid
+    // caches (a ring along the tank's walls has no base to stand on).
     const LocalFrame local = fit_local_frame(s_prime);
-    return {local.origin, local.normal.z >= 0.5f ? local.normal : Vec3f{0, 0, 1}};
+    if (local.normal.z < 0.5f) return {local.origin, {0, 0, 1}};
+    Vec3f surface{};
+    for (const Triangle& tr : frame->mesh->triangles) {
+        const Vec3f& a = frame->mesh->positions[tr[0]];
+        const Vec3f n = cross(frame->mesh->positions[tr[1]] - a, frame->mesh->positions[tr[2]] - a);
+        if (dot(n, local.normal) > 0.866f * norm(n)) surface += n;
+    }
+    return {local.origin, sqrnorm(surface) > 0 ? normalized(surface) : local.normal};
 }
+
+namespace {
+
+/// A frame's labels with the open components of the selected features present there merged into
+/// the first one's: parts that overlap (features of one clip, grown to where they stand) are
+/// represented, cut and pasted once.
+struct MergedFrame {
+    std::vector<std::int32_t> labels;
+    std::size_t carrier = ~std::size_t{0};  ///< the feature (index into the selection) that holds the merged open part
+    std::int32_t component = -1;  ///< its label
+};
+
+MergedFrame merge_open_parts(const FeatureDetector& detector, std::span<const SpaceTimeFeature* const> features, std::size_t t)
+{
+    MergedFrame m;
+    const auto labels = detector.components(t);
+    m.labels.assign(labels.begin(), labels.end());
+    std::vector<std::int32_t> merged;
+    for (std::size_t i = 0; i < features.size(); ++i) {
+        const SpaceTimeFeature& f = *features[i];
+        if (t < f.start || t > f.end || f.frames[t - f.start].closed) continue;
+        const auto component = std::int32_t(f.components[t - f.start]);
+        if (m.carrier == ~std::size_t{0}) m.carrier = i, m.component = component;
+        merged.push_back(component);
+    }
+    if (merged.size() > 1)
+        for (std::int32_t& l : m.labels)
+            if (std::find(merged.begin(), merged.end(), l) != merged.end()) l = m.component;
+    return m;
+}
+
+} // namespace
 
 Clip copy_features(FeatureDetector& detector, FrameStore& frames, std::span<const std::uint32_t> ids,
                    Rasterizer& rasterizer, const RepresentationOptions& options, const ProgressControl& control)
@@ -210,50 +250,81 @@ Clip copy_features(FeatureDetector& detector, FrameStore& frames, std::span<cons
         [&](std::size_t j) {
             const SpaceTimeFeature& f = *features[jobs[j].feature];
             const std::size_t t = f.start + jobs[j].k;
+            ClipFrame& out = clip.features[jobs[j].feature].frames[jobs[j].k];
+            const FrameFeatureStats& stats = f.frames[jobs[j].k];
             const std::shared_ptr<const Frame> frame = frames.frame(t);
             const VertexAdjacency& adjacency = detector.adjacency(t);
-            clip.features[jobs[j].feature].frames[jobs[j].k] =
-                represent_frame_feature(*frame->mesh, adjacency, detector.components(t), std::int32_t(f.components[jobs[j].k]),
-                                        f.frames[jobs[j].k], std::uint32_t(t), rasterizer, detector.characteristic_length(),
-                                        base, options);
+            if (stats.closed) {
+                out = represent_frame_feature(*frame->mesh, adjacency, detector.components(t), std::int32_t(f.components[jobs[j].k]),
+                                              stats, std::uint32_t(t), rasterizer, detector.characteristic_length(), base, options);
+                return;
+            }
+            const MergedFrame merged = merge_open_parts(detector, features, t);
+            if (merged.carrier != jobs[j].feature) {
+                // Held by another feature's frame, merged with it: this one adds nothing.
+                out.source_frame = std::uint32_t(t);
+                out.stats = stats;
+                out.kind = RepresentationKind::differential;
+                return;
+            }
+            out = represent_frame_feature(*frame->mesh, adjacency, merged.labels, merged.component, stats, std::uint32_t(t), rasterizer,
+                                          detector.characteristic_length(), base, options);
         },
         control);
     return clip;
 }
 
-std::vector<std::pair<std::size_t, TriangleMesh>> cut_features(FeatureDetector& detector, FrameStore& frames,
-                                                               std::span<const std::uint32_t> ids)
+std::vector<CutPart> cut_parts(FeatureDetector& detector, FrameStore& frames, std::span<const std::uint32_t> ids)
 {
     const std::vector<const SpaceTimeFeature*> features = resolve(detector, ids);
-    std::vector<std::pair<std::size_t, TriangleMesh>> result;
     std::size_t first = frames.frame_count(), last = 0;
     for (const SpaceTimeFeature* f : features) {
         first = std::min<std::size_t>(first, f->start);
         last = std::max<std::size_t>(last, f->end);
     }
-    for (std::size_t t = first; t <= last; ++t) {
-        // Differential parts first (their positions refer to the frame's vertex order), then the
+    std::vector<CutPart> parts;
+    for (std::size_t t = first; t <= last && first <= last; ++t) {
+        const std::shared_ptr<const Frame> frame = frames.frame(t);
+        const VertexAdjacency& adjacency = detector.adjacency(t);
+        const MergedFrame merged = merge_open_parts(detector, features, t);
+        if (merged.carrier != ~std::size_t{0})
+            parts.push_back({std::uint32_t(t), false, feature_part(*frame->mesh, adjacency, merged.labels, merged.component).source_vertex});
+        for (const SpaceTimeFeature* f : features) {
+            if (t < f->start || t > f->end || !f->frames[t - f->start].closed) continue;
+            const auto component = std::int32_t(f->components[t - f->start]);
+            CutPart closed{std::uint32_t(t), true, {}};
+            const auto labels = detector.components(t);
+            for (std::uint32_t v = 0; v < labels.size(); ++v)
+                if (labels[v] == component) closed.vertices.push_back(v);
+            parts.push_back(std::move(closed));
+        }
+    }
+    return parts;
+}
+
+std::vector<std::pair<std::size_t, TriangleMesh>> cut_features(FeatureDetector& detector, FrameStore& frames,
+                                                               std::span<const std::uint32_t> ids)
+{
+    std::vector<std::pair<std::size_t, TriangleMesh>> result;
+    const std::vector<CutPart> parts = cut_parts(detector, frames, ids);
+    for (std::size_t i = 0; i < parts.size();) {
+        // A frame's open part first (its positions refer to the frame's vertex order), then its
         // closed parts' vertices removed all at once.
+        const std::uint32_t t = parts[i].frame;
         const std::shared_ptr<const Frame> frame = frames.frame(t);
         const VertexAdjacency& adjacency = detector.adjacency(t);
         TriangleMesh mesh = *frame->mesh;
         MeshPart removed;
-        bool touched = false;
-        for (const SpaceTimeFeature* f : features) {
-            if (t < f->start || t > f->end) continue;
-            touched = true;
-            const std::size_t k = t - f->start;
-            const MeshPart part = f->frames[k].closed
-                                      ? extract_part(*frame->mesh, adjacency, detector.components(t), std::int32_t(f->components[k]))
-                                      : feature_part(*frame->mesh, adjacency, detector.components(t), std::int32_t(f->components[k]));
-            if (f->frames[k].closed) {
-                removed.source_vertex.insert(removed.source_vertex.end(), part.source_vertex.begin(), part.source_vertex.end());
-            } else if (!part.mesh.triangles.empty()) {
-                TriangleMesh cut = cut_part(mesh, part, RepresentationKind::differential);
-                mesh.positions = std::move(cut.positions);
+        for (; i < parts.size() && parts[i].frame == t; ++i) {
+            if (parts[i].closed) {
+                removed.source_vertex.insert(removed.source_vertex.end(), parts[i].vertices.begin(), parts[i].vertices.end());
+                continue;
             }
+            std::vector<std::int32_t> labels(mesh.vertex_count(), -1);
+            for (std::uint32_t v : parts[i].vertices) labels[v] = 0;
+            const MeshPart part = extract_part(*frame->mesh, adjacency, labels, 0);
+            if (!part.mesh.triangles.empty()) mesh.positions = cut_part(mesh, part, RepresentationKind::differential).positions;
         }
-        if (!touched) continue;
         if (!removed.source_vertex.empty()) mesh = cut_part(mesh, removed, RepresentationKind::mesh);
         result.emplace_back(t, std::move(mesh));
     }
@@ -265,8 +336,8 @@ TriangleMesh cut_part(const TriangleMesh& frame, const MeshPart& part, Represent
     TriangleMesh result;
     if (kind != RepresentationKind::mesh) {
         result = frame;
-        const std::vector<Vec3f> smoothed = smooth_interior(part.mesh, part.fixed);
-        for (std::size_t i = 0; i < part.source_vertex.size(); ++i) result.positions[part.source_vertex[i]] = smoothed[i];
+        const std::vector<Vec3f> base = feature_base(frame, part);
+        for (std::size_t i = 0; i < part.source_vertex.size(); ++i) result.positions[part.source_vertex[i]] = base[i];
         return result;
     }
     std::vector<std::uint8_t> removed(frame.vertex_count(), 0);

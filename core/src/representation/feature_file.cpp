@@ -186,8 +186,6 @@ private:
             if (fr.kind == RepresentationKind::relative_mesh) {
                 if (fr.base_positions.size() != fr.mesh.vertex_count()) fail("not one base position per vertex");
                 for (const Vec3f& b : fr.base_positions) finite(b, "a base position");
-                finite(fr.base_normal, "base_normal");
-                if (!(std::fabs(norm(fr.base_normal) - 1) < 1e-3f)) fail("base_normal is not a unit vector");
             }
         } else {
             fail("unknown representation kind " + std::to_string(static_cast<int>(fr.kind)));
@@ -385,7 +383,6 @@ public:
             }
             if (fr.kind == RepresentationKind::relative_mesh) {
                 put_words(fr.base_positions.data(), fr.base_positions.size() * 3);
-                put(fr.base_normal);
             }
         } else {
             const DifferentialRepresentation& d = fr.differential;
@@ -688,9 +685,6 @@ private:
                 for (std::size_t v = 0; v < nv; ++v)
                     if (!is_finite(fr.base_positions[v]))
                         p.fail_at(at + 12 * v, "base position " + std::to_string(v) + " is not finite");
-                const std::size_t normal_at = p.offset();
-                fr.base_normal = read_vec(p, "base_normal");
-                if (!(std::fabs(norm(fr.base_normal) - 1) < 1e-3f)) p.fail_at(normal_at, "base_normal is not a unit vector");
             }
         }
         if (minor_ >= 1) {

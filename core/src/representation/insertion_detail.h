@@ -29,7 +29,7 @@ InsertionReport seat_relative(InsertionTarget& target, const ClipFrame& frame, c
                               PieceMap* map);
 
 /// Joins two closed loops of result vertices by a triangle strip: walked from their closest pair
-/// of vertices, the strip advances along whichever loop is behind in arc-length fraction. Both run
+/// of vertices, the strip of least total edge length (dynamic programming). Both run
 /// the way the piece's boundary does (the piece on the left of `inner`, the strip on the left of
 /// `outer`). Degenerate triangles (a repeated vertex) are skipped.
 void zip_loops(std::span<const std::uint32_t> inner, std::span<const std::uint32_t> outer,

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <optional>
 
@@ -206,25 +207,24 @@ std::vector<std::array<float, 2>> convex_hull(std::vector<std::array<float, 2>> 
     return hull;
 }
 
-/// Adds to the component every frame vertex that, seen along its area's normal, lies inside the
-/// convex hull of the component, on its sheet (no face around it looking down, no deeper than a
-/// quarter of the hull's width below the component) and joined to it through such vertices;
-/// nothing when that would take more than 8 times the component's vertices (a ring along the
-/// walls encloses the whole pool). Returns whether it added them.
-bool fill_hull(const TriangleMesh& frame, const VertexAdjacency& adjacency, std::vector<std::int32_t>& labels, std::int32_t component)
+/// The frame vertices that, seen along the normal of the area of one connected piece of the
+/// component (`members`), lie inside the piece's convex hull, on its sheet (no face around them
+/// looking down, no deeper than a quarter of the hull's width below the piece) and joined to it
+/// through such vertices; none when that would take more than 8 times the piece's vertices (a
+/// ring along the walls encloses the whole pool).
+std::vector<std::uint32_t> piece_hull(const TriangleMesh& frame, const VertexAdjacency& adjacency, std::span<const std::int32_t> labels,
+                                      std::int32_t component, std::span<const std::uint32_t> members)
 {
+    std::vector<std::uint8_t> member(frame.vertex_count(), 0);
+    for (std::uint32_t v : members) member[v] = 1;
     Vec3f area{};
     double magnitude = 0;
-    std::vector<std::uint32_t> members;
     for (const Triangle& t : frame.triangles)
-        if (labels[t[0]] == component && labels[t[1]] == component && labels[t[2]] == component) {
+        if (member[t[0]] && member[t[1]] && member[t[2]]) {
             const Vec3f n = cross(frame.positions[t[1]] - frame.positions[t[0]], frame.positions[t[2]] - frame.positions[t[0]]);
             area += n;
             magnitude += norm(n);
         }
-    for (std::uint32_t v = 0; v < labels.size(); ++v)
-        if (labels[v] == component) members.push_back(v);
-    if (members.empty()) return false;
     // A closed-looking piece has no clear normal: the world's +z is the up of liquid caches.
     const Vec3f axis = norm(area) > 0.2 * magnitude ? normalized(area) : Vec3f{0, 0, 1};
     const Vec3f helper = std::fabs(axis.x) < 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0};
@@ -233,7 +233,7 @@ bool fill_hull(const TriangleMesh& frame, const VertexAdjacency& adjacency, std:
     std::vector<std::array<float, 2>> points;
     for (std::uint32_t v : members) points.push_back(project(v));
     const std::vector<std::array<float, 2>> hull = convex_hull(std::move(points));
-    if (hull.size() < 3) return false;
+    if (hull.size() < 3) return {};
     float extent = 0;
     for (const auto& p : hull) extent = std::max({extent, std::fabs(p[0] - hull[0][0]), std::fabs(p[1] - hull[0][1])});
     const float slack = 1e-4f * extent;
@@ -259,7 +259,7 @@ bool fill_hull(const TriangleMesh& frame, const VertexAdjacency& adjacency, std:
             for (std::uint32_t v : t) faces_down[v] = 1;
     }
     std::vector<std::uint8_t> seen(frame.vertex_count(), 0);
-    std::vector<std::uint32_t> added, queue = members;
+    std::vector<std::uint32_t> added, queue(members.begin(), members.end());
     for (std::uint32_t v : members) seen[v] = 1;
     const std::size_t limit = 8 * members.size();
     for (std::size_t q = 0; q < queue.size(); ++q)
@@ -269,10 +269,31 @@ bool fill_hull(const TriangleMesh& frame, const VertexAdjacency& adjacency, std:
             if (labels[w] == component || !inside(project(w)) || faces_down[w] || dot(frame.positions[w], axis) < deepest) continue;
             added.push_back(w);
             queue.push_back(w);
-            if (added.size() > limit) return false;
+            if (added.size() > limit) return {};
         }
+    return added;
+}
+
+/// Adds to the component what each of its connected pieces encloses (piece_hull): a piece of
+/// one feature does not take the pool between it and another selected feature's piece.
+void fill_hull(const TriangleMesh& frame, const VertexAdjacency& adjacency, std::vector<std::int32_t>& labels, std::int32_t component)
+{
+    std::vector<std::uint8_t> seen(frame.vertex_count(), 0);
+    std::vector<std::uint32_t> added;
+    for (std::uint32_t seed = 0; seed < labels.size(); ++seed) {
+        if (labels[seed] != component || seen[seed]) continue;
+        std::vector<std::uint32_t> piece{seed};
+        seen[seed] = 1;
+        for (std::size_t q = 0; q < piece.size(); ++q)
+            for (std::uint32_t w : adjacency.neighbors_of(piece[q]))
+                if (labels[w] == component && !seen[w]) {
+                    seen[w] = 1;
+                    piece.push_back(w);
+                }
+        const std::vector<std::uint32_t> enclosed = piece_hull(frame, adjacency, labels, component, piece);
+        added.insert(added.end(), enclosed.begin(), enclosed.end());
+    }
     for (std::uint32_t w : added) labels[w] = component;
-    return true;
 }
 
 } // namespace
@@ -302,32 +323,61 @@ Vec3f part_axis(const MeshPart& part, const std::vector<std::vector<std::uint32_
     return sqrnorm(area) > 0 ? normalized(area) : Vec3f{0, 0, 1};
 }
 
-/// The mean height of the part's border along `axis`.
-float border_height(const MeshPart& part, const Vec3f& axis)
+/// The part with the one-rings of its pinch vertices added (at most 4 times): a vertex where two
+/// boundary loops meet, or one loop passes twice (a triangle hanging from the rest by a corner),
+/// has no single way round it for a seam to follow.
+MeshPart heal_pinches(const TriangleMesh& frame, const VertexAdjacency& adjacency, std::vector<std::int32_t>& grown, std::int32_t component,
+                      MeshPart part)
 {
-    double sum = 0;
-    std::size_t count = 0;
-    for (const auto& loop : boundary_loops(part.mesh))
-        for (std::uint32_t v : loop) sum += dot(part.mesh.positions[v], axis), ++count;
-    return count ? float(sum / double(count)) : 0.0f;
+    for (int round = 0; round < 4; ++round) {
+        std::vector<std::uint8_t> seen(part.mesh.vertex_count(), 0);
+        std::vector<std::uint32_t> pinches;
+        for (const auto& loop : boundary_loops(part.mesh))
+            for (std::uint32_t v : loop) {
+                if (seen[v] == 1) pinches.push_back(part.source_vertex[v]);
+                seen[v] = std::uint8_t(std::min(2, seen[v] + 1));
+            }
+        if (pinches.empty()) return part;
+        for (std::uint32_t v : pinches)
+            for (std::uint32_t w : adjacency.neighbors_of(v)) grown[w] = component;
+        fill_holes(frame, adjacency, grown, component);
+        part = extract_part(frame, adjacency, grown, component);
+    }
+    return part;
 }
 
-/// The undisturbed level of a frame along `axis`: the median height of its vertices whose
-/// surface faces within 2.5 degrees of the axis (the flat pool of a tank), if a tenth of the frame
-/// is such; nullopt otherwise (an ocean has no flat level).
-std::optional<float> undisturbed_level(const TriangleMesh& frame, const Vec3f& axis)
+/// The calm surface of a frame: a plane through the median height of its vertices whose surface
+/// faces within 2.5 degrees of its normal, the mean of theirs, starting from the vertices facing
+/// within 10 degrees of `axis` (a part's axis leans a little from the pool it stands on); nullopt
+/// unless a tenth of the frame faces so (an ocean has no flat level).
+struct CalmPlane {
+    Vec3f normal;
+    float level = 0;
+};
+std::optional<CalmPlane> calm_plane(const TriangleMesh& frame, const Vec3f& axis)
 {
     std::vector<Vec3f> normals(frame.vertex_count());
     for (const Triangle& t : frame.triangles) {
         const Vec3f n = cross(frame.positions[t[1]] - frame.positions[t[0]], frame.positions[t[2]] - frame.positions[t[0]]);
         for (std::uint32_t v : t) normals[v] += n;
     }
+    for (Vec3f& n : normals)
+        if (sqrnorm(n) > 0) n = normalized(n);
+    Vec3f calm = axis;
     std::vector<float> heights;
-    for (std::size_t v = 0; v < frame.vertex_count(); ++v)
-        if (dot(normalized(normals[v]), axis) > 0.999f) heights.push_back(dot(frame.positions[v], axis));
-    if (heights.size() * 10 < frame.vertex_count()) return std::nullopt;
+    for (const float within : {0.985f, 0.999f}) {
+        Vec3f sum{};
+        heights.clear();
+        for (std::size_t v = 0; v < frame.vertex_count(); ++v)
+            if (dot(normals[v], calm) > within) {
+                sum += normals[v];
+                heights.push_back(dot(frame.positions[v], calm));
+            }
+        if (heights.size() * 10 < frame.vertex_count() || !(sqrnorm(sum) > 0)) return std::nullopt;
+        if (within < 0.999f) calm = normalized(sum);
+    }
     std::nth_element(heights.begin(), heights.begin() + std::ptrdiff_t(heights.size() / 2), heights.end());
-    return heights[heights.size() / 2];
+    return CalmPlane{calm, heights[heights.size() / 2]};
 }
 
 } // namespace
@@ -337,26 +387,64 @@ MeshPart feature_part(const TriangleMesh& frame, const VertexAdjacency& adjacenc
 {
     if (labels.size() != frame.vertex_count()) throw UsageError("feature_part: one label per frame vertex expected");
     std::vector<std::int32_t> grown(labels.begin(), labels.end());
-    if (!fill_hull(frame, adjacency, grown, component)) fill_holes(frame, adjacency, grown, component);
+    fill_hull(frame, adjacency, grown, component);
+    fill_holes(frame, adjacency, grown, component);
     MeshPart part = extract_part(frame, adjacency, grown, component);
     // Toward the surface the part stands on: until the border lies on it...
     constexpr int max_rings = 8;
     for (int ring = 0; ring < max_rings && !border_seats(frame, part); ++ring) part = grow_ring(frame, adjacency, grown, component, part);
     // ...and down the swell the feature raises around it (or up the trough it digs) until the
-    // border is at the frame's undisturbed level, where a paste seats it.
-    const Vec3f axis = part_axis(part, boundary_loops(part.mesh));
-    const std::optional<float> level = undisturbed_level(frame, axis);
-    if (!level) return part;
+    // border is at the frame's calm level: what the feature moved comes with it.
+    if (part.mesh.triangles.empty()) return part;
+    const std::optional<CalmPlane> calm = calm_plane(frame, part_axis(part, boundary_loops(part.mesh)));
+    if (!calm) return heal_pinches(frame, adjacency, grown, component, std::move(part));
     const float tolerance = 0.0025f * part.mesh.bounding_box().diagonal();
-    constexpr int max_settle_rings = 24;
-    for (int ring = 0; ring < max_settle_rings && std::fabs(border_height(part, axis) - *level) > tolerance; ++ring) {
+    auto border_off_level = [&](const MeshPart& p) {
+        double sum = 0;
+        std::size_t count = 0;
+        for (const auto& loop : boundary_loops(p.mesh))
+            for (std::uint32_t v : loop) sum += dot(p.mesh.positions[v], calm->normal), ++count;
+        return count ? std::fabs(float(sum / double(count)) - calm->level) : 0.0f;
+    };
+    constexpr int max_settle_rings = 8;
+    for (int ring = 0; ring < max_settle_rings && border_off_level(part) > tolerance; ++ring) {
         std::vector<std::int32_t> trial = grown;
         MeshPart next = grow_ring(frame, adjacency, trial, component, part);
         if (next.source_vertex.size() == part.source_vertex.size() || !border_seats(frame, next)) break;
         part = std::move(next);
         grown = std::move(trial);
     }
-    return part;
+    return heal_pinches(frame, adjacency, grown, component, std::move(part));
+}
+
+std::vector<Vec3f> feature_base(const TriangleMesh& frame, const MeshPart& part)
+{
+    if (part.fixed.size() != part.mesh.vertex_count()) throw UsageError("feature_base: one fixed flag per part vertex expected");
+    const std::optional<CalmPlane> calm =
+        part.mesh.triangles.empty() ? std::nullopt : calm_plane(frame, part_axis(part, boundary_loops(part.mesh)));
+    std::vector<Vec3f> base = smooth_interior(part.mesh, part.fixed);
+    if (!calm) return base;
+    // Rings from the border, through the part's own edges.
+    const VertexAdjacency adjacency = vertex_adjacency(part.mesh);
+    constexpr int far = std::numeric_limits<int>::max();
+    std::vector<int> ring(part.mesh.vertex_count(), far);
+    std::vector<std::uint32_t> queue;
+    for (std::uint32_t v = 0; v < part.mesh.vertex_count(); ++v)
+        if (part.fixed[v]) {
+            ring[v] = 0;
+            queue.push_back(v);
+        }
+    for (std::size_t q = 0; q < queue.size(); ++q)
+        for (std::uint32_t w : adjacency.neighbors_of(queue[q]))
+            if (ring[w] == far) {
+                ring[w] = ring[queue[q]] + 1;
+                queue.push_back(w);
+            }
+    for (std::size_t v = 0; v < base.size(); ++v) {
+        const float weight = ring[v] == far ? 1.0f : std::min(1.0f, float(ring[v]) / float(base_blend_rings));
+        base[v] -= calm->normal * (weight * (dot(base[v], calm->normal) - calm->level));
+    }
+    return base;
 }
 
 std::vector<Vec3f> smooth_interior(const TriangleMesh& mesh, const VertexMask& fixed)

@@ -77,18 +77,6 @@ std::vector<std::uint32_t> path_between(const VertexAdjacency& adjacency, std::u
     return {};
 }
 
-/// Cumulative arc length along a closed loop from `start`, as fractions of its perimeter
-/// (uniform steps when it has no length): entry k is vertex start + k, entry n the way round.
-template <class Position>
-std::vector<float> arc_fractions(std::size_t n, std::size_t start, Position&& position)
-{
-    std::vector<float> s(n + 1, 0.0f);
-    for (std::size_t k = 0; k < n; ++k) s[k + 1] = s[k] + distance(position((start + k) % n), position((start + k + 1) % n));
-    const float total = s[n];
-    for (std::size_t k = 0; k <= n; ++k) s[k] = total > 0 ? s[k] / total : float(k) / float(n);
-    return s;
-}
-
 template <class Loop, class Position>
 Vec3f loop_centroid(const Loop& loop, Position&& position)
 {
@@ -402,15 +390,52 @@ void zip_loops(std::span<const std::uint32_t> inner, std::span<const std::uint32
             const float d = sqrnorm(position(inner[a]) - position(outer[b]));
             if (d < closest) closest = d, b0 = a, h0 = b;
         }
-    const std::vector<float> sb = arc_fractions(nb, b0, [&](std::size_t k) { return position(inner[k]); });
-    const std::vector<float> sh = arc_fractions(nh, h0, [&](std::size_t k) { return position(outer[k]); });
     auto bv = [&](std::size_t k) { return inner[(b0 + k) % nb]; };
     auto hv = [&](std::size_t k) { return outer[(h0 + k) % nh]; };
     auto add = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
         if (a != b && b != c && a != c) triangles.push_back({a, b, c});
     };
-    for (std::size_t j = 0, k = 0; j < nb || k < nh;) {
-        if (j == nb || (k < nh && sh[k + 1] <= sb[j + 1])) {
+    // The strip of least total edge length (Fuchs, Kedem and Uselton's optimal contour tiling, by
+    // dynamic programming over the steps along both loops): loops sampled very differently (a
+    // dense piece in a coarse target) are joined by short edges, with no drift along either.
+    const std::size_t columns = nh + 1;
+    if ((nb + 1) * columns > (std::size_t(1) << 24)) {
+        // Loops too long for the table (thousands of vertices each): the shorter diagonal each step.
+        for (std::size_t j = 0, k = 0; j < nb || k < nh;) {
+            if (j == nb || (k < nh && sqrnorm(position(hv(k + 1)) - position(bv(j))) <= sqrnorm(position(bv(j + 1)) - position(hv(k))))) {
+                add(hv(k), hv(k + 1), bv(j));
+                ++k;
+            } else {
+                add(bv(j + 1), bv(j), hv(k));
+                ++j;
+            }
+        }
+        return;
+    }
+    std::vector<float> cost((nb + 1) * columns, INFINITY);
+    std::vector<std::uint8_t> came_along_outer(cost.size(), 0);
+    cost[0] = 0;
+    for (std::size_t j = 0; j <= nb; ++j)
+        for (std::size_t k = 0; k <= nh; ++k) {
+            const float here = cost[j * columns + k];
+            if (k < nh) {
+                const float c = here + distance(position(hv(k + 1)), position(bv(j)));
+                if (c < cost[j * columns + k + 1]) cost[j * columns + k + 1] = c, came_along_outer[j * columns + k + 1] = 1;
+            }
+            if (j < nb) {
+                const float c = here + distance(position(bv(j + 1)), position(hv(k)));
+                if (c < cost[(j + 1) * columns + k]) cost[(j + 1) * columns + k] = c, came_along_outer[(j + 1) * columns + k] = 0;
+            }
+        }
+    std::vector<std::uint8_t> steps;  // 1: along the outer loop
+    for (std::size_t j = nb, k = nh; j > 0 || k > 0;) {
+        const std::uint8_t outer_step = came_along_outer[j * columns + k];
+        steps.push_back(outer_step);
+        (outer_step ? k : j) -= 1;
+    }
+    std::size_t j = 0, k = 0;
+    for (auto it = steps.rbegin(); it != steps.rend(); ++it) {
+        if (*it) {
             add(hv(k), hv(k + 1), bv(j));
             ++k;
         } else {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -12,7 +13,9 @@
 #include <vector>
 
 #include "hausdorff.h"
+#include "height_field.h"
 #include "mesh_checks.h"
+#include "point_grid.h"
 #include "stsculpt/edit/edit_model.h"
 #include "stsculpt/images/stamp_images.h"
 #include "stsculpt/procedural/procedural.h"
@@ -109,13 +112,24 @@ protected:
     /// the pool's level (z), measured on that frame (the drop's volume raises the pool by about a
     /// centimetre over the crown's frames; a paste sits on the target's surface, not on the
     /// source's level of an earlier frame). After frame 13 the crown has collapsed and the
-    /// space-time feature follows ripples of a few vertices (L(F) below a tenth of the crown's):
+    /// space-time feature follows ripples of a few vertices (L(F) below a quarter of the crown's) on a
+    /// pool the jet has made wavy, where "the source at pool level" is no truth any more:
     /// those frames are left out.
     static Metrics measure(const std::shared_ptr<const Clip>& c, Vec3f position, Quat rotation, float scale, const std::string& sheet)
     {
         const SpaceTimeFeature& f = crown();
-        float largest = 0;
-        for (const ClipFrame& fr : c->features[0].frames) largest = std::max(largest, fr.bbox.diagonal());
+        // L(F) per frame: the diagonal of the box of the feature's own vertices in the source
+        // (not of what the copy took around them).
+        std::vector<float> own_length(f.end - f.start + 1, 0.0f);
+        for (std::uint32_t t = f.start; t <= f.end; ++t) {
+            const auto labels = detector_->components(t);
+            const TriangleMesh& m = *store_->frame(t)->mesh;
+            BoundingBox box;
+            for (std::size_t v = 0; v < m.vertex_count(); ++v)
+                if (labels[v] == std::int32_t(f.components[t - f.start])) box.add(m.positions[v]);
+            own_length[t - f.start] = box.empty() ? 0.0f : box.diagonal();
+        }
+        const float largest = *std::max_element(own_length.begin(), own_length.end());
 
         EditModel model(*plane_);
         PasteParameters p;
@@ -130,9 +144,8 @@ protected:
         auto raster = cpu_rasterizer();
         for (std::uint32_t t = f.start; t <= f.end; ++t) {
             const std::size_t k = t - f.start;
-            const ClipFrame& fr = c->features[0].frames[k];
-            if (fr.bbox.empty() || fr.bbox.diagonal() < 0.1f * largest) continue;
-            const float length = scale * fr.bbox.diagonal();
+            if (own_length[k] < 0.25f * largest) continue;
+            const float length = scale * own_length[k];
             const Vec3f pivot{c->base.x, c->base.y, pool_level(t)};
             Placement truth;
             truth.pivot = pivot;
@@ -152,15 +165,6 @@ protected:
                 if (std::fabs(q.z) > 1e-3f * length) spurious.push_back(to_source.distance_to(q) / length);
             m.missing.push_back(100 * float(percentile(missing, 0.95)));
             m.spurious.push_back(100 * float(percentile(spurious, 0.95)));
-            if (std::getenv("STSCULPT_TRANSFER_FRAMES")) {
-                float border = 0;
-                std::size_t nb = 0;
-                for (const auto& loop : fr.boundary_loops)
-                    for (std::uint32_t v : loop) border += fr.mesh.positions[v].z, ++nb;
-                std::printf("  frame %u %s L %.3f: missing %.3f%%, spurious %.3f%% (%zu off the plane); border %.4f pool %.4f pivot %.4f\n", t,
-                            to_string(fr.kind), length, m.missing.back(), m.spurious.back(), spurious.size(), nb ? border / float(nb) : 0.0f,
-                            pool_level(t), pivot.z);
-            }
             // One camera for the whole sheet: the crown's neighbourhood on the plane.
             BoundingBox view;
             view.add(position - Vec3f{0.3f, 0.3f, 0.05f} * scale);
@@ -221,4 +225,266 @@ TEST_F(CrownTransfer, EachRepresentationModeMeasured)
     EXPECT_LE(median(relative.missing), 1.0);
     EXPECT_LE(median(relative.spurious), 1.0);
     EXPECT_LT(percentile(relative.missing, 0.9), percentile(stamps.missing, 0.9)) << "the stamps lose the crown's walls";
+}
+
+TEST_F(CrownTransfer, SlowedDownItChangesEveryFrameAsTheSourceDoesAtHalfTheRate)
+{
+    // Time scale 0.5 on the plane: each clip frame lasts two target frames. The change between
+    // consecutive target frames (the mean distance from the raised vertices of one to the surface
+    // of the other, both ways) must be about half the source's change between the two clip frames
+    // they lie between, on both target frames: no frame held and then a jump.
+    const std::shared_ptr<const Clip> c = clip(RepresentationMode::automatic);
+    const SpaceTimeFeature& f = crown();
+    auto pasted = [&](float time_scale) {
+        auto model = std::make_unique<EditModel>(*plane_);
+        PasteParameters p;
+        p.position = {0.2f, -0.1f, 0};
+        p.start_frame = 0;
+        p.time_scale = time_scale;
+        model->add(PasteEdit{{c, "crown.stsclip", 0}, p});
+        return model;
+    };
+    auto change = [](const TriangleMesh& a, const TriangleMesh& b) {
+        const test::TriangleDistance to_a(a), to_b(b);
+        double sum = 0;
+        std::size_t n = 0;
+        for (const auto& [from, to] : {std::pair{&a, &to_b}, std::pair{&b, &to_a}})
+            for (const Vec3f& q : from->positions)
+                if (q.z > 1e-3f) sum += to->distance_to(q), ++n;
+        return n ? sum / double(n) : 0.0;
+    };
+    const auto normal = pasted(1.0f), slow = pasted(0.5f);
+    // The crown's open frames, where the clip's relative meshes are in-betweened.
+    std::size_t checked = 0;
+    for (std::uint32_t k = 6; k + 1 <= 13 && k + 1 <= f.end - f.start; ++k) {
+        const double source = change(*normal->frame(k), *normal->frame(k + 1));
+        const double first = change(*slow->frame(2 * k), *slow->frame(2 * k + 1));
+        const double second = change(*slow->frame(2 * k + 1), *slow->frame(2 * k + 2));
+        std::printf("clip frames %u-%u: source change %.5f, slowed %.5f then %.5f (%.2f and %.2f of it)\n", k, k + 1, source, first, second,
+                    first / source, second / source);
+        // Neither target frame holds (at least a fifth of the source's step), and neither jumps
+        // past the step by half again (an in-between moves each vertex toward the closest point
+        // of the next frame; where the crown's wall folds that is not quite the path it takes).
+        EXPECT_GT(first, 0.2 * source) << "clip frame " << k;
+        EXPECT_GT(second, 0.2 * source) << "clip frame " << k;
+        EXPECT_LT(first, 1.6 * source) << "clip frame " << k;
+        EXPECT_LT(second, 1.6 * source) << "clip frame " << k;
+        ++checked;
+    }
+    EXPECT_GE(checked, 6u);
+}
+
+namespace {
+
+float median_edge(const TriangleMesh& m)
+{
+    std::vector<float> lengths;
+    for (const Triangle& t : m.triangles)
+        for (int c = 0; c < 3; ++c) lengths.push_back(distance(m.positions[t[c]], m.positions[t[(c + 1) % 3]]));
+    return float(median(std::move(lengths)));
+}
+
+/// The undisturbed level of a frame: the median height of its vertices facing straight up.
+float flat_level(const TriangleMesh& m)
+{
+    std::vector<Vec3f> normals(m.vertex_count());
+    for (const Triangle& tr : m.triangles) {
+        const Vec3f n = cross(m.positions[tr[1]] - m.positions[tr[0]], m.positions[tr[2]] - m.positions[tr[0]]);
+        for (std::uint32_t v : tr) normals[v] += n;
+    }
+    std::vector<float> z;
+    for (std::size_t v = 0; v < m.vertex_count(); ++v)
+        if (normalized(normals[v]).z > 0.999f) z.push_back(m.positions[v].z);
+    return float(median(std::move(z)));
+}
+
+} // namespace
+
+TEST(WakeTransfer, ThreeWakesOnTheOceanKeepTheSurfaceWholeAndAddTheirHeight)
+{
+    // Paper Figure 8: the wake of wake-diag-flip (its bow wave's three features, grouped into one
+    // clip) pasted three times on ocean-tessendorf at scales 6, 8 and 10 and three headings.
+    STSCULPT_NEEDS_SHARED_DATA("wake-diag-flip");
+    STSCULPT_NEEDS_SHARED_DATA("ocean-tessendorf");
+    setenv("MESA_SHADER_CACHE_DISABLE", "true", 1);
+    FrameStore wake(list_sequence(test::shared_data("wake-diag-flip").string()));
+    FeatureDetector detector(wake);
+    detector.detect({});
+    std::vector<std::uint32_t> ids;
+    for (std::size_t t : {10, 24, 40}) {
+        // The bow wave: the highest vertex of the frame.
+        const TriangleMesh& m = *wake.frame(t)->mesh;
+        std::uint32_t top = 0;
+        for (std::uint32_t v = 0; v < m.vertex_count(); ++v)
+            if (m.positions[v].z > m.positions[top].z) top = v;
+        const PickResult pick = detector.pick_vertex(t, top);
+        ASSERT_TRUE(pick.feature.has_value()) << "frame " << t;
+        const std::uint32_t id = detector.features()[*pick.feature].id;
+        if (std::find(ids.begin(), ids.end(), id) == ids.end()) ids.push_back(id);
+    }
+    auto cpu = cpu_rasterizer();
+    const auto clip = std::make_shared<const Clip>(copy_features(detector, wake, ids, *cpu));
+    FrameStore ocean(list_sequence(test::shared_data("ocean-tessendorf").string()));
+    ASSERT_EQ(ocean.frame_count(), wake.frame_count());
+
+    // Each wake's base on the sea surface at the first frame it shows (where a click would put it).
+    struct Paste {
+        float x, y, heading_degrees, scale;
+    };
+    const Paste pastes[] = {{-6, -6, 0, 6}, {6.5f, -7, 90, 8}, {1, 4, 200, 10}};
+    EditModel model(ocean);
+    std::vector<Placement> truth;
+    const test::HeightField first_sea(*ocean.frame(clip->start())->mesh, 0.5f);
+    for (const Paste& p : pastes) {
+        const std::vector<float> sea = first_sea.heights(p.x, p.y);
+        ASSERT_EQ(sea.size(), 1u);
+        const float a = 0.5f * p.heading_degrees * 3.14159265f / 180;
+        PasteParameters params;
+        params.position = {p.x, p.y, sea[0]};
+        params.rotation = {std::cos(a), 0, 0, std::sin(a)};
+        params.scale = {p.scale, p.scale, p.scale};
+        params.start_frame = float(clip->start());
+        model.add(PasteEdit{{clip, "wake.stsclip", 0}, params});
+        Placement placement;
+        placement.pivot = clip->base;
+        placement.rotation = params.rotation;
+        placement.scale = params.scale;
+        placement.translation = params.position - clip->base;
+        truth.push_back(placement);
+    }
+
+    const float ocean_edge = median_edge(*ocean.frame(0)->mesh), source_edge = median_edge(*wake.frame(20)->mesh);
+    // The band between the region and "well outside" it, in source edges: the bow wave's flanks
+    // fall to the calm surface over about 8 edges beyond the crest the detector marks, and the
+    // paste carries them (the error is printed for narrower bands too).
+    const std::array<int, 4> bands = {1, 2, 4, 8};
+    struct Sample {
+        float added, expected, to_region, to_rest;
+    };
+    std::vector<Sample> samples;
+    std::size_t new_loops = 0, frames = 0;
+    float longest_ratio = 0;
+    std::vector<StampImage> pictures;
+    for (std::uint32_t t = clip->start(); t <= clip->end(); ++t) {
+        const TriangleMesh& sea = *ocean.frame(t)->mesh;
+        const TriangleMesh& out = *model.frame(t);
+        ++frames;
+        const std::size_t added_loops = test::check_mesh(out).boundary_loops - test::check_mesh(sea).boundary_loops;
+        new_loops += added_loops;
+        if (added_loops) std::printf("  frame %u: %zu new boundary loops\n", t, added_loops);
+        const test::HeightField sea_height(sea, 0.5f);
+        std::vector<Vec3f> out_normals(out.vertex_count());
+        for (const Triangle& tr : out.triangles) {
+            const Vec3f n = cross(out.positions[tr[1]] - out.positions[tr[0]], out.positions[tr[2]] - out.positions[tr[0]]);
+            for (std::uint32_t v : tr) out_normals[v] += n;
+        }
+        const TriangleMesh& source = *wake.frame(t)->mesh;
+        const test::HeightField source_height(source, 0.02f);
+        const float level = flat_level(source);
+        // The features' region in this frame, and the rest of the surface, as points in (x, y).
+        std::vector<Vec3f> region, rest;
+        const auto labels = detector.components(t);
+        std::vector<std::int32_t> components;
+        for (std::uint32_t id : ids) {
+            const SpaceTimeFeature& f = detector.features()[*detector.find_feature(id)];
+            if (t >= f.start && t <= f.end) components.push_back(std::int32_t(f.components[t - f.start]));
+        }
+        // Seen from above: the tank's floor under the surface is neither.
+        std::vector<Vec3f> normals(source.vertex_count());
+        for (const Triangle& tr : source.triangles) {
+            const Vec3f n = cross(source.positions[tr[1]] - source.positions[tr[0]], source.positions[tr[2]] - source.positions[tr[0]]);
+            for (std::uint32_t v : tr) normals[v] += n;
+        }
+        for (std::size_t v = 0; v < source.vertex_count(); ++v) {
+            if (!(normals[v].z > 0)) continue;
+            const Vec3f flat{source.positions[v].x, source.positions[v].y, 0};
+            (std::find(components.begin(), components.end(), labels[v]) != components.end() ? region : rest).push_back(flat);
+        }
+        const float widest = float(bands.back()) * source_edge;
+        const test::PointGrid in_region(region, widest), in_rest(rest, widest);
+        BoundingBox clip_box;
+        for (const ClipFeature& f : clip->features)
+            if (t >= f.start && t <= f.end) clip_box.add(f.frames[t - f.start].bbox);
+        for (const Placement& placement : truth) {
+            const float s = placement.scale.x;
+            // Source (x, y) of a point of the sea, inverting the placement about z.
+            const Quat inverse{placement.rotation.w, -placement.rotation.x, -placement.rotation.y, -placement.rotation.z};
+            auto to_source = [&](const Vec3f& p) {
+                const Vec3f d = inverse.rotate(Vec3f{p.x, p.y, 0} - Vec3f{placement.pivot.x + placement.translation.x,
+                                                                            placement.pivot.y + placement.translation.y, 0});
+                return Vec3f{d.x / s + placement.pivot.x, d.y / s + placement.pivot.y, 0};
+            };
+            auto in_box = [&](const Vec3f& q) {
+                return q.x >= clip_box.min.x && q.x <= clip_box.max.x && q.y >= clip_box.min.y && q.y <= clip_box.max.y;
+            };
+            // Edges inside the paste's box: no longer than 4 times the local edge length.
+            const float limit = 4 * std::max(ocean_edge, s * source_edge);
+            for (const Triangle& tr : out.triangles)
+                for (int c = 0; c < 3; ++c) {
+                    const Vec3f &a = out.positions[tr[c]], &b = out.positions[tr[(c + 1) % 3]];
+                    if (in_box(to_source(a)) && in_box(to_source(b))) longest_ratio = std::max(longest_ratio, distance(a, b) / limit);
+                }
+            // Heights added to the sea, against the scaled source's height above its level, where
+            // the result faces up (not down a wall, as the hull's cavity has).
+            for (std::size_t v = 0; v < out.positions.size(); ++v) {
+                const Vec3f& p = out.positions[v];
+                const Vec3f q = to_source(p);
+                if (!in_box(q) || !(out_normals[v].z > 0.7f * norm(out_normals[v]))) continue;
+                const std::vector<float> under = sea_height.heights(p.x, p.y);
+                const std::vector<float> src = source_height.heights(q.x, q.y);
+                if (under.size() != 1 || src.size() != 1) continue;  // off the sea, or a fold / the hull's walls
+                samples.push_back({p.z - under[0], s * (src[0] - level), in_region.nearest(q, 1) / source_edge,
+                                   in_rest.nearest(q, 1) / source_edge});
+            }
+        }
+        if ((t - clip->start()) % 8 == 4) {
+            // The ocean and the edited ocean side by side, close on the largest paste.
+            BoundingBox view;
+            view.add(Vec3f{pastes[2].x - 4, pastes[2].y - 4, -1});
+            view.add(Vec3f{pastes[2].x + 4, pastes[2].y + 4, 1});
+            const PreviewCamera camera = framing_camera(view, 40, 160);
+            pictures.push_back(render_preview(sea, camera, 400, 300, *cpu));
+            pictures.push_back(render_preview(out, camera, 400, 300, *cpu));
+        }
+    }
+    write_png(artifact("wake_on_ocean.png"), contact_sheet(pictures, 2));
+    // Inside (the region, farther than a source edge from the rest) the added height is the truth;
+    // outside (farther than the band from the region) it is zero.
+    struct Measure {
+        std::size_t inside = 0, outside = 0;
+        double error2_inside = 0, error2_outside = 0, truth2_inside = 0;
+        double rms_inside() const { return std::sqrt(truth2_inside / double(std::max<std::size_t>(inside, 1))); }
+        double ratio() const { return std::sqrt((error2_inside + error2_outside) / double(std::max<std::size_t>(inside + outside, 1))) / rms_inside(); }
+        double inside_ratio() const { return std::sqrt(error2_inside / double(std::max<std::size_t>(inside, 1))) / rms_inside(); }
+        double outside_rms() const { return std::sqrt(error2_outside / double(std::max<std::size_t>(outside, 1))); }
+    };
+    std::vector<Measure> measures(bands.size());
+    for (std::size_t b = 0; b < bands.size(); ++b)
+        for (const Sample& x : samples) {
+            Measure& m = measures[b];
+            if (x.to_rest > 1) {
+                m.error2_inside += double(x.added - x.expected) * (x.added - x.expected);
+                m.truth2_inside += double(x.expected) * x.expected;
+                ++m.inside;
+            } else if (x.to_region > float(bands[b])) {
+                m.error2_outside += double(x.added) * x.added;
+                ++m.outside;
+            }
+        }
+    std::printf("wake on the ocean: %zu frames, %zu new boundary loops, longest edge in a paste's box %.2f of the 4x limit\n", frames,
+                new_loops, longest_ratio);
+    for (std::size_t b = 0; b < bands.size(); ++b) {
+        const Measure& m = measures[b];
+        std::printf("  band %d source edges: %zu inside, %zu outside samples; RMS added height inside %.4f m; RMS error inside %.1f%% of it, "
+                    "outside %.4f m, over both %.1f%%\n",
+                    bands[b], m.inside, m.outside, m.rms_inside(), 100 * m.inside_ratio(), m.outside_rms(), 100 * m.ratio());
+    }
+    EXPECT_EQ(new_loops, 0u);
+    EXPECT_LE(longest_ratio, 1.0f);
+    const Measure& chosen = measures.back();
+    ASSERT_GT(chosen.inside, 1000u);
+    ASSERT_GT(chosen.outside, 1000u);
+    EXPECT_LE(chosen.ratio(), 0.25);
+    // Not only over both parts (the many samples of untouched sea dilute it): inside alone too.
+    EXPECT_LE(chosen.inside_ratio(), 0.25);
 }

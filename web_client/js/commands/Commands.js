@@ -93,7 +93,7 @@ export class CutCommand extends ServerCommand {
 
 	async execute() {
 		const editor = this.editor;
-		const clip = await editor.api.createClip(editor.animationId, this.features, 'cut');
+		const clip = await editor.api.createClip(editor.animationId, this.features, 'cut', editor.representation);
 		this.clipId = clip.id;
 		editor.setClip(clip);
 		editor.applyChange({ revision: clip.revision, frames: rangeOf(clip.start, clip.end) }, this.name);

@@ -103,7 +103,9 @@ export class Api {
 	features(id) { return this.get(`/animations/${id}/features`, { action: 'list the features' }); }
 	pick(id, frame, ray) { return this.post(`/animations/${id}/pick`, { frame, ray }, { action: 'pick a feature' }); }
 
-	createClip(animation, features, mode) { return this.post('/clips', { animation, features, mode }, { action: mode === 'cut' ? 'cut' : 'copy' }); }
+	createClip(animation, features, mode, representation = 'auto') {
+		return this.post('/clips', { animation, features, mode, representation }, { action: mode === 'cut' ? 'cut' : 'copy' });
+	}
 	getClip(id) { return this.get(`/clips/${id}`, { action: 'read the clip' }); }
 	importClip(bytes) { return this.post('/clips/import', bytes, { action: 'import the feature file' }); }
 

@@ -38,6 +38,10 @@ export class Editor {
 		this.clip = null;
 		this.pastes = [];
 		this.clips = new Map();
+		/** How copies and cuts store open frames (POST /clips `representation`). */
+		this.representation = 'auto';
+		/** Whether the next click on the surface places the current clip (armPlacement). */
+		this.placing = false;
 		this.selectedPaste = null;
 		this.selectedKey = null; // {pasteId, channel, t}: what the delete key removes first
 		this.display = { mode: 'curvature', showRegion: true };
@@ -185,7 +189,7 @@ export class Editor {
 
 	async copy() {
 		if (this.selection.length === 0) throw new Error('Nothing to copy: click a feature first.');
-		this.setClip(await this.api.createClip(this.animationId, this.selection, 'copy'));
+		this.setClip(await this.api.createClip(this.animationId, this.selection, 'copy', this.representation));
 		this.signals.status.dispatch(`Copied feature ${this.selection.join(', ')} (${this.clip.frames} frames).`);
 	}
 
@@ -204,6 +208,30 @@ export class Editor {
 		const width = c.bbox && c.bbox.min ? c.bbox.max[0] - c.bbox.min[0] : 0;
 		const position = [c.anchor[0] + Math.max(width, 1e-3) * 0.75, c.anchor[1], c.anchor[2]];
 		await this.execute(new AddPasteCommand(this, { clip: c.id, position, start_frame: this.frame, ...fields }));
+	}
+
+	/**
+	 * Arms a placement: the next click on the surface pastes the current clip (or `clip`, made
+	 * current) with its base on the clicked point, its first frame at the playhead.
+	 */
+	armPlacement(clip = null) {
+		if (clip) this.setClip(clip);
+		if (!this.clip) throw new Error('Nothing to place: copy a feature or take one from the library first.');
+		this.placing = true;
+		this.signals.status.dispatch(`Click the surface to place clip ${this.clip.name || this.clip.id} there (Escape cancels).`);
+	}
+
+	cancelPlacement() {
+		if (!this.placing) return;
+		this.placing = false;
+		this.signals.status.dispatch('Placement cancelled.');
+	}
+
+	/** The armed placement's click: a point of the shown surface. */
+	async placeAt(point) {
+		this.placing = false;
+		await this.paste({ position: point });
+		this.signals.status.dispatch(`Placed clip ${this.clip.name || this.clip.id} at ${point.map((v) => v.toFixed(3)).join(', ')}.`);
 	}
 
 	async setPaste(pasteId, fields) {

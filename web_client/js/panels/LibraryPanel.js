@@ -32,6 +32,9 @@ export function LibraryPanel(editor, user) {
 							editor.setClip(await editor.api.clipFromLibrary(item.id));
 							await editor.paste();
 						})),
+						button('place…', () => editor.attempt(async () => editor.armPlacement(await editor.api.clipFromLibrary(item.id))), {
+							class: 'place', title: 'paste it with its base on the point of the surface you click next',
+						}),
 						item.owner === user ? button('delete', () => editor.attempt(async () => {
 							await editor.api.deleteLibraryItem(item.id);
 							await refresh();

@@ -26,6 +26,11 @@ export function PastePanel(editor, tools, viewport) {
 	const timeScale = numberField('time scale', { value: 1, step: 0.1, min: 0.05, id: 'time-scale' }, (v) => change({ time_scale: v }));
 	const fadeIn = numberField('fade in', { value: 0, step: 1, min: 0, id: 'fade-in' }, (v) => change({ fade_in: v }));
 	const fadeOut = numberField('fade out', { value: 0, step: 1, min: 0, id: 'fade-out' }, (v) => change({ fade_out: v }));
+	const height = numberField('height', { value: 0, step: 0.01, id: 'paste-height' }, (v) => change({ height: v }));
+	height.title = 'raises (or lowers) the clip\'s base along its up axis: drops move with it, open frames stay on the surface';
+	const representation = el('select', { id: 'representation', title: 'how a copy stores open frames: auto chooses per frame; stamps are the paper\'s height fields; relative meshes are re-seated on the target surface' },
+		[['auto', 'auto'], ['stamps', 'stamps'], ['relative', 'relative mesh']].map(([value, text]) => el('option', { value, text })));
+	representation.addEventListener('change', () => (editor.representation = representation.value));
 	const modeButtons = ['translate', 'rotate', 'scale'].map((m) => button(m, () => setGizmoMode(m), { id: `gizmo-${m}` }));
 	const trajectoryToggle = el('input', { type: 'checkbox', id: 'edit-trajectory', onchange: () => {
 		tools.trajectory = trajectoryToggle.checked;
@@ -39,7 +44,7 @@ export function PastePanel(editor, tools, viewport) {
 	const deleteKeyButton = button('delete key', () => editor.attempt(() => editor.deleteSelected()), { id: 'key-delete', title: 'delete', disabled: true });
 	fields.append(
 		el('div', { class: 'row' }, modeButtons),
-		startFrame, timeScale, fadeIn, fadeOut,
+		startFrame, timeScale, fadeIn, fadeOut, height,
 		el('label', { class: 'row' }, [trajectoryToggle, el('span', { text: 'edit the trajectory (drag any point of the path)' })]),
 		el('div', { class: 'row' }, [keyChannel, keyInterpolation, button('key here', () => keyHere(), { id: 'key-here', title: 'key the parameter at the playhead' })]),
 		keyWeight,
@@ -80,7 +85,10 @@ export function PastePanel(editor, tools, viewport) {
 	function drawClip() {
 		const c = editor.clip;
 		if (!c) return;
-		clipInfo.textContent = `Clip ${c.name || c.id}: ${c.frames} frames (source ${c.start}–${c.end}), ${c.representations.mesh} as mesh, ${c.representations.differential} as stamps.`;
+		const r = c.representations;
+		const kinds = [[r.mesh, 'as mesh'], [r.differential, 'as stamps'], [r.relative_mesh ?? 0, 'as relative meshes'], [r.stitched_mesh ?? 0, 'as stitched meshes']];
+		clipInfo.textContent = `Clip ${c.name || c.id}: ${c.frames} frames (source ${c.start}–${c.end}), ` +
+			kinds.filter(([n]) => n > 0).map(([n, how]) => `${n} ${how}`).join(', ') + ` (${c.representation ?? 'auto'}).`;
 		exportLink.href = editor.api.authedUrl(`/clips/${c.id}/file`);
 		exportLink.download = `${c.name || c.id}.stsclip`;
 		exportLink.hidden = false;
@@ -107,6 +115,7 @@ export function PastePanel(editor, tools, viewport) {
 		show(timeScale, p.time_scale);
 		show(fadeIn, p.fade_in);
 		show(fadeOut, p.fade_out);
+		show(height, p.height ?? 0);
 		drawKeys(p);
 	}
 
@@ -145,7 +154,9 @@ export function PastePanel(editor, tools, viewport) {
 			button('copy', () => editor.attempt(() => editor.copy()), { id: 'copy', title: 'ctrl+c' }),
 			button('cut', () => editor.attempt(() => editor.cut()), { id: 'cut', title: 'ctrl+x' }),
 			button('paste', () => editor.attempt(() => editor.paste()), { id: 'paste', title: 'ctrl+v' }),
+			button('place…', () => editor.attempt(() => editor.armPlacement()), { id: 'place', title: 'paste with the base on the point you click next' }),
 		]),
+		el('label', { class: 'row' }, [el('span', { text: 'store open frames as' }), representation]),
 		clipInfo,
 		el('div', { class: 'row' }, [button('import feature file', () => fileInput.click(), { id: 'import' }), fileInput, exportLink]),
 		el('h3', { text: 'Pastes' }),

@@ -191,6 +191,11 @@ export function Viewport(editor, cache, tools) {
 		down = null;
 		if (gizmo.axis !== null) return; // a click on the gizmo itself
 		const raycaster = rayAt(e);
+		if (editor.placing) {
+			const hit = raycaster.intersectObject(mesh, false)[0];
+			if (hit) editor.attempt(() => editor.placeAt(hit.point.toArray()));
+			return;
+		}
 		if (tools.paint) {
 			const hit = raycaster.intersectObject(mesh, false)[0];
 			if (hit) editor.attempt(() => editor.paint({ frame: editor.frame, center: hit.point.toArray(), radius: tools.paintRadius * diagonal(), mode: tools.paintMode }));

@@ -104,9 +104,6 @@ struct ClipFrame {
     /// kind == relative_mesh: per vertex of `mesh`, its point on the smoothed base S' (equal to the
     /// vertex on S's boundary), source coordinates.
     std::vector<Vec3f> base_positions;
-    /// kind == relative_mesh: the footprint normal of the source frame with S cut (seating.h),
-    /// unit length, source coordinates.
-    Vec3f base_normal{0, 0, 1};
     DifferentialRepresentation differential;  ///< kind == differential
     /// Open parts, measured at copy time on the input frame cut then inserted back in place: the
     /// largest per-vertex distance to the input relative to L(F) (bbox.diagonal()), an upper bound

@@ -26,11 +26,12 @@ struct RepresentationOptions {
     float fidelity_threshold = 0.01f;
 };
 
-/// Where a clip stands (Clip::base, Clip::up): the smoothed base S' of the earliest open frame
-/// feature, its area-weighted centre and normal (fit_local_frame): for a crown that starts as a
-/// falling drop, the point of the pool where the drop lands, not the drop. +z is the up axis of
-/// liquid caches (Mantaflow's, the generators'): a base normal leaning more than 60 degrees from it
-/// (a ring along the tank's walls) gives up = +z. A clip with no open frame stands where its
+/// Where a clip stands (Clip::base, Clip::up): the area-weighted centre of the smoothed base S'
+/// of the earliest open frame feature (fit_local_frame): for a crown that starts as a falling
+/// drop, the point of the pool where the drop lands, not the drop; and the mean normal of that
+/// frame's surface facing within 30 degrees of S''s normal (the pool's, not a small base's). +z
+/// is the up axis of liquid caches (Mantaflow's, the generators'): an S' normal leaning more than
+/// 60 degrees from it (a ring along the tank's walls) gives up = +z. A clip with no open frame stands where its
 /// first frame's centre, seen straight down (-z), meets the rest of that source frame (a drop
 /// above a pool: the pool under it), with up = +z; with nothing below, at that centre.
 struct ClipBase {
@@ -55,23 +56,37 @@ ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacen
 ClipBase clip_base(FeatureDetector& detector, FrameStore& frames, std::span<const SpaceTimeFeature* const> features);
 
 /// Builds the clip of the features with these ids (in the order given), one ClipFeature each,
-/// with its base (ClipBase) and options.mode. Frames are represented in parallel over every core;
-/// the rasterizer is shared (both implementations are thread-safe).
+/// with its base (ClipBase) and options.mode. Where several of them are open in one frame, their
+/// components are represented as one part (their grown parts overlap), held by the first of them
+/// in the order given; the others' frames there are empty stamps that insert nothing. Frames are
+/// represented in parallel over every core; the rasterizer is shared (both implementations are
+/// thread-safe).
 /// \pre detector.has_result(); the frames have not changed since detection ran.
 /// \throw NotFoundError for an unknown id; UsageError for an empty list or a repeated id.
 Clip copy_features(FeatureDetector& detector, FrameStore& frames, std::span<const std::uint32_t> ids,
                    Rasterizer& rasterizer, const RepresentationOptions& options = {}, const ProgressControl& control = {});
 
-/// The frames of the animation with the features' parts (feature_part) cut out (cut_part), as
-/// (frame index, new mesh) pairs in frame order; a frame several features touch is cut once for
-/// all of them. The frame store is not changed: the caller (the edit model) decides what to do
-/// with them.
+/// The parts a cut of these features takes out, frame by frame in frame order: per frame, the
+/// open part (feature_part of the open components of every selected feature present there, merged
+/// into one, as copy_features represents them) first, then each closed part (its component).
+struct CutPart {
+    std::uint32_t frame = 0;
+    bool closed = false;
+    std::vector<std::uint32_t> vertices;  ///< frame vertex indices, increasing
+};
+/// \pre detector.has_result(). \throw as copy_features.
+std::vector<CutPart> cut_parts(FeatureDetector& detector, FrameStore& frames, std::span<const std::uint32_t> ids);
+
+/// The frames of the animation with cut_parts cut out (cut_part), as (frame index, new mesh) pairs
+/// in frame order; a frame several features touch is cut once for all of them. The frame store
+/// is not changed: the caller (the edit model) decides what to do with them.
 std::vector<std::pair<std::size_t, TriangleMesh>> cut_features(FeatureDetector& detector, FrameStore& frames,
                                                                std::span<const std::uint32_t> ids);
 
 /// Cuts a frame feature out of its frame (paper section 6, "cut"): a closed part's vertices and
 /// triangles are deleted (the remaining vertices keep their order), a part with a boundary has its
-/// free vertices moved to S' (smooth_interior), whatever its representation. Returns the new frame;
+/// vertices moved to its base (feature_base: the calm level where the frame has one), whatever its
+/// representation. Returns the new frame;
 /// the input is untouched, so it stays recoverable.
 TriangleMesh cut_part(const TriangleMesh& frame, const MeshPart& part, RepresentationKind kind);
 

@@ -55,8 +55,8 @@ struct ClipFileLimits {
 ///
 /// Only the representation that `kind` names is stored for each frame: a mesh frame's
 /// `differential` and a differential frame's `mesh` are not written (they read back as defaults);
-/// `boundary_loops` only for a stitched or relative mesh frame, `base_positions` and `base_normal`
-/// only for a relative mesh frame.
+/// `boundary_loops` only for a stitched or relative mesh frame, `base_positions` only for a
+/// relative mesh frame.
 /// Texel blocks are stored byte-shuffled and zlib-compressed where that is smaller, raw otherwise.
 /// \pre every feature has frames.size() == end - start + 1; every mesh satisfies the TriangleMesh
 ///      invariant; every image has texels.size() == width * height * channels and is either empty
@@ -64,9 +64,8 @@ struct ClipFileLimits {
 ///      one frame sharing width and height; positions, stats, frame vectors, attribute values and
 ///      texels, stamp_error, round_trip_error and stamp_transfer_error are finite, bounding boxes
 ///      free of NaN; a stitched or relative frame's loops have at least 3 indices each, all below
-///      its vertex count; a relative frame has one finite base position per vertex and a unit
-///      base_normal; the clip's base is finite and its up a unit vector; sizes within
-///      ClipFileLimits.
+///      its vertex count; a relative frame has one finite base position per vertex; the clip's
+///      base is finite and its up a unit vector; sizes within ClipFileLimits.
 /// \post decode_clip(encode_clip(c)) equals c (as restricted above) bit for bit, and encoding that
 ///       result again gives the same bytes.
 /// \throw UsageError naming the first feature, frame and field that breaks a precondition.

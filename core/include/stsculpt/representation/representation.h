@@ -41,25 +41,48 @@ MeshPart extract_part(const TriangleMesh& frame, const VertexAdjacency& adjacenc
 /// The part of an open frame feature as copy and cut take it: extract_part of the component with
 /// what it encloses, grown ring by ring (at most 8) until its border lies on the surface it stands
 /// on.
-/// - What it encloses: the frame's vertices that, seen along the normal of the component's area
-///   (+z for a closed-looking one), lie inside the component's convex hull, on its sheet (no face
-///   around them looking down, no deeper below it than a quarter of the hull's width) and joined
-///   to it through such vertices: the crater inside a crown's rim, the pool between a broken
-///   crown's arms. Where that would take more than 8 times the component's vertices (a ring along
-///   the walls encloses the whole pool), only its holes are filled:
-///   a hole is a connected piece of other frame vertices that the component encloses: every
-///   neighbour outside the piece is a component vertex, the piece lies within the component's
-///   extent across the normal of its area (1% of slack), at any depth, and it has at most 8 times
-///   the component's vertices (so the pool inside a ring along the walls is not taken). The crater inside a
-///   crown's rim is such a hole: filled, the feature's base S' is spanned by its outer border
-///   alone and keeps the crater's depth as displacement.
+/// - What it encloses: for each connected piece of the component, the frame's vertices that, seen
+///   along the normal of the piece's area (+z for a closed-looking one), lie inside its convex
+///   hull, on its sheet (no face around them looking down, no deeper below it than a quarter of
+///   the hull's width) and joined to it through such vertices: the crater inside a crown's rim,
+///   the water between a bow wave's arms; not where that would take more than 8 times the piece's
+///   vertices (a ring along the walls encloses the whole pool). Then the holes left: a hole is a
+///   connected piece of other frame vertices that the component encloses: every neighbour
+///   outside the piece is a component vertex, the piece lies within the component's extent
+///   across the normal of its area (1% of slack), at any depth, and it has at most 8 times the
+///   component's vertices. Filled, the feature's base is spanned by its outer border alone and
+///   the crater's depth stays part of the feature.
 /// - The border lies on the surface when, seen along the normal of the area its loops enclose, no
 ///   loop crosses itself, no triangle with two corners on it is steeper than 60 degrees, and the
-///   frame's normals at its vertices lean from that axis by less than 30 degrees on average. A drop that has just touched the pool is a feature whose border runs
-///   up its neck: grown, the border reaches the pool, where a paste can seat it.
+///   frame's normals at its vertices lean from that axis by less than 30 degrees on average. A
+///   drop that has just touched the pool is a feature whose border runs up its neck: grown, the
+///   border reaches the pool, where a paste can seat it.
+/// - Where the frame has a calm plane (feature_base), grown on (at most 24 rings, while the
+///   border still seats) until the border's mean height is within 0.25% of the part's diagonal of
+///   that plane: the swell a crown raises around it, the flanks of a bow wave come with it.
+/// - Where its border pinches (two loops meet at a vertex, or one passes a vertex twice: a
+///   triangle hanging from the rest by a corner), the one-ring of that vertex, up to 4 times, so
+///   that every border has one way round for a seam.
 /// \pre as extract_part.
 MeshPart feature_part(const TriangleMesh& frame, const VertexAdjacency& adjacency, std::span<const std::int32_t> labels,
                       std::int32_t component);
+
+/// The rings inside a part's border over which feature_base blends from the calm plane to the frame.
+inline constexpr int base_blend_rings = 4;
+
+/// The base S' of a feature part as the relative mesh stores it and a cut leaves it: what the
+/// frame would be without the feature. The paper's membrane (smooth_interior: the Laplace
+/// solution spanned by the border), and where the frame has a calm plane (a tenth of its
+/// vertices face within 2.5 degrees of one normal, the mean of those facing within 10 degrees of
+/// the part's axis: a tank's pool; the plane through their median height) that membrane lowered
+/// or raised along the plane's normal onto it: in full from base_blend_rings rings inside the
+/// border on, by a share of ring/base_blend_rings nearer it, not at all on the border. The
+/// feature is then its height above the calm surface (a crown's swell and its crater's depth
+/// included, where the membrane of a border up a drop's neck would float above the pool), and
+/// the base keeps the membrane's spread (a column does not collapse onto one point).
+/// \pre part.fixed.size() == part.mesh.vertex_count().
+/// \post one position per part vertex; border vertices keep theirs.
+std::vector<Vec3f> feature_base(const TriangleMesh& frame, const MeshPart& part);
 
 /// S' or Pi': positions of `mesh` with every vertex not `fixed` replaced by the solution of the
 /// uniform Laplace equation (each free vertex at the mean of its neighbours) given the fixed ones.
@@ -105,8 +128,7 @@ std::array<std::uint32_t, 2> stamp_resolution(const TriangleMesh& smoothed, cons
 void sample_bilinear(const StampImage& image, const LocalFrame& frame, float u, float v, float* out);
 
 /// The relative mesh representation of an open part (seating.h): S with its boundary loops and,
-/// per vertex, its point on S' (`smoothed`). base_normal is left to the caller (footprint_normal
-/// on the frame with S cut). \pre smoothed.size() == part.mesh.vertex_count().
+/// per vertex, its point on S' (`smoothed`). \pre smoothed.size() == part.mesh.vertex_count().
 ClipFrame build_relative(const MeshPart& part, std::span<const Vec3f> smoothed);
 
 } // namespace stsculpt

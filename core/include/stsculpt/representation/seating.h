@@ -6,26 +6,27 @@
 ///        surface").
 ///
 /// A relative mesh (RepresentationKind::relative_mesh) is the part S of an open frame feature
-/// (inner holes filled, feature_part in representation.h) with, per vertex, its position on the
-/// smoothed base S' (the paper's S', equation 6): the feature is stored as offsets d = S - S' from
-/// its base rather than as absolute positions. Inserting it re-seats it on the target:
-///  1. Each base point, placed, is projected along the paste's up axis onto the target surface Pi
-///     (the layer nearest to the placed base; linear interpolation inside the target triangle it
-///     meets), so S' is replaced by the target surface under it: the feature follows the target's
-///     waves point by point and its boundary, where d = 0, lies on the target surface.
-///  2. The offsets are placed (scaled and rotated with the paste) and turned by the rotation taking
-///     the source's footprint normal onto the target's (each the area-weighted mean normal of the
-///     surface triangles inside the footprint, the source's measured on its own frame at copy
-///     time), then multiplied by the paste's weight (fades: at weight 0 the feature lies flat on
-///     the target).
+/// (feature_part in representation.h: what it encloses filled, grown to where it stands) with,
+/// per vertex, its point on the smoothed base S' (the paper's S', equation 6): the feature is kept
+/// relative to its base rather than as absolute positions. Inserting it re-seats it on the target:
+///  1. Each vertex, placed, keeps its height above the placed base S' under it, now above the
+///     target surface Pi under it (both seen along the paste's up axis, the layer of Pi nearest to
+///     the base): it moves along that axis by the difference between the two surfaces there. So
+///     the feature follows the target's waves point by point, its boundary (on S') lies on the
+///     target surface, and crowns, folds and overhangs keep their shape. A vertex beyond the
+///     base's footprint (an overhang's lip) takes the target under its own base point instead.
+///  2. The paste's weight scales each vertex's height above the target (fades: at weight 0 the
+///     feature lies flat on it).
 ///  3. The seam: the target triangles whose projection overlaps the footprint (the region the
 ///     boundary loops enclose) are taken out, and the ring between the hole's border and the
 ///     feature's boundary is triangulated in the projection plane (polygon_triangulation.h:
 ///     constrained Delaunay), so no crack, no new boundary loop and no long strip is left, and
 ///     the target keeps its own resolution around the feature while the feature brings its own
-///     inside the footprint.
-/// Put back in place on the frame it was cut from (cut_part), every base point meets the S' vertex
-/// it came from and both footprint normals are the same, so the feature comes back exactly.
+///     inside the footprint. Where the ring folds over itself in projection (a choppy crest), it
+///     is triangulated in its own plane, closed by a fan, or the piece's loop joined to it by a
+///     strip; islands of the target it cannot go round are taken out too.
+/// Put back in place on the frame it was cut from (cut_part), the target under every vertex is
+/// S' itself, so the feature comes back exactly.
 
 #include "stsculpt/representation/insertion.h"
 
@@ -43,18 +44,13 @@ namespace stsculpt {
 InsertionReport insert_relative_mesh(InsertionTarget& target, const ClipFrame& frame, const Placement& placement,
                                      float weight = 1.0f);
 
-/// \brief The target's footprint normal for a relative mesh frame placed so (step 2 above); the
-///        placement's up axis when no target triangle lies inside the footprint. At copy time, on
-///        the source frame with the feature cut, it gives ClipFrame::base_normal.
-/// \pre as insert_relative_mesh (base_normal is not read).
-Vec3f footprint_normal(const InsertionTarget& target, const ClipFrame& frame, const Placement& placement);
-
 /// \brief Inserts a closed mesh (kind mesh), placed, merging it with the target surface where it
 ///        touches or enters it: its vertices below the surface (along the paste's up axis) and the
 ///        triangles using them are dropped, the rest is seated like a relative mesh (its new border
 ///        snapped onto the surface, the target taken out under it and the ring triangulated), so
 ///        the union shows no crack. A mesh wholly above the surface is appended as it is; one
-///        wholly below it adds nothing.
+///        wholly below it adds nothing; one whose new border cannot be joined to the surface
+///        (it folds in projection) is appended whole.
 void insert_mesh(InsertionTarget& target, const TriangleMesh& piece, const Placement& placement,
                  InsertionReport* report = nullptr);
 
