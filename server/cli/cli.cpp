@@ -43,7 +43,7 @@ std::string usage()
            "                                 --target renders the pastes onto another sequence of as\n"
            "                                 many frames (a full-resolution one; cuts do not transfer)\n"
            "  preview --project P.json [--target SEQ] [--frames A-B] [--every N] --out SHEET.png\n"
-           "        [--columns C] [--size WxH] [--elevation DEG] [--azimuth DEG] [--whole]\n"
+           "        [--columns C] [--size WxH] [--elevation DEG] [--azimuth DEG] [--zoom Z] [--whole]\n"
            "                                 a contact sheet of the edited frames, looking at the\n"
            "                                 pastes (--whole: at the whole frame), drawn by headless EGL\n"
            "\n"

@@ -71,7 +71,7 @@ std::pair<std::uint32_t, std::uint32_t> parse_size(const std::string& text)
 int preview_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err)
 {
     const Arguments a = Arguments::parse(args, {"whole"},
-                                         {"project", "target", "frames", "every", "out", "columns", "size", "elevation", "azimuth"});
+                                         {"project", "target", "frames", "every", "out", "columns", "size", "elevation", "azimuth", "zoom"});
     if (!a.positionals().empty()) throw UsageError("unexpected argument '" + a.positionals()[0] + "'");
     const fs::path project_file = a.required("project");
     const fs::path sheet = a.required("out");
@@ -80,6 +80,8 @@ int preview_command(const std::vector<std::string>& args, std::ostream& out, std
     const auto [width, height] = a.has("size") ? parse_size(a.required("size")) : std::pair<std::uint32_t, std::uint32_t>{320, 240};
     const float elevation = a.has("elevation") ? parse_float_value("elevation", a.required("elevation")) : 35.0f;
     const float azimuth = a.has("azimuth") ? parse_float_value("azimuth", a.required("azimuth")) : -30.0f;
+    const float zoom = a.has("zoom") ? parse_float_value("zoom", a.required("zoom")) : 1.0f;
+    if (!(zoom >= 0.1f && zoom <= 100.0f)) throw UsageError("--zoom must be within 0.1-100, got " + a.required("zoom"));
 
     const api::Project project = api::read_project(project_file);
     FrameStore store(project_target(project, project_file, a.value("target")));
@@ -96,17 +98,18 @@ int preview_command(const std::vector<std::string>& args, std::ostream& out, std
     } catch (const UsageError& e) {
         throw InputError(project_file.string(), {}, e.what());
     }
-    // The camera looks at the pastes (widened by half), or at the whole first frame with --whole
-    // or when nothing is pasted.
+    // The camera looks at the pastes (widened by half), or at the whole first target frame (as it
+    // is before the edits) with --whole or when nothing is pasted.
     BoundingBox box = a.has("whole") ? BoundingBox{} : pasted_box(project.edits, first, last);
     if (box.empty()) {
-        box = model.frame(first)->bounding_box();
+        box = store.frame(first)->mesh->bounding_box();
     } else {
         const Vec3f half = (box.max - box.min) * 0.25f;
         box.min -= half;
         box.max += half;
     }
-    const PreviewCamera camera = framing_camera(box, elevation, azimuth);
+    PreviewCamera camera = framing_camera(box, elevation, azimuth);
+    camera.eye = camera.target + (camera.eye - camera.target) * (1 / zoom);  // closer by the factor
     std::string chosen;
     const std::unique_ptr<Rasterizer> rasterizer = default_rasterizer(&chosen);
     ProgressPrinter progress(err, "drawing frames");

@@ -443,8 +443,8 @@ TEST(WakeTransfer, ThreeWakesOnTheOceanKeepTheSurfaceWholeAndAddTheirHeight)
             view.add(Vec3f{pastes[2].x - 4, pastes[2].y - 4, -1});
             view.add(Vec3f{pastes[2].x + 4, pastes[2].y + 4, 1});
             const PreviewCamera camera = framing_camera(view, 40, 160);
-            pictures.push_back(render_preview(sea, camera, 400, 300, *cpu));
-            pictures.push_back(render_preview(out, camera, 400, 300, *cpu));
+            pictures.push_back(render_preview(sea, camera, 320, 240, *cpu));
+            pictures.push_back(render_preview(out, camera, 320, 240, *cpu));
         }
     }
     write_png(artifact("wake_on_ocean.png"), contact_sheet(pictures, 2));
