@@ -25,6 +25,6 @@ token="$(od -An -N16 -tx1 /dev/urandom | tr -d ' \n')"
 echo
 echo "== stsculpt-server --demo on 127.0.0.1:$port"
 echo "Open the editor: http://127.0.0.1:$port/?token=$token"
-echo "(REST API: ../shared/spec/rest-api.md, proto/openapi.yaml.)"
+echo "(REST API: proto/openapi.yaml; CLI: proto/cli.md.)"
 STSCULPT_ADMIN_TOKEN="$token" exec "$root/build/bin/stsculpt-server" --host 127.0.0.1 --port "$port" \
   --data-root "$root/deploy/demo" --state-dir "$out/state" --demo

@@ -8,8 +8,8 @@ info:
     them into clips, pasting clips into animations (section 6), exporting edited frames and sharing
     clips in a feature library.
 
-    This file is the authoritative, complete form of `shared/spec/rest-api.md`: every route of that
-    outline is here, with the routes the server adds beyond it. `tests/contract` checks that it is
+    This file is the authoritative contract of the REST API: every route the server answers is
+    here. `tests/contract` checks that it is
     a valid OpenAPI 3 document and that its (method, path) pairs equal what
     `stsculpt-server --print-routes` prints. The batch CLI `stsculpt ... --json` prints the same
     JSON as the corresponding route (the encoders in `server/api/*.cpp` serve both).

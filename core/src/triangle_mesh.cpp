@@ -56,14 +56,6 @@ void TriangleMesh::set_attribute(VertexAttribute attribute)
         attributes.push_back(std::move(attribute));
 }
 
-bool TriangleMesh::remove_attribute(std::string_view name)
-{
-    auto it = std::find_if(attributes.begin(), attributes.end(), [&](const auto& a) { return a.name == name; });
-    if (it == attributes.end()) return false;
-    attributes.erase(it);
-    return true;
-}
-
 BoundingBox TriangleMesh::bounding_box() const
 {
     BoundingBox box;

@@ -2,7 +2,7 @@
 /// \file cli.h
 /// \brief The batch CLI `stsculpt` as a library, so tests run it without spawning processes.
 ///
-/// Contract (../../shared/spec/cli.md): human-readable text on `out`, or with `--json` exactly the
+/// Contract (proto/cli.md): human-readable text on `out`, or with `--json` exactly the
 /// JSON the corresponding REST route returns; progress on `err`. Exit code 0 on success, 2 for
 /// usage errors, 1 for anything else, with a message naming the file and the problem.
 

@@ -1136,7 +1136,7 @@ TEST(FeatureFileVersions, BaseUpAndModeRoundTrip)
         c.mode = modes[i];
         expect_round_trip(c);
         const Bytes b = encode_clip(c);
-        const Bytes& meta = split_sections(b)[0].payload;
+        const Bytes meta = split_sections(b)[0].payload;
         const std::size_t base_at = meta.size() - 28;
         EXPECT_EQ(get<float>(meta, base_at), -1.5f);
         EXPECT_EQ(get<float>(meta, base_at + 4), 0.001f);

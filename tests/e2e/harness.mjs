@@ -87,6 +87,9 @@ export async function launchBrowser(work, viewport = { width: 1280, height: 800 
 		viewport,
 		timeout: 60000,
 	});
+	// Waits on the server (a copy, a paste's frames) take several times longer when the suite
+	// runs the server under ASan than playwright's default 30 s allows.
+	context.setDefaultTimeout(120000);
 	const page = context.pages()[0] ?? (await context.newPage());
 	return { context, page };
 }

@@ -5,7 +5,6 @@ import assert from 'node:assert/strict';
 import { Api, ApiError } from '../../web_client/js/core/Api.js';
 import { Editor, DEFAULT_DETECTION } from '../../web_client/js/core/Editor.js';
 import { Signal } from '../../web_client/js/core/Signals.js';
-import { commandFromJSON } from '../../web_client/js/commands/Commands.js';
 
 /** A fetch that records requests and answers from a table of handlers. */
 function fakeServer(routes) {
@@ -81,20 +80,40 @@ test('paste, move, undo, redo: each a command; undo and redo call the server', a
 
 	await editor.setPaste('p1', { position: [1, 2, 3] });
 	assert.deepEqual(editor.pastes[0].position, [1, 2, 3]);
-	assert.deepEqual(editor.history.undos[1].previous, { position: post.body.position });
+	assert.equal(editor.lastCommand.name, 'change paste p1 (position)');
 
 	await editor.undo();
 	assert.ok(server.calls.some((c) => c.key === 'POST /animations/a1/undo'));
-	assert.equal(editor.history.redos.length, 1);
 	await editor.redo();
 	assert.ok(server.calls.some((c) => c.key === 'POST /animations/a1/redo'));
 	assert.deepEqual(changes.map((c) => c.revision), [4, 5, 6, 7], 'every change announced once, in order');
 	assert.deepEqual(changes[0].frames, [5, 6]);
+});
 
-	const json = JSON.parse(JSON.stringify(editor.history));
-	assert.deepEqual(json.undos.map((c) => c.type), ['AddPaste', 'SetPaste']);
-	const again = commandFromJSON(editor, json.undos[1]);
-	assert.deepEqual(again.fields, { position: [1, 2, 3] });
+test('undo and redo are named after the server\'s history, whichever session made the change', async () => {
+	const { editor, server } = editorWithPastes();
+	// This session pasted (r4); another session moved the paste since (r5). Undo undoes the move.
+	const entries = [{ description: 'paste crown (c1) at frame 5', revision: 4 }, { description: 'edit paste p1', revision: 5 }];
+	let position = 2;
+	const routes = {
+		'GET /animations/a1/history': () => [200, { revision: 5, position, entries }],
+		'POST /animations/a1/undo': () => [200, { revision: 6, frames: [5] }],
+		'POST /animations/a1/redo': () => [200, { revision: 7, frames: [5] }],
+	};
+	const fetch = server.fetch;
+	editor.api = new Api({ token: 'T', fetch: async (url, init) => {
+		const key = `${init.method} ${new URL(url, 'http://x').pathname.replace('/api/v1', '')}`;
+		if (key === 'POST /animations/a1/undo') position = 1;
+		if (key === 'POST /animations/a1/redo') position = 2;
+		if (routes[key]) return response(...routes[key]());
+		return fetch(url, init);
+	} });
+	editor.revision = 5;
+	const described = [];
+	editor.signals.revisionChanged.add((c) => described.push(c.description));
+	await editor.undo();
+	await editor.redo();
+	assert.deepEqual(described, ['undo edit paste p1', 'redo edit paste p1']);
 });
 
 test('undo with no command of this session still undoes the server\'s last change', async () => {
@@ -177,18 +196,18 @@ test('a signal listener that throws does not stop the others', () => {
 	assert.deepEqual(seen, [1]);
 });
 
-test('a command whose undo the server refuses stays undoable', async () => {
-	const { History } = await import('../../web_client/js/core/History.js');
-	const history = new History();
-	let refuse = true;
-	const command = { execute: async () => {}, undo: async () => { if (refuse) throw new Error('refused'); }, redo: async () => {} };
-	await history.execute(command);
-	await assert.rejects(history.undo(), /refused/);
-	assert.deepEqual([history.undos.length, history.redos.length], [1, 0]);
-	refuse = false;
-	assert.equal(await history.undo(), command);
-	assert.deepEqual([history.undos.length, history.redos.length], [0, 1]);
-	assert.equal(await history.undo(), null, 'nothing left here');
+test('an undo the server refuses is an error in words and changes nothing', async () => {
+	const server = fakeServer({
+		'GET /animations/a1/history': () => [200, { revision: 3, position: 0, entries: [] }],
+		'POST /animations/a1/undo': () => [409, { type: 'about:blank', title: 'Conflict', status: 409, detail: 'nothing to undo' }],
+	});
+	const editor = new Editor(new Api({ token: 'T', fetch: server.fetch }));
+	editor.animationId = 'a1';
+	editor.revision = 3;
+	const changes = [];
+	editor.signals.revisionChanged.add((c) => changes.push(c));
+	await assert.rejects(editor.undo(), /Could not undo: not possible right now \(nothing to undo\)/);
+	assert.deepEqual([editor.revision, changes.length], [3, 0]);
 });
 
 test('keys: set with an interpolation, delete with the delete shortcut when one is selected, else the paste goes', async () => {
@@ -214,8 +233,7 @@ test('keys: set with an interpolation, delete with the delete shortcut when one 
 	assert.deepEqual(patches()[4].keys.rotation, { interpolation: 'linear', keys: [[0, [1, 0, 0, 0]]] });
 	assert.equal(editor.selectedKey, null, 'the deleted key is no longer selected');
 	assert.deepEqual(selections.at(-1), null);
-	assert.equal(editor.history.undos.at(-1).type, 'SetPaste', 'one undoable command');
-	assert.deepEqual(editor.history.undos.at(-1).previous.keys.rotation.keys.length, 2, 'its previous state has the key');
+	assert.equal(editor.lastCommand.name, 'change paste p1 (keys)', 'one command, one PATCH of the keys');
 	await assert.rejects(editor.deleteKey('p1', 'rotation', 2), /no rotation key at clip time 2/);
 
 	await editor.deleteSelected();

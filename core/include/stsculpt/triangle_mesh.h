@@ -47,7 +47,6 @@ struct TriangleMesh {
     /// Adds or replaces the attribute with the same name.
     /// \throw UsageError when its size does not match vertex_count() * components.
     void set_attribute(VertexAttribute attribute);
-    bool remove_attribute(std::string_view name);
 
     BoundingBox bounding_box() const;
     /// Heap bytes held (capacities, not sizes), for the frame store's memory budget.

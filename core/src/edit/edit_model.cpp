@@ -365,13 +365,17 @@ struct EditModel::State {
                                                                     : prepare_target(t, *frame, parts);
         // Overlapping stamps add: every displacement is measured against the same base frame. The
         // first one is applied as it is, so that a single paste is bit for bit the insertion.
+        // A coarse target is refined under every stamp first, so that they all move one mesh.
         if (!stamps.empty()) {
+            for (const Piece& stamp : stamps)
+                refine_under_stamp(target, stamp.frame->differential, stamp.placement, stamp.frame->bbox.diagonal());
             const std::vector<Vec3f> start = target.mesh().positions;
             insert_clip_frame(target, *stamps[0].frame, stamps[0].placement, stamps[0].weight);
             std::vector<Vec3f> result = target.mesh().positions;
             for (std::size_t i = 1; i < stamps.size(); ++i) {
                 target.mesh().positions = start;
                 insert_clip_frame(target, *stamps[i].frame, stamps[i].placement, stamps[i].weight);
+                if (target.mesh().vertex_count() != start.size()) throw Error("edit model: a stamp changed the refined target's vertices");
                 const std::vector<Vec3f>& moved = target.mesh().positions;
                 for (std::size_t v = 0; v < moved.size(); ++v) result[v] += moved[v] - start[v];
             }

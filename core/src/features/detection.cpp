@@ -364,7 +364,6 @@ std::optional<std::size_t> FeatureDetector::find_feature(std::uint32_t id) const
     return it->second;
 }
 
-std::span<const float> FeatureDetector::raw_curvature(std::size_t t) const { return *state_->result(t).raw; }
 std::span<const float> FeatureDetector::diffused_curvature(std::size_t t) const { return *state_->result(t).diffused; }
 const VertexMask& FeatureDetector::region(std::size_t t) const { return *state_->result(t).region; }
 std::span<const std::int32_t> FeatureDetector::components(std::size_t t) const

@@ -28,7 +28,8 @@ Placement in_place(const ClipBase& base)
 }
 
 /// The stamp pasted on a flat target at the height of its base (ClipFrame::stamp_transfer_error):
-/// a grid over the stamp window and a fifth around it, spaced like S's median edge, in the plane
+/// a grid over the stamp window and a fifth around it, spaced like S's median edge but fine enough
+/// that refine_under_stamp leaves it (under three times the stamp's edge, two texels), in the plane
 /// of the stamp's frame; the truth is S with S' moved onto that plane.
 float stamp_transfer_error(const MeshPart& part, std::span<const Vec3f> smoothed, const DifferentialRepresentation& stamp,
                            float feature_length)
@@ -37,10 +38,11 @@ float stamp_transfer_error(const MeshPart& part, std::span<const Vec3f> smoothed
     std::vector<float> edges;
     for (const Triangle& t : part.mesh.triangles)
         for (int c = 0; c < 3; ++c) edges.push_back(distance(part.mesh.positions[t[c]], part.mesh.positions[t[(c + 1) % 3]]));
-    if (edges.empty() || !(f.half_u > 0) || !(f.half_v > 0)) return 0;
+    if (edges.empty() || !(f.half_u > 0) || !(f.half_v > 0) || stamp.displacement.width == 0 || stamp.displacement.height == 0) return 0;
     std::nth_element(edges.begin(), edges.begin() + std::ptrdiff_t(edges.size() / 2), edges.end());
     const float half_u = 1.2f * f.half_u, half_v = 1.2f * f.half_v;
-    const float spacing = std::max(edges[edges.size() / 2], std::max(half_u, half_v) / 256.0f);
+    const float texel = std::min(2 * f.half_u / float(stamp.displacement.width), 2 * f.half_v / float(stamp.displacement.height));
+    const float spacing = std::max(std::min(edges[edges.size() / 2], 2.5f * 2 * texel), std::max(half_u, half_v) / 256.0f);
     const auto nu = std::uint32_t(std::ceil(2 * half_u / spacing)) + 1, nv = std::uint32_t(std::ceil(2 * half_v / spacing)) + 1;
     TriangleMesh plane;
     plane.positions.reserve(std::size_t(nu) * nv);

@@ -8,6 +8,7 @@
 #include "geometry/point_kd_tree.h"
 #include "stsculpt/error.h"
 #include "stsculpt/geometry/normals.h"
+#include "stsculpt/geometry/refinement.h"
 #include "stsculpt/representation/representation.h"
 #include "stsculpt/representation/seating.h"
 
@@ -24,6 +25,18 @@ Vec3f unplace(const Placement& p, const Vec3f& q)
     const Quat inverse{p.rotation.w, -p.rotation.x, -p.rotation.y, -p.rotation.z};
     const Vec3f d = inverse.rotate(q - p.pivot - p.translation);
     return Vec3f{d.x / p.scale.x, d.y / p.scale.y, d.z / p.scale.z} + p.pivot;
+}
+
+/// The scaled source's edge length a stamp was made for: two texels (its resolution rule) times
+/// the placement's smallest scale.
+float stamp_edge(const DifferentialRepresentation& stamp, const Placement& placement)
+{
+    const LocalFrame& f = stamp.frame;
+    const auto& image = stamp.displacement;
+    if (image.width == 0 || image.height == 0) return 0;
+    const float texel = std::min(2 * f.half_u / float(image.width), 2 * f.half_v / float(image.height));
+    const float scale = std::min({std::fabs(placement.scale.x), std::fabs(placement.scale.y), std::fabs(placement.scale.z)});
+    return 2 * texel * scale;
 }
 
 } // namespace
@@ -92,6 +105,50 @@ void InsertionTarget::replace_mesh(TriangleMesh mesh)
     index_.reset();
 }
 
+bool refine_under_stamp(InsertionTarget& target, const DifferentialRepresentation& stamp, const Placement& placement, float feature_length)
+{
+    const LocalFrame& frame = stamp.frame;
+    const float fine = stamp_edge(stamp, placement);
+    if (!(fine > 0) || target.mesh().vertex_count() == 0) return false;
+    const TriangleMesh& mesh = target.mesh();
+    // The window's box, centred on the target's surface as insert_differential's.
+    const float half_n = 0.5f * feature_length;
+    const float seat = frame.to_local(unplace(placement, mesh.positions[target.nearest_vertex(placement.apply(frame.origin))])).z;
+    auto local = [&](const Vec3f& q) { return frame.to_local(unplace(placement, q)); };
+    // Local units to placed ones: the smallest scale, as for `fine`.
+    const float scale = std::min({std::fabs(placement.scale.x), std::fabs(placement.scale.y), std::fabs(placement.scale.z)});
+    auto in_window = [&](const Vec3f& l) {
+        return std::fabs(l.x) <= frame.half_u && std::fabs(l.y) <= frame.half_v && std::fabs(l.z - seat) <= half_n;
+    };
+    // The target's edges measured as the stamp's resolution rule measured the source's: lengths
+    // projected on the stamp's plane, at their 10th percentile (StampOptions::edge_quantile), so
+    // that a target at the source's own resolution (a paste in place) is never refined.
+    std::vector<float> lengths;
+    for (const Triangle& t : mesh.triangles) {
+        const Vec3f a = local(mesh.positions[t[0]]), b = local(mesh.positions[t[1]]), c = local(mesh.positions[t[2]]);
+        if (!in_window(a) || !in_window(b) || !in_window(c)) continue;
+        for (const auto& [p, q] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}})
+            if (const float l = scale * std::hypot(p.x - q.x, p.y - q.y); l > 0) lengths.push_back(l);
+    }
+    if (lengths.empty()) return false;
+    const std::size_t k = lengths.size() / 10;
+    std::nth_element(lengths.begin(), lengths.begin() + std::ptrdiff_t(k), lengths.end());
+    if (!(lengths[k] > 3 * fine)) return false;
+    RefinementOptions options;
+    options.max_edge = [&](const Vec3f& p) {
+        const Vec3f l = local(p);
+        if (std::fabs(l.z - seat) > half_n) return INFINITY;
+        const float du = std::max(0.0f, std::fabs(l.x) - frame.half_u), dv = std::max(0.0f, std::fabs(l.y) - frame.half_v);
+        return fine + 0.5f * scale * std::hypot(du, dv);
+    };
+    const float area = 4 * frame.half_u * frame.half_v * scale * scale;
+    options.max_new_vertices = std::size_t(std::min(8.0f * area / (fine * fine), 4e6f)) + 1000;
+    TriangleMesh refined = mesh;
+    if (refine(refined, options).new_vertices == 0) return false;
+    target.replace_mesh(std::move(refined));
+    return true;
+}
+
 InsertionReport insert_differential(InsertionTarget& target, const DifferentialRepresentation& stamp,
                                     const Placement& placement, float feature_length, float weight)
 {
@@ -104,13 +161,19 @@ InsertionReport insert_differential(InsertionTarget& target, const DifferentialR
     // target's surface at n0's height along the stamp's normal, not at the stamp's own centre: a
     // stamp placed above or below the surface (a paste whose base is not at the height this
     // frame's S' had) still sits on it.
-    const std::uint32_t n0 = target.nearest_vertex(placement.apply(frame.origin));
+    std::uint32_t n0 = target.nearest_vertex(placement.apply(frame.origin));
     const float half_n = 0.5f * feature_length;
-    const float seat = frame.to_local(unplace(placement, mesh.positions[n0])).z;
+    float seat = frame.to_local(unplace(placement, mesh.positions[n0])).z;
     auto inside_box = [&](const Vec3f& q) {
         const Vec3f l = frame.to_local(unplace(placement, q));
         return std::fabs(l.x) <= frame.half_u && std::fabs(l.y) <= frame.half_v && std::fabs(l.z - seat) <= half_n;
     };
+    // A target much coarser than the stamp (an ocean's 17 cm under a wake's 4 cm, scaled) is
+    // refined first where the stamp lands, so that its detail has vertices to move.
+    if (refine_under_stamp(target, stamp, placement, feature_length)) {
+        n0 = target.nearest_vertex(placement.apply(frame.origin));
+        seat = frame.to_local(unplace(placement, mesh.positions[n0])).z;
+    }
 
     std::vector<std::int32_t> labels(mesh.vertex_count(), -1);
     std::vector<std::uint32_t> queue{n0};

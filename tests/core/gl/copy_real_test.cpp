@@ -73,13 +73,15 @@ std::vector<std::uint32_t> moved(const TriangleMesh& before, const TriangleMesh&
     return result;
 }
 
-/// Checks a paste: valid, finite, and every moved vertex inside the placed stamp's box or one ring
-/// from it (neighbours found from the triangle list here).
+/// Checks a paste: valid, finite, and every moved vertex of the target inside the placed stamp's
+/// box or one ring from it (neighbours found from the triangle list here). A target coarser than
+/// the stamp is refined first (refine_under_stamp): its vertices keep their indices, new ones come
+/// after them; else the triangles are the target's.
 void expect_paste_confined(const TriangleMesh& before, const TriangleMesh& after, const DifferentialRepresentation& stamp,
                            const Placement& placement, float feature_length)
 {
-    ASSERT_EQ(after.vertex_count(), before.vertex_count());
-    ASSERT_EQ(after.triangles, before.triangles);
+    ASSERT_GE(after.vertex_count(), before.vertex_count());
+    if (after.vertex_count() == before.vertex_count()) EXPECT_EQ(after.triangles, before.triangles);
     EXPECT_NO_THROW(validate(after, "pasted frame"));
     const Quat inverse{placement.rotation.w, -placement.rotation.x, -placement.rotation.y, -placement.rotation.z};
     auto in_box = [&](const Vec3f& q) {
@@ -263,6 +265,8 @@ TEST_F(CrownClip, PasteOnTheOcean)
     InsertionTarget target(frame);
     const InsertionReport report = insert_clip_frame(target, *fr, placement);
     expect_paste_confined(frame, target.mesh(), fr->differential, placement, fr->bbox.diagonal());
+    // The ocean (about 17 cm edges) is coarser than the crown's stamp scaled 8 times: refined under it.
+    EXPECT_GT(target.mesh().vertex_count(), frame.vertex_count());
     float stamp_peak = 0;
     const auto& d = fr->differential.displacement;
     for (std::size_t i = 0; i < std::size_t(d.width) * d.height; ++i)

@@ -372,12 +372,7 @@ TEST(WakeTransfer, ThreeWakesOnTheOceanKeepTheSurfaceWholeAndAddTheirHeight)
         const std::size_t added_loops = test::check_mesh(out).boundary_loops - test::check_mesh(sea).boundary_loops;
         new_loops += added_loops;
         if (added_loops) std::printf("  frame %u: %zu new boundary loops\n", t, added_loops);
-        const test::HeightField sea_height(sea, 0.5f);
-        std::vector<Vec3f> out_normals(out.vertex_count());
-        for (const Triangle& tr : out.triangles) {
-            const Vec3f n = cross(out.positions[tr[1]] - out.positions[tr[0]], out.positions[tr[2]] - out.positions[tr[0]]);
-            for (std::uint32_t v : tr) out_normals[v] += n;
-        }
+        const test::HeightField sea_height(sea, 0.5f), out_height(out, 0.25f);
         const TriangleMesh& source = *wake.frame(t)->mesh;
         const test::HeightField source_height(source, 0.02f);
         const float level = flat_level(source);
@@ -424,18 +419,30 @@ TEST(WakeTransfer, ThreeWakesOnTheOceanKeepTheSurfaceWholeAndAddTheirHeight)
                     const Vec3f &a = out.positions[tr[c]], &b = out.positions[tr[(c + 1) % 3]];
                     if (in_box(to_source(a)) && in_box(to_source(b))) longest_ratio = std::max(longest_ratio, distance(a, b) / limit);
                 }
-            // Heights added to the sea, against the scaled source's height above its level, where
-            // the result faces up (not down a wall, as the hull's cavity has).
-            for (std::size_t v = 0; v < out.positions.size(); ++v) {
-                const Vec3f& p = out.positions[v];
-                const Vec3f q = to_source(p);
-                if (!in_box(q) || !(out_normals[v].z > 0.7f * norm(out_normals[v]))) continue;
-                const std::vector<float> under = sea_height.heights(p.x, p.y);
-                const std::vector<float> src = source_height.heights(q.x, q.y);
-                if (under.size() != 1 || src.size() != 1) continue;  // off the sea, or a fold / the hull's walls
-                samples.push_back({p.z - under[0], s * (src[0] - level), in_region.nearest(q, 1) / source_edge,
-                                   in_rest.nearest(q, 1) / source_edge});
-            }
+            // Heights added to the sea, against the scaled source's height above its level, on a
+            // grid of the source's (x, y) one source edge apart (so that a refined target does not
+            // weigh its refined parts more), where the result is one sheet facing up (not a fold,
+            // nor down a wall, as the hull's cavity has: slope under 45 degrees).
+            auto from_source = [&](float x, float y) {
+                const Vec3f d = placement.rotation.rotate(Vec3f{(x - placement.pivot.x) * s, (y - placement.pivot.y) * s, 0});
+                return Vec3f{d.x + placement.pivot.x + placement.translation.x, d.y + placement.pivot.y + placement.translation.y, 0};
+            };
+            const float h = 0.25f * s * source_edge;
+            auto single = [&](float x, float y) {
+                const std::vector<float> z = out_height.heights(x, y);
+                return z.size() == 1 ? z[0] : NAN;
+            };
+            for (float qy = clip_box.min.y; qy <= clip_box.max.y; qy += source_edge)
+                for (float qx = clip_box.min.x; qx <= clip_box.max.x; qx += source_edge) {
+                    const Vec3f p = from_source(qx, qy), q{qx, qy, 0};
+                    const float z = single(p.x, p.y), zx = single(p.x + h, p.y), zy = single(p.x, p.y + h);
+                    if (!std::isfinite(z) || !std::isfinite(zx) || !std::isfinite(zy) || std::hypot(zx - z, zy - z) > h) continue;
+                    const std::vector<float> under = sea_height.heights(p.x, p.y);
+                    const std::vector<float> src = source_height.heights(q.x, q.y);
+                    if (under.size() != 1 || src.size() != 1) continue;  // off the sea, or a fold / the hull's walls
+                    samples.push_back({z - under[0], s * (src[0] - level), in_region.nearest(q, 1) / source_edge,
+                                       in_rest.nearest(q, 1) / source_edge});
+                }
         }
         if ((t - clip->start()) % 8 == 4) {
             // The ocean and the edited ocean side by side, close on the largest paste.

@@ -4,7 +4,6 @@
 // No DOM and no WebGL, so it runs under node with a fake Api.
 
 import { createSignals, SIGNAL_NAMES } from './Signals.js';
-import { History } from './History.js';
 import { AddPasteCommand, SetPasteCommand, RemovePasteCommand, CutCommand } from '../commands/Commands.js';
 import { wrapFrame, stepFrame } from './timeline.js';
 import { setKey, removeKey, hasKey } from './trajectory.js';
@@ -21,7 +20,6 @@ export class Editor {
 	constructor(api) {
 		this.api = api;
 		this.signals = createSignals(SIGNAL_NAMES);
-		this.history = new History();
 		this.animation = null;
 		this.animationId = null;
 		this.revision = 0;
@@ -46,6 +44,7 @@ export class Editor {
 		this.selectedKey = null; // {pasteId, channel, t}: what the delete key removes first
 		this.display = { mode: 'curvature', showRegion: true };
 		this.serverHistory = null;
+		this.lastCommand = null; // the last edit this session made
 		this.detectionSerial = 0;
 	}
 
@@ -75,7 +74,7 @@ export class Editor {
 		this.frame = 0;
 		this.selection = [];
 		this.selectedPaste = null;
-		this.history.clear();
+		this.lastCommand = null;
 		const detection = await this.api.getDetection(id);
 		this.detected = detection.detected;
 		const { detected, color_range: colorRange, ...parameters } = detection;
@@ -235,10 +234,7 @@ export class Editor {
 	}
 
 	async setPaste(pasteId, fields) {
-		const current = this.pastes.find((p) => p.id === pasteId);
-		const previous = {};
-		if (current) for (const k of Object.keys(fields)) previous[k] = current[k];
-		await this.execute(new SetPasteCommand(this, pasteId, fields, previous));
+		await this.execute(new SetPasteCommand(this, pasteId, fields));
 	}
 
 	async removePaste(pasteId) {
@@ -246,22 +242,28 @@ export class Editor {
 	}
 
 	async execute(command) {
-		await this.history.execute(command);
+		await command.execute();
+		this.lastCommand = command;
 		await this.refreshPastes();
 		await this.refreshHistory();
 	}
 
-	/** Undo: the last command of this session, else the server's last change (another session's). */
+	/**
+	 * Undo and redo the animation's last change, whichever session made it (the server's history is
+	 * shared), named after its entry in GET /history.
+	 */
 	async undo() {
-		const command = await this.history.undo();
-		if (!command) this.applyChange(await this.api.undo(this.animationId), 'undo');
+		if (!this.serverHistory) await this.refreshHistory();
+		const entry = this.serverHistory?.entries?.[this.serverHistory.position - 1];
+		this.applyChange(await this.api.undo(this.animationId), entry ? `undo ${entry.description}` : 'undo');
 		await this.refreshPastes();
 		await this.refreshHistory();
 	}
 
 	async redo() {
-		const command = await this.history.redo();
-		if (!command) this.applyChange(await this.api.redo(this.animationId), 'redo');
+		if (!this.serverHistory) await this.refreshHistory();
+		const entry = this.serverHistory?.entries?.[this.serverHistory.position];
+		this.applyChange(await this.api.redo(this.animationId), entry ? `redo ${entry.description}` : 'redo');
 		await this.refreshPastes();
 		await this.refreshHistory();
 	}

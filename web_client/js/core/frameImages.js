@@ -1,7 +1,7 @@
 // The viewport's flipbook policy: on a software rasteriser a 50k-vertex frame costs far more to
 // draw than to copy, so the viewport keeps the image it drew of each frame while playing and
 // shows it again on the next pass (as the flipbook or "playblast" of animation tools), for as
-// long as nothing but the frame changed. These are its pure decisions; js/FrameImages.js holds
+// long as nothing but the frame changed. These are its pure decisions; js/Flipbook.js holds
 // the images. No DOM, no WebGL: node's test runner covers it.
 
 /**

@@ -1,7 +1,7 @@
 // The 3D view: the current frame's mesh, orbit/pan/zoom, lights that show the liquid's shape,
 // clicks that pick features (or paint), the paste gizmo and the trajectory path. Renders on
 // demand: only when a signal asks for it. On a software rasteriser it also keeps a flipbook
-// (FrameImages): what it drew of each frame while playing is shown again on the next pass, until
+// (Flipbook): what it drew of each frame while playing is shown again on the next pass, until
 // anything but the frame changes (camera, colours, overlays, size), which drops the images.
 
 import * as THREE from 'three';
@@ -10,7 +10,7 @@ import { TransformControls } from 'three/addons/controls/TransformControls.js';
 import { trajectoryPath, clipTimeAt, movePathPoint, trajectoryOffset, shownClipTime, keyedValue, isKeyed } from '../core/trajectory.js';
 import { TrajectoryDrag } from './TrajectoryDrag.js';
 import { isSoftwareRenderer, viewStamp } from '../core/frameImages.js';
-import { FrameImages } from '../FrameImages.js';
+import { Flipbook } from '../Flipbook.js';
 
 // Flipbook memory (48 frames of a 940 x 673 canvas take 121 MB): frames past it are drawn live.
 const FLIPBOOK_BUDGET_BYTES = 192 * 2 ** 20;
@@ -32,7 +32,7 @@ export function Viewport(editor, cache, tools) {
 	const rendererInfo = gl.getExtension('WEBGL_debug_renderer_info');
 	const rendererName = String(gl.getParameter(rendererInfo ? rendererInfo.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
 	// On a GPU a frame draws in about a millisecond: no images are kept there.
-	const flipbook = isSoftwareRenderer(rendererName) ? new FrameImages(renderer, FLIPBOOK_BUDGET_BYTES) : null;
+	const flipbook = isSoftwareRenderer(rendererName) ? new Flipbook(renderer, FLIPBOOK_BUDGET_BYTES) : null;
 	let images = flipbook;
 
 	const scene = new THREE.Scene();

@@ -133,7 +133,6 @@ public:
     std::optional<std::size_t> find_feature(std::uint32_t id) const;
 
     /// Per-frame results, valid until the next non-const call. \throw NotFoundError.
-    std::span<const float> raw_curvature(std::size_t frame) const;  ///< scale-free, before diffusion
     std::span<const float> diffused_curvature(std::size_t frame) const;  ///< scale-free, after beta steps
     const VertexMask& region(std::size_t frame) const;  ///< R^t, after morphology and painting
     std::span<const std::int32_t> components(std::size_t frame) const;  ///< per vertex, -1 outside R^t

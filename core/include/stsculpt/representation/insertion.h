@@ -102,8 +102,19 @@ struct InsertionReport {
     std::size_t seam_triangles = 0;  ///< triangles made between the piece's border and the target
 };
 
+/// Refines the target where a placed stamp lands if it is much coarser there than the stamp
+/// (the 10th percentile of its edges inside the stamp's window, projected on the stamp's plane,
+/// more than three times the scaled source's edge: two texels, the stamp's resolution rule, times
+/// the placement's smallest scale): to that edge inside the window, graded back
+/// to the target's own size around it (an edge may grow by half of its distance from the window;
+/// geometry/refinement.h). New vertices are appended; the others keep their indices and positions.
+/// Returns whether it refined. insert_differential does this first; a caller applying several
+/// stamps against one base (overlapping pastes) does it for all of them before any.
+bool refine_under_stamp(InsertionTarget& target, const DifferentialRepresentation& stamp, const Placement& placement,
+                        float feature_length);
+
 /// Inserts a differential representation, placed, with its displacement multiplied by `weight`
-/// (fades). \param feature_length L(F) of the frame feature, before scaling.
+/// (fades), after refine_under_stamp. \param feature_length L(F) of the frame feature, before scaling.
 /// \throw UsageError for a non-finite weight or an empty target.
 InsertionReport insert_differential(InsertionTarget& target, const DifferentialRepresentation& stamp,
                                     const Placement& placement, float feature_length, float weight = 1.0f);

@@ -5,7 +5,7 @@
 
 import { imageSlots, sameStamp } from './core/frameImages.js';
 
-export class FrameImages {
+export class Flipbook {
 	/**
 	 * @param {THREE.WebGLRenderer} renderer its context must be WebGL 2, without MSAA (a blit
 	 *   from a multisampled buffer would resolve rather than copy)
