@@ -40,6 +40,26 @@ info:
       directly (`200`/`201`) when the work is already done.
     - Every animation has a `revision` that increases with each change (detection, paint, cut,
       paste, undo, redo); frame responses carry it in their `ETag`.
+    - Durable editing: every change answered `2xx` (a load's source and name, detection
+      parameters, paint strokes, clips, pastes with their fields, keys and trajectory, cuts, undo
+      and redo) is written to the state's database (SQLite in `--state-dir`, or the PostgreSQL
+      `--library`) before the answer, and survives a restart, a crash or `kill -9`. After a start
+      the animations, their edit stacks and clips are listed at once under the same ids,
+      revisions and ETags; frames and detection results come back when first asked for (a
+      detection made again reports its progress as a `restore` job and `restore` events on the
+      animation's stream). A frame served after a restart is byte-identical to the one served
+      before. An animation whose source vanished from the data root (or changed) stays listed with
+      `state: failed` and an `error` naming the source; its routes answer `409` saying so, and it
+      comes back with its edits once the source is back as it was.
+    - Replicas sharing one PostgreSQL `--library` share the edits: a replica picks up another
+      one's changes of an animation when that animation is opened (`GET /api/v1/animations/{id}`)
+      or listed; a change made on a copy another replica changed first answers `409` (the copy is
+      reloaded: repeat the change).
+    - Quotas: the bytes a user's saved sessions hold (edit history, strokes, clips, export
+      results) are bounded by `--user-quota` (default 10 GiB); a request that would pass it
+      answers `403` (`Forbidden`, the detail naming `--user-quota`), and changes nothing. Deleting clips,
+      pastes' history (by deleting the animation) or waiting for export results to expire frees
+      room.
     - Ids (`{id}`, `{job}`, `{pid}`) are opaque URL-safe strings. Frame numbers `{t}` and clip
       frame numbers `{k}` are 0-based integers.
   license:
@@ -554,6 +574,22 @@ paths:
         "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
         "404": { $ref: "#/components/responses/NotFound" }
+    delete:
+      tags: [clips]
+      operationId: deleteClip
+      summary: Delete a clip that no paste of any animation's stack uses
+      description: |
+        The clip answers 404 from then on and its bytes stop counting toward the owner's
+        `--user-quota`. An undo step that brings back a paste of it still works (its file is kept
+        while an undo or redo step names it, and removed once none does). 409 while a paste in an
+        animation's current stack uses it (the detail names the animation and the paste).
+      responses:
+        "204": { description: Deleted. }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
 
   /api/v1/clips/{id}/file:
     parameters:
@@ -989,7 +1025,11 @@ paths:
       summary: The result of a finished job (an export's zip)
       description: |
         409 while the job is queued or running, or when it failed or was cancelled; 404 for a job
-        whose result is JSON only (see `result` in `GET /api/v1/jobs/{job}`).
+        whose result is JSON only (see `result` in `GET /api/v1/jobs/{job}`). An export's file is
+        kept on disk (`--state-dir/results/<job>`) for `--export-ttl` seconds after the job ends
+        (default 86400), restarts included; after that this answers 404 saying it expired, while
+        `GET /api/v1/jobs/{job}` still reports the job done. A job cut off by a restart is
+        reported `failed` with an `error` saying so.
       responses:
         "200":
           description: "The file result: for export jobs a zip (`Content-Disposition: attachment; filename=\"<name>-export.zip\"`)."
@@ -1231,20 +1271,30 @@ components:
         application/problem+json:
           schema: { $ref: "#/components/schemas/Problem" }
     Forbidden:
-      description: A resource of another user that is not shared, an admin-only route, or a path outside the data root.
+      description: A resource of another user that is not shared, an admin-only route, a path outside the data root, or a change that would take the user's stored bytes over `--user-quota` (loading, paint, clips, pastes, exports; nothing is stored).
       content:
         application/problem+json:
           schema: { $ref: "#/components/schemas/Problem" }
+          example:
+            type: about:blank
+            title: Forbidden
+            status: 403
+            detail: "user 'alice' stores 10737000000 bytes; 524288 more would pass its quota of 10737418240 bytes (--user-quota): delete clips, animations or wait for export results to expire"
     NotFound:
       description: An id that does not exist, or a frame number out of range.
       content:
         application/problem+json:
           schema: { $ref: "#/components/schemas/Problem" }
     Conflict:
-      description: The resource is not in a state for this (still loading, nothing to undo or redo, a job not done, a name taken).
+      description: The resource is not in a state for this (still loading, nothing to undo or redo, a job not done, a name taken, a clip still pasted, an animation whose source vanished from the data root or changed, a copy another replica changed first).
       content:
         application/problem+json:
           schema: { $ref: "#/components/schemas/Problem" }
+          example:
+            type: about:blank
+            title: Conflict
+            status: 409
+            detail: "animation 'a1' failed to load: its source 'splash-flip-32' cannot be opened any more (...); its saved edits are kept and come back once the source is there again"
     PayloadTooLarge:
       description: The body is larger than the server's limit (256 MiB by default).
       content:

@@ -1,8 +1,10 @@
 #include "api/project_json.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
@@ -65,10 +67,11 @@ std::uint32_t read_checksum(const detail::Reader& r, const json& j, const std::s
 
 // ---------------------------------------------------------------- encoding
 
-json paste_json(const PasteParameters& p, std::size_t clip_index)
+json paste_json(const PasteEdit& p, std::size_t clip_index)
 {
     json j = {{"type", "paste"}, {"clip", clip_index}};
-    j.update(paste_parameters_json(p));
+    if (!p.id.empty()) j["id"] = p.id;
+    j.update(paste_parameters_json(p.parameters));
     return j;
 }
 
@@ -77,16 +80,51 @@ json cut_json(const CutEdit& c)
     json parts = json::array();
     for (const auto& part : c.parts)
         parts.push_back({{"frame", part.frame}, {"closed", part.closed}, {"vertices", part.vertices}});
-    return {{"type", "cut"}, {"label", c.label}, {"parts", std::move(parts)}};
+    json j = {{"type", "cut"}, {"label", c.label}, {"parts", std::move(parts)}};
+    if (!c.id.empty()) j["id"] = c.id;
+    return j;
+}
+
+/// The "clips" and "edits" arrays of an edit list, each clip's file as `written` makes it.
+json encode_edit_list(std::span<const Edit> edits, const std::function<std::string(const std::string&)>& written)
+{
+    json clips = json::array();
+    std::map<std::pair<std::string, std::uint32_t>, std::size_t> clip_index;
+    json edit_list = json::array();
+    for (const Edit& e : edits) {
+        if (const auto* paste = std::get_if<PasteEdit>(&e)) {
+            const std::string file = written(paste->clip.file);
+            const auto key = std::make_pair(file, paste->clip.checksum);
+            auto it = clip_index.find(key);
+            if (it == clip_index.end()) {
+                it = clip_index.emplace(key, clips.size()).first;
+                clips.push_back({{"file", file}, {"checksum", hex32(paste->clip.checksum)}});
+            }
+            edit_list.push_back(paste_json(*paste, it->second));
+        } else {
+            edit_list.push_back(cut_json(std::get<CutEdit>(e)));
+        }
+    }
+    return {{"clips", std::move(clips)}, {"edits", std::move(edit_list)}};
 }
 
 // ---------------------------------------------------------------- decoding
 
 using detail::Reader;
 
+/// An edit's "id" (version 2 on), checked as the server's ids are: short, printable ASCII.
+std::string read_edit_id(const Reader& r, const json& j, const std::string& field)
+{
+    const std::string id = r.string(j, field);
+    if (id.empty() || id.size() > 64 || std::any_of(id.begin(), id.end(), [](char c) { return c <= 0x20 || c >= 0x7f; }))
+        r.fail(field, "expected 1 to 64 printable ASCII characters without spaces");
+    return id;
+}
+
 CutEdit read_cut(const Reader& r, const json& j, const std::string& field, std::size_t frames)
 {
     CutEdit cut;
+    if (j.contains("id")) cut.id = read_edit_id(r, j["id"], field + ".id");
     if (j.contains("label")) cut.label = r.string(j["label"], field + ".label");
     const json& parts = r.array(j["parts"], field + ".parts");
     for (std::size_t i = 0; i < parts.size(); ++i) {
@@ -104,6 +142,60 @@ CutEdit read_cut(const Reader& r, const json& j, const std::string& field, std::
         cut.parts.push_back(std::move(part));
     }
     return cut;
+}
+
+/// The "clips" entries (file as written, CRC-32) and the "edits" of an edit list, every field
+/// checked; a paste's ClipReference is left empty and its index into the clips returned beside it.
+struct DecodedEditList {
+    std::vector<std::pair<std::string, std::uint32_t>> clips;
+    std::vector<Edit> edits;
+    std::vector<std::size_t> paste_clip;  ///< per edit, the clip index (pastes only)
+};
+
+DecodedEditList decode_edit_list(const Reader& r, const json& clips, const json& edits, std::size_t frames, bool with_ids)
+{
+    DecodedEditList out;
+    r.array(clips, "clips");
+    for (std::size_t i = 0; i < clips.size(); ++i) {
+        const std::string f = Reader::index("clips", i);
+        r.object(clips[i], f, {"file", "checksum"}, {"file", "checksum"});
+        const std::string file = r.string(clips[i]["file"], f + ".file");
+        if (file.empty()) r.fail(f + ".file", "empty path");
+        out.clips.emplace_back(file, read_checksum(r, clips[i]["checksum"], f + ".checksum"));
+    }
+    r.array(edits, "edits");
+    for (std::size_t i = 0; i < edits.size(); ++i) {
+        const std::string f = Reader::index("edits", i);
+        if (!edits[i].is_object()) r.fail(f, "expected an object");
+        if (!edits[i].contains("type")) r.fail(f + ".type", "missing");
+        if (!with_ids && edits[i].contains("id")) r.fail(f + ".id", "unknown field (edit ids came with version 2)");
+        const std::string type = r.string(edits[i]["type"], f + ".type");
+        if (type == "paste") {
+            if (!edits[i].contains("clip")) r.fail(f + ".clip", "missing");
+            const std::uint64_t clip = r.unsigned_integer(edits[i]["clip"], f + ".clip", 0xffffffffull);
+            if (clip >= out.clips.size())
+                r.fail(f + ".clip", "clip " + std::to_string(clip) + " out of range (the project lists " +
+                                        std::to_string(out.clips.size()) + " clips)");
+            json fields = edits[i];
+            fields.erase("type");
+            fields.erase("clip");
+            PasteEdit paste;
+            if (fields.contains("id")) {
+                paste.id = read_edit_id(r, fields["id"], f + ".id");
+                fields.erase("id");
+            }
+            paste.parameters = parse_paste_parameters(fields, PasteParameters{}, r.source(), f);
+            out.edits.push_back(std::move(paste));
+            out.paste_clip.push_back(clip);
+        } else if (type == "cut") {
+            r.object(edits[i], f, {"type", "id", "label", "parts"}, {"parts"});
+            out.edits.push_back(read_cut(r, edits[i], f, frames));
+            out.paste_clip.push_back(0);
+        } else {
+            r.fail(f + ".type", "expected \"paste\" or \"cut\", got \"" + type + "\"");
+        }
+    }
+    return out;
 }
 
 void write_atomically(const fs::path& path, const std::string& text)
@@ -177,31 +269,33 @@ std::uint32_t listing_checksum(const SequenceListing& listing)
 json project_json(const fs::path& target, std::size_t frames, const std::optional<DetectionParameters>& detection,
                   std::span<const Edit> edits, const fs::path& project_file, std::optional<std::uint32_t> target_checksum)
 {
-    json clips = json::array();
-    std::map<std::pair<std::string, std::uint32_t>, std::size_t> clip_index;
-    json edit_list = json::array();
-    for (const Edit& e : edits) {
-        if (const auto* paste = std::get_if<PasteEdit>(&e)) {
-            const std::string file = relative_to(paste->clip.file, project_file);
-            const auto key = std::make_pair(file, paste->clip.checksum);
-            auto it = clip_index.find(key);
-            if (it == clip_index.end()) {
-                it = clip_index.emplace(key, clips.size()).first;
-                clips.push_back({{"file", file}, {"checksum", hex32(paste->clip.checksum)}});
-            }
-            edit_list.push_back(paste_json(paste->parameters, it->second));
-        } else {
-            edit_list.push_back(cut_json(std::get<CutEdit>(e)));
-        }
-    }
+    json list = encode_edit_list(edits, [&](const std::string& file) { return relative_to(file, project_file); });
     json j = {{"format", "stsculpt-project"},
               {"version", project_format_version},
               {"target", {{"sequence", relative_to(target, project_file)}, {"frames", frames}}}};
     if (target_checksum) j["target"]["checksum"] = hex32(*target_checksum);
     if (detection) j["detection"] = detection_parameters_json(*detection);
-    j["clips"] = std::move(clips);
-    j["edits"] = std::move(edit_list);
+    j["clips"] = std::move(list["clips"]);
+    j["edits"] = std::move(list["edits"]);
     return j;
+}
+
+json edit_list_json(std::span<const Edit> edits)
+{
+    return encode_edit_list(edits, [](const std::string& file) { return file; });
+}
+
+std::vector<Edit> parse_edit_list(const json& j, std::size_t frames, const ClipResolver& resolve, std::string_view source)
+{
+    const Reader r{std::string(source)};
+    r.object(j, "", {"clips", "edits"}, {"clips", "edits"});
+    DecodedEditList list = decode_edit_list(r, j["clips"], j["edits"], frames, true);
+    std::vector<ClipReference> clips;
+    clips.reserve(list.clips.size());
+    for (const auto& [file, checksum] : list.clips) clips.push_back(resolve(file, checksum));
+    for (std::size_t i = 0; i < list.edits.size(); ++i)
+        if (auto* paste = std::get_if<PasteEdit>(&list.edits[i])) paste->clip = clips[list.paste_clip[i]];
+    return std::move(list.edits);
 }
 
 Project parse_project(const json& j, const fs::path& project_file)
@@ -211,8 +305,8 @@ Project parse_project(const json& j, const fs::path& project_file)
     if (r.string(j["format"], "format") != "stsculpt-project")
         r.fail("format", "expected \"stsculpt-project\", got \"" + j["format"].get<std::string>() + "\"");
     const std::uint64_t version = r.unsigned_integer(j["version"], "version", 0xffffffffull);
-    if (version != project_format_version)
-        r.fail("version", "unsupported version " + std::to_string(version) + " (this program reads version " +
+    if (version < 1 || version > project_format_version)
+        r.fail("version", "unsupported version " + std::to_string(version) + " (this program reads versions 1 to " +
                               std::to_string(project_format_version) + ")");
 
     Project p;
@@ -234,42 +328,11 @@ Project parse_project(const json& j, const fs::path& project_file)
 
     // Validate every field before reading any clip file, so that a malformed file is reported as
     // such rather than as a missing clip.
-    const json& clips = r.array(j["clips"], "clips");
+    DecodedEditList list = decode_edit_list(r, j["clips"], j["edits"], p.frames, version >= 2);
     std::vector<std::pair<fs::path, std::uint32_t>> clip_files;
-    for (std::size_t i = 0; i < clips.size(); ++i) {
-        const std::string f = Reader::index("clips", i);
-        r.object(clips[i], f, {"file", "checksum"}, {"file", "checksum"});
-        const std::string file = r.string(clips[i]["file"], f + ".file");
-        if (file.empty()) r.fail(f + ".file", "empty path");
-        clip_files.emplace_back(resolve(file, project_file), read_checksum(r, clips[i]["checksum"], f + ".checksum"));
-    }
-
-    const json& edits = r.array(j["edits"], "edits");
-    std::vector<std::size_t> paste_clip;  // per edit, the clip index (pastes only)
-    for (std::size_t i = 0; i < edits.size(); ++i) {
-        const std::string f = Reader::index("edits", i);
-        if (!edits[i].is_object()) r.fail(f, "expected an object");
-        if (!edits[i].contains("type")) r.fail(f + ".type", "missing");
-        const std::string type = r.string(edits[i]["type"], f + ".type");
-        if (type == "paste") {
-            if (!edits[i].contains("clip")) r.fail(f + ".clip", "missing");
-            const std::uint64_t clip = r.unsigned_integer(edits[i]["clip"], f + ".clip", 0xffffffffull);
-            if (clip >= clip_files.size())
-                r.fail(f + ".clip", "clip " + std::to_string(clip) + " out of range (the project lists " +
-                                        std::to_string(clip_files.size()) + " clips)");
-            json fields = edits[i];
-            fields.erase("type");
-            fields.erase("clip");
-            p.edits.push_back(PasteEdit{{}, parse_paste_parameters(fields, PasteParameters{}, r.source(), f)});
-            paste_clip.push_back(clip);
-        } else if (type == "cut") {
-            r.object(edits[i], f, {"type", "label", "parts"}, {"parts"});
-            p.edits.push_back(read_cut(r, edits[i], f, p.frames));
-            paste_clip.push_back(0);
-        } else {
-            r.fail(f + ".type", "expected \"paste\" or \"cut\", got \"" + type + "\"");
-        }
-    }
+    for (const auto& [file, checksum] : list.clips) clip_files.emplace_back(resolve(file, project_file), checksum);
+    p.edits = std::move(list.edits);
+    const std::vector<std::size_t>& paste_clip = list.paste_clip;
 
     for (std::size_t i = 0; i < clip_files.size(); ++i) {
         const auto& [file, expected] = clip_files[i];

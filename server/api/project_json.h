@@ -3,18 +3,21 @@
 /// \brief The project file (`stsculpt paste` / `render`, spec cli.md): a target sequence, the
 ///        detection parameters, the clips and the edit stack of one edited animation, as JSON.
 ///
-/// Layout (version 1):
+/// Layout (version 2):
 ///
-///     {"format":"stsculpt-project","version":1,
+///     {"format":"stsculpt-project","version":2,
 ///      "target":{"sequence":PATH,"frames":N,"checksum":"8 hex digits"},   (checksum optional)
 ///      "detection":{...},                                   (optional, PUT /detection body)
 ///      "clips":[{"file":PATH,"checksum":"8 hex digits"}],    (CRC-32 of the clip file's bytes)
-///      "edits":[{"type":"paste","clip":i,"position":[x,y,z],"rotation":[w,x,y,z],"scale":[sx,sy,sz],
+///      "edits":[{"type":"paste","clip":i,"id":"p3","position":[x,y,z],"rotation":[w,x,y,z],"scale":[sx,sy,sz],
 ///                "start_frame":t,"time_scale":s,"fade_in":n,"fade_out":n,
 ///                "trajectory":{"<clip frame>":[dx,dy,dz]},
 ///                "keys":{"position"|"rotation"|"scale"|"weight":
 ///                        {"interpolation":"linear"|"smooth","keys":[[t,value],...]}}}
-///              | {"type":"cut","label":"...","parts":[{"frame":t,"closed":b,"vertices":[...]}]}]}
+///              | {"type":"cut","id":"cut4","label":"...","parts":[{"frame":t,"closed":b,"vertices":[...]}]}]}
+///
+/// "id" (optional, PasteEdit::id and CutEdit::id: the server's paste and cut ids) is what version 2
+/// added; version 1 files, without it, are still read.
 ///
 /// target.checksum is listing_checksum() of the target when the project was saved: render refuses a
 /// target whose frame files changed (another sequence with the same frame count would otherwise
@@ -28,8 +31,11 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <span>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -40,7 +46,7 @@
 
 namespace stsculpt::api {
 
-inline constexpr int project_format_version = 1;
+inline constexpr int project_format_version = 2;
 
 /// A decoded project. `clips` holds every clip entry of the file, loaded; each PasteEdit's
 /// ClipReference shares the entry its "clip" index names.
@@ -71,6 +77,23 @@ nlohmann::json project_json(const std::filesystem::path& target, std::size_t fra
 ///        parameters or curves; "clip PATH changed since the project was saved" when a clip's
 ///        CRC-32 differs; IoError when a clip file cannot be read; InputError from decode_clip.
 Project parse_project(const nlohmann::json& json, const std::filesystem::path& project_file);
+
+/// \brief The edit stack alone, in the project file's form: {"clips":[...],"edits":[...]} as in a
+///        project, each clip's "file" written as its ClipReference::file is (the server writes its
+///        clip ids there). The server's saved sessions store their stacks and undo steps so.
+/// \pre every PasteEdit has a non-empty ClipReference::file.
+nlohmann::json edit_list_json(std::span<const Edit> edits);
+
+/// The clip a "clips" entry of an edit list names: its file as written and the CRC-32 it had.
+/// May throw; parse_edit_list lets the exception through.
+using ClipResolver = std::function<ClipReference(const std::string& file, std::uint32_t checksum)>;
+
+/// \brief Decodes what edit_list_json() wrote: the project's rules for every field, a cut's frames
+///        checked against `frames`, each clip entry given to `resolve` once (every paste of it
+///        shares the reference returned).
+/// \throw InputError naming `source` and the field for anything malformed; what `resolve` throws.
+std::vector<Edit> parse_edit_list(const nlohmann::json& json, std::size_t frames, const ClipResolver& resolve,
+                                  std::string_view source);
 
 /// Reads and decodes a project file. \throw IoError when it cannot be read; InputError naming the
 /// file (with the byte offset for JSON that does not parse) as parse_project.

@@ -24,6 +24,7 @@ const std::vector<RouteInfo>& route_table()
         {"POST", "/api/v1/clips"},
         {"POST", "/api/v1/clips/import"},
         {"GET", "/api/v1/clips/{id}"},
+        {"DELETE", "/api/v1/clips/{id}"},
         {"GET", "/api/v1/clips/{id}/file"},
         {"GET", "/api/v1/clips/{id}/stamps/{k}/displacement.exr"},
         {"GET", "/api/v1/clips/{id}/stamps/{k}/normal.exr"},

@@ -133,6 +133,9 @@ void map_exception(const httplib::Request& req, httplib::Response& res, std::exc
         problem(res, 404, e.what());
     } catch (const ConflictError& e) {
         problem(res, 409, e.what());
+    } catch (const QuotaError& e) {
+        // The user's own stored bytes, not the server's disk: a refusal the user can resolve.
+        problem(res, 403, e.what());
     } catch (const UsageError& e) {
         problem(res, 400, e.what());
     } catch (const InputError& e) {
@@ -365,6 +368,10 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
         c.send_bytes(clip->file, "application/octet-stream");
         c.res.set_header("Content-Disposition", "attachment; filename=\"" + clip->id + ".stsclip\"");
     };
+    h["DELETE /api/v1/clips/{id}"] = [&sv](Context& c) {
+        sv.delete_clip(c.who, c.param(0));
+        c.res.status = 204;
+    };
     h["GET /api/v1/clips/{id}/stamps/{k}/displacement.exr"] = [&sv](Context& c) {
         c.send_bytes(sv.stamp_exr(c.who, c.param(0), c.param(1), "displacement"), "image/x-exr");
     };
@@ -410,9 +417,14 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
             }
             std::size_t first = *after;
             const std::vector<json> events = sv.wait_events(*a, *after, std::chrono::milliseconds(250));
-            for (std::size_t i = 0; i < events.size(); ++i)
-                if (!sse_write(sink, "id: " + std::to_string(first + i) + "\nevent: revision\ndata: " + json_answer_text(events[i]) + "\n\n"))
+            for (std::size_t i = 0; i < events.size(); ++i) {
+                // A change is a "revision" event; other kinds (a restore's progress) name theirs.
+                json data = events[i];
+                const std::string type = data.value("event", "revision");
+                data.erase("event");
+                if (!sse_write(sink, "id: " + std::to_string(first + i) + "\nevent: " + type + "\ndata: " + json_answer_text(data) + "\n\n"))
                     return false;
+            }
             // A comment every ~2 s notices a vanished client (the write fails) so that it never
             // pins a worker.
             if (events.empty() && ++*idle % 8 == 0 && !sse_write(sink, ": keep-alive\n\n")) return false;
@@ -455,14 +467,10 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
         });
     };
     h["GET /api/v1/jobs/{job}/result"] = [&sv](Context& c) {
-        const std::shared_ptr<Job> job = sv.job(c.who, c.param(0));
-        if (job->state != JobState::done)
-            throw ConflictError("job '" + job->id + "' is " + std::string(job_state_name(job->state)) + ", not done");
-        std::lock_guard lock(job->mutex);
-        if (job->result_bytes.empty()) throw NotFoundError("job '" + job->id + "' has no file result (see its JSON result)");
-        c.send_bytes(job->result_bytes, job->result_content_type);
-        if (!job->result_file_name.empty())
-            c.res.set_header("Content-Disposition", "attachment; filename=\"" + job->result_file_name + "\"");
+        const Services::JobResult result = sv.job_result(c.who, c.param(0));
+        c.send_bytes(result.bytes, result.content_type);
+        if (!result.file_name.empty())
+            c.res.set_header("Content-Disposition", "attachment; filename=\"" + result.file_name + "\"");
     };
 
     h["POST /api/v1/library"] = [&sv](Context& c) { c.send(sv.library_add(c.who, c.body()), 201); };
@@ -595,9 +603,10 @@ std::string server_usage()
            "                       [--threads N] [--jobs N] [--web-root DIR] [--max-frames N]\n"
            "                       [--max-source-bytes N[K|M|G|T]] [--frame-memory-budget N[K|M|G|T]]\n"
            "                       [--auth-fail-limit N] [--auth-fail-window S] [--trusted-proxy A]\n"
+           "                       [--edit-sync normal|full] [--user-quota N[K|M|G|T]] [--export-ttl S]\n"
            "                       [--print-routes] [--help]\n"
            "  --data-root DIR    the only folder animations are read from\n"
-           "  --state-dir DIR    the feature library database and stored clips\n"
+           "  --state-dir DIR    the database (feature library, saved editing sessions) and its files\n"
            "  --admin-token T    the admin's token (or env STSCULPT_ADMIN_TOKEN); without it the first\n"
            "                     start creates one and prints a ready-to-open URL\n"
            "  --demo             load the bundled sample deploy/demo/splash-flip-32 for the admin\n"
@@ -618,6 +627,12 @@ std::string server_usage()
            "                     0 no limit); --auth-fail-window S the window in seconds (default 60)\n"
            "  --trusted-proxy A  a reverse proxy's address (repeatable): behind it failures count\n"
            "                     against the client address its X-Forwarded-For names\n"
+           "  --edit-sync normal|full  when a saved edit counts as written: normal (default) survives\n"
+           "                     a crash or kill -9 of the server; full also a power cut (a disk\n"
+           "                     flush per edit)\n"
+           "  --user-quota N[K|M|G|T]  bytes one user's saved sessions may hold: edit history, clips,\n"
+           "                     export results (default 10G, 0 no limit; past it 403)\n"
+           "  --export-ttl S     seconds a finished export's result is kept (default 86400)\n"
            "  --print-routes     print every route as \"METHOD PATH\" and exit\n";
 }
 
@@ -684,6 +699,17 @@ ServerConfig parse_server_flags(const std::vector<std::string>& args)
         else if (a == "--auth-fail-limit") c.auth_failure_limit = static_cast<unsigned>(integer(a, value(), 0, 1000000));
         else if (a == "--auth-fail-window") c.auth_failure_window_s = static_cast<int>(integer(a, value(), 1, 86400));
         else if (a == "--trusted-proxy") c.trusted_proxies.push_back(ip_address(a, value()));
+        else if (a == "--edit-sync") {
+            const std::string& v = value();
+            if (v == "normal") c.edit_sync = storage::CommitSync::normal;
+            else if (v == "full") c.edit_sync = storage::CommitSync::full;
+            else throw UsageError("--edit-sync must be normal or full, got '" + v + "'");
+        }
+        else if (a == "--user-quota") {
+            const std::string& v = value();
+            c.user_quota_bytes = v == "0" ? 0 : static_cast<std::uint64_t>(byte_size(a, v));
+        }
+        else if (a == "--export-ttl") c.export_ttl = std::chrono::seconds(integer(a, value(), 1, 100L * 365 * 86400));
         else if (a == "--print-routes") c.print_routes = true;
         else if (a == "--help" || a == "-h") c.help = true;
         else throw UsageError("unknown flag '" + a + "'");

@@ -51,7 +51,8 @@ private:
 /// Parses start-up flags (spec rest-api.md "Server start"):
 /// `--host H --port P --data-root DIR --state-dir DIR [--admin-token T] [--demo]
 ///  [--library postgresql://...] [--threads N] [--jobs N] [--web-root DIR] [--max-frames N]
-///  [--max-source-bytes N[K|M|G|T]] [--frame-memory-budget N[K|M|G|T]] [--auth-fail-limit N] [--auth-fail-window S] [--print-routes] [--help]`;
+///  [--max-source-bytes N[K|M|G|T]] [--frame-memory-budget N[K|M|G|T]] [--auth-fail-limit N] [--auth-fail-window S]
+///  [--trusted-proxy A] [--edit-sync normal|full] [--user-quota N[K|M|G|T]] [--export-ttl S] [--print-routes] [--help]`;
 /// STSCULPT_ADMIN_TOKEN when --admin-token is absent. \throw UsageError.
 ServerConfig parse_server_flags(const std::vector<std::string>& args);
 

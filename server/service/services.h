@@ -4,9 +4,15 @@
 ///        (frames, detection, edits), clips, jobs and the library. Handlers (server/http) only
 ///        parse, call these and encode.
 ///
-/// Errors: the core's error model (error.h) plus three server ones below. The HTTP layer maps
+/// Errors: the core's error model (error.h) plus the server ones below. The HTTP layer maps
 /// them in one place: UsageError, InputError -> 400, AuthError -> 401, ForbiddenError -> 403,
-/// NotFoundError -> 404, ConflictError -> 409, anything else -> 500.
+/// NotFoundError -> 404, ConflictError -> 409, QuotaError -> 403, anything else -> 500.
+///
+/// Durability: every change a 2xx answers is in the session store (storage/session_store.h)
+/// before the answer, and a start restores what is there (session_saving.cpp): animations, edit
+/// stacks and clips at once, detection results when first needed. A change is made in memory,
+/// then written; when the write fails the animation is reloaded from the database before the
+/// error is answered, so memory never holds what the database lacks.
 ///
 /// Locking: the registries (animations, clips, jobs) have their own mutexes. Each Animation has
 /// two: `detect_mutex` serialises the FeatureDetector (not thread-safe; held for a whole
@@ -16,6 +22,7 @@
 /// throws before any state is touched, so a malformed request never changes a revision.
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -35,7 +42,9 @@
 #include <nlohmann/json.hpp>
 
 #include "api/animation_json.h"
+#include "storage/database.h"
 #include "storage/library_store.h"
+#include "storage/session_store.h"
 #include "stsculpt/edit/edit_model.h"
 #include "stsculpt/features/detection.h"
 #include "stsculpt/representation/clip.h"
@@ -54,6 +63,12 @@ public:
 /// The request is valid but the resource's state does not allow it (HTTP 409): an animation still
 /// loading, attributes asked for an edited frame whose vertices are not the input's.
 class ConflictError : public Error {
+public:
+    using Error::Error;
+};
+
+/// Storing what a request asks for would take its user over --user-quota (HTTP 403, the detail naming the quota).
+class QuotaError : public Error {
 public:
     using Error::Error;
 };
@@ -101,6 +116,16 @@ struct ServerConfig {
     /// Reverse proxies whose X-Forwarded-For is believed when counting those failures
     /// (--trusted-proxy, repeatable; see client_address in http/auth_rate_limiter.h).
     std::vector<std::string> trusted_proxies;
+    /// When a saved session's change counts as written (--edit-sync): survives a crash of the
+    /// server (normal) or also a power cut (full: a disk flush per change).
+    storage::CommitSync edit_sync = storage::CommitSync::normal;
+    /// Bytes one user's saved sessions may hold: edit history, strokes, clips, export results
+    /// (--user-quota; 0: no limit).
+    std::uint64_t user_quota_bytes = std::uint64_t{10} << 30;
+    /// How long a finished export's result file is kept (--export-ttl).
+    std::chrono::seconds export_ttl{24 * 3600};
+    /// Undo steps kept per animation (EditModelOptions::history_limit; 100 fold at once).
+    std::size_t history_limit = 1000;
     bool access_log = true;  ///< one line per request on stderr
     bool print_routes = false;  ///< --print-routes: print the route table and exit
     bool help = false;  ///< --help
@@ -112,12 +137,24 @@ struct Principal {
     bool admin = false;
 };
 
+/// A detection a start restored but has not made again yet: the parameters in force, the paint
+/// strokes in place at the last full aggregation, and the strokes made since, in order
+/// (FeatureDetector::restore_paint). Made again when first needed (Services::ensure_detection).
+struct PendingDetection {
+    DetectionParameters parameters;
+    std::vector<std::vector<PaintStroke>> base_strokes;
+    std::vector<std::pair<std::size_t, PaintStroke>> later_strokes;
+};
+
 /// One loaded animation and everything derived from it.
 struct Animation {
     std::string id;
     std::string name;
     std::string owner;
     std::string source;  ///< relative to the data root, or "procedural:<kind>"
+    std::string origin;  ///< how its frames are made again: {"source":...}, {"procedural":{...}}, {"demo":...}
+    std::int64_t created_unix = 0;
+    std::uint32_t listing_checksum = 0;  ///< of its frame files when loaded
     std::unique_ptr<FrameStore> frames;
     std::unique_ptr<FeatureDetector> detector;
     std::unique_ptr<EditModel> edits;
@@ -126,30 +163,48 @@ struct Animation {
     std::atomic<bool> ready{false};  ///< false while its loading job runs
     std::string load_error;  ///< set when loading failed (guarded by edit_mutex)
 
-    std::mutex detect_mutex;  ///< serialises `detector`
+    std::mutex detect_mutex;  ///< serialises `detector` and `pending_detection`
+    std::optional<PendingDetection> pending_detection;
     std::mutex edit_mutex;  ///< serialises `edits` and everything below
     std::uint64_t detection_revision = 0;  ///< +1 per detection or paint change
     std::uint64_t next_paste = 1;
+    std::uint64_t next_stroke = 0;  ///< seq of the next paint stroke saved (SavedStroke::seq)
     /// Clip ids of the pastes, by paste id (PasteEdit::id).
     std::map<std::string, std::string> paste_clips;
     /// One entry per change, in order: {"revision","frames":[t...],"description"} (SSE).
     std::vector<nlohmann::json> events;
     std::condition_variable events_changed;
+    /// Deleted, or replaced in the registry by a copy reloaded from the database: its event
+    /// streams end (a client reconnects to the current copy).
     std::atomic<bool> deleted{false};
+    /// The next request reloads it from the database first: a write of it failed, or its source
+    /// was missing when it was restored.
+    std::atomic<bool> needs_reload{false};
+    std::atomic<std::int64_t> reload_after_unix{0};  ///< not before then (a missing source is retried slowly)
 
     /// EditModel revision plus detection changes: increases with every change of any frame's
     /// bytes or attributes. \pre edit_mutex held, ready.
     std::uint64_t revision() const { return edits->revision() + detection_revision; }
 };
 
-/// A clip held by the server (copied, cut, imported or taken from the library).
+/// A clip held by the server (copied, cut, imported or taken from the library). A clip restored
+/// at start is decoded when first used (Services::clip): `clip` and `file` are empty until then.
 struct StoredClip {
     std::string id;
     std::string owner;
     std::shared_ptr<const Clip> clip;
     std::vector<std::byte> file;  ///< its feature-file bytes
     std::uint32_t checksum = 0;  ///< CRC-32 of `file`
+    storage::SavedClip saved;  ///< its row in the session store
 };
+
+/// The error of a job that a stop of the server cut off, as the next start reports it.
+inline constexpr const char* cut_off_reason =
+    "cut off: the server stopped (a restart, a crash or a kill) while this job was queued or running; start it again";
+/// The source of the bundled demo animation (--demo).
+inline constexpr const char* demo_source = "demo:splash-flip-32";
+/// Seconds since the Unix epoch.
+std::int64_t unix_now();
 
 enum class JobState { queued, running, done, failed, cancelled };
 std::string_view job_state_name(JobState state);
@@ -162,12 +217,15 @@ struct Job {
     std::atomic<double> progress{0};
     std::atomic<bool> cancel{false};
     std::atomic<std::uint64_t> version{0};  ///< +1 on every progress or state change (SSE)
+    std::string animation;  ///< the animation it works on, or empty
     std::string error;  ///< when failed
     std::exception_ptr exception;  ///< when failed: what the work threw (rethrown by sync waits)
     nlohmann::json result;  ///< when done
-    std::vector<std::byte> result_bytes;  ///< e.g. the export zip
+    /// The export zip until it is saved as the job's result file (then served from there).
+    std::vector<std::byte> result_bytes;
     std::string result_content_type;
     std::string result_file_name;
+    bool end_saved = false;  ///< the work saved the job's end with its change (guarded by mutex)
     mutable std::mutex mutex;  ///< guards error, result, result_bytes
     std::condition_variable changed;  ///< notified on every progress or state change (SSE)
 
@@ -263,7 +321,12 @@ public:
     // ---- clips
     /// {"animation","features","mode"} -> clip_json (+ "revision" for a cut).
     nlohmann::json create_clip(const Principal& p, const nlohmann::json& body);
+    /// The clip, decoded. \throw NotFoundError, ForbiddenError; IoError, InputError when a saved
+    ///        clip's file cannot be read back.
     std::shared_ptr<const StoredClip> clip(const Principal& p, const std::string& id);
+    /// Deletes a clip no animation's stack pastes (its bytes go once no undo step names it).
+    /// \throw ConflictError naming a paste that uses it, NotFoundError, ForbiddenError.
+    void delete_clip(const Principal& p, const std::string& id);
     nlohmann::json get_clip(const Principal& p, const std::string& id);
     nlohmann::json import_clip(const Principal& p, const std::string& bytes);
     /// The EXR of stamp k (k-th differential frame in clip order); which: "displacement"|"normal".
@@ -295,8 +358,23 @@ public:
     nlohmann::json start_export(const Principal& p, const std::string& id, const nlohmann::json& body);
 
     // ---- jobs
+    /// A job of this process, or one the session store knows (a finished job of an earlier
+    /// start, a replica's). \throw NotFoundError, ForbiddenError.
     std::shared_ptr<Job> job(const Principal& p, const std::string& id);
     void cancel_job(const Principal& p, const std::string& id);
+    /// A done job's file result (an export's zip) with its content type and file name.
+    /// \throw ConflictError when not done, NotFoundError when it has none or it expired.
+    struct JobResult {
+        std::vector<std::byte> bytes;
+        std::string content_type;
+        std::string file_name;
+    };
+    JobResult job_result(const Principal& p, const std::string& id);
+
+    // ---- saved sessions
+    storage::SessionStore& sessions() { return *sessions_; }
+    /// Bytes the user's saved sessions hold (what --user-quota bounds).
+    std::uint64_t stored_bytes(const std::string& user);
 
     // ---- library
     nlohmann::json library_add(const Principal& p, const nlohmann::json& body);
@@ -309,20 +387,75 @@ public:
 
 private:
     struct FrameCache;
-    std::shared_ptr<Job> submit(const std::string& owner, const std::string& kind, std::function<void(Job&)> work);
+    using FrameOpener = std::function<std::unique_ptr<FrameStore>(Job&)>;
+    std::shared_ptr<Job> submit(const std::string& owner, const std::string& kind, std::function<void(Job&)> work,
+                                const std::string& animation = {});
     void worker_loop();
+    /// Marks a job finished, saving its end unless its work did (or the server is stopping: a
+    /// start reports such a job cut off).
+    void finish_job(Job& job, JobState state);
     std::string new_id(char prefix);
     std::shared_ptr<Animation> register_animation(const std::string& owner, const std::string& name,
-                                                  const std::string& source);
-    nlohmann::json load_animation(const std::string& owner, const std::string& name, const std::string& source,
-                                  std::function<std::unique_ptr<FrameStore>(Job&)> open);
+                                                  const std::string& source, const std::string& origin);
+    nlohmann::json load_animation(std::shared_ptr<Animation> a, FrameOpener open);
+    /// Makes `request`'s frames (a source under the data root, a generator, the demo): what
+    /// create_animation and a restore both do. \throw UsageError, ForbiddenError as create_animation.
+    FrameOpener frame_opener(const nlohmann::json& origin, std::string* name, SequenceListing* listing);
     void announce(Animation& a, std::vector<std::size_t> frames, const std::string& description);
     std::shared_ptr<StoredClip> store_clip(const std::string& owner, Clip clip, std::vector<std::byte> file);
     Rasterizer& rasterizer();
 
+    // ---- saved sessions (session_saving.cpp)
+    /// Where an animation's edit history stood before a change: what save_edit compares with.
+    struct EditMark {
+        std::uint64_t revision = 0;
+        std::uint64_t first = 0;
+        std::size_t changes = 0;
+        std::size_t position = 0;
+    };
+    static EditMark edit_mark(const Animation& a);
+    storage::SavedCounters counters(const Animation& a) const;
+    /// Writes what the last edit did (a recorded change, or an undo or redo). \pre edit_mutex held.
+    void save_edit(Animation& a, const EditMark& before, bool recorded);
+    /// Writes an update; on failure reloads the animation and rethrows (ConflictError when
+    /// another replica changed it first). \pre edit_mutex held.
+    void save_update(Animation& a, const storage::AnimationUpdate& update);
+    /// Makes a saved detection again if there is one. \pre detect_mutex held, a ready.
+    void ensure_detection(Animation& a);
+    /// Reads every saved session back (the constructor).
+    void restore_sessions();
+    std::shared_ptr<Animation> restore_animation(const storage::SavedAnimation& saved);
+    /// Gives a restored animation its frames, edits and pending detection. \throw on damaged rows.
+    void install_restored(Animation& a, std::unique_ptr<FrameStore> frames, const storage::SavedAnimation& saved);
+    /// Replaces an animation in the registry by a copy read from the database (or removes it when
+    /// the database no longer has it); returns the new copy or null.
+    std::shared_ptr<Animation> reload_animation(const std::string& id);
+    /// With a shared database: brings this replica's copy of one animation (or of all) up to the
+    /// database's revision.
+    void sync_animation(const std::string& id);
+    void sync_animations();
+    ClipReference clip_reference(const std::string& id, std::uint32_t checksum);
+    /// The clip in memory or, with a shared database, one another replica saved (read from the
+    /// store and kept); deleted ones only when `deleted_too`. Null when unknown.
+    std::shared_ptr<StoredClip> known_clip(const std::string& id, bool deleted_too);
+    void check_quota(const std::string& user, std::uint64_t more);
+    void note_usage(const std::string& user, std::uint64_t bytes);
+    /// After a deletion, which may free several users' bytes: read them again when next needed.
+    void forget_usage();
+    std::shared_ptr<Job> job_from_saved(const storage::SavedJob& saved);
+    void expire_results();
+
     ServerConfig config_;
     std::filesystem::path data_root_;  ///< canonical
+    std::shared_ptr<const storage::Database> database_;
     std::unique_ptr<LibraryStore> store_;
+    std::unique_ptr<storage::SessionStore> sessions_;
+    std::mutex usage_mutex_;
+    std::map<std::string, std::uint64_t> usage_;  ///< per user, as the store last said
+    std::mutex clip_load_mutex_;  ///< serialises decoding restored clips
+    /// Clips deleted (or restored deleted) that undo steps may still name, for restores.
+    std::map<std::string, std::shared_ptr<StoredClip>> retired_clips_;
+    std::atomic<std::int64_t> last_expiry_{0};
     std::string admin_token_;
     bool admin_token_generated_ = false;
     std::atomic<bool> shutting_down_{false};

@@ -88,7 +88,11 @@ fs::path ClipFiles::path(BlobKind kind, const std::string& sha256) const {
 
 std::string ClipFiles::store(BlobKind kind, std::span<const std::byte> bytes) const {
     const std::string digest = sha256_hex(bytes);
-    const fs::path final_path = path(kind, digest);
+    write_file_atomically(path(kind, digest), bytes);
+    return digest;
+}
+
+void write_file_atomically(const fs::path& final_path, std::span<const std::byte> bytes) {
     const fs::path dir = final_path.parent_path();
     // The temporary lives in the destination folder so that rename() is atomic (same file system).
     const fs::path temp_path = dir / (temp_prefix + random_hex(8));
@@ -111,7 +115,6 @@ std::string ClipFiles::store(BlobKind kind, std::span<const std::byte> bytes) co
     }
     // The rename is durable only once the folder's entry is on disk.
     fsync_path(dir, O_RDONLY | O_DIRECTORY);
-    return digest;
 }
 
 std::vector<std::byte> ClipFiles::read(BlobKind kind, const std::string& sha256) const {

@@ -57,6 +57,11 @@ private:
     std::filesystem::path thumbnails_;
 };
 
+/// Writes `bytes` to `path` so that after a crash the name holds nothing, its old bytes or all of
+/// the new ones: a temporary `.tmp-*` file in the same folder, fsync, rename over `path`, fsync of
+/// the folder. \throw stsculpt::IoError (the temporary is removed).
+void write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> bytes);
+
 /// True when `text` is 64 lowercase hex characters (the form store() returns).
 bool is_sha256_hex(const std::string& text);
 

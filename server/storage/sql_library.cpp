@@ -6,6 +6,7 @@
 #include <span>
 #include <utility>
 
+#include "storage/database.h"
 #include "storage/token_hash.h"
 
 namespace stsculpt::server::storage {
@@ -141,57 +142,10 @@ const std::string list_tags_sql = "SELECT t.item_id, t.tag FROM item_tags t WHER
 const std::string get_item_sql = "SELECT " + item_columns + " FROM items i WHERE i.id = $1";
 const std::string get_tags_sql = "SELECT tag FROM item_tags WHERE item_id = $1 ORDER BY position";
 
-/// Rolls back unless committed, so that every early exit and exception leaves the database as it was.
-class Transaction {
-public:
-    Transaction(SqlConnection& db, bool write) : db_(db) { db_.begin(write); }
-    ~Transaction() {
-        if (!done_) db_.rollback();
-    }
-    Transaction(const Transaction&) = delete;
-    Transaction& operator=(const Transaction&) = delete;
-    void commit() {
-        db_.commit();
-        done_ = true;
-    }
-
-private:
-    SqlConnection& db_;
-    bool done_ = false;
-};
-
-class BlobLock {
-public:
-    explicit BlobLock(SqlConnection& db) : db_(db) { db_.lock_blobs(); }
-    ~BlobLock() { db_.unlock_blobs(); }
-    BlobLock(const BlobLock&) = delete;
-    BlobLock& operator=(const BlobLock&) = delete;
-
-private:
-    SqlConnection& db_;
-};
+using Transaction = SqlTransaction;
+using BlobLock = SqlBlobLock;
 
 } // namespace
-
-/// A pooled connection, returned to the pool (or closed when unhealthy) on destruction.
-class SqlLibrary::Lease {
-public:
-    Lease(SqlLibrary& owner, std::unique_ptr<SqlConnection> connection)
-        : owner_(&owner), connection_(std::move(connection)) {}
-    Lease(Lease&& other) noexcept = default;
-    Lease(const Lease&) = delete;
-    Lease& operator=(const Lease&) = delete;
-    Lease& operator=(Lease&&) = delete;
-    ~Lease() {
-        if (connection_) owner_->release(std::move(connection_));
-    }
-    SqlConnection& operator*() const { return *connection_; }
-    SqlConnection* operator->() const { return connection_.get(); }
-
-private:
-    SqlLibrary* owner_;
-    std::unique_ptr<SqlConnection> connection_;
-};
 
 SqlLibrary::Row SqlLibrary::read_row(const SqlRow& r) {
     if (r.size() != 9) throw Error("library query returned an unexpected number of columns");
@@ -210,49 +164,13 @@ SqlLibrary::Row SqlLibrary::read_row(const SqlRow& r) {
 
 SqlLibrary::SqlLibrary(SqlConnector connector, std::size_t max_connections, const std::filesystem::path& state_dir,
                        std::chrono::seconds stale_temporaries)
-    : connector_(std::move(connector)), max_connections_(std::max<std::size_t>(1, max_connections)),
-      files_(state_dir, stale_temporaries) {
-    // Open one connection now so that a bad URI or an unreadable database fails at start-up.
-    Lease first = acquire();
-}
+    : files_(state_dir, stale_temporaries), pool_(std::move(connector), max_connections) {}
 
 SqlLibrary::~SqlLibrary() = default;
 
-SqlLibrary::Lease SqlLibrary::acquire() {
-    std::unique_lock lock(pool_mutex_);
-    pool_ready_.wait(lock, [&] { return !idle_.empty() || open_ < max_connections_; });
-    if (!idle_.empty()) {
-        auto connection = std::move(idle_.back());
-        idle_.pop_back();
-        return Lease(*this, std::move(connection));
-    }
-    ++open_;
-    lock.unlock();
-    try {
-        return Lease(*this, connector_());
-    } catch (...) {
-        lock.lock();
-        --open_;
-        pool_ready_.notify_one();
-        throw;
-    }
-}
-
-void SqlLibrary::release(std::unique_ptr<SqlConnection> connection) {
-    const bool reusable = connection->healthy();
-    if (!reusable) connection.reset();  // closed outside the pool lock's critical work below
-    std::lock_guard lock(pool_mutex_);
-    if (reusable) {
-        idle_.push_back(std::move(connection));
-    } else {
-        --open_;
-    }
-    pool_ready_.notify_one();
-}
-
 std::optional<std::string> SqlLibrary::ensure_admin(const std::string& token) {
     if (token.size() > max_token) throw UsageError("admin token too long");
-    Lease db = acquire();
+    SqlPool::Lease db = pool_.acquire();
     Transaction tx(*db, true);
     const auto admins = db->run("SELECT name FROM users WHERE admin = 1 ORDER BY name LIMIT 1", {});
     std::optional<std::string> issued;
@@ -275,7 +193,7 @@ std::optional<std::string> SqlLibrary::ensure_admin(const std::string& token) {
 std::string SqlLibrary::create_user(const std::string& name) {
     check_user_name(name);
     const std::string token = new_token();
-    Lease db = acquire();
+    SqlPool::Lease db = pool_.acquire();
     Transaction tx(*db, true);
     if (!db->run("SELECT 1 FROM users WHERE name = $1", {name}).empty()) {
         throw UsageError("user name '" + name + "' is taken");
@@ -294,7 +212,7 @@ std::string SqlLibrary::create_user(const std::string& name) {
 std::optional<User> SqlLibrary::authenticate(const std::string& token) {
     if (token.empty() || token.size() > max_token) return std::nullopt;
     const std::string presented = token_hash(token);
-    Lease db = acquire();
+    SqlPool::Lease db = pool_.acquire();
     // The lookup by hash is an index search on a digest the caller cannot steer, so its timing
     // reveals nothing useful; the final comparison is constant-time all the same.
     const auto rows = db->run("SELECT name, admin, token_hash FROM users WHERE token_hash = $1", {presented});
@@ -312,7 +230,7 @@ LibraryItem SqlLibrary::add_item(const std::string& owner, const std::string& na
     const std::string visibility_name = visibility_text(visibility);
     if (clip_file.empty()) throw UsageError("an item needs a clip file");
 
-    Lease db = acquire();
+    SqlPool::Lease db = pool_.acquire();
     BlobLock blobs(*db);
     // Blobs first, row second: a committed row always names complete files.
     const std::string clip_sha = files_.store(BlobKind::clip, clip_file);
@@ -367,7 +285,7 @@ void SqlLibrary::remove_if_unreferenced(SqlConnection& db, const std::string& cl
 std::vector<LibraryItem> SqlLibrary::list_items(const std::string& user, const LibraryQuery& query) {
     const std::string text = fold(query.text);
     const std::string pattern = contains_pattern(text);
-    Lease db = acquire();
+    SqlPool::Lease db = pool_.acquire();
     // Items and their tags from one snapshot, so a concurrent write cannot pair an item with
     // another state's tags.
     Transaction tx(*db, false);
@@ -401,12 +319,12 @@ SqlLibrary::Row SqlLibrary::load_visible(SqlConnection& db, const std::string& u
 }
 
 LibraryItem SqlLibrary::get_item(const std::string& user, const std::string& id) {
-    Lease db = acquire();
+    SqlPool::Lease db = pool_.acquire();
     return load_visible(*db, user, id).item;
 }
 
 std::vector<std::byte> SqlLibrary::clip_file(const std::string& user, const std::string& id) {
-    Lease db = acquire();
+    SqlPool::Lease db = pool_.acquire();
     const Row row = load_visible(*db, user, id);
     try {
         return files_.read(BlobKind::clip, row.item.clip_sha256);
@@ -418,7 +336,7 @@ std::vector<std::byte> SqlLibrary::clip_file(const std::string& user, const std:
 }
 
 std::vector<std::byte> SqlLibrary::thumbnail(const std::string& user, const std::string& id) {
-    Lease db = acquire();
+    SqlPool::Lease db = pool_.acquire();
     const Row row = load_visible(*db, user, id);
     if (row.thumbnail_sha.empty()) throw NotFoundError("library item '" + id + "' has no thumbnail");
     try {
@@ -436,7 +354,7 @@ LibraryItem SqlLibrary::update_item(const std::string& user, const std::string& 
     const std::optional<std::vector<std::string>> clean_tags =
         update.tags ? std::optional(checked_tags(*update.tags)) : std::nullopt;
     const char* visibility_name = update.visibility ? visibility_text(*update.visibility) : nullptr;
-    Lease db = acquire();
+    SqlPool::Lease db = pool_.acquire();
     {
         Transaction tx(*db, true);
         const auto rows = db->run("SELECT owner FROM items WHERE id = $1", {id});
@@ -455,7 +373,7 @@ LibraryItem SqlLibrary::update_item(const std::string& user, const std::string& 
 
 void SqlLibrary::delete_item(const std::string& user, const std::string& id) {
     check_item_id(id);
-    Lease db = acquire();
+    SqlPool::Lease db = pool_.acquire();
     std::string clip_sha;
     std::string thumbnail_sha;
     {
@@ -478,7 +396,7 @@ void SqlLibrary::delete_item(const std::string& user, const std::string& id) {
 }
 
 bool SqlLibrary::check_integrity() {
-    Lease db = acquire();
+    SqlPool::Lease db = pool_.acquire();
     if (!db->database_integrity()) return false;
     Transaction tx(*db, false);
     const auto orphans = db->run(
@@ -498,6 +416,12 @@ bool SqlLibrary::check_integrity() {
         }
     }
     return true;
+}
+
+std::unique_ptr<LibraryStore> open_library_store(std::shared_ptr<const Database> database) {
+    constexpr std::size_t pool_size = 4;
+    SqlConnector connector = [database] { return database->library(); };
+    return std::make_unique<SqlLibrary>(std::move(connector), pool_size, database->state_dir, database->stale_temporaries);
 }
 
 } // namespace stsculpt::server::storage

@@ -3,10 +3,8 @@
 /// \brief The LibraryStore logic written once over a minimal SQL connection interface, so that the
 ///        SQLite and PostgreSQL stores run the same statements and behave the same.
 ///
-/// Statements use `$1, $2, ...` placeholders (PostgreSQL's form; SQLite accepts them as named
-/// parameters) and only SQL that both databases understand; values are always bound, never
-/// pasted into the text. Each backend supplies connections, its transaction statements, its
-/// integrity check and a blob lock.
+/// Each backend supplies connections (sql_connection.h), its transaction statements, its integrity
+/// check and a blob lock.
 
 #include <condition_variable>
 #include <cstdint>
@@ -20,45 +18,15 @@
 #include <vector>
 
 #include "storage/clip_files.h"
+#include "storage/sql_connection.h"
 #include "storage/library_store.h"
 
 namespace stsculpt::server::storage {
 
-/// A bound parameter: text or a 64-bit integer.
-using SqlParam = std::variant<std::string, std::int64_t>;
-/// A result row, every column as text (integers in decimal; NULL as an empty string).
-using SqlRow = std::vector<std::string>;
-
-/// One database connection, used by one thread at a time (the pool guarantees it).
-class SqlConnection {
-public:
-    virtual ~SqlConnection() = default;
-    /// Runs one statement with `params` bound to `$1..$n` and returns its rows.
-    /// \throw UsageError for a unique-constraint violation (a name or key that is taken),
-    ///        stsculpt::Error for every other database failure.
-    virtual std::vector<SqlRow> run(const std::string& sql, std::initializer_list<SqlParam> params) = 0;
-    /// Starts a transaction: `write` takes the write lock at once (so a check and the write that
-    /// follows it cannot interleave with another writer); otherwise a consistent read snapshot.
-    virtual void begin(bool write) = 0;
-    virtual void commit() = 0;
-    /// Never throws; a broken connection is reported by healthy() afterwards.
-    virtual void rollback() noexcept = 0;
-    /// Serialises blob writes and unreferenced-blob removal among all users of this database
-    /// (see blob_reference_mutex()). unlock_blobs() never throws.
-    virtual void lock_blobs() = 0;
-    virtual void unlock_blobs() noexcept = 0;
-    /// The database's own integrity check (SQLite `PRAGMA integrity_check`); true when it passes.
-    virtual bool database_integrity() = 0;
-    /// False when the connection must not be reused (broken, or stuck inside a transaction).
-    virtual bool healthy() const = 0;
-};
-
-/// Opens a new connection. \throw stsculpt::Error.
-using SqlConnector = std::function<std::unique_ptr<SqlConnection>()>;
-
 /// The shared implementation of LibraryStore. Connections come from a small pool (at most
 /// `max_connections` open at once; a caller waits for a free one), created on demand. Temporary
 /// blob files older than `stale_temporaries` are removed at construction (see ClipFiles).
+/// Stores, tables and the state directory: storage/database.h.
 class SqlLibrary final : public LibraryStore {
 public:
     SqlLibrary(SqlConnector connector, std::size_t max_connections, const std::filesystem::path& state_dir,
@@ -80,7 +48,6 @@ public:
     bool check_integrity() override;
 
 private:
-    class Lease;
     /// An item row with the columns LibraryItem does not expose.
     struct Row {
         LibraryItem item;
@@ -90,18 +57,11 @@ private:
 
     static Row read_row(const SqlRow& r);
 
-    Lease acquire();
-    void release(std::unique_ptr<SqlConnection> connection);
     Row load_visible(SqlConnection& db, const std::string& user, const std::string& id);
     void remove_if_unreferenced(SqlConnection& db, const std::string& clip_sha, const std::string& thumbnail_sha);
 
-    SqlConnector connector_;
-    std::size_t max_connections_;
-    ClipFiles files_;
-    std::mutex pool_mutex_;
-    std::condition_variable pool_ready_;
-    std::vector<std::unique_ptr<SqlConnection>> idle_;
-    std::size_t open_ = 0;
+    ClipFiles files_;  // before the pool: a bad state directory fails before a connection opens
+    SqlPool pool_;
 };
 
 /// The part of the library schema that both databases write the same way, run after each

@@ -397,3 +397,55 @@ TEST(Detection, FeatureLabelsMatchPicks)
         }
     }
 }
+
+namespace {
+
+/// Everything a client can read of a detection: features (ids and spans) and per-frame labels.
+void expect_same_detection(const FeatureDetector& a, const FeatureDetector& b)
+{
+    ASSERT_EQ(a.features().size(), b.features().size());
+    for (std::size_t i = 0; i < a.features().size(); ++i) {
+        EXPECT_EQ(a.features()[i].id, b.features()[i].id) << i;
+        EXPECT_EQ(a.features()[i].start, b.features()[i].start) << i;
+        EXPECT_EQ(a.features()[i].end, b.features()[i].end) << i;
+    }
+    for (std::size_t t = 0; t < a.frame_count(); ++t) {
+        EXPECT_EQ(a.feature_labels(t), b.feature_labels(t)) << t;
+        EXPECT_TRUE(a.region(t) == b.region(t)) << t;
+    }
+}
+
+} // namespace
+
+TEST(DetectionRestore, RestoredStrokesThenTheSameDetectionThenTheLaterStrokesGiveTheSameResult)
+{
+    FrameStore store("bump", moving_bump(5));
+    FeatureDetector original(store);
+    original.detect(bump_parameters());
+    // A stroke before the last full detection, then that detection, then a stroke after it (a
+    // relink, which a full aggregation need not reproduce: why the order is kept).
+    const PaintStroke cut_track{.mode = PaintMode::remove, .center = Vec3f{-0.1f, 0.0f, 0.0f}, .radius = 0.5f};
+    original.paint(2, cut_track);
+    DetectionParameters p = bump_parameters();
+    p.gamma = 12.0f;
+    const std::uint64_t aggregations = original.stats().aggregations;
+    original.detect(p);
+    ASSERT_GT(original.stats().aggregations, aggregations);
+    std::vector<std::vector<PaintStroke>> at_detection;
+    for (std::size_t t = 0; t < original.frame_count(); ++t) {
+        const auto strokes = original.paint_strokes(t);
+        at_detection.emplace_back(strokes.begin(), strokes.end());
+    }
+    const PaintStroke corner{.mode = PaintMode::add, .vertices = {grid_vertex(0.95f, 0.95f)}};
+    original.paint(0, corner);
+
+    FeatureDetector restored(store);
+    restored.restore_paint(at_detection);
+    restored.detect(p);
+    restored.paint(0, corner);
+    expect_same_detection(original, restored);
+    EXPECT_EQ(restored.paint_strokes(2).size(), 1u);
+    EXPECT_THROW(restored.restore_paint(at_detection), UsageError);  // only before a detection
+    FeatureDetector wrong_length(store);
+    EXPECT_THROW(wrong_length.restore_paint({{}, {}}), UsageError);
+}

@@ -782,3 +782,97 @@ TEST(EditModel, RetimedMeshFramesShowTheNearestFrameAndTheLaterOneAtATie)
     // Meshes are appended without any lookup into the frame: no insertion index was built.
     EXPECT_EQ(model.stats().targets_prepared, 0u);
 }
+
+TEST(EditModelHistory, AModelMadeFromAnotherOnesHistoryHasItsFramesRevisionAndUndoSteps)
+{
+    const auto clip = bump_clip(3);
+    FrameStore store("plane", flat_sequence(10));
+    EditModel model(store);
+    PasteParameters p;
+    p.start_frame = 2;
+    model.add(paste_of(clip, p), "paste at 2");
+    p.start_frame = 5;
+    model.add(paste_of(clip, p), "paste at 5");
+    p.position = {0.2f, 0.1f, 0};
+    model.replace(1, paste_of(clip, p), "move the second");
+    model.add(CutEdit{{{3, false, {0, 1, 2, 81, 82, 83}}}, "cut", "cut1"}, "cut");
+    model.remove(0, "delete the first");
+    model.undo();  // a redoable change stays in the history
+
+    EditModel again(store, model.history_state());
+    EXPECT_EQ(again.revision(), model.revision());
+    EXPECT_EQ(again.history(), model.history());
+    EXPECT_EQ(again.history_position(), model.history_position());
+    ASSERT_EQ(again.edits().size(), model.edits().size());
+    for (std::size_t t = 0; t < 10; ++t) EXPECT_TRUE(same_positions(*again.frame(t), *model.frame(t))) << t;
+    // The same steps back and forth give the same frames and revisions.
+    for (EditModel* m : {&model, &again}) {
+        m->redo();
+        m->undo();
+        m->undo();
+        m->undo();
+    }
+    EXPECT_EQ(again.revision(), model.revision());
+    for (std::size_t t = 0; t < 10; ++t) EXPECT_TRUE(same_positions(*again.frame(t), *model.frame(t))) << t;
+    // Back to the two pastes as first made: the cut's add and the move are undone.
+    EXPECT_EQ(again.edits().size(), 2u);
+    EXPECT_TRUE(std::get<PasteEdit>(again.edits()[1]).parameters.position == Vec3f{});
+}
+
+TEST(EditModelHistory, TheBoundFoldsTheOldestChangesIntoTheBaseSeveralAtOnce)
+{
+    const auto clip = bump_clip(2);
+    FrameStore store("plane", flat_sequence(8));
+    EditModel model(store, EditModelOptions{.history_limit = 5, .history_fold = 2});
+    for (int k = 0; k < 5; ++k) {
+        PasteParameters p;
+        p.start_frame = float(k);
+        model.add(paste_of(clip, p), "paste " + std::to_string(k));
+    }
+    EXPECT_EQ(model.changes().size(), 5u);
+    EXPECT_EQ(model.history_first(), 0u);
+    model.add(paste_of(clip, {}), "paste 5");  // the sixth change: the two oldest are folded
+    EXPECT_EQ(model.changes().size(), 4u);
+    EXPECT_EQ(model.history_first(), 2u);
+    EXPECT_EQ(model.history_base().size(), 2u);
+    EXPECT_EQ(model.history().front().description, "paste 2");
+    EXPECT_EQ(model.edits().size(), 6u);
+    for (int k = 0; k < 4; ++k) model.undo();
+    EXPECT_FALSE(model.can_undo());
+    EXPECT_EQ(model.edits().size(), 2u);  // the folded pastes stay
+
+    EditModel again(store, model.history_state(), EditModelOptions{.history_limit = 5, .history_fold = 2});
+    EXPECT_EQ(again.edits().size(), 2u);
+    EXPECT_EQ(again.history_first(), 2u);
+    for (int k = 0; k < 4; ++k) again.redo();
+    EXPECT_EQ(again.edits().size(), 6u);
+}
+
+TEST(EditModelHistory, AHistoryThatDoesNotHoldTogetherIsRefused)
+{
+    const auto clip = bump_clip(2);
+    FrameStore store("plane", flat_sequence(4));
+    const auto add = [&](std::size_t index) { return EditChange{EditChange::Kind::add, index, std::nullopt, paste_of(clip)}; };
+    EditHistory h;
+    h.changes = {add(0), add(1)};
+    h.entries = {{"a", 1}, {"b", 2}};
+    h.position = 2;
+    h.revision = 2;
+    EXPECT_NO_THROW(EditModel(store, h));
+    EditHistory past_end = h;
+    past_end.changes[1] = add(2);  // adds at 2 to a stack of one
+    EXPECT_THROW(EditModel(store, past_end), UsageError);
+    EditHistory unmatched = h;
+    unmatched.entries.pop_back();
+    EXPECT_THROW(EditModel(store, unmatched), UsageError);
+    EditHistory beyond = h;
+    beyond.position = 3;
+    EXPECT_THROW(EditModel(store, beyond), UsageError);
+    EditHistory removes_nothing = h;
+    removes_nothing.changes.push_back({EditChange::Kind::remove, 5, paste_of(clip), std::nullopt});
+    removes_nothing.entries.push_back({"c", 3});
+    EXPECT_THROW(EditModel(store, removes_nothing), UsageError);
+    EditHistory no_clip = h;
+    no_clip.changes[0].after = PasteEdit{};
+    EXPECT_THROW(EditModel(store, no_clip), UsageError);
+}

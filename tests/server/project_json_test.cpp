@@ -98,9 +98,10 @@ protected:
         CutEdit cut;
         cut.label = "cut feature 42";
         cut.parts = {{1, true, {0, 5, 7}}, {4, false, {1, 2, 4000000000u}}};
+        cut.id = "cut2";
         PasteEdit plain{clip_, {}};
         plain.parameters.position = {0.5f, 0.25f, 0};
-        return {PasteEdit{clip_, every_field()}, cut, plain};
+        return {PasteEdit{clip_, every_field(), "p1"}, cut, plain};
     }
 
     json saved() const { return api::project_json(dir_ / "seq", 6, std::nullopt, edits(), project_file_); }
@@ -154,8 +155,11 @@ TEST_F(ProjectJson, EveryFieldRoundTripsBitForBit)
     ASSERT_TRUE(paste.clip.clip);
     EXPECT_EQ(paste.clip.clip->frame_count(), 4u);
 
+    EXPECT_EQ(paste.id, "p1");
+    EXPECT_EQ(std::get<PasteEdit>(p.edits[2]).id, "");  // an edit without an id keeps none
     const auto& cut = std::get<CutEdit>(p.edits[1]);
     const auto& cut0 = std::get<CutEdit>(original[1]);
+    EXPECT_EQ(cut.id, "cut2");
     EXPECT_EQ(cut.label, cut0.label);
     EXPECT_EQ(cut.parts, cut0.parts);
     EXPECT_TRUE(std::get<PasteEdit>(p.edits[2]).parameters == std::get<PasteEdit>(original[2]).parameters);
@@ -184,7 +188,7 @@ TEST_F(ProjectJson, PathsAreRelativeToTheProjectFolderAndTheFolderMoves)
 {
     const json j = saved();
     EXPECT_EQ(j["format"], "stsculpt-project");
-    EXPECT_EQ(j["version"], 1);
+    EXPECT_EQ(j["version"], 2);
     EXPECT_EQ(j["target"]["sequence"], "seq");
     EXPECT_EQ(j["clips"][0]["file"], "clips/drop.stsclip");
     char hex[9];
@@ -258,7 +262,12 @@ TEST_F(ProjectJson, MalformedFieldsAreRefusedNamingTheField)
     const std::vector<Case> cases = {
         {[](json& j) { j["colour"] = 1; }, "colour", "unknown field"},
         {[](json& j) { j["format"] = "stsculpt-clip"; }, "format", ""},
-        {[](json& j) { j["version"] = 2; }, "version", "unsupported version 2"},
+        {[](json& j) { j["version"] = 3; }, "version", "unsupported version 3"},
+        {[](json& j) { j["version"] = 0; }, "version", "unsupported version 0"},
+        {[](json& j) { j["version"] = 1; }, "edits[0].id", "version 2"},
+        {[](json& j) { j["edits"][0]["id"] = ""; }, "edits[0].id", "printable"},
+        {[](json& j) { j["edits"][1]["id"] = "cut 1"; }, "edits[1].id", "printable"},
+        {[](json& j) { j["edits"][1]["id"] = 7; }, "edits[1].id", "string"},
         {[](json& j) { j["version"] = "1"; }, "version", "integer"},
         {[](json& j) { j.erase("target"); }, "target", "missing"},
         {[](json& j) { j.erase("edits"); }, "edits", "missing"},
@@ -409,4 +418,58 @@ TEST_F(ProjectJson, TargetChecksumIsTheCrc32OfTheFrameNamesAndSizesAndRoundTrips
     json bad = j;
     bad["target"]["checksum"] = "xyz";
     expect_refused(bad, "target.checksum", "8 hexadecimal digits");
+}
+
+TEST_F(ProjectJson, AVersionOneFileWithoutIdsIsStillRead)
+{
+    json j = saved();
+    j["version"] = 1;
+    for (json& e : j["edits"]) e.erase("id");
+    const api::Project p = api::parse_project(j, project_file_);
+    ASSERT_EQ(p.edits.size(), 3u);
+    EXPECT_EQ(std::get<PasteEdit>(p.edits[0]).id, "");
+    EXPECT_TRUE(std::get<PasteEdit>(p.edits[0]).parameters == every_field());
+    EXPECT_EQ(std::get<CutEdit>(p.edits[1]).parts, std::get<CutEdit>(edits()[1]).parts);
+}
+
+TEST_F(ProjectJson, AnEditListRoundTripsThroughItsResolverWithFilesAsWritten)
+{
+    std::vector<Edit> list = edits();
+    std::get<PasteEdit>(list[0]).clip.file = "c0000000000aa";  // a server clip id, not a path
+    std::get<PasteEdit>(list[2]).clip.file = "c0000000000bb";
+    const json j = api::edit_list_json(list);
+    ASSERT_EQ(j.size(), 2u);
+    ASSERT_EQ(j["clips"].size(), 2u);
+    EXPECT_EQ(j["clips"][0]["file"], "c0000000000aa");
+    std::vector<std::pair<std::string, std::uint32_t>> asked;
+    const std::vector<Edit> back = api::parse_edit_list(
+        j, 6,
+        [&](const std::string& file, std::uint32_t checksum) {
+            asked.emplace_back(file, checksum);
+            ClipReference ref = clip_;
+            ref.file = file;
+            return ref;
+        },
+        "saved session");
+    EXPECT_EQ(asked, (std::vector<std::pair<std::string, std::uint32_t>>{{"c0000000000aa", clip_.checksum}, {"c0000000000bb", clip_.checksum}}));
+    ASSERT_EQ(back.size(), 3u);
+    EXPECT_EQ(std::get<PasteEdit>(back[0]).id, "p1");
+    EXPECT_EQ(std::get<PasteEdit>(back[0]).clip.file, "c0000000000aa");
+    EXPECT_TRUE(std::get<PasteEdit>(back[0]).parameters == every_field());
+    EXPECT_EQ(std::get<CutEdit>(back[1]).id, "cut2");
+    EXPECT_EQ(api::edit_list_json(back), j);
+
+    json bad = j;
+    bad["edits"][1]["parts"][0]["frame"] = 6;  // the target has 6 frames
+    try {
+        api::parse_edit_list(bad, 6, [&](const std::string&, std::uint32_t) { return clip_; }, "saved session");
+        ADD_FAILURE() << "a cut frame out of range was accepted";
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.source(), "saved session");
+        EXPECT_NE(std::string(e.what()).find("edits[1].parts[0].frame"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(api::parse_edit_list(j, 6, [](const std::string& file, std::uint32_t) -> ClipReference {
+                     throw NotFoundError("no clip " + file);
+                 }, "saved session"),
+                 NotFoundError);
 }

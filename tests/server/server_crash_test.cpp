@@ -10,20 +10,12 @@
 // be shared by replicas, so a starting server removes only temporaries older than an hour: there
 // the check is that temporaries never carry a digest name (nothing ever serves them).
 //
-// Clips themselves (POST /clips, /clips/import) are session state held in memory, like loaded
-// animations: a restart forgets them by design, and an old clip id then answers 404.
+// Clips imported with a 201 are saved sessions' state (issue 18): a sample of them is checked to
+// download bit-identical after every restart (server_durable_crash_test.cpp covers the rest of an
+// editing session).
 #include <gtest/gtest.h>
 #include <httplib.h>
 #include <nlohmann/json.hpp>
-#include <openssl/evp.h>
-#include <sqlite3.h>
-
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -36,11 +28,9 @@
 #include <sstream>
 #include <thread>
 
-#include "pg_cluster.h"
+#include "server_process.h"
 #include "storage/library_store.h"
 #include "stsculpt/representation/feature_file.h"
-
-extern char** environ;
 
 namespace {
 
@@ -50,110 +40,19 @@ using namespace std::chrono_literals;
 
 constexpr const char* token = "crash-test-admin-token-0123456789";
 
-int env_int(const char* name, int fallback)
-{
-    const char* v = std::getenv(name);
-    return v && *v ? std::atoi(v) : fallback;
-}
-
+using stsculpt::test::env_int;
 using stsculpt::test::read_text;
+using stsculpt::test::sqlite_integrity;
+using stsculpt::test::sha256_hex;
 
-/// SHA-256 through OpenSSL's one-shot EVP_Digest, not through the server's own hashing code.
-std::string sha256(const std::string& bytes)
+/// stsculpt-server on the state directory; `library` empty for SQLite, else a postgresql:// URI.
+std::unique_ptr<stsculpt::test::ServerProcess> start_server(const fs::path& data_root, const fs::path& state_dir,
+                                                            const std::string& library, const fs::path& log)
 {
-    unsigned char digest[EVP_MAX_MD_SIZE];
-    unsigned int length = 0;
-    EVP_Digest(bytes.data(), bytes.size(), digest, &length, EVP_sha256(), nullptr);
-    static const char* hex = "0123456789abcdef";
-    std::string out;
-    for (unsigned int i = 0; i < length; ++i) {
-        out += hex[digest[i] >> 4];
-        out += hex[digest[i] & 15];
-    }
-    return out;
+    std::vector<std::string> extra;
+    if (!library.empty()) extra = {"--library", library};
+    return std::make_unique<stsculpt::test::ServerProcess>(data_root, state_dir, token, log, extra);
 }
-
-/// The database's own check, on a read-only connection beside the running server.
-std::string sqlite_integrity(const fs::path& file)
-{
-    sqlite3* db = nullptr;
-    if (sqlite3_open_v2(file.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
-        sqlite3_close(db);
-        return "cannot open " + file.string();
-    }
-    std::string result;
-    const auto collect = [](void* out, int columns, char** values, char**) {
-        for (int i = 0; i < columns; ++i) *static_cast<std::string*>(out) += values[i] ? values[i] : "NULL";
-        return 0;
-    };
-    char* error = nullptr;
-    if (sqlite3_exec(db, "PRAGMA integrity_check", collect, &result, &error) != SQLITE_OK) result = error ? error : "error";
-    std::string foreign;
-    sqlite3_exec(db, "PRAGMA foreign_key_check", collect, &foreign, nullptr);
-    sqlite3_free(error);
-    sqlite3_close(db);
-    return foreign.empty() ? result : result + "; foreign keys: " + foreign;
-}
-
-/// stsculpt-server as a child process on a free port (it prints the port it bound).
-class ServerProcess {
-public:
-    /// `library`: empty for SQLite in the state directory, else a postgresql:// URI.
-    ServerProcess(const fs::path& data_root, const fs::path& state_dir, const std::string& library, const fs::path& log)
-    {
-        std::vector<std::string> args{std::string(STSCULPT_BIN_DIR) + "/stsculpt-server",
-                                      "--host", "127.0.0.1", "--port", "0", "--data-root", data_root.string(),
-                                      "--state-dir", state_dir.string(), "--admin-token", token, "--threads", "8"};
-        if (!library.empty()) args.insert(args.end(), {"--library", library});
-        std::vector<char*> argv;
-        for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-        argv.push_back(nullptr);
-        posix_spawn_file_actions_t actions;
-        posix_spawn_file_actions_init(&actions);
-        posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        posix_spawn_file_actions_adddup2(&actions, 1, 2);
-        const int rc = posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ);
-        posix_spawn_file_actions_destroy(&actions);
-        if (rc != 0) throw std::runtime_error("cannot start " + args[0]);
-        // Wait for "listening on http://127.0.0.1:PORT/" (or for the process to end).
-        const std::string marker = "listening on http://127.0.0.1:";
-        for (const auto deadline = std::chrono::steady_clock::now() + 60s; std::chrono::steady_clock::now() < deadline;) {
-            const std::string text = read_text(log);
-            if (const auto at = text.find(marker); at != std::string::npos && text.find('/', at + marker.size()) != std::string::npos) {
-                port_ = std::stoi(text.substr(at + marker.size()));
-                return;
-            }
-            int status = 0;
-            if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-                pid_ = -1;
-                throw std::runtime_error("stsculpt-server exited at start: " + text);
-            }
-            std::this_thread::sleep_for(10ms);
-        }
-        throw std::runtime_error("stsculpt-server did not report its port: " + read_text(log));
-    }
-    ~ServerProcess()
-    {
-        if (pid_ > 0) {
-            ::kill(pid_, SIGTERM);
-            ::waitpid(pid_, nullptr, 0);
-        }
-    }
-    ServerProcess(const ServerProcess&) = delete;
-    ServerProcess& operator=(const ServerProcess&) = delete;
-
-    int port() const { return port_; }
-    void kill9()
-    {
-        ::kill(pid_, SIGKILL);
-        ::waitpid(pid_, nullptr, 0);
-        pid_ = -1;
-    }
-
-private:
-    pid_t pid_ = -1;
-    int port_ = 0;
-};
 
 std::unique_ptr<httplib::Client> client(int port)
 {
@@ -188,7 +87,7 @@ struct Ledger {
     std::map<std::string, std::string> present;  ///< id -> name: acknowledged and not deleted
     std::set<std::string> deleting;  ///< delete sent, no 204 yet
     std::set<std::string> deleted;  ///< acknowledged deletes
-    std::vector<std::string> clip_ids;  ///< clips uploaded before a restart
+    std::map<std::string, std::string> clip_ids;  ///< clip id -> item name, imports acknowledged this round
     int next_name = 0;
     int acknowledged_this_round = 0;
     std::condition_variable acknowledged;
@@ -234,7 +133,7 @@ void write_until_killed(int port, Ledger& ledger, const stsculpt::Clip& base, un
         const std::string clip_id = json::parse(imported->body).at("id");
         {
             std::lock_guard lock(ledger.mutex);
-            ledger.clip_ids.push_back(clip_id);
+            ledger.clip_ids[clip_id] = name;
         }
         const auto added = c->Post("/api/v1/library", json{{"clip", clip_id}, {"name", name}, {"tags", {"crash"}}}.dump(),
                                    "application/json");
@@ -270,7 +169,7 @@ void check_after_restart(int port, const fs::path& state_dir, const std::string&
                 EXPECT_FALSE(sole_owner) << where << ": temporary file left in " << folder << ": " << file;
                 continue;
             }
-            EXPECT_EQ(sha256(read_text(entry.path())), file.substr(0, file.find('.'))) << where << ": " << folder << "/" << file;
+            EXPECT_EQ(sha256_hex(read_text(entry.path())), file.substr(0, file.find('.'))) << where << ": " << folder << "/" << file;
         }
     if (sole_owner && fs::exists(state_dir / "tmp"))
         for (const auto& entry : fs::directory_iterator(state_dir / "tmp"))
@@ -293,7 +192,7 @@ void check_after_restart(int port, const fs::path& state_dir, const std::string&
             ADD_FAILURE() << where << ": listed item " << id << " has a name no writer sent: " << name;
             continue;
         }
-        EXPECT_EQ(item.at("clip_sha256"), sha256(sent->second)) << where << ": " << name;
+        EXPECT_EQ(item.at("clip_sha256"), sha256_hex(sent->second)) << where << ": " << name;
         const auto made = c->Post(("/api/v1/library/" + id + "/clip").c_str(), "", "application/json");
         ASSERT_TRUE(made && made->status == 201) << where << ": " << (made ? made->body : "no answer");
         const auto file = c->Get(("/api/v1/clips/" + json::parse(made->body).at("id").get<std::string>() + "/file").c_str());
@@ -307,11 +206,14 @@ void check_after_restart(int port, const fs::path& state_dir, const std::string&
     // Deletes cut off that did happen.
     for (const std::string& id : ledger.deleting) ledger.deleted.insert(id);
     ledger.deleting.clear();
-    // Session clips do not outlive the process.
-    for (std::size_t i = 0; i < ledger.clip_ids.size(); i += std::max<std::size_t>(1, ledger.clip_ids.size() / 3)) {
-        const auto old = c->Get(("/api/v1/clips/" + ledger.clip_ids[i]).c_str());
-        ASSERT_TRUE(old) << where;
-        EXPECT_EQ(old->status, 404) << where << ": clip " << ledger.clip_ids[i] << " after a restart";
+    // Acknowledged imports outlive the process, byte for byte (a sample: a third of them).
+    std::size_t k = 0;
+    for (const auto& [clip, name] : ledger.clip_ids) {
+        if (k++ % 3 != 0) continue;
+        const auto file = c->Get(("/api/v1/clips/" + clip + "/file").c_str());
+        ASSERT_TRUE(file) << where;
+        EXPECT_EQ(file->status, 200) << where << ": acknowledged clip " << clip << " after a restart";
+        EXPECT_TRUE(file->body == ledger.bytes_by_name[name]) << where << ": clip " << clip << " differs from what was sent";
     }
     ledger.clip_ids.clear();
 }
@@ -360,7 +262,7 @@ TEST_P(ServerCrash, KilledDuringLibraryWritesAndUploadsLosesNothingAcknowledged)
     int cut_writes = 0;
     for (int round = 1; round <= rounds && !::testing::Test::HasFatalFailure(); ++round) {
         auto server =
-            std::make_unique<ServerProcess>(root / "data", state, library, root / ("server-" + std::to_string(round) + ".log"));
+            start_server(root / "data", state, library, root / ("server-" + std::to_string(round) + ".log"));
         if (round > 1) check_after_restart(server->port(), state, library, ledger, round - 1);
         if (::testing::Test::HasFailure()) break;
         const int left_before = leftover_temporaries(state);
@@ -384,8 +286,8 @@ TEST_P(ServerCrash, KilledDuringLibraryWritesAndUploadsLosesNothingAcknowledged)
         ++passed;
     }
     {
-        ServerProcess last(root / "data", state, library, root / "server-last.log");
-        check_after_restart(last.port(), state, library, ledger, rounds);
+        const auto last = start_server(root / "data", state, library, root / "server-last.log");
+        check_after_restart(last->port(), state, library, ledger, rounds);
     }
     std::lock_guard lock(ledger.mutex);
     std::cout << "[ crash    ] " << GetParam() << ": " << passed << " kill -9 rounds, " << ledger.present.size() << " items kept, "

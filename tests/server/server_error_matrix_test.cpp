@@ -409,6 +409,18 @@ std::map<std::string, RouteCases> error_matrix(World& w)
         m["GET /api/v1/clips/{id}"] = rc;
     }
     {
+        RouteCases rc;
+        rc.success = [=, &w] {
+            const std::string id = post(w.client(A), "/api/v1/clips/import", w.clip_file, "application/octet-stream").body.value("id", "");
+            return P{{"delete a throwaway clip", req(A, "DELETE", "/api/v1/clips/" + id), 204}};
+        };
+        rc.bad_request = no_input;
+        rc.unauthorized = [=, &w] { return unauthorized(req(A, "DELETE", clip())); };
+        rc.forbidden = [=, &w] { return P{{"bob deletes alice's clip", req(B, "DELETE", clip()), 403, "another user"}}; };
+        rc.not_found = [=] { return P{{"unknown clip", req(A, "DELETE", "/api/v1/clips/cnope"), 404, "no clip 'cnope'"}}; };
+        m["DELETE /api/v1/clips/{id}"] = rc;
+    }
+    {
         RouteCases rc = on_clip("/file");
         rc.success = [=, &w] { return P{{"file", req(A, "GET", clip() + "/file"), 200}}; };
         m["GET /api/v1/clips/{id}/file"] = rc;

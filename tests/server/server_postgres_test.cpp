@@ -6,82 +6,14 @@
 // on either replica authenticate on both.
 #include "server_fixture.h"
 
-#include <fcntl.h>
-#include <signal.h>
-#include <sys/wait.h>
-
 #include <set>
 
-#include "pg_cluster.h"
+#include "server_process.h"
 
 using namespace stsculpt;
 using namespace stsculpt::test;
 
 namespace {
-
-/// One stsculpt-server process on a port it chose itself (--port 0), which it prints on stderr.
-class ServerProcess {
-public:
-    ServerProcess(const std::string& log_file, std::vector<std::string> args) : log_(log_file)
-    {
-        const std::string bin = std::string(STSCULPT_BIN_DIR) + "/stsculpt-server";
-        args.insert(args.begin(), bin);
-        pid_ = fork();
-        if (pid_ == 0) {
-            const int fd = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-            dup2(fd, 1);
-            dup2(fd, 2);
-            std::vector<char*> argv;
-            for (std::string& a : args) argv.push_back(a.data());
-            argv.push_back(nullptr);
-            execv(bin.c_str(), argv.data());
-            _exit(127);
-        }
-        // Waits for the "listening on http://127.0.0.1:PORT/" line (synchronisation: the server
-        // prints it after binding), or for the process to end.
-        const std::string marker = "listening on http://127.0.0.1:";
-        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-        while (std::chrono::steady_clock::now() < deadline) {
-            const std::string log = read_text(log_);
-            if (const auto at = log.find(marker); at != std::string::npos && log.find('/', at + marker.size()) != std::string::npos) {
-                port_ = std::stoi(log.substr(at + marker.size()));
-                return;
-            }
-            int status = 0;
-            if (waitpid(pid_, &status, WNOHANG) == pid_) {
-                pid_ = -1;
-                ADD_FAILURE() << "stsculpt-server exited before listening:\n" << log;
-                return;
-            }
-            std::this_thread::sleep_for(std::chrono::milliseconds(20));
-        }
-        ADD_FAILURE() << "stsculpt-server did not start listening:\n" << read_text(log_);
-    }
-    ~ServerProcess()
-    {
-        if (pid_ <= 0) return;
-        kill(pid_, SIGTERM);
-        int status = 0;
-        waitpid(pid_, &status, 0);
-        EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "stsculpt-server did not stop cleanly:\n" << read_text(log_);
-    }
-    ServerProcess(const ServerProcess&) = delete;
-    ServerProcess& operator=(const ServerProcess&) = delete;
-
-    int port() const { return port_; }
-    std::unique_ptr<httplib::Client> client(const std::string& token) const
-    {
-        auto c = std::make_unique<httplib::Client>("127.0.0.1", port_);
-        c->set_read_timeout(60, 0);
-        c->set_default_headers({{"Authorization", "Bearer " + token}});
-        return c;
-    }
-
-private:
-    std::string log_;
-    pid_t pid_ = -1;
-    int port_ = 0;
-};
 
 std::set<std::string> names_listed(const Reply& r)
 {
@@ -99,14 +31,14 @@ TEST(ServerPostgres, LibraryFlowOverHttpAndASecondReplicaOnTheSameDatabase)
     const std::string uri = cluster.new_database();
     const std::string scratch = make_temp_dir("stsculpt-pgsrv");
     const std::string data_root = repo_data("splash-flip-32").parent_path().string();
-    const auto replica_args = [&](const std::string& name) {
-        return std::vector<std::string>{"--host", "127.0.0.1", "--port", "0", "--data-root", data_root, "--state-dir",
-                                        scratch + "/state", "--admin-token", admin_token, "--library", uri,
-                                        "--threads", "8", "--jobs", "2", "--web-root", scratch + "/no-web-" + name};
+    const auto replica = [&](const std::string& name) {
+        return std::make_unique<ServerProcess>(data_root, scratch + "/state", admin_token, scratch + "/" + name + ".log",
+                                               std::vector<std::string>{"--library", uri, "--jobs", "2", "--web-root",
+                                                                        scratch + "/no-web-" + name});
     };
     {
-        ServerProcess one(scratch + "/one.log", replica_args("one"));
-        ASSERT_GT(one.port(), 0);
+        const auto one_process = replica("one");
+        ServerProcess& one = *one_process;
         auto admin = one.client(admin_token);
         const Reply alice_user = post(*admin, "/api/v1/users", json{{"name", "alice"}});
         const Reply bob_user = post(*admin, "/api/v1/users", json{{"name", "bob"}});
@@ -166,8 +98,8 @@ TEST(ServerPostgres, LibraryFlowOverHttpAndASecondReplicaOnTheSameDatabase)
         EXPECT_EQ(names_listed(get(*bob, "/api/v1/library")), (std::set<std::string>{"Shared wave"}));
 
         // ---- a second replica on the same database and state folder
-        ServerProcess two(scratch + "/two.log", replica_args("two"));
-        ASSERT_GT(two.port(), 0);
+        const auto two_process = replica("two");
+        ServerProcess& two = *two_process;
         auto alice2 = two.client(alice_token);
         auto bob2 = two.client(bob_token);
         EXPECT_EQ(get(*bob2, "/api/v1/me").body.value("user", ""), "bob") << "a user made on replica one authenticates on two";
@@ -196,6 +128,8 @@ TEST(ServerPostgres, LibraryFlowOverHttpAndASecondReplicaOnTheSameDatabase)
         ASSERT_EQ(carol.status, 201) << carol.raw;
         EXPECT_EQ(get(*one.client(carol.body["token"]), "/api/v1/me").body.value("user", ""), "carol");
         expect_problem(post(*one.client(admin_token), "/api/v1/users", json{{"name", "carol"}}), 400, "a name taken on the other replica");
+        EXPECT_TRUE(two.stop()) << "replica two did not stop cleanly:\n" << read_text(scratch + "/two.log");
+        EXPECT_TRUE(one.stop()) << "replica one did not stop cleanly:\n" << read_text(scratch + "/one.log");
     }
     std::error_code ec;
     fs::remove_all(scratch, ec);

@@ -189,11 +189,50 @@ std::optional<PasteSample> sample_paste(const PasteEdit& paste, std::size_t t)
 
 namespace {
 
-struct Change {
-    enum class Kind { add, replace, remove } kind;
-    std::size_t index = 0;
-    std::optional<Edit> before, after;
-};
+using Change = EditChange;
+
+/// Applies a change to a stack forwards (as made, or redone) or backwards (undone).
+void apply_change(std::vector<Edit>& edits, const Change& c, bool forward)
+{
+    const std::optional<Edit>& to = forward ? c.after : c.before;
+    const bool inserts = forward ? c.kind == Change::Kind::add : c.kind == Change::Kind::remove;
+    const bool erases = forward ? c.kind == Change::Kind::remove : c.kind == Change::Kind::add;
+    if (inserts)
+        edits.insert(edits.begin() + std::ptrdiff_t(c.index), *to);
+    else if (erases)
+        edits.erase(edits.begin() + std::ptrdiff_t(c.index));
+    else
+        edits[c.index] = *to;
+}
+
+/// Checks that `c` applies forwards to a stack of `size` edits and returns the size after it.
+std::size_t checked_size_after(const Change& c, std::size_t size, std::size_t ordinal)
+{
+    const auto refuse = [&](const std::string& why) -> std::size_t {
+        throw UsageError("edit history change " + std::to_string(ordinal) + ": " + why);
+    };
+    const auto needs_clip = [&](const std::optional<Edit>& e) {
+        if (const auto* paste = e ? std::get_if<PasteEdit>(&*e) : nullptr; paste && !paste->clip.clip)
+            refuse("a paste without its clip");
+    };
+    needs_clip(c.before);
+    needs_clip(c.after);
+    switch (c.kind) {
+    case Change::Kind::add:
+        if (!c.after || c.before) return refuse("an add has an edit after it and none before");
+        if (c.index > size) return refuse("adds at " + std::to_string(c.index) + " to a stack of " + std::to_string(size));
+        return size + 1;
+    case Change::Kind::replace:
+        if (!c.after || !c.before) return refuse("a replace has an edit before and after it");
+        if (c.index >= size) return refuse("replaces " + std::to_string(c.index) + " in a stack of " + std::to_string(size));
+        return size;
+    case Change::Kind::remove:
+        if (c.after || !c.before) return refuse("a remove has an edit before it and none after");
+        if (c.index >= size) return refuse("removes " + std::to_string(c.index) + " from a stack of " + std::to_string(size));
+        return size - 1;
+    }
+    return refuse("unknown kind");
+}
 
 /// A frame's input prepared for pastes: the frame after its cuts and the insertion index over it.
 struct PreparedTarget {
@@ -212,9 +251,11 @@ struct EditModel::State {
     EditModelOptions options;
     std::vector<Edit> edits;
     std::uint64_t revision = 0;
+    std::vector<Edit> base;  ///< the stack before changes[0]
     std::vector<Change> changes;
     std::vector<HistoryEntry> history;
     std::size_t position = 0;  ///< changes[0 .. position) are applied
+    std::uint64_t first = 0;  ///< changes folded into `base` so far
     std::unordered_map<std::size_t, std::shared_ptr<const TriangleMesh>> cache;
     std::vector<std::size_t> last_changed;
     Stats stats;
@@ -239,14 +280,7 @@ struct EditModel::State {
         for (const std::optional<Edit>* e : {&from, &to})
             if (*e)
                 for (std::size_t t : frames_touched(**e, input.frame_count())) touched.insert(t);
-        const bool inserts = forward ? c.kind == Change::Kind::add : c.kind == Change::Kind::remove;
-        const bool erases = forward ? c.kind == Change::Kind::remove : c.kind == Change::Kind::add;
-        if (inserts)
-            edits.insert(edits.begin() + std::ptrdiff_t(c.index), *to);
-        else if (erases)
-            edits.erase(edits.begin() + std::ptrdiff_t(c.index));
-        else
-            edits[c.index] = *to;
+        apply_change(edits, c, forward);
         for (std::size_t t : touched) cache.erase(t);
         // A cut changes the frames' base; a paste leaves it (the point of keeping it).
         if ((from && std::holds_alternative<CutEdit>(*from)) || (to && std::holds_alternative<CutEdit>(*to)))
@@ -263,6 +297,15 @@ struct EditModel::State {
         changes.push_back(std::move(c));
         history.push_back({std::move(description), revision});
         position = changes.size();
+        if (changes.size() > options.history_limit) {
+            // position == changes.size() here, so every folded change is an applied one.
+            const std::size_t fold = std::min(std::max<std::size_t>(options.history_fold, 1), changes.size());
+            for (std::size_t i = 0; i < fold; ++i) apply_change(base, changes[i], true);
+            changes.erase(changes.begin(), changes.begin() + std::ptrdiff_t(fold));
+            history.erase(history.begin(), history.begin() + std::ptrdiff_t(fold));
+            position -= fold;
+            first += fold;
+        }
     }
 
     void forget_prepared(std::size_t t)
@@ -402,6 +445,32 @@ struct EditModel::State {
 };
 
 EditModel::EditModel(FrameStore& input, EditModelOptions options) : state_(std::make_unique<State>(input, options)) {}
+
+EditModel::EditModel(FrameStore& input, EditHistory h, EditModelOptions options)
+    : state_(std::make_unique<State>(input, options))
+{
+    if (h.entries.size() != h.changes.size())
+        throw UsageError("edit history has " + std::to_string(h.changes.size()) + " changes but " +
+                         std::to_string(h.entries.size()) + " history entries");
+    if (h.position > h.changes.size())
+        throw UsageError("edit history position " + std::to_string(h.position) + " is past its " +
+                         std::to_string(h.changes.size()) + " changes");
+    for (const Edit& e : h.base) state_->validate_edit(e);
+    // Every change must apply where it stands, redoable ones included; only the applied ones are
+    // applied (a stack of cuts is not copied more than once).
+    std::size_t size = h.base.size();
+    for (std::size_t i = 0; i < h.changes.size(); ++i) size = checked_size_after(h.changes[i], size, h.first + i);
+    std::vector<Edit> edits = h.base;
+    for (std::size_t i = 0; i < h.position; ++i) apply_change(edits, h.changes[i], true);
+    State& s = *state_;
+    s.edits = std::move(edits);
+    s.base = std::move(h.base);
+    s.changes = std::move(h.changes);
+    s.history = std::move(h.entries);
+    s.position = h.position;
+    s.revision = h.revision;
+    s.first = h.first;
+}
 EditModel::~EditModel() = default;
 
 std::size_t EditModel::frame_count() const { return state_->input.frame_count(); }
@@ -449,6 +518,15 @@ void EditModel::redo()
 
 const std::vector<HistoryEntry>& EditModel::history() const { return state_->history; }
 std::size_t EditModel::history_position() const { return state_->position; }
+const std::vector<EditChange>& EditModel::changes() const { return state_->changes; }
+const std::vector<Edit>& EditModel::history_base() const { return state_->base; }
+std::uint64_t EditModel::history_first() const { return state_->first; }
+
+EditHistory EditModel::history_state() const
+{
+    const State& s = *state_;
+    return {.base = s.base, .changes = s.changes, .entries = s.history, .position = s.position, .revision = s.revision, .first = s.first};
+}
 
 std::shared_ptr<const TriangleMesh> EditModel::frame(std::size_t t)
 {

@@ -350,6 +350,16 @@ void FeatureDetector::clear_paint(std::optional<std::size_t> frame)
     if (s.has_result) detect(s.parameters);
 }
 
+void FeatureDetector::restore_paint(std::vector<std::vector<PaintStroke>> strokes)
+{
+    State& s = *state_;
+    if (s.has_result) throw UsageError("paint strokes are restored before the first detection only");
+    if (strokes.size() != s.store.frame_count())
+        throw UsageError("restored paint has " + std::to_string(strokes.size()) + " frames, the animation " +
+                         std::to_string(s.store.frame_count()));
+    s.strokes = std::move(strokes);
+}
+
 bool FeatureDetector::has_result() const { return state_->has_result; }
 const DetectionParameters& FeatureDetector::parameters() const { return state_->parameters; }
 float FeatureDetector::characteristic_length() const { return state_->l; }

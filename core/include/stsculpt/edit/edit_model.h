@@ -123,18 +123,53 @@ std::optional<PasteSample> sample_paste(const PasteEdit& paste, std::size_t t);
 struct HistoryEntry {
     std::string description;  ///< "paste wave.stsclip at frame 3", "cut feature 42", "move paste 1"
     std::uint64_t revision = 0;  ///< the revision after this change
+    friend bool operator==(const HistoryEntry&, const HistoryEntry&) = default;
+};
+
+/// One recorded change of the stack, as undo and redo apply it: edit `index` before and after it.
+/// An add has no `before`, a remove no `after`, a replace both.
+struct EditChange {
+    enum class Kind { add, replace, remove };
+    Kind kind = Kind::add;
+    std::size_t index = 0;
+    std::optional<Edit> before, after;
+};
+
+/// The stack and its undo history without any cache: what a saved editing session keeps so that
+/// the model can be made again with the same edits, undo and redo steps and revision (the
+/// server's durable sessions).
+struct EditHistory {
+    std::vector<Edit> base;  ///< the stack before changes[0] (changes folded by the history bound)
+    std::vector<EditChange> changes;  ///< oldest first
+    std::vector<HistoryEntry> entries;  ///< one per change, same order
+    std::size_t position = 0;  ///< changes[0 .. position) are applied
+    std::uint64_t revision = 0;
+    std::uint64_t first = 0;  ///< changes ever folded into `base`: the ordinal of changes[0]
 };
 
 struct EditModelOptions {
     /// Bytes of prepared insertion targets kept (least recently used ones go first; the one just
     /// used always stays). About 5 MB per 50k-vertex frame.
     std::size_t prepared_target_budget_bytes = std::size_t{256} << 20;
+    /// Undo history kept: when a new change makes it longer than `history_limit`, its oldest
+    /// `history_fold` changes are folded into the base (they can no longer be undone), so between
+    /// history_limit - history_fold + 1 and history_limit steps stay undoable. Folding several at
+    /// once keeps a saved session from rewriting its base on every change. \pre 1 <= history_fold
+    /// <= history_limit.
+    std::size_t history_limit = 1000;
+    std::size_t history_fold = 100;
 };
 
 class EditModel {
 public:
     /// \pre `input` outlives the model.
     explicit EditModel(FrameStore& input, EditModelOptions options = {});
+    /// A model with a saved stack and history (history_state() of another model over the same
+    /// input): the same edits, undo and redo steps and revision; no frame is evaluated.
+    /// \throw UsageError when the history does not hold together (a change's index out of range
+    ///        for the stack it applies to, a missing before or after, entries and changes of
+    ///        different lengths, a position past the end, a paste without a clip).
+    EditModel(FrameStore& input, EditHistory history, EditModelOptions options = {});
     ~EditModel();
     EditModel(const EditModel&) = delete;
     EditModel& operator=(const EditModel&) = delete;
@@ -161,6 +196,13 @@ public:
     /// The changes in order, up to the current one (redoable ones after `position()`).
     const std::vector<HistoryEntry>& history() const;
     std::size_t history_position() const;
+    /// The recorded changes, history()[i] describing changes()[i], and the stack they start from.
+    const std::vector<EditChange>& changes() const;
+    const std::vector<Edit>& history_base() const;
+    /// How many changes the bound has folded into history_base() so far (EditHistory::first).
+    std::uint64_t history_first() const;
+    /// A copy of the stack and history, for EditModel(input, history).
+    EditHistory history_state() const;
 
     /// The edited frame t: from cache, or evaluated. \throw NotFoundError.
     std::shared_ptr<const TriangleMesh> frame(std::size_t t);

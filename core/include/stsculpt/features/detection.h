@@ -120,6 +120,14 @@ public:
     void paint(std::size_t frame, const PaintStroke& stroke);
     /// Removes frame t's strokes (or every frame's when frame is nullopt) and updates.
     void clear_paint(std::optional<std::size_t> frame = std::nullopt);
+    /// Gives a detector that has not run yet the strokes of another one (its paint_strokes() of
+    /// every frame, as they were when that one's last full aggregation ran), so that the next
+    /// detect() computes every region with them, as that detection did: a saved session is made
+    /// again by restore_paint, detect with the same parameters, then paint() of the strokes made
+    /// after that detection, in order.
+    /// \pre !has_result(). \throw UsageError when a detection ran already or `strokes` does not
+    ///        hold one list per frame; a stroke naming a vertex out of range makes detect() throw.
+    void restore_paint(std::vector<std::vector<PaintStroke>> strokes);
 
     bool has_result() const;
     const DetectionParameters& parameters() const;

@@ -1,6 +1,7 @@
-// SQLite backend of the library store: one database file in WAL mode (readers never block the
-// writer), a busy timeout instead of immediate SQLITE_BUSY, prepared statements cached per
-// connection, and BEGIN IMMEDIATE for every write so that check-then-write sequences are atomic.
+// SQLite backend of the state's database: one file in WAL mode (readers never block the writer),
+// a busy timeout instead of immediate SQLITE_BUSY, prepared statements cached per connection, and
+// BEGIN IMMEDIATE for every write so that check-then-write sequences are atomic. The library's
+// connections commit with synchronous=FULL, the saved sessions' as --edit-sync says.
 #include <sqlite3.h>
 
 #include <fcntl.h>
@@ -10,19 +11,19 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <random>
 #include <unordered_map>
 
-#include "storage/library_store.h"
+#include "storage/database.h"
+#include "storage/session_store.h"
 #include "storage/sql_library.h"
 
 namespace stsculpt::server {
 namespace {
 using namespace storage;
 
-constexpr int schema_version = 1;
+constexpr int schema_version = 2;
 constexpr int busy_timeout_ms = 10000;
-constexpr std::size_t pool_size = 4;
-
 // The users and items tables in this database's types; shared_schema_sql (sql_library.h) adds
 // the rest.
 const char* const schema_sql = R"sql(
@@ -49,7 +50,10 @@ CREATE TABLE IF NOT EXISTS items (
 
 class SqliteConnection final : public SqlConnection {
 public:
-    explicit SqliteConnection(const std::filesystem::path& file) {
+    /// `flush_commits`: synchronous=FULL (every commit fsynced), else NORMAL (a commit is in the
+    /// WAL, handed to the operating system: it survives the process, and the database stays
+    /// consistent through a power cut, which may roll back the last commits).
+    explicit SqliteConnection(const std::filesystem::path& file, bool flush_commits = true) {
         // NOMUTEX: the pool hands a connection to one thread at a time, so SQLite's own locking
         // of the handle would be pure overhead.
         const int rc = sqlite3_open_v2(file.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
@@ -64,7 +68,7 @@ public:
         try {
             exec("PRAGMA foreign_keys = ON");
             // FULL: a commit reported to a client survives a power cut, like the fsynced clip files.
-            exec("PRAGMA synchronous = FULL");
+            exec(flush_commits ? "PRAGMA synchronous = FULL" : "PRAGMA synchronous = NORMAL");
         } catch (...) {
             sqlite3_close(db_);
             throw;
@@ -166,7 +170,7 @@ private:
     std::unordered_map<std::string, sqlite3_stmt*> statements_;
 };
 
-/// An exclusive flock on `state_dir/library.lock`, held while the store is open. The blob lock
+/// An exclusive flock on `state_dir/library.lock`, held while the database is open. The blob lock
 /// (blob_reference_mutex) and the start-up removal of every leftover temporary both rely on one
 /// process owning a SQLite state directory; a second server on the same folder is refused instead
 /// of silently breaking them. The kernel drops the lock when the process dies, kill -9 included.
@@ -205,10 +209,12 @@ void create_schema(const std::filesystem::path& file) {
             throw Error("library database " + file.string() + " has schema version " + std::to_string(version) +
                         ", newer than this server's " + std::to_string(schema_version));
         }
+        // Version 1 had the library alone; the session tables are new in 2 (nothing to migrate).
         db.exec(schema_sql);
         db.exec(shared_schema_sql);
-        static_assert(schema_version == 1, "update the user_version pragma with the schema");
-        db.exec("PRAGMA user_version = 1");
+        db.exec(session_schema_sql);
+        static_assert(schema_version == 2, "update the user_version pragma with the schema");
+        db.exec("PRAGMA user_version = 2");
         db.commit();
     } catch (...) {
         db.rollback();
@@ -217,18 +223,38 @@ void create_schema(const std::filesystem::path& file) {
 }
 
 } // namespace
+} // namespace stsculpt::server
 
-std::unique_ptr<LibraryStore> open_sqlite_library(const std::string& state_dir) {
-    const std::filesystem::path dir(state_dir);
+namespace stsculpt::server::storage {
+
+std::shared_ptr<const Database> open_sqlite_database(const std::filesystem::path& dir, CommitSync sessions) {
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
-    if (ec) throw IoError("cannot create state directory " + state_dir + ": " + ec.message());
-    // Held by the connector, which lives as long as the store.
+    if (ec) throw IoError("cannot create state directory " + dir.string() + ": " + ec.message());
+    // Held by the connectors, which live as long as the stores.
     auto lock = std::make_shared<StateDirLock>(dir / "library.lock");
     const std::filesystem::path file = dir / "library.sqlite3";
     create_schema(file);
-    return std::make_unique<SqlLibrary>([file, lock] { return std::make_unique<SqliteConnection>(file); }, pool_size, dir,
-                                        std::chrono::seconds(0));
+    auto db = std::make_shared<Database>();
+    db->library = [file, lock] { return std::make_unique<SqliteConnection>(file, true); };
+    const bool flush = sessions == CommitSync::full;
+    db->sessions = [file, lock, flush] { return std::make_unique<SqliteConnection>(file, flush); };
+    db->state_dir = dir;
+    db->stale_temporaries = std::chrono::seconds(0);
+    db->shared = false;
+    std::random_device random;
+    db->instance = std::uniform_int_distribution<std::int64_t>(1, 0x7fffffff)(random);
+    // This process owns the directory (the lock above): any other instance has ended.
+    db->instance_alive = [](std::int64_t) { return false; };
+    return db;
+}
+
+} // namespace stsculpt::server::storage
+
+namespace stsculpt::server {
+
+std::unique_ptr<LibraryStore> open_sqlite_library(const std::string& state_dir) {
+    return storage::open_library_store(storage::open_sqlite_database(state_dir, storage::CommitSync::full));
 }
 
 } // namespace stsculpt::server

@@ -1,23 +1,31 @@
-// PostgreSQL backend of the library store through libpq: every statement goes through
-// PQexecParams with bound text parameters, connections come from the shared pool, and blob
-// reference decisions are serialised across replicas with a session advisory lock.
+// PostgreSQL backend of the state's database through libpq: every statement goes through
+// PQexecParams with bound text parameters, connections come from the stores' pools, blob
+// reference decisions are serialised across replicas with a session advisory lock, and each
+// server process holds an advisory lock of its own for as long as it runs (so that a replica can
+// tell the jobs of a killed one from those of a live one).
 #include <libpq-fe.h>
 
 #include <filesystem>
+#include <mutex>
+#include <random>
 
+#include "storage/database.h"
 #include "storage/library_store.h"
+#include "storage/session_store.h"
 #include "storage/sql_library.h"
 
 namespace stsculpt::server {
 namespace {
 using namespace storage;
 
-constexpr int schema_version = 1;
-constexpr std::size_t pool_size = 4;
+constexpr int schema_version = 2;
 // Advisory lock keys, arbitrary but fixed ("stsc" and "blob" in ASCII) so every replica agrees.
 constexpr const char* schema_lock_sql = "SELECT pg_advisory_xact_lock(1937011555)";
 constexpr const char* blob_lock_sql = "SELECT pg_advisory_lock(1651273570)";
 constexpr const char* blob_unlock_sql = "SELECT pg_advisory_unlock(1651273570)";
+// The first key of the two-key advisory locks that mark a running server process ("inst"); the
+// second is its instance number.
+constexpr std::int64_t instance_lock_space = 1768846196;
 
 // The users and items tables in this database's types; shared_schema_sql (sql_library.h) adds
 // the rest.
@@ -61,13 +69,23 @@ private:
 
 class PostgresConnection final : public SqlConnection {
 public:
-    explicit PostgresConnection(const std::string& uri) : conn_(PQconnectdb(uri.c_str())) {
+    /// `flush_commits` false: this session's commits return before PostgreSQL has flushed its
+    /// WAL (synchronous_commit=off), which a crash of this process cannot undo.
+    explicit PostgresConnection(const std::string& uri, bool flush_commits = true) : conn_(PQconnectdb(uri.c_str())) {
         if (!conn_ || PQstatus(conn_) != CONNECTION_OK) {
             const std::string why = conn_ ? PQerrorMessage(conn_) : "out of memory";
             PQfinish(conn_);
             throw Error("cannot connect to the library database: " + why);
         }
         PQsetNoticeProcessor(conn_, ignore_notice, nullptr);
+        if (!flush_commits) {
+            try {
+                run("SET synchronous_commit = off", {});
+            } catch (...) {
+                PQfinish(conn_);
+                throw;
+            }
+        }
     }
     ~PostgresConnection() override { PQfinish(conn_); }
     PostgresConnection(const PostgresConnection&) = delete;
@@ -162,12 +180,16 @@ void create_schema(const std::string& uri) {
         db.run(schema_lock_sql, {});
         db.exec_script(schema_sql);
         db.exec_script(shared_schema_sql);
+        // Version 1 had the library alone; the session tables are new in 2 (nothing to migrate).
+        db.exec_script(session_schema_sql);
         const auto versions = db.run("SELECT version FROM stsculpt_schema", {});
         if (versions.empty()) {
             db.run("INSERT INTO stsculpt_schema (version) VALUES ($1)", {std::int64_t{schema_version}});
         } else if (std::stoi(versions[0].at(0)) > schema_version) {
             throw Error("library database has schema version " + versions[0][0] + ", newer than this server's " +
                         std::to_string(schema_version));
+        } else if (std::stoi(versions[0].at(0)) < schema_version) {
+            db.run("UPDATE stsculpt_schema SET version = $1", {std::int64_t{schema_version}});
         }
         db.commit();
     } catch (...) {
@@ -176,18 +198,65 @@ void create_schema(const std::string& uri) {
     }
 }
 
-} // namespace
+/// The connection on which this process holds its instance lock, also used to ask whether
+/// another instance still holds its own.
+class Presence {
+public:
+    Presence(const std::string& uri, std::int64_t instance) : connection_(uri) {
+        connection_.run("SELECT pg_advisory_lock(CAST($1 AS INTEGER), CAST($2 AS INTEGER))", {instance_lock_space, instance});
+    }
+    bool alive(std::int64_t instance) noexcept {
+        std::lock_guard lock(mutex_);
+        try {
+            const auto rows = connection_.run("SELECT pg_try_advisory_lock(CAST($1 AS INTEGER), CAST($2 AS INTEGER))",
+                                              {instance_lock_space, instance});
+            if (rows.at(0).at(0) != "t") return true;  // its process holds it
+            connection_.run("SELECT pg_advisory_unlock(CAST($1 AS INTEGER), CAST($2 AS INTEGER))", {instance_lock_space, instance});
+            return false;
+        } catch (const std::exception&) {
+            return true;  // cannot tell: fail nothing
+        }
+    }
 
-std::unique_ptr<LibraryStore> open_postgres_library(const std::string& uri, const std::string& state_dir) {
+private:
+    std::mutex mutex_;
+    PostgresConnection connection_;
+};
+
+} // namespace
+} // namespace stsculpt::server
+
+namespace stsculpt::server::storage {
+
+std::shared_ptr<const Database> open_postgres_database(const std::string& uri, const std::filesystem::path& state_dir,
+                                                       CommitSync sessions) {
     if (uri.rfind("postgresql://", 0) != 0 && uri.rfind("postgres://", 0) != 0) {
         throw UsageError("a PostgreSQL library needs a postgresql:// URI");
     }
     std::error_code ec;
     std::filesystem::create_directories(state_dir, ec);
-    if (ec) throw IoError("cannot create state directory " + state_dir + ": " + ec.message());
+    if (ec) throw IoError("cannot create state directory " + state_dir.string() + ": " + ec.message());
     create_schema(uri);
-    return std::make_unique<SqlLibrary>([uri] { return std::make_unique<PostgresConnection>(uri); }, pool_size,
-                                        state_dir, stale_temporaries_after);
+    auto db = std::make_shared<Database>();
+    std::random_device random;
+    db->instance = std::uniform_int_distribution<std::int64_t>(1, 0x7fffffff)(random);
+    auto presence = std::make_shared<Presence>(uri, db->instance);
+    db->library = [uri] { return std::make_unique<PostgresConnection>(uri, true); };
+    const bool flush = sessions == CommitSync::full;
+    db->sessions = [uri, flush] { return std::make_unique<PostgresConnection>(uri, flush); };
+    db->state_dir = state_dir;
+    db->stale_temporaries = stale_temporaries_after;
+    db->shared = true;
+    db->instance_alive = [presence](std::int64_t instance) { return presence->alive(instance); };
+    return db;
+}
+
+} // namespace stsculpt::server::storage
+
+namespace stsculpt::server {
+
+std::unique_ptr<LibraryStore> open_postgres_library(const std::string& uri, const std::string& state_dir) {
+    return storage::open_library_store(storage::open_postgres_database(uri, state_dir, storage::CommitSync::full));
 }
 
 } // namespace stsculpt::server

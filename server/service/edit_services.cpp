@@ -1,0 +1,336 @@
+// The services' edits of a loaded animation: detection and paint, pastes, cuts' undo and redo,
+// the history and project, the event stream and exports. Every change is saved (save_edit,
+// save_update in session_saving.cpp) before its answer.
+#include <algorithm>
+
+#include "api/detection_json.h"
+#include "api/paste_json.h"
+#include "api/project_json.h"
+#include "api/session_json.h"
+#include "service/requests.h"
+#include "service/services.h"
+#include "stsculpt/edit/export.h"
+#include "stsculpt/io/mesh_io.h"
+
+namespace stsculpt::server {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+/// The vertex counts the paint and pick bodies are checked against. \pre a is ready.
+VertexCountOf vertex_count_of(const Animation& a)
+{
+    return [&a](std::size_t t) { return a.frames->frame(t)->mesh->vertex_count(); };
+}
+
+json history_entry_json(const HistoryEntry& e) { return {{"description", e.description}, {"revision", e.revision}}; }
+
+json paste_json(const PasteEdit& e, const std::string& clip_id)
+{
+    json j = {{"id", e.id}, {"clip", clip_id}};
+    j.update(api::paste_parameters_json(e.parameters));
+    return j;
+}
+
+} // namespace
+
+// ---- detection
+
+void Services::announce(Animation& a, std::vector<std::size_t> frames, const std::string& description)
+{
+    a.events.push_back({{"revision", a.revision()}, {"frames", std::move(frames)}, {"description", description}});
+    a.events_changed.notify_all();
+}
+
+json Services::put_detection(const Principal& p, const std::string& id, const json& body, std::chrono::milliseconds wait)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    const DetectionParameters params = api::parse_detection_parameters(body, "detection parameters");
+    validate(params);
+    const std::shared_ptr<Job> job = submit(p.name, "detect", [this, a, params](Job& j) {
+        std::lock_guard dl(a->detect_mutex);
+        ensure_detection(*a);
+        ProgressControl c{.on_progress = [&j](std::size_t d, std::size_t n) { j.report(double(d) / double(n)); },
+                          .cancel = &j.cancel};
+        const std::uint64_t aggregations = a->detector->stats().aggregations;
+        a->detector->detect(params, c);
+        const std::size_t n = a->detector->features().size();
+        std::lock_guard el(a->edit_mutex);
+        const json result = {{"features", n},
+                             {"revision", a->revision() + 1},
+                             {"color_range", api::color_range_json(a->detector->color_range())}};
+        // The parameters, the strokes a full aggregation folded in (restore_paint's base) and the
+        // job's end, in one transaction.
+        storage::AnimationUpdate u{.id = a->id, .expected_revision = a->revision(), .counters = counters(*a)};
+        ++u.counters.detection_revision;
+        ++u.counters.revision;
+        u.detection = api::detection_parameters_json(params).dump();
+        if (a->detector->stats().aggregations != aggregations) u.paint_base = api::paint_record(*a->detector);
+        u.job = storage::SavedJobEnd{.id = j.id, .state = "done", .result = result.dump()};
+        save_update(*a, u);
+        ++a->detection_revision;
+        std::vector<std::size_t> all(a->frames->frame_count());
+        for (std::size_t t = 0; t < all.size(); ++t) all[t] = t;
+        announce(*a, std::move(all), "detection");
+        std::lock_guard jl(j.mutex);
+        j.result = result;
+        j.end_saved = true;
+    }, a->id);
+    std::unique_lock lock(job->mutex);
+    job->changed.wait_for(lock, wait, [&] { return job->finished() || shutting_down_; });
+    if (job->state == JobState::done) return job->result;
+    if (job->state == JobState::failed && job->exception) std::rethrow_exception(job->exception);
+    return {{"job", job->id}};
+}
+
+json Services::get_detection(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->detect_mutex);
+    ensure_detection(*a);
+    return api::detection_in_force_json(*a->detector);
+}
+
+json Services::paint(const Principal& p, const std::string& id, const json& body)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    const auto [t, stroke] = parse_paint_request(body, a->frames->frame_count(), vertex_count_of(*a));
+    const std::string record = api::stroke_record(stroke);
+    check_quota(a->owner, record.size());
+    std::lock_guard dl(a->detect_mutex);
+    ensure_detection(*a);
+    if (!a->detector->has_result()) throw ConflictError("paint needs a detection: PUT .../detection first");
+    a->detector->paint(t, stroke);
+    std::lock_guard el(a->edit_mutex);
+    storage::AnimationUpdate u{.id = a->id, .expected_revision = a->revision(), .counters = counters(*a)};
+    ++u.counters.detection_revision;
+    ++u.counters.revision;
+    u.add_strokes.push_back({.seq = a->next_stroke, .frame = t, .stroke = record});
+    save_update(*a, u);
+    ++a->next_stroke;
+    ++a->detection_revision;
+    std::vector<std::size_t> frames;
+    for (std::size_t f = t == 0 ? 0 : t - 1; f <= std::min(t + 1, a->frames->frame_count() - 1); ++f) frames.push_back(f);
+    announce(*a, frames, "paint frame " + std::to_string(t));
+    return {{"features", a->detector->features().size()}, {"revision", a->revision()}};
+}
+
+json Services::features(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->detect_mutex);
+    ensure_detection(*a);
+    if (!a->detector->has_result()) return json::array();
+    return api::features_json(a->detector->features());
+}
+
+json Services::pick(const Principal& p, const std::string& id, const json& body)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    const PickRequest q = parse_pick_request(body, a->frames->frame_count(), vertex_count_of(*a));
+    std::lock_guard lock(a->detect_mutex);
+    ensure_detection(*a);
+    if (!a->detector->has_result()) throw ConflictError("pick needs a detection: PUT .../detection first");
+    const PickResult r = q.vertex ? a->detector->pick_vertex(q.frame, *q.vertex)
+                                  : a->detector->pick_ray(q.frame, q.origin, q.direction);
+    return api::pick_json(r, a->detector->features());
+}
+
+// ---- pastes and history
+
+json Services::add_paste(const Principal& p, const std::string& id, const json& body)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    const auto c = clip(p, *parse_paste_clip(body, true));
+    PasteParameters defaults;
+    defaults.position = c->clip->base;
+    defaults.start_frame = static_cast<float>(c->clip->start());
+    const PasteParameters params = parse_paste_fields(body, defaults);
+    check_quota(a->owner, body.dump().size());
+    std::lock_guard lock(a->edit_mutex);
+    const EditMark before = edit_mark(*a);
+    const std::string pid = "p" + std::to_string(a->next_paste);
+    const std::string description = "paste " + c->clip->name + " (" + c->id + ") at frame " + std::to_string(params.start_frame);
+    a->edits->add(PasteEdit{ClipReference{c->clip, c->id, c->checksum}, params, pid}, description);
+    ++a->next_paste;
+    save_edit(*a, before, true);
+    a->paste_clips[pid] = c->id;
+    announce(*a, a->edits->last_changed_frames(), description);
+    return {{"id", pid}, {"revision", a->revision()}};
+}
+
+namespace {
+
+std::optional<std::size_t> find_paste(const EditModel& m, const std::string& pid)
+{
+    const auto& edits = m.edits();
+    for (std::size_t i = 0; i < edits.size(); ++i)
+        if (const auto* pe = std::get_if<PasteEdit>(&edits[i]); pe && pe->id == pid) return i;
+    return std::nullopt;
+}
+
+} // namespace
+
+json Services::patch_paste(const Principal& p, const std::string& id, const std::string& pid, const json& body)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::shared_ptr<const StoredClip> new_clip;
+    if (const auto given = parse_paste_clip(body, false)) new_clip = clip(p, *given);
+    check_quota(a->owner, body.dump().size());
+    std::lock_guard lock(a->edit_mutex);
+    const auto index = find_paste(*a->edits, pid);
+    if (!index) throw NotFoundError("no paste '" + pid.substr(0, 64) + "' in animation '" + id + "'");
+    PasteEdit edit = std::get<PasteEdit>(a->edits->edits()[*index]);
+    edit.parameters = parse_paste_fields(body, edit.parameters);
+    if (new_clip) edit.clip = ClipReference{new_clip->clip, new_clip->id, new_clip->checksum};
+    const std::string description = "edit paste " + pid;
+    const EditMark before = edit_mark(*a);
+    a->edits->replace(*index, std::move(edit), description);
+    save_edit(*a, before, true);
+    if (new_clip) a->paste_clips[pid] = new_clip->id;
+    announce(*a, a->edits->last_changed_frames(), description);
+    return {{"id", pid}, {"revision", a->revision()}};
+}
+
+json Services::delete_paste(const Principal& p, const std::string& id, const std::string& pid)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->edit_mutex);
+    const auto index = find_paste(*a->edits, pid);
+    if (!index) throw NotFoundError("no paste '" + pid.substr(0, 64) + "' in animation '" + id + "'");
+    const std::string description = "delete paste " + pid;
+    const EditMark before = edit_mark(*a);
+    a->edits->remove(*index, description);
+    save_edit(*a, before, true);
+    announce(*a, a->edits->last_changed_frames(), description);
+    return {{"id", pid}, {"revision", a->revision()}};
+}
+
+json Services::list_pastes(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->edit_mutex);
+    json out = json::array();
+    for (const Edit& e : a->edits->edits())
+        if (const auto* pe = std::get_if<PasteEdit>(&e)) out.push_back(paste_json(*pe, pe->clip.file));
+    return out;
+}
+
+json Services::undo(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->edit_mutex);
+    if (!a->edits->can_undo()) throw ConflictError("nothing to undo");
+    const EditMark before = edit_mark(*a);
+    a->edits->undo();
+    save_edit(*a, before, false);
+    announce(*a, a->edits->last_changed_frames(), "undo");
+    return {{"revision", a->revision()}, {"frames", a->edits->last_changed_frames()}};
+}
+
+json Services::redo(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->edit_mutex);
+    if (!a->edits->can_redo()) throw ConflictError("nothing to redo");
+    const EditMark before = edit_mark(*a);
+    a->edits->redo();
+    save_edit(*a, before, false);
+    announce(*a, a->edits->last_changed_frames(), "redo");
+    return {{"revision", a->revision()}, {"frames", a->edits->last_changed_frames()}};
+}
+
+json Services::history(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    std::lock_guard lock(a->edit_mutex);
+    json entries = json::array();
+    for (const HistoryEntry& e : a->edits->history()) entries.push_back(history_entry_json(e));
+    return {{"revision", a->revision()},
+            {"position", a->edits->history_position()},
+            {"can_undo", a->edits->can_undo()},
+            {"can_redo", a->edits->can_redo()},
+            {"entries", std::move(entries)}};
+}
+
+json Services::project(const Principal& p, const std::string& id)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    DetectionParameters detection;
+    {
+        std::lock_guard lock(a->detect_mutex);
+        // A restored detection not made again yet is in force all the same.
+        detection = a->pending_detection ? a->pending_detection->parameters : a->detector->parameters();
+    }
+    std::vector<Edit> edits;
+    std::size_t frames = 0;
+    {
+        std::lock_guard lock(a->edit_mutex);
+        edits = a->edits->edits();
+        frames = a->edits->frame_count();
+    }
+    // Clip files beside the project file: "/<id>.stsclip" relative to "/project.json".
+    for (Edit& e : edits)
+        if (auto* paste = std::get_if<PasteEdit>(&e)) paste->clip.file = "/" + paste->clip.file + ".stsclip";
+    json j = api::project_json("/" + a->source, frames, detection, edits, "/project.json");
+    j["target"]["sequence"] = a->source;  // as the server knows it; render --target names another
+    return j;
+}
+
+std::uint64_t Services::get_animation_revision(Animation& a)
+{
+    std::lock_guard lock(a.edit_mutex);
+    return a.ready ? a.revision() : 0;
+}
+
+std::size_t Services::event_count(Animation& a)
+{
+    std::lock_guard lock(a.edit_mutex);
+    return a.events.size();
+}
+
+std::vector<json> Services::wait_events(Animation& a, std::size_t& after, std::chrono::milliseconds timeout)
+{
+    std::unique_lock lock(a.edit_mutex);
+    a.events_changed.wait_for(lock, timeout, [&] { return a.events.size() > after || shutting_down_ || a.deleted; });
+    std::vector<json> out(a.events.begin() + static_cast<std::ptrdiff_t>(std::min(after, a.events.size())), a.events.end());
+    after = a.events.size();
+    return out;
+}
+
+// ---- export
+
+json Services::start_export(const Principal& p, const std::string& id, const json& body)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    const ExportRequest r = parse_export_request(body, a->frames->frame_count());
+    const MeshFormat format = r.format;
+    const std::size_t first = r.first, last = r.last;
+    const bool edited = r.edited;
+    const std::shared_ptr<Job> job = submit(p.name, "export", [this, a, format, first, last, edited](Job& j) {
+        std::vector<std::pair<std::string, std::vector<std::byte>>> files;
+        for (std::size_t t = first; t <= last; ++t) {
+            if (j.cancel) throw CancelledError();
+            std::shared_ptr<const TriangleMesh> mesh;
+            {
+                // Evaluate under the lock (the model is not thread-safe), encode outside it.
+                std::lock_guard lock(a->edit_mutex);
+                mesh = edited ? a->edits->frame(t) : a->frames->frame(t)->mesh;
+            }
+            files.emplace_back(export_file_name(t, format), encode_mesh(*mesh, format));
+            j.report(double(t - first + 1) / double(last - first + 2));
+        }
+        std::vector<std::byte> zip = make_stored_zip(files);
+        check_quota(j.owner, zip.size());
+        std::lock_guard lock(j.mutex);
+        j.result = {{"frames", last - first + 1}, {"bytes", zip.size()}, {"url", "/api/v1/jobs/" + j.id + "/result"}};
+        j.result_bytes = std::move(zip);
+        j.result_content_type = "application/zip";
+        j.result_file_name = a->name + "-export.zip";
+    }, a->id);
+    return {{"job", job->id}};
+}
+
+} // namespace stsculpt::server
