@@ -57,6 +57,7 @@ void percentiles(benchmark::State& state, std::vector<double> ms)
     state.counters["p50_ms"] = pct(0.50);
     state.counters["p99_ms"] = pct(0.99);
     state.counters["max_ms"] = ms.back();
+    state.counters["over_2ms"] = double(std::count_if(ms.begin(), ms.end(), [](double v) { return v > 2.0; }));
 }
 
 fs::path scratch(const std::string& tag)

@@ -294,7 +294,10 @@ void expect_whole(const Pending& p, const json& before, const json& after, const
     case Op::detect:
         EXPECT_EQ(after["detection"].value("gamma", 0.0), p.sent["body"]["gamma"].get<double>()) << what;
         break;
-    case Op::paint: EXPECT_EQ(after["history"], before["history"]) << what; break;
+    case Op::paint:  // the history's steps stay (its "revision" is the animation's, one on)
+        EXPECT_EQ(after["history"]["entries"], before["history"]["entries"]) << what;
+        EXPECT_EQ(position(after), position(before)) << what;
+        break;
     default: ADD_FAILURE() << what << " changed the animation's revision";
     }
     if (p.op != Op::paint && p.op != Op::detect) {
