@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Browser end-to-end tests of web_client/ (see editor.test.mjs) and the client's keyframe
-# evaluation against the server's (keyed.test.mjs): installs the pinned npm packages
+# Browser end-to-end tests of web_client/ (see editor.test.mjs), the client's keyframe
+# evaluation against the server's (keyed.test.mjs) and a page reloaded after a server restart
+# going on editing the same paste (reload.test.mjs): installs the pinned npm packages
 # when missing (playwright-core here, three in web_client/), then runs node's test runner against a
 # real server ($STSCULPT_SERVER_BIN, default build/bin/stsculpt-server) and Debian's chromium
 # ($STSCULPT_CHROMIUM, default /usr/bin/chromium; deploy/install-deps.sh installs it).
@@ -22,5 +23,5 @@ fi
 [ -d node_modules/playwright-core ] || npm ci --no-audit --no-fund
 [ -d ../../web_client/node_modules/three ] || (cd ../../web_client && npm ci --no-audit --no-fund)
 
-[ $# -gt 0 ] || set -- editor.test.mjs keyed.test.mjs
+[ $# -gt 0 ] || set -- editor.test.mjs keyed.test.mjs reload.test.mjs
 exec node --test --test-concurrency=1 "$@"
