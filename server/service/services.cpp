@@ -357,6 +357,8 @@ json Services::load_animation(std::shared_ptr<Animation> a, FrameOpener open)
             if (!shutting_down_) {
                 try {
                     sessions_->finish_load(a->id, "failed", e.what(), "", std::nullopt);
+                } catch (const NotFoundError&) {
+                    // Deleted while it loaded: nothing left to say it failed.
                 } catch (const std::exception& f) {
                     std::cerr << "animation " << a->id << ": its failed load could not be saved: " << f.what() << "\n";
                 }

@@ -299,3 +299,34 @@ TEST(ServerDurable, TheQuotaRefusesWhatWouldPassItWith403AndKeepsEverythingStore
     EXPECT_EQ(post(*c, "/api/v1/clips/import", clip_file, "application/octet-stream").status, 201);
     EXPECT_TRUE(r.server().app().services().sessions().check_integrity());
 }
+
+TEST(ServerDurable, TheBoundedHistoryFoldsIntoTheSavedStackAndComesBackTheSame)
+{
+    // 20 undo steps kept, the oldest 2 folded into the saved stack at once when a change passes it.
+    Restartable r("fold", [](server::ServerConfig& c) { c.history_limit = 20; });
+    auto c = r.client();
+    const std::string id = load_splash(*c);
+    const std::string base = "/api/v1/animations/" + id;
+    const std::string clip_file = read_text(fs::path(STSCULPT_TEST_DATA) / "clips" / "v1_0_small.stsclip");
+    const std::string clip = post(*c, "/api/v1/clips/import", clip_file, "application/octet-stream").body.value("id", "");
+    for (int k = 0; k < 25; ++k)
+        ASSERT_EQ(post(*c, base + "/pastes", json{{"clip", clip}, {"start_frame", k % 20}}).status, 201) << k;
+    ASSERT_EQ(post(*c, base + "/undo", std::string()).status, 200);  // one redoable step kept too
+    const json history = get(*c, base + "/history").body;
+    // 25 changes against a bound of 20 folding 2 at a time: 19 or 20 kept, never more.
+    ASSERT_GE(history["entries"].size(), 19u) << history.dump();
+    ASSERT_LE(history["entries"].size(), 20u) << history.dump();
+    const json before = readable_state(*c, id);
+    const FrameAnswer frame_before = frame(*c, id, 6, "");
+
+    r.restart();
+    c = r.client();
+    EXPECT_EQ(readable_state(*c, id), before);
+    EXPECT_EQ(frame(*c, id, 6, ""), frame_before);
+    EXPECT_TRUE(r.server().app().services().sessions().check_integrity());
+    // Every kept step undoes after the restart, and the folded pastes stay.
+    std::size_t undone = 0;
+    while (post(*c, base + "/undo", std::string()).status == 200) ++undone;
+    EXPECT_EQ(undone, history["position"].get<std::size_t>());
+    EXPECT_EQ(get(*c, base + "/pastes").body.size(), 25u - history["entries"].size());
+}
