@@ -67,7 +67,19 @@ std::shared_ptr<StoredClip> Services::store_clip(const std::string& owner, Clip 
 
 std::shared_ptr<const StoredClip> Services::clip(const Principal& p, const std::string& id)
 {
-    const std::shared_ptr<StoredClip> c = known_clip(id, false);
+    std::shared_ptr<StoredClip> c = known_clip(id, false);
+    if (c && database_->shared) {
+        // Another replica may have deleted it: the store says (undo steps still find it retired).
+        const std::optional<storage::SavedClip> row = sessions_->load_clip(id);
+        if (!row || row->deleted) {
+            std::lock_guard lock(clips_mutex_);
+            if (const auto it = clips_.find(id); it != clips_.end()) {
+                retired_clips_[id] = it->second;
+                clips_.erase(it);
+            }
+            c = nullptr;
+        }
+    }
     if (!c) throw NotFoundError("no clip '" + id.substr(0, 64) + "'");
     if (c->owner != p.name && !p.admin) throw ForbiddenError("clip '" + id + "' belongs to another user");
     clip_reference(c->id, c->checksum);  // decodes a restored clip on first use

@@ -15,7 +15,8 @@
 // - the frames the writer read at that revision (Draco, with and without attributes) are
 //   served byte-identical, under the same ETag.
 // Two replicas on one PostgreSQL database: an edit made through one is seen through the other
-// once it opens that animation again; a replica that edits a stale copy is answered 409.
+// once it opens that animation again; a replica that edits a stale copy is answered 409; a clip
+// deleted through one is gone through the other.
 #include "server_fixture.h"
 
 #include <condition_variable>
@@ -522,6 +523,11 @@ TEST_F(ServerDurableCrash, TwoReplicasOnOnePostgresDatabaseSeeEachOthersEdits)
     EXPECT_EQ(get(*a, base + "/pastes").body[0].value("start_frame", 0.0), 9.0);
     // And the repeated change goes through.
     EXPECT_EQ(patch(*a, base + "/pastes/" + paste.body["id"].get<std::string>(), json{{"start_frame", 2}}).status, 200);
+    // A clip deleted through one replica is gone through the other.
+    const std::string spare = post(*a, "/api/v1/clips", json{{"animation", d.id}, {"features", {d.feature}}}).body.value("id", "");
+    ASSERT_EQ(get(*b, "/api/v1/clips/" + spare).status, 200);
+    ASSERT_EQ(del(*a, "/api/v1/clips/" + spare).status, 204);
+    expect_problem(get(*b, "/api/v1/clips/" + spare), 404, "a clip deleted through the other replica");
     one.stop();
     two.stop();
     fs::remove_all(root);
