@@ -348,7 +348,7 @@ paths:
           content:
             application/json:
               schema: { $ref: "#/components/schemas/DetectionResult" }
-              example: { features: 17, revision: 4, color_range: { signed: [-14.29, 69.82], magnitude: [0.0, 71.14], samples: 1048576 } }
+              example: { features: 17, aggregation: connected, revision: 4, color_range: { signed: [-14.29, 69.82], magnitude: [0.0, 71.14], samples: 1048576 } }
         "202":
           description: Detection runs as a job.
           content:
@@ -377,7 +377,7 @@ paths:
                 lambda: 1
                 threshold: signed
                 morphology: [{ op: close, order: 4 }]
-                aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.3, method: greedy, predict_position: false }
+                aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.003, method: connected, predict_position: false, split_epsilon: 0.001 }
                 color_range: { signed: [-14.29, 69.82], magnitude: [0.0, 71.14], samples: 1048576 }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "429": { $ref: "#/components/responses/TooManyRequests" }
@@ -420,7 +420,20 @@ paths:
     get:
       tags: [detection]
       operationId: listFeatures
-      summary: The space-time features detected with the parameters in force
+      summary: The space-time features detected with the parameters in force, most salient first
+      description: |
+        The features offered, ordered by `rank` (salience). The domain's boundary (`boundary`) and
+        noise (`noise`) are left out unless asked for; they stay pickable (noise) and coloured by
+        the curvature map. `index` ties each entry to the frames' `feature` attribute.
+      parameters:
+        - name: include_boundary
+          in: query
+          description: "`1`: list the domain's boundary features too."
+          schema: { type: integer, enum: [0, 1], default: 0 }
+        - name: include_noise
+          in: query
+          description: "`1`: list noise features too (fewer than 3 frames or never 20 vertices)."
+          schema: { type: integer, enum: [0, 1], default: 0 }
       responses:
         "200":
           description: The features (as `stsculpt detect --json`).
@@ -431,11 +444,61 @@ paths:
                 items: { $ref: "#/components/schemas/Feature" }
               example:
                 - id: 0
+                  index: 2
                   start: 3
-                  end: 4
+                  end: 5
+                  kind: drop
+                  label: closed drop
+                  name: ""
+                  boundary: false
+                  noise: false
+                  salience: 0.42
+                  rank: 1
+                  max_parts: 2
                   frames:
-                    - { t: 3, component: 1, vertices: 210, closed: true, center: [0.5, 0.5, 0.8], area: 0.012, volume: 0.0004 }
-                    - { t: 4, component: 0, vertices: 198, closed: true, center: [0.5, 0.5, 0.76], area: 0.011, volume: 0.0004 }
+                    - { t: 3, component: 1, parts: [1], vertices: 210, closed: true, center: [0.5, 0.5, 0.8], area: 0.012, volume: 0.0004 }
+                    - { t: 4, component: 0, parts: [0, 3], vertices: 206, closed: true, center: [0.5, 0.5, 0.76], area: 0.011, volume: 0.0004 }
+                    - { t: 5, component: 2, parts: [2], vertices: 198, closed: true, center: [0.5, 0.5, 0.72], area: 0.011, volume: 0.0004 }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  /api/v1/animations/{id}/features/{fid}:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+      - name: fid
+        in: path
+        required: true
+        description: A feature id of the detection in force.
+        schema: { type: integer, minimum: 0 }
+    patch:
+      tags: [detection]
+      operationId: nameFeature
+      summary: Name a feature
+      description: |
+        The name stays with the feature through later detections, paint and clear while a new
+        feature still matches it (most of its vertices in most of the old one's, and the other
+        way round); an empty name removes it. Bumps the animation's revision.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              required: [name]
+              additionalProperties: false
+              properties:
+                name: { type: string, maxLength: 200 }
+            example: { name: bow wave }
+      responses:
+        "200":
+          description: The feature as listed.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/Feature" }
+        "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
@@ -459,11 +522,12 @@ paths:
         "200":
           description: |
             The picked vertex and feature; `feature` (with `start`, `end`) is null when the vertex
-            is in no feature, `vertex` is null when the ray hits nothing.
+            is in no feature, or only in the domain's boundary without `include_boundary` (then
+            `hidden` names it); `vertex` is null when the ray hits nothing.
           content:
             application/json:
               schema: { $ref: "#/components/schemas/Pick" }
-              example: { feature: 4, vertex: 8000, start: 9, end: 21 }
+              example: { feature: 4, vertex: 8000, start: 9, end: 21, hidden: null }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "429": { $ref: "#/components/responses/TooManyRequests" }
@@ -1507,17 +1571,28 @@ components:
           type: number
           exclusiveMinimum: true
           minimum: 0
-          default: 0.3
-          description: Links whose (dimensionless) cost is above epsilon are dropped; equal is kept.
+          default: 0.003
+          description: "Path links whose (dimensionless) cost is above epsilon are dropped; equal is kept. The paper's 0.3 admits any pair within 0.7 L(M) (core/README.md, \"Detection defaults\")."
         method:
           type: string
-          enum: [greedy, optimal]
-          default: greedy
-          description: "`greedy`: cheapest links first; `optimal`: a minimum-cost path cover per frame pair."
+          enum: [connected, greedy, optimal]
+          default: connected
+          description: |
+            `greedy`: Algorithm 1, cheapest links first, each feature a path; `optimal`: a
+            minimum-cost path cover per frame pair; `connected`: greedy's paths plus split and merge
+            links (a frame feature no path reaches, or leaves, joined to its cheapest neighbour
+            frame feature within `split_epsilon`): a feature is a connected set of frame features
+            and may have several parts on a frame (a bow wave, a crown breaking up).
         predict_position:
           type: boolean
           default: false
-          description: Measure the distance term from a constant-velocity extrapolation of the incoming link.
+          description: Measure the distance term of path links from a constant-velocity extrapolation of the incoming link.
+        split_epsilon:
+          type: number
+          exclusiveMinimum: true
+          minimum: 0
+          default: 0.001
+          description: "`connected` only: split and merge links whose cost is above this are dropped."
 
     DetectionParameters:
       type: object
@@ -1558,7 +1633,7 @@ components:
         lambda: 1
         threshold: signed
         morphology: [{ op: close, order: 4 }]
-        aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.3, method: greedy, predict_position: false }
+        aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.003, method: connected, predict_position: false, split_epsilon: 0.001 }
 
     DetectionInForce:
       description: "`GET .../detection`: every parameter, plus `detected`."
@@ -1592,9 +1667,10 @@ components:
 
     DetectionResult:
       type: object
-      required: [features, revision, color_range]
+      required: [features, aggregation, revision, color_range]
       properties:
-        features: { type: integer, minimum: 0, description: Number of space-time features. }
+        features: { type: integer, minimum: 0, description: "Number of space-time features (every one, boundary and noise included)." }
+        aggregation: { type: string, enum: [connected, greedy, optimal], description: The aggregation method that made the features. }
         revision: { type: integer, minimum: 0 }
         color_range: { $ref: "#/components/schemas/CurvatureColorRange" }
 
@@ -1627,13 +1703,18 @@ components:
 
     FeatureFrame:
       type: object
-      description: One frame of a space-time feature.
-      required: [t, component, vertices, closed, center, area, volume]
+      required: [t, component, parts, vertices, closed, center, area, volume]
+      description: "One frame of a space-time feature: the statistics of the union of its parts there (area-weighted centre, summed area, vertices and volume)."
       properties:
         t: { type: integer, minimum: 0, description: The frame. }
-        component: { type: integer, minimum: 0, description: "Index of the frame feature (connected component of R^t) in frame t." }
-        vertices: { type: integer, minimum: 0, description: Its vertex count. }
-        closed: { type: boolean, description: "True when the component is a closed surface (a droplet), deleted rather than replaced when cut." }
+        component: { type: integer, minimum: 0, description: "The lowest of `parts`." }
+        parts:
+          type: array
+          minItems: 1
+          items: { type: integer, minimum: 0 }
+          description: "The frame features (connected components of R^t, ascending) the feature has in frame t: one for `greedy` and `optimal`, one or more for `connected`."
+        vertices: { type: integer, minimum: 0, description: The parts' vertex count. }
+        closed: { type: boolean, description: "True when every part is a closed surface (a droplet), deleted rather than replaced when cut." }
         center: { $ref: "#/components/schemas/Vec3" }
         area: { type: number, minimum: 0 }
         volume: { type: number, description: "Enclosed volume (closed) or that of the surface closed by its boundary's fan." }
@@ -1641,11 +1722,23 @@ components:
     Feature:
       type: object
       description: "A space-time feature (encoder `features_json` in `server/api/detection_json.cpp`)."
-      required: [id, start, end, frames]
+      required: [id, index, start, end, kind, label, name, boundary, noise, salience, rank, max_parts, frames]
       properties:
         id: { type: integer, minimum: 0 }
+        index: { type: integer, minimum: 0, description: "The value of the per-vertex `feature` attribute of the frame routes for this feature." }
         start: { type: integer, minimum: 0, description: First frame. }
         end: { type: integer, minimum: 0, description: Last frame (inclusive). }
+        kind:
+          type: string
+          enum: [drop, splash, wave, boundary]
+          description: "What it is (core/include/stsculpt/features/feature_catalog.h): closed in most frames; a sheet or jet; travelling along the surface; the domain's boundary (on the walls in most frames, barely moving: the wall meniscus, the floor's corner ring, a static obstacle)."
+        label: { type: string, enum: ["closed drop", "splash or crown", "wave", "boundary"], description: "`kind` as a list shows it." }
+        name: { type: string, maxLength: 200, description: "The name given with PATCH .../features/{fid}, empty when none; it stays with the feature through re-detections while a new feature still matches it." }
+        boundary: { type: boolean, description: "`kind` is boundary: hidden from lists and pick unless asked for." }
+        noise: { type: boolean, description: "Spans fewer than 3 frames or never has 20 vertices: folded away from lists unless asked for; still pickable." }
+        salience: { type: number, minimum: 0, description: "(span / frames) x sqrt(mean area) / L(M) x mean curvature (units of 1 / L(M)): the ranking key." }
+        rank: { type: integer, minimum: 0, description: "0 for the most salient feature of the detection (boundary and noise included), then 1, ..." }
+        max_parts: { type: integer, minimum: 1, description: The most parts it has on one frame. }
         frames:
           type: array
           description: "One entry per frame start..end, in order."
@@ -1667,22 +1760,32 @@ components:
           properties:
             frame: { type: integer, minimum: 0 }
             vertex: { type: integer, minimum: 0 }
+            include_boundary: { type: boolean, default: false, description: "Offer a boundary feature (hidden by default)." }
         - type: object
           required: [frame, ray]
           additionalProperties: false
           properties:
             frame: { type: integer, minimum: 0 }
             ray: { $ref: "#/components/schemas/Ray" }
+            include_boundary: { type: boolean, default: false, description: "Offer a boundary feature (hidden by default)." }
 
     Pick:
       type: object
       description: "Encoder `pick_json`: every field present, null when there is nothing."
-      required: [feature, vertex, start, end]
+      required: [feature, vertex, start, end, hidden]
       properties:
         feature: { type: integer, nullable: true, minimum: 0 }
         vertex: { type: integer, nullable: true, minimum: 0 }
         start: { type: integer, nullable: true, minimum: 0 }
         end: { type: integer, nullable: true, minimum: 0 }
+        hidden:
+          type: object
+          nullable: true
+          description: "When the vertex is only in the domain's boundary and `include_boundary` was not set: that feature (`feature` stays null)."
+          required: [feature, kind]
+          properties:
+            feature: { type: integer, minimum: 0 }
+            kind: { type: string, enum: [boundary] }
 
     ClipCreate:
       type: object

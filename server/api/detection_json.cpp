@@ -1,5 +1,6 @@
 #include "api/detection_json.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -88,7 +89,7 @@ DetectionParameters parse_detection_parameters(const json& body, std::string_vie
     if (body.contains("aggregation")) {
         const json& a = body["aggregation"];
         if (!a.is_object()) refuse(source, "field 'aggregation' must be an object");
-        refuse_unknown(a, {"weights", "epsilon", "method", "predict_position"}, source, "aggregation.");
+        refuse_unknown(a, {"weights", "epsilon", "method", "predict_position", "split_epsilon"}, source, "aggregation.");
         if (a.contains("weights")) {
             const json& w = a["weights"];
             if (!w.is_array() || w.size() != 3) refuse(source, "field 'aggregation.weights' must be an array of 3 numbers");
@@ -103,14 +104,20 @@ DetectionParameters parse_detection_parameters(const json& body, std::string_vie
             p.aggregation.epsilon = number_field(a, "epsilon", source);
             if (!(p.aggregation.epsilon > 0)) refuse(source, "field 'aggregation.epsilon' must be > 0");
         }
+        if (a.contains("split_epsilon")) {
+            p.aggregation.split_epsilon = number_field(a, "split_epsilon", source);
+            if (!(p.aggregation.split_epsilon > 0)) refuse(source, "field 'aggregation.split_epsilon' must be > 0");
+        }
         if (a.contains("method")) {
             const json& m = a["method"];
             if (m == "greedy")
                 p.aggregation.method = AggregationMethod::greedy;
             else if (m == "optimal")
                 p.aggregation.method = AggregationMethod::optimal;
+            else if (m == "connected")
+                p.aggregation.method = AggregationMethod::connected;
             else
-                refuse(source, "field 'aggregation.method' must be \"greedy\" or \"optimal\"");
+                refuse(source, "field 'aggregation.method' must be \"connected\", \"greedy\" or \"optimal\"");
         }
         if (a.contains("predict_position")) {
             if (!a["predict_position"].is_boolean()) refuse(source, "field 'aggregation.predict_position' must be a boolean");
@@ -134,8 +141,9 @@ json detection_parameters_json(const DetectionParameters& p)
             {"aggregation",
              {{"weights", {a.weights[0], a.weights[1], a.weights[2]}},
               {"epsilon", a.epsilon},
-              {"method", a.method == AggregationMethod::greedy ? "greedy" : "optimal"},
-              {"predict_position", a.predict_position}}}};
+              {"method", to_string(a.method)},
+              {"predict_position", a.predict_position},
+              {"split_epsilon", a.split_epsilon}}}};
 }
 
 json color_range_json(const CurvatureColorRange& r)
@@ -153,32 +161,59 @@ json detection_in_force_json(const FeatureDetector& detector)
     return j;
 }
 
-json features_json(std::span<const SpaceTimeFeature> features)
+json feature_json(const FeatureDetector& detector, std::size_t index)
 {
-    json result = json::array();
-    for (const SpaceTimeFeature& f : features) {
-        json frames = json::array();
-        for (std::size_t k = 0; k < f.frames.size(); ++k) {
-            const FrameFeatureStats& s = f.frames[k];
-            frames.push_back({{"t", f.start + k},
-                              {"component", f.components[k]},
-                              {"vertices", s.vertex_count},
-                              {"closed", s.closed},
-                              {"center", vec3_json(s.center)},
-                              {"area", s.area},
-                              {"volume", s.volume}});
-        }
-        result.push_back({{"id", f.id}, {"start", f.start}, {"end", f.end}, {"frames", std::move(frames)}});
+    const SpaceTimeFeature& f = detector.features()[index];
+    const FeatureSummary& summary = detector.summaries()[index];
+    json frames = json::array();
+    for (std::size_t k = 0; k < f.frames.size(); ++k) {
+        const FrameFeatureStats& s = f.frames[k];
+        frames.push_back({{"t", f.start + k},
+                          {"component", f.parts[k].front()},
+                          {"parts", f.parts[k]},
+                          {"vertices", s.vertex_count},
+                          {"closed", s.closed},
+                          {"center", vec3_json(s.center)},
+                          {"area", s.area},
+                          {"volume", s.volume}});
     }
+    return {{"id", f.id},
+            {"index", index},
+            {"start", f.start},
+            {"end", f.end},
+            {"kind", to_string(summary.kind)},
+            {"label", feature_label(summary.kind)},
+            {"name", detector.feature_name(index)},
+            {"boundary", summary.boundary()},
+            {"noise", summary.noise},
+            {"salience", summary.salience},
+            {"rank", summary.rank},
+            {"max_parts", f.max_parts()},
+            {"frames", std::move(frames)}};
+}
+
+json features_json(const FeatureDetector& detector, const FeatureListOptions& options)
+{
+    const auto summaries = detector.summaries();
+    std::vector<std::size_t> order;
+    for (std::size_t i = 0; i < summaries.size(); ++i)
+        if ((options.include_boundary || !summaries[i].boundary()) && (options.include_noise || !summaries[i].noise)) order.push_back(i);
+    std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return summaries[x].rank < summaries[y].rank; });
+    json result = json::array();
+    for (std::size_t i : order) result.push_back(feature_json(detector, i));
     return result;
 }
 
-json pick_json(const PickResult& pick, std::span<const SpaceTimeFeature> features)
+json pick_json(const PickResult& pick, const FeatureDetector& detector, bool include_boundary)
 {
-    json result = {{"feature", nullptr}, {"vertex", nullptr}, {"start", nullptr}, {"end", nullptr}};
+    json result = {{"feature", nullptr}, {"vertex", nullptr}, {"start", nullptr}, {"end", nullptr}, {"hidden", nullptr}};
     if (pick.vertex) result["vertex"] = *pick.vertex;
     if (pick.feature) {
-        const SpaceTimeFeature& f = features[*pick.feature];
+        const SpaceTimeFeature& f = detector.features()[*pick.feature];
+        if (detector.summaries()[*pick.feature].boundary() && !include_boundary) {
+            result["hidden"] = {{"feature", f.id}, {"kind", "boundary"}};
+            return result;
+        }
         result["feature"] = f.id;
         result["start"] = f.start;
         result["end"] = f.end;

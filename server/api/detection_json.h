@@ -26,11 +26,28 @@ nlohmann::json color_range_json(const CurvatureColorRange& range);
 /// (color_range_json, or null before any detection).
 nlohmann::json detection_in_force_json(const FeatureDetector& detector);
 
-/// `GET /animations/{id}/features`:
-/// [{"id","start","end","frames":[{"t","vertices","closed","center","area","volume"}]}].
-nlohmann::json features_json(std::span<const SpaceTimeFeature> features);
+/// One feature of `GET /animations/{id}/features`: {"id","index","start","end","kind","label",
+/// "name","boundary","noise","salience","rank","max_parts","frames":[{"t","component","parts",
+/// "vertices","closed","center","area","volume"}]} (each frame's statistics of the union of its
+/// parts; "component" the lowest part; "index" the value of the per-vertex `feature` attribute).
+/// \pre index < detector.features().size().
+nlohmann::json feature_json(const FeatureDetector& detector, std::size_t index);
 
-/// `POST /animations/{id}/pick`: {"feature":id|null,"vertex":i|null,"start":s|null,"end":e|null}.
-nlohmann::json pick_json(const PickResult& pick, std::span<const SpaceTimeFeature> features);
+/// Which features a list offers (feature_catalog.h): the domain's boundary and noise are folded
+/// away unless asked for.
+struct FeatureListOptions {
+    bool include_boundary = false;
+    bool include_noise = false;
+};
+
+/// `GET /animations/{id}/features` (and `stsculpt detect --json`): the features offered
+/// (FeatureListOptions), most salient first (by "rank"); "index" ties each to the per-vertex
+/// `feature` attribute.
+nlohmann::json features_json(const FeatureDetector& detector, const FeatureListOptions& options = {});
+
+/// `POST /animations/{id}/pick`: {"feature":id|null,"vertex":i|null,"start":s|null,"end":e|null,
+/// "hidden":{"feature":id,"kind":"boundary"}|null}. A boundary feature is not offered unless
+/// include_boundary: its id goes to "hidden" and "feature" stays null.
+nlohmann::json pick_json(const PickResult& pick, const FeatureDetector& detector, bool include_boundary = false);
 
 } // namespace stsculpt::api

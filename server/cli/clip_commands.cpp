@@ -34,7 +34,8 @@ std::string representation_counts(const Clip& clip)
 int copy_command(const std::vector<std::string>& args, std::ostream& out, std::ostream& err)
 {
     const Arguments a =
-        Arguments::parse(args, {"cut", "json", "stamps-only"}, {"feature", "frame", "vertex", "params", "out", "cut-out", "representation"});
+        Arguments::parse(args, {"cut", "json", "stamps-only", "include-boundary"},
+                         {"feature", "frame", "vertex", "params", "out", "cut-out", "representation"});
     if (a.positionals().size() != 1) throw UsageError("expected one SEQ argument (a folder or a printf pattern)");
     const std::string clip_path = a.required("out");
     if (a.has("feature") == (a.has("frame") || a.has("vertex")))
@@ -62,6 +63,10 @@ int copy_command(const std::vector<std::string>& args, std::ostream& out, std::o
         if (!pick.feature)
             throw NotFoundError("frame " + std::to_string(frame) + ", vertex " + std::to_string(vertex) + " is in no feature");
         id = d.detector.features()[*pick.feature].id;
+        if (d.detector.summaries()[*pick.feature].boundary() && !a.has("include-boundary"))
+            throw NotFoundError("frame " + std::to_string(frame) + ", vertex " + std::to_string(vertex) +
+                                " is only in the domain's boundary (feature " + std::to_string(id) +
+                                "); --include-boundary copies it");
     }
 
     std::string chosen;

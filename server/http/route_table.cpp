@@ -5,7 +5,7 @@ namespace stsculpt::server {
 const std::vector<RouteInfo>& route_table()
 {
     // Spec rest-api.md, in its order; names of path parameters exactly as there ({id}, {t}, {job},
-    // {pid}, {k}). server_app.cpp registers one handler per entry and refuses to start when a
+    // {pid}, {fid}, {k}). server_app.cpp registers one handler per entry and refuses to start when a
     // handler is missing or one has no entry here, so this list is the server's real route set.
     static const std::vector<RouteInfo> routes{
         {"GET", "/api/v1/health"},
@@ -20,6 +20,7 @@ const std::vector<RouteInfo>& route_table()
         {"GET", "/api/v1/animations/{id}/detection"},
         {"POST", "/api/v1/animations/{id}/paint"},
         {"GET", "/api/v1/animations/{id}/features"},
+        {"PATCH", "/api/v1/animations/{id}/features/{fid}"},
         {"POST", "/api/v1/animations/{id}/pick"},
         {"POST", "/api/v1/clips"},
         {"POST", "/api/v1/clips/import"},

@@ -354,7 +354,14 @@ ServerApp::ServerApp(ServerConfig config) : state_(std::make_unique<State>(std::
     };
     h["GET /api/v1/animations/{id}/detection"] = [&sv](Context& c) { c.send(sv.get_detection(c.who, c.param(0))); };
     h["POST /api/v1/animations/{id}/paint"] = [&sv](Context& c) { c.send(sv.paint(c.who, c.param(0), c.body())); };
-    h["GET /api/v1/animations/{id}/features"] = [&sv](Context& c) { c.send(sv.features(c.who, c.param(0))); };
+    h["GET /api/v1/animations/{id}/features"] = [&sv](Context& c) {
+        c.send(sv.features(c.who, c.param(0),
+                           {.include_boundary = parse_flag01(c.req, "include_boundary", false),
+                            .include_noise = parse_flag01(c.req, "include_noise", false)}));
+    };
+    h["PATCH /api/v1/animations/{id}/features/{fid}"] = [&sv](Context& c) {
+        c.send(sv.name_feature(c.who, c.param(0), c.param(1), c.body()));
+    };
     h["POST /api/v1/animations/{id}/pick"] = [&sv](Context& c) { c.send(sv.pick(c.who, c.param(0), c.body())); };
 
     h["POST /api/v1/clips"] = [&sv](Context& c) { c.send(sv.create_clip(c.who, c.body()), 201); };

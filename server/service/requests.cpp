@@ -203,9 +203,10 @@ PaintRequest parse_paint_request(const json& body, std::size_t frame_count, cons
 PickRequest parse_pick_request(const json& body, std::size_t frame_count, const VertexCountOf& vertex_count)
 {
     require_object(body, "the body");
-    refuse_unknown(body, {"frame", "vertex", "ray"});
+    refuse_unknown(body, {"frame", "vertex", "ray", "include_boundary"});
     PickRequest r;
     r.frame = frame_value(body, "frame", frame_count);
+    if (body.contains("include_boundary")) r.include_boundary = bool_value(body["include_boundary"], "include_boundary");
     if (body.contains("vertex") == body.contains("ray")) bad("give either 'vertex' or 'ray'");
     if (body.contains("vertex")) {
         const std::int64_t last = static_cast<std::int64_t>(vertex_count(r.frame)) - 1;
@@ -220,6 +221,17 @@ PickRequest parse_pick_request(const json& body, std::size_t frame_count, const 
     r.direction = vec3_value(ray["direction"], "ray.direction");
     if (sqrnorm(r.direction) == 0) bad("field 'ray.direction' must not be zero");
     return r;
+}
+
+std::string parse_feature_name_request(const json& body)
+{
+    require_object(body, "the body");
+    refuse_unknown(body, {"name"});
+    if (!body.contains("name")) bad("field 'name' is required");
+    std::string name = string_value(body["name"], "name");
+    if (name.size() > FeatureDetector::max_feature_name_bytes)
+        bad("field 'name' is longer than " + std::to_string(FeatureDetector::max_feature_name_bytes) + " bytes");
+    return name;
 }
 
 ClipRequest parse_clip_request(const json& body)

@@ -58,8 +58,13 @@ struct PickRequest {
     std::size_t frame = 0;
     std::optional<std::uint32_t> vertex;  ///< else the ray
     Vec3f origin, direction;  ///< direction non-zero
+    bool include_boundary = false;  ///< offer a boundary feature (hidden by default)
 };
 PickRequest parse_pick_request(const nlohmann::json& body, std::size_t frame_count, const VertexCountOf& vertex_count);
+
+/// `PUT /animations/{id}/features/{fid}`: {"name": string of at most
+/// FeatureDetector::max_feature_name_bytes bytes}; the name.
+std::string parse_feature_name_request(const nlohmann::json& body);
 
 /// `POST /clips`: {"animation","features":[id,...],"mode":"copy"|"cut","name"}.
 struct ClipRequest {

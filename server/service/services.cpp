@@ -771,6 +771,7 @@ json Services::put_detection(const Principal& p, const std::string& id, const js
         announce(*a, std::move(all), "detection");
         std::lock_guard jl(j.mutex);
         j.result = {{"features", n},
+                    {"aggregation", to_string(a->detector->parameters().aggregation.method)},
                     {"revision", a->revision()},
                     {"color_range", api::color_range_json(a->detector->color_range())}};
     });
@@ -803,12 +804,29 @@ json Services::paint(const Principal& p, const std::string& id, const json& body
     return {{"features", a->detector->features().size()}, {"revision", a->revision()}};
 }
 
-json Services::features(const Principal& p, const std::string& id)
+json Services::features(const Principal& p, const std::string& id, const api::FeatureListOptions& options)
 {
     const std::shared_ptr<Animation> a = animation(p, id);
     std::lock_guard lock(a->detect_mutex);
     if (!a->detector->has_result()) return json::array();
-    return api::features_json(a->detector->features());
+    return api::features_json(*a->detector, options);
+}
+
+json Services::name_feature(const Principal& p, const std::string& id, const std::string& fid, const json& body)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    // Feature ids are decimal integers below 2^31 (aggregation.h); anything else names no feature.
+    if (fid.empty() || fid.size() > 10 || fid.find_first_not_of("0123456789") != std::string::npos || std::stoull(fid) > 0x7fffffffull)
+        throw NotFoundError("no feature " + fid);
+    const auto feature = static_cast<std::uint32_t>(std::stoull(fid));
+    std::string name = parse_feature_name_request(body);
+    std::lock_guard dl(a->detect_mutex);
+    if (!a->detector->has_result()) throw ConflictError("naming a feature needs a detection: PUT .../detection first");
+    a->detector->set_feature_name(feature, std::move(name));  // NotFoundError for an unknown id
+    std::lock_guard el(a->edit_mutex);
+    ++a->detection_revision;
+    announce(*a, {}, "name feature " + std::to_string(feature));
+    return api::feature_json(*a->detector, *a->detector->find_feature(feature));
 }
 
 json Services::pick(const Principal& p, const std::string& id, const json& body)
@@ -819,7 +837,7 @@ json Services::pick(const Principal& p, const std::string& id, const json& body)
     if (!a->detector->has_result()) throw ConflictError("pick needs a detection: PUT .../detection first");
     const PickResult r = q.vertex ? a->detector->pick_vertex(q.frame, *q.vertex)
                                   : a->detector->pick_ray(q.frame, q.origin, q.direction);
-    return api::pick_json(r, a->detector->features());
+    return api::pick_json(r, *a->detector, q.include_boundary);
 }
 
 // ---- clips

@@ -35,6 +35,7 @@
 #include <nlohmann/json.hpp>
 
 #include "api/animation_json.h"
+#include "api/detection_json.h"
 #include "storage/library_store.h"
 #include "stsculpt/edit/edit_model.h"
 #include "stsculpt/features/detection.h"
@@ -257,7 +258,13 @@ public:
                                  std::chrono::milliseconds wait = std::chrono::milliseconds(3000));
     nlohmann::json get_detection(const Principal& p, const std::string& id);
     nlohmann::json paint(const Principal& p, const std::string& id, const nlohmann::json& body);
-    nlohmann::json features(const Principal& p, const std::string& id);
+    /// `GET .../features?include_boundary=&include_noise=`: the features offered (api::features_json).
+    nlohmann::json features(const Principal& p, const std::string& id, const api::FeatureListOptions& options = {});
+    /// `PATCH .../features/{fid}` {"name"}: names a feature of the detection in force (kept
+    /// through re-detections while a feature still matches it); the feature's JSON. \throw
+    /// ConflictError before any detection; NotFoundError for an unknown feature; UsageError for a
+    /// bad body.
+    nlohmann::json name_feature(const Principal& p, const std::string& id, const std::string& fid, const nlohmann::json& body);
     nlohmann::json pick(const Principal& p, const std::string& id, const nlohmann::json& body);
 
     // ---- clips

@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "cli_harness.h"
+#include "stsculpt/features/detection.h"
 #include "stsculpt/sequence/frame_store.h"
 #include "test_meshes.h"
 
@@ -109,7 +110,11 @@ TEST_F(CliClip, DetectCopyInfoStampsAndCut)
     EXPECT_TRUE(fs::exists(dir_ / "stamps" / "thumbnail.png"));
     std::size_t exr = 0;
     for (const auto& e : fs::directory_iterator(dir_ / "stamps")) exr += e.path().extension() == ".exr";
-    EXPECT_EQ(exr, 3u * j["representations"]["differential"].get<std::size_t>());
+    // Three images per stamp; a differential frame of a part without a triangle of its own is an
+    // empty stamp (no stamp_error) and has none.
+    std::size_t stamped = 0;
+    for (const auto& fr : j["features"][0]["frames"]) stamped += fr["kind"] == "differential" && !fr["stamp_error"].is_null();
+    EXPECT_EQ(exr, 3u * stamped);
 
     // --cut wrote the whole sequence, readable by `info`, with the same frame count.
     const CliResult cut_info = run_cli({"info", (dir_ / "cut").string(), "--json"});
@@ -156,8 +161,9 @@ TEST_F(CliClip, PickReportsTheFeatureOfAVertex)
     const CliResult pick = run_cli({"pick", seq_, "--frame", "0", "--vertex", std::to_string(top), "--json"});
     ASSERT_EQ(pick.code, 0) << pick.err;
     const auto j = nlohmann::json::parse(pick.out);
-    // cli.md: JSON like POST /pick, {"feature":id|null,"vertex":i,"start":s,"end":e}.
-    EXPECT_EQ(j.size(), 4u) << j.dump();
+    // cli.md: JSON like POST /pick, {"feature":id|null,"vertex":i,"start":s,"end":e,"hidden":null}.
+    EXPECT_EQ(j.size(), 5u) << j.dump();
+    EXPECT_TRUE(j["hidden"].is_null()) << "the drop is no boundary";
     EXPECT_EQ(j["vertex"], top);
     ASSERT_TRUE(j["feature"].is_number_unsigned()) << j.dump();
     const auto features = detect_features();
@@ -212,4 +218,49 @@ TEST_F(CliClip, UsageAndInputErrors)
     EXPECT_NE(wrong.err.find("beta"), std::string::npos) << wrong.err;
     std::ofstream(params) << "{\"beta\": ";
     EXPECT_EQ(run_cli({"detect", seq_, "--params", params.string()}).code, 1);
+}
+
+TEST_F(CliClip, TheDomainsBoundaryIsFoldedUnlessAskedFor)
+{
+    // The demo's tank: its wall meniscus is the boundary feature. detect lists it only with
+    // --include-boundary (or --all), most salient first; pick and copy at one of its vertices
+    // name it only with --include-boundary.
+    const CliResult all_run = run_cli({"detect", seq_, "--json", "--all"});
+    ASSERT_EQ(all_run.code, 0) << all_run.err;
+    const auto all = nlohmann::json::parse(all_run.out);
+    const auto offered = detect_features();
+    EXPECT_LT(offered.size(), all.size());
+    for (const auto& f : offered) {
+        EXPECT_FALSE(f["boundary"].get<bool>());
+        EXPECT_FALSE(f["noise"].get<bool>());
+    }
+    for (std::size_t i = 1; i < all.size(); ++i) EXPECT_LT(all[i - 1]["rank"], all[i]["rank"]);
+    const auto wall = std::ranges::find_if(all, [](const nlohmann::json& f) { return f["boundary"].get<bool>(); });
+    ASSERT_NE(wall, all.end());
+    EXPECT_EQ((*wall)["label"], "boundary");
+    const auto with_boundary = nlohmann::json::parse(run_cli({"detect", seq_, "--json", "--include-boundary"}).out);
+    EXPECT_TRUE(std::ranges::any_of(with_boundary, [&](const nlohmann::json& f) { return f["id"] == (*wall)["id"]; }));
+
+    // A vertex of it on frame 0, found with the library the CLI runs.
+    stsculpt::FrameStore store(stsculpt::list_sequence(seq_));
+    stsculpt::FeatureDetector detector(store);
+    detector.detect({});
+    const std::vector<std::int32_t> labels = detector.feature_labels(0);
+    const auto v = std::ranges::find(labels, (*wall)["index"].get<std::int32_t>());
+    ASSERT_NE(v, labels.end());
+    ASSERT_EQ(detector.features()[std::size_t(*v)].id, (*wall)["id"]);
+    const std::string vertex = std::to_string(v - labels.begin());
+    const auto hidden = nlohmann::json::parse(run_cli({"pick", seq_, "--frame", "0", "--vertex", vertex, "--json"}).out);
+    EXPECT_TRUE(hidden["feature"].is_null());
+    EXPECT_EQ(hidden["hidden"]["feature"], (*wall)["id"]);
+    const auto shown = nlohmann::json::parse(run_cli({"pick", seq_, "--frame", "0", "--vertex", vertex, "--json", "--include-boundary"}).out);
+    EXPECT_EQ(shown["feature"], (*wall)["id"]);
+    const CliResult text = run_cli({"pick", seq_, "--frame", "0", "--vertex", vertex});
+    EXPECT_NE(text.out.find("only the domain's boundary"), std::string::npos) << text.out;
+    const CliResult copy = run_cli({"copy", seq_, "--frame", "0", "--vertex", vertex, "--out", (dir_ / "wall.stsclip").string()});
+    EXPECT_EQ(copy.code, 1);
+    EXPECT_NE(copy.err.find("--include-boundary"), std::string::npos) << copy.err;
+    const CliResult listing = run_cli({"detect", seq_});
+    EXPECT_NE(listing.out.find(" boundary (the domain's walls)"), std::string::npos) << listing.out;
+    EXPECT_NE(listing.out.find("aggregation connected"), std::string::npos) << listing.out;
 }

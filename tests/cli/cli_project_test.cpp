@@ -150,9 +150,14 @@ void build_scene()
     s->crown_top_vertex = top;
     s->clip_file = s->dir / "crown.stsclip";
     s->cut_dir = s->dir / "cut";
-    // Stamps only: the scene below measures the crown as the plane's displacement.
+    // Stamps only: the scene below measures the crown as the plane's displacement. The paper's
+    // aggregation (greedy, epsilon 0.3): its crown feature goes on through the parts it leaves
+    // (44 frames), long enough for paste B's 80-frame fade to leave the crown most of its weight;
+    // the default's crown ends with the sheet (14 frames), all of them inside the fade.
+    const fs::path paper = s->dir / "paper.json";
+    std::ofstream(paper) << R"({"aggregation": {"method": "greedy", "epsilon": 0.3}})";
     const CliResult copy = run_cli({"copy", seq, "--frame", "10", "--vertex", std::to_string(top), "--out", s->clip_file.string(),
-                                    "--cut", "--cut-out", s->cut_dir.string(), "--stamps-only"});
+                                    "--cut", "--cut-out", s->cut_dir.string(), "--stamps-only", "--params", paper.string()});
     ASSERT_EQ(copy.code, 0) << copy.err;
     s->clip = read_clip_file(s->clip_file);
     s->anchor = s->clip.base;

@@ -45,7 +45,21 @@ AggregationOptions with(AggregationMethod method, bool predict = false, float ep
     return o;
 }
 
+// The paper's path covers; connected is tested with them where its answer is the same (features
+// that never come within split_epsilon of one another) and on its own below.
 constexpr AggregationMethod both_methods[] = {AggregationMethod::greedy, AggregationMethod::optimal};
+constexpr AggregationMethod every_method[] = {AggregationMethod::greedy, AggregationMethod::optimal, AggregationMethod::connected};
+
+// The frame features of a feature with one part per frame (a path), in frame order.
+std::vector<std::uint32_t> path_of(const SpaceTimeFeature& f)
+{
+    std::vector<std::uint32_t> path;
+    for (const auto& parts : f.parts) {
+        EXPECT_EQ(parts.size(), 1u) << "feature " << f.id << " is not a path";
+        path.push_back(parts.empty() ? ~0u : parts.front());
+    }
+    return path;
+}
 
 // A ground-truth track: the same piece of liquid from frame `start` on.
 struct Track {
@@ -105,7 +119,7 @@ Scene build_scene(const std::vector<Track>& tracks, std::size_t frame_count, std
 const SpaceTimeFeature* feature_starting_at(const Aggregation& a, std::uint32_t t, std::uint32_t component)
 {
     for (const SpaceTimeFeature& f : a.features)
-        if (f.start == t && f.components.front() == component) return &f;
+        if (f.start == t && f.parts.front().front() == component) return &f;
     return nullptr;
 }
 
@@ -135,19 +149,20 @@ void expect_valid_cover(const Aggregation& a, const std::vector<FrameFeatures>& 
     ASSERT_EQ(a.feature_of.size(), frames.size());
     for (std::size_t fi = 0; fi < a.features.size(); ++fi) {
         const SpaceTimeFeature& f = a.features[fi];
-        ASSERT_EQ(f.components.size(), f.end - f.start + 1);
-        ASSERT_EQ(f.frames.size(), f.components.size());
-        for (std::size_t k = 0; k < f.components.size(); ++k) {
+        const std::vector<std::uint32_t> path = path_of(f);
+        ASSERT_EQ(path.size(), f.end - f.start + 1);
+        ASSERT_EQ(f.frames.size(), path.size());
+        for (std::size_t k = 0; k < path.size(); ++k) {
             const std::size_t t = f.start + k;
-            EXPECT_EQ(a.feature_of[t][f.components[k]], static_cast<std::int32_t>(fi));
-            EXPECT_EQ(f.frames[k].center, frames[t][f.components[k]].center);
-            if (k + 1 < f.components.size()) {
-                EXPECT_TRUE(out.count({static_cast<std::uint32_t>(t), f.components[k]}));
+            EXPECT_EQ(a.feature_of[t][path[k]], static_cast<std::int32_t>(fi));
+            EXPECT_EQ(f.frames[k].center, frames[t][path[k]].center);
+            if (k + 1 < path.size()) {
+                EXPECT_TRUE(out.count({static_cast<std::uint32_t>(t), path[k]}));
             }
         }
-        EXPECT_FALSE(out.count({f.end, f.components.back()}));
-        EXPECT_FALSE(in.count({f.start, f.components.front()}));
-        covered += f.components.size();
+        EXPECT_FALSE(out.count({f.end, path.back()}));
+        EXPECT_FALSE(in.count({f.start, path.front()}));
+        covered += path.size();
     }
     EXPECT_EQ(covered, frame_features);
     EXPECT_EQ(a.features.size(), frame_features - a.links.size());
@@ -338,13 +353,13 @@ TEST(Aggregate, BumpsThatAppearMoveSplitAndVanish)
         // Sorted by start frame: B (0), A (1), the split-off part (5).
         EXPECT_EQ(r.features[0].start, 0u);
         EXPECT_EQ(r.features[0].end, 9u);
-        EXPECT_EQ(r.features[0].components, s.component[0]);
+        EXPECT_EQ(path_of(r.features[0]), s.component[0]);
         EXPECT_EQ(r.features[1].start, 1u);
         EXPECT_EQ(r.features[1].end, 7u);
-        EXPECT_EQ(r.features[1].components, s.component[1]);
+        EXPECT_EQ(path_of(r.features[1]), s.component[1]);
         EXPECT_EQ(r.features[2].start, 5u);
         EXPECT_EQ(r.features[2].end, 8u);
-        EXPECT_EQ(r.features[2].components, s.component[2]);
+        EXPECT_EQ(path_of(r.features[2]), s.component[2]);
         for (const FrameLink& l : r.links)
             EXPECT_TRUE(s.true_links.count({l.t, l.from, l.to})) << "false link at frame " << l.t;
         EXPECT_EQ(r.links.size(), s.true_links.size());
@@ -368,17 +383,17 @@ TEST(Aggregate, PredictedPositionKeepsIdentityOfCrossingDroplets)
         const SpaceTimeFeature* p = feature_starting_at(plain, 0, s.component[0][0]);
         ASSERT_NE(p, nullptr);
         ASSERT_EQ(p->end, 5u);
-        EXPECT_EQ(p->components.back(), s.component[1][5]) << "plain distance was expected to swap them";
+        EXPECT_EQ(path_of(*p).back(), s.component[1][5]) << "plain distance was expected to swap them";
 
         const Aggregation predicted = aggregate(s.frames, 1.5f, with(m, true));
         expect_valid_cover(predicted, s.frames, 0.3f);
         ASSERT_EQ(predicted.features.size(), 2u);
         const SpaceTimeFeature* q = feature_starting_at(predicted, 0, s.component[0][0]);
         ASSERT_NE(q, nullptr);
-        EXPECT_EQ(q->components, s.component[0]);
+        EXPECT_EQ(path_of(*q), s.component[0]);
         const SpaceTimeFeature* r = feature_starting_at(predicted, 0, s.component[1][0]);
         ASSERT_NE(r, nullptr);
-        EXPECT_EQ(r->components, s.component[1]);
+        EXPECT_EQ(path_of(*r), s.component[1]);
         // The exact extrapolation makes the crossing links nearly free.
         for (const FrameLink& l : predicted.links) {
             if (l.t >= 1) {
@@ -391,8 +406,8 @@ TEST(Aggregate, PredictedPositionKeepsIdentityOfCrossingDroplets)
 TEST(Aggregate, RandomNoisyTracksAreRecovered)
 {
     // 5 random scenes of 30 tracks over 40 frames. Optimal must recover >= 95% of the true links
-    // (recall) with >= 95% of its links true (precision) at the default epsilon 0.3 and at a strict
-    // 0.003; greedy's scores are printed (the issue asks them reported, not bounded).
+    // (recall) with >= 95% of its links true (precision) at the paper's epsilon 0.3 and at the
+    // default 0.003; greedy's scores are printed (the issue asks them reported, not bounded).
     std::mt19937 rng(11);
     struct Worst {
         double precision = 1, recall = 1;
@@ -407,7 +422,7 @@ TEST(Aggregate, RandomNoisyTracksAreRecovered)
     // true link is admitted and maximising the number of links also joins some tracks that end to
     // tracks that begin, trading a few true links for more links in all: precision and recall
     // both drop below 1 for optimal, while greedy (cheapest first) keeps every true link.
-    const float epsilons[] = {AggregationOptions{}.epsilon, 0.003f};
+    const float epsilons[] = {0.3f, AggregationOptions{}.epsilon};
     Worst optimal[2], greedy[2];
     for (int trial = 0; trial < 5; ++trial) {
         const Scene s = build_scene(random_tracks(rng, 30, 40, 0.02f), 40, rng);
@@ -601,16 +616,17 @@ TEST(SpaceTimeFeatureId, EditingAnUnrelatedFeatureKeepsOtherIds)
     // Move one whole path slightly and give its first part another first vertex.
     const SpaceTimeFeature& moved = before.features[before.features.size() / 2];
     std::vector<FrameFeatures> edited = s.frames;
-    for (std::size_t k = 0; k < moved.components.size(); ++k)
-        edited[moved.start + k][moved.components[k]].center += Vec3f{0.01f, 0, 0};
-    edited[moved.start][moved.components[0]].first_vertex = 999999u;
+    const std::vector<std::uint32_t> moved_path = path_of(moved);
+    for (std::size_t k = 0; k < moved_path.size(); ++k)
+        edited[moved.start + k][moved_path[k]].center += Vec3f{0.01f, 0, 0};
+    edited[moved.start][moved_path[0]].first_vertex = 999999u;
     const Aggregation after = aggregate(edited, 14.1f, o);
     ASSERT_EQ(after.features.size(), before.features.size());
     std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> id_before, id_after;
-    for (const auto& f : before.features) id_before[{f.start, f.components.front()}] = f.id;
-    for (const auto& f : after.features) id_after[{f.start, f.components.front()}] = f.id;
+    for (const auto& f : before.features) id_before[{f.start, f.parts.front().front()}] = f.id;
+    for (const auto& f : after.features) id_after[{f.start, f.parts.front().front()}] = f.id;
     for (const auto& [key, id] : id_before) {
-        if (key == std::make_pair(moved.start, moved.components[0])) {
+        if (key == std::make_pair(moved.start, moved_path[0])) {
             EXPECT_EQ(id_after[key], fnv1a_31(moved.start, moved.end, 999999u));
             continue;
         }
@@ -672,7 +688,7 @@ TEST(SpaceTimeFeatureId, CollisionsAreResolvedByProbingInSortedOrder)
 TEST(RelinkFrame, EqualsFullRecomputationAfterRandomEdits)
 {
     std::uniform_real_distribution<float> uni(0.0f, 1.0f);
-    for (AggregationMethod m : both_methods)
+    for (AggregationMethod m : every_method)
         for (bool predict : {false, true}) {
             std::mt19937 rng(37);
             Scene s = build_scene(random_tracks(rng, 15, 20, 0.03f), 20, rng);
@@ -697,7 +713,7 @@ TEST(RelinkFrame, EqualsFullRecomputationAfterRandomEdits)
                 ASSERT_EQ(a.features.size(), full.features.size()) << "edit " << edit;
                 for (std::size_t i = 0; i < a.features.size(); ++i) {
                     const SpaceTimeFeature &x = a.features[i], &y = full.features[i];
-                    ASSERT_EQ(std::tie(x.id, x.start, x.end, x.components), std::tie(y.id, y.start, y.end, y.components));
+                    ASSERT_EQ(std::tie(x.id, x.start, x.end, x.parts), std::tie(y.id, y.start, y.end, y.parts));
                     for (std::size_t k = 0; k < x.frames.size(); ++k) {
                         ASSERT_EQ(x.frames[k].center, y.frames[k].center);
                         ASSERT_EQ(x.frames[k].first_vertex, y.frames[k].first_vertex);
@@ -784,7 +800,7 @@ TEST(AggregateRealData, PoolOfSplashFlip64IsOneFeatureThroughout)
         const SpaceTimeFeature& f = a.features[static_cast<std::size_t>(pool)];
         EXPECT_EQ(f.start, 0u);
         EXPECT_EQ(f.end, 47u);
-        EXPECT_EQ(f.components, largest);
+        EXPECT_EQ(path_of(f), largest);
         std::printf("%s: %zu frame features (%zu besides the pool), %zu links, %zu space-time features\n",
                     m == AggregationMethod::greedy ? "greedy" : "optimal", droplet_parts + frames.size(),
                     droplet_parts, a.links.size(), a.features.size());

@@ -240,6 +240,43 @@ TEST_F(SplashDetection, TheWholeSequenceFeatureIsTheMeniscusAlongTheWalls)
     }
     ASSERT_GT(members, 0u);
     EXPECT_GE(double(at_wall), 0.95 * double(members)) << at_wall << " of " << members << " at the walls";
+    EXPECT_TRUE(detector_->summaries()[std::size_t(index)].boundary());
+}
+
+TEST_F(SplashDetection, TheMeniscusAndTheCornerRingAreTheBoundaryAndNothingOfTheSplashIs)
+{
+    // The tank's box (all frames): region vertices within 0.02 of its side walls, near the pool's
+    // surface (the meniscus) or near its floor (the ring where the floor meets the walls), at the
+    // start, middle and end. All of them are in features marked boundary; the drop, the crown and
+    // the jet are not.
+    BoundingBox tank;
+    for (std::size_t t = 0; t < store_->frame_count(); ++t) tank.add(store_->frame(t)->mesh->bounding_box());
+    const std::size_t last = pieces_.size() - 1;
+    for (std::size_t t : {std::size_t{0}, last / 2, last}) {
+        const TriangleMesh& m = *store_->frame(t)->mesh;
+        const std::vector<std::int32_t> labels = detector_->feature_labels(t);
+        std::size_t meniscus = 0, corner = 0;
+        for (std::uint32_t v = 0; v < m.vertex_count(); ++v) {
+            const Vec3f& p = m.positions[v];
+            const float wall = std::min({p.x - tank.min.x, tank.max.x - p.x, p.y - tank.min.y, tank.max.y - p.y});
+            if (labels[v] < 0 || wall > 0.02f) continue;
+            const bool floor = p.z - tank.min.z < 0.02f;
+            ++(floor ? corner : meniscus);
+            ASSERT_TRUE(detector_->summaries()[std::size_t(labels[v])].boundary())
+                << "frame " << t << " vertex " << v << (floor ? " (corner ring)" : " (meniscus)");
+        }
+        EXPECT_GT(meniscus, 1000u) << "frame " << t;
+        EXPECT_GT(corner, 1000u) << "frame " << t;
+    }
+    const auto [crown_frame, rim] = crown_rim();
+    const auto [peak_frame, top] = jet_peak();
+    for (auto [t, v] : {std::pair<std::size_t, std::uint32_t>{0, drop_top(0)}, {crown_frame, rim}, {peak_frame, top}}) {
+        const PickResult pick = detector_->pick_vertex(t, v);
+        ASSERT_TRUE(pick.feature.has_value()) << "frame " << t;
+        EXPECT_FALSE(detector_->summaries()[*pick.feature].boundary()) << "frame " << t;
+    }
+    // The crown (which continues the falling drop, Figure 9) is labelled a splash.
+    EXPECT_EQ(detector_->summaries()[*detector_->pick_vertex(crown_frame, rim).feature].kind, FeatureKind::splash);
 }
 
 TEST_F(SplashDetection, EveryFeatureIsConsistent)
@@ -289,7 +326,7 @@ TEST_F(SplashDetection, RerunWithOneThreadGivesTheSameResult)
         EXPECT_EQ(x.id, y.id);
         EXPECT_EQ(x.start, y.start);
         EXPECT_EQ(x.end, y.end);
-        EXPECT_EQ(x.components, y.components);
+        EXPECT_EQ(x.parts, y.parts);
     }
     EXPECT_EQ(a.feature_of, b.feature_of);
 }

@@ -25,7 +25,14 @@ protected:
         if (!test::shared_data_present("splash-flip-64")) return;  // every test skips (SetUp)
         store_ = new FrameStore(list_sequence(test::shared_data("splash-flip-64").string()));
         detector_ = new FeatureDetector(*store_);
-        detector_->detect({});
+        // The paper's aggregation (greedy, epsilon 0.3), not the default: its crown goes on past
+        // the sheet's break-up through the small parts it leaves (frames 6-43), so that one
+        // feature has both the frames a relative mesh takes and the small late parts a stamp
+        // keeps. The default's crown ends with the sheet (frame 13; detection_real_test).
+        DetectionParameters paper;
+        paper.aggregation.method = AggregationMethod::greedy;
+        paper.aggregation.epsilon = 0.3f;
+        detector_->detect(paper);
     }
     void SetUp() override { STSCULPT_NEEDS_SHARED_DATA("splash-flip-64"); }
     static void TearDownTestSuite()
@@ -70,7 +77,7 @@ protected:
         auto raster = cpu_rasterizer();
         const SpaceTimeFeature* feature = &f;
         const ClipBase base = clip_base(*detector_, *store_, std::span<const SpaceTimeFeature* const>(&feature, 1));
-        const ClipFrame clip = represent_frame_feature(frame, adjacency, labels, component, f.frames[t - f.start],
+        const ClipFrame clip = represent_frame_feature(frame, adjacency, labels, component, detector_->frame_features(t)[std::size_t(component)],
                                                        std::uint32_t(t), *raster, detector_->characteristic_length(), base, options);
         const MeshPart part = clip.kind == RepresentationKind::mesh ? extract_part(frame, adjacency, labels, component)
                                                                     : feature_part(frame, adjacency, labels, component);
@@ -100,16 +107,18 @@ protected:
     {
         const RepresentationOptions stamp_only{.mode = RepresentationMode::stamps};
         std::vector<RoundTrip> result;
-        for (std::uint32_t t = f.start; t <= f.end; ++t) {
-            if (f.frames[t - f.start].closed) continue;
-            const auto component = std::int32_t(f.components[t - f.start]);
-            const RoundTrip r = round_trip(t, component);
-            const RoundTrip before = round_trip(t, component, stamp_only);
-            std::printf("%s frame %u: %s, Hausdorff %.3f%% of L(F), per vertex %.3f%% (stamp alone %.2f%%, its per-vertex error %.2f%%), fold %.3f\n",
-                        name, t, to_string(r.kind), 100 * r.hausdorff, 100 * r.error, 100 * before.hausdorff, 100 * r.stamp_error, r.fold);
-            EXPECT_LE(r.hausdorff, before.hausdorff + 1e-6f) << name << " frame " << t << ": the choice is never worse than the stamp";
-            result.push_back(r);
-        }
+        for (std::uint32_t t = f.start; t <= f.end; ++t)
+            for (std::uint32_t part : f.parts[t - f.start]) {
+                // A frame with several parts (connected features) round-trips each open one.
+                if (detector_->frame_features(t)[part].closed) continue;
+                const auto component = std::int32_t(part);
+                const RoundTrip r = round_trip(t, component);
+                const RoundTrip before = round_trip(t, component, stamp_only);
+                std::printf("%s frame %u: %s, Hausdorff %.3f%% of L(F), per vertex %.3f%% (stamp alone %.2f%%, its per-vertex error %.2f%%), fold %.3f\n",
+                            name, t, to_string(r.kind), 100 * r.hausdorff, 100 * r.error, 100 * before.hausdorff, 100 * r.stamp_error, r.fold);
+                EXPECT_LE(r.hausdorff, before.hausdorff + 1e-6f) << name << " frame " << t << ": the choice is never worse than the stamp";
+                result.push_back(r);
+            }
         return result;
     }
 

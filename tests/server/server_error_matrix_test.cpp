@@ -353,6 +353,26 @@ std::map<std::string, RouteCases> error_matrix(World& w)
         m["GET /api/v1/animations/{id}/features"] = rc;
     }
     {
+        // 401 and 403 come before the feature is looked at, so any id serves them.
+        RouteCases rc = on_animation("PATCH", "/features/1", json{{"name", "wake"}});
+        const auto feature = [&w] { return "/features/" + std::to_string(w.alice_anim.feature); };
+        rc.success = [=, &w] { return P{{"name a feature", req(A, "PATCH", anim() + feature(), json{{"name", "wake"}}), 200}}; };
+        rc.bad_request = [=, &w] {
+            return P{{"bad JSON", req(A, "PATCH", anim() + feature(), bad_json), 400, "not valid JSON"},
+                     {"name not a string", req(A, "PATCH", anim() + feature(), json{{"name", 3}}), 400, "'name'"},
+                     {"no name", req(A, "PATCH", anim() + feature(), json::object()), 400, "'name'"},
+                     {"name too long", req(A, "PATCH", anim() + feature(), json{{"name", std::string(201, 'x')}}), 400, "'name'"},
+                     {"unknown field", req(A, "PATCH", anim() + feature(), json{{"name", "x"}, {"colour", 1}}), 400, "colour"}};
+        };
+        rc.not_found = [=, &w] {
+            return P{{"unknown animation", req(A, "PATCH", "/api/v1/animations/anope/features/1", json{{"name", "x"}}), 404,
+                      "no animation 'anope'"},
+                     {"unknown feature", req(A, "PATCH", anim() + "/features/2147483647", json{{"name", "x"}}), 404, "no feature"},
+                     {"feature not a number", req(A, "PATCH", anim() + "/features/x", json{{"name", "x"}}), 404, "no feature"}};
+        };
+        m["PATCH /api/v1/animations/{id}/features/{fid}"] = rc;
+    }
+    {
         const json pick = {{"frame", 0}, {"vertex", 0}};
         RouteCases rc = on_animation("POST", "/pick", pick);
         rc.success = [=, &w] {

@@ -96,12 +96,13 @@ TEST(ServerRealData, SplashFeaturePastedThriceOnTheOceanThroughHttp)
     }
     ASSERT_FALSE(pick.body["feature"].is_null()) << pick.raw;
     const std::uint32_t feature = pick.body["feature"];
-    // The frame route's feature attribute is the feature's index in the features list.
-    const Reply feature_list = get(*c, sbase + "/features");
+    // The frame route's feature attribute is the feature's "index" in the features list (noise
+    // is listed on request: a click may pick it).
+    const Reply feature_list = get(*c, sbase + "/features?include_noise=1");
     ASSERT_EQ(feature_list.status, 200);
     std::optional<std::size_t> index;
     for (std::size_t i = 0; i < feature_list.body.size(); ++i)
-        if (feature_list.body[i]["id"] == feature) index = i;
+        if (feature_list.body[i]["id"] == feature) index = feature_list.body[i]["index"].get<std::size_t>();
     ASSERT_TRUE(index.has_value());
     EXPECT_EQ(fattr->values[top], static_cast<float>(*index));
     EXPECT_LE(pick.body["start"].get<int>(), pick_frame);

@@ -140,7 +140,7 @@ TEST(ServerRoutes, TableIsWhatIsRegisteredAndUsesSpecNames)
         EXPECT_EQ(r.path.rfind("/api/v1/", 0), 0u) << r.path;
         for (std::size_t i = r.path.find('{'); i != std::string::npos; i = r.path.find('{', i + 1)) {
             const std::string name = r.path.substr(i, r.path.find('}', i) - i + 1);
-            EXPECT_TRUE(name == "{id}" || name == "{t}" || name == "{job}" || name == "{pid}" || name == "{k}") << r.path;
+            EXPECT_TRUE(name == "{id}" || name == "{t}" || name == "{job}" || name == "{pid}" || name == "{fid}" || name == "{k}") << r.path;
         }
     }
     EXPECT_EQ(unique.size(), table.size());

@@ -122,6 +122,37 @@ TEST(ServerFlow, LoadDetectPickCopyPasteUndoEtagSseExportLibraryCut)
     const Reply ray = post(*c, base + "/pick", json{{"frame", 0}, {"ray", {{"origin", {0, 0, 50}}, {"direction", {0, 0, -1}}}}});
     EXPECT_EQ(ray.status, 200) << ray.raw;
 
+    // The domain's boundary (the tank's meniscus) is left out of the list and of pick unless asked
+    // for; the list is in salience order, and noise is folded the same way.
+    {
+        const Reply offered = get(*c, base + "/features");
+        const Reply everything = get(*c, base + "/features?include_boundary=1&include_noise=1");
+        ASSERT_EQ(everything.status, 200) << everything.raw;
+        EXPECT_LT(offered.body.size(), everything.body.size());
+        for (const json& f : offered.body) {
+            EXPECT_FALSE(f["boundary"].get<bool>()) << f["id"];
+            EXPECT_FALSE(f["noise"].get<bool>()) << f["id"];
+        }
+        for (std::size_t i = 1; i < everything.body.size(); ++i) EXPECT_LT(everything.body[i - 1]["rank"], everything.body[i]["rank"]);
+        const auto wall = std::ranges::find_if(everything.body, [](const json& f) { return f["boundary"].get<bool>(); });
+        ASSERT_NE(wall, everything.body.end()) << "the demo's meniscus is a boundary feature";
+        EXPECT_EQ((*wall)["label"], "boundary");
+        const Reply ply = get(*c, frame_path(d.id, 0, "edited=0&attributes=feature"), {{"Accept", "application/ply"}});
+        const TriangleMesh m = parse_ply(ply.raw);
+        const VertexAttribute* attribute = m.find_attribute("feature");
+        ASSERT_NE(attribute, nullptr);
+        const auto v = std::ranges::find(attribute->values, (*wall)["index"].get<float>());
+        ASSERT_NE(v, attribute->values.end());
+        const json at = {{"frame", 0}, {"vertex", v - attribute->values.begin()}};
+        const Reply hidden = post(*c, base + "/pick", at);
+        EXPECT_TRUE(hidden.body["feature"].is_null()) << hidden.raw;
+        EXPECT_EQ(hidden.body["hidden"]["feature"], (*wall)["id"]);
+        json with = at;
+        with["include_boundary"] = true;
+        EXPECT_EQ(post(*c, base + "/pick", with).body["feature"], (*wall)["id"]);
+        expect_problem(get(*c, base + "/features?include_boundary=yes"), 400, "include_boundary");
+    }
+
     // Paint: a stroke bumps the revision; a bad one is 400.
     expect_problem(post(*c, base + "/paint", json{{"frame", 0}, {"vertices", {-1}}}), 400, "negative vertex");
     expect_problem(post(*c, base + "/paint", json{{"frame", 0}, {"vertices", {0}}, {"mode", "xor"}}), 400, "bad mode");
@@ -154,11 +185,23 @@ TEST(ServerFlow, LoadDetectPickCopyPasteUndoEtagSseExportLibraryCut)
     EXPECT_EQ(thumb.status, 200);
     EXPECT_EQ(thumb.raw.substr(1, 3), "PNG");
     const int differential = clip.body["representations"]["differential"];
-    if (differential > 0) {
-        const Reply exr = get(*c, "/api/v1/clips/" + cid + "/stamps/0/displacement.exr");
+    // The first stamp with images: a differential frame of a part without a triangle of its own
+    // is an empty stamp (no stamp_error, no image).
+    std::optional<int> stamped;
+    int k = 0;
+    for (const json& f : clip.body["features"])
+        for (const json& fr : f["frames"])
+            if (fr["kind"] == "differential") {
+                if (!stamped && !fr["stamp_error"].is_null()) stamped = k;
+                ++k;
+            }
+    EXPECT_EQ(k, differential);
+    if (stamped) {
+        const std::string at = "/api/v1/clips/" + cid + "/stamps/" + std::to_string(*stamped);
+        const Reply exr = get(*c, at + "/displacement.exr");
         EXPECT_EQ(exr.status, 200);
         EXPECT_EQ(static_cast<unsigned char>(exr.raw[0]), 0x76u);  // OpenEXR magic 76 2f 31 01
-        EXPECT_EQ(get(*c, "/api/v1/clips/" + cid + "/stamps/0/normal.exr").status, 200);
+        EXPECT_EQ(get(*c, at + "/normal.exr").status, 200);
     }
     expect_problem(get(*c, "/api/v1/clips/" + cid + "/stamps/" + std::to_string(differential) + "/normal.exr"), 404,
                    "stamp beyond the last");

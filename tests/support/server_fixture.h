@@ -221,13 +221,15 @@ inline Detected load_and_detect(httplib::Client& c)
     const Reply features = get(c, "/api/v1/animations/" + d.id + "/features");
     EXPECT_EQ(features.status, 200);
     EXPECT_FALSE(features.body.empty());
-    std::size_t longest_index = 0;
+    // The longest feature offered (the list leaves the domain's boundary out).
+    std::size_t longest_at = 0;
     for (std::size_t i = 0; i < features.body.size(); ++i) {
         const json& f = features.body[i];
-        const json& best = features.body[longest_index];
-        if (f["end"].get<int>() - f["start"].get<int>() > best["end"].get<int>() - best["start"].get<int>()) longest_index = i;
+        const json& best = features.body[longest_at];
+        if (f["end"].get<int>() - f["start"].get<int>() > best["end"].get<int>() - best["start"].get<int>()) longest_at = i;
     }
-    const json longest = features.body[longest_index];
+    const json longest = features.body[longest_at];
+    const int longest_index = longest["index"].get<int>();
     d.feature = longest["id"];
     d.frame = (longest["start"].get<int>() + longest["end"].get<int>()) / 2;
     // A vertex of the feature at that frame, found through the frame route's feature attribute

@@ -163,9 +163,11 @@ export class FrameCache {
 			if (a) arrays[name] = a.array;
 		}
 		const color = geometry.getAttribute('color');
-		// The `feature` attribute holds indices into the feature list, the selection holds ids.
+		// The `feature` attribute holds each feature's `index` (the list is in salience order and
+		// leaves the boundary out), the selection holds ids. Every part of a feature carries its
+		// index, so all of them light up.
 		const selected = new Set();
-		editor.features.forEach((f, i) => editor.selection.includes(f.id) && selected.add(i));
+		editor.features.forEach((f, i) => editor.selection.includes(f.id) && selected.add(f.index ?? i));
 		vertexColors(color.count, arrays, { ...editor.display, gamma: editor.detection.gamma, range: editor.colorRange, selected }, color.array);
 		color.needsUpdate = true;
 	}

@@ -4,9 +4,11 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <string>
 #include <unordered_map>
 
 #include "stsculpt/error.h"
+#include "stsculpt/features/domain_walls.h"
 #include "stsculpt/features/segmentation.h"
 #include "stsculpt/geometry/topology.h"
 
@@ -38,6 +40,7 @@ struct FrameResult {
     bool computed = false;
     std::uint64_t revision = 0;
     std::shared_ptr<const VertexAdjacency> adjacency;
+    std::shared_ptr<const VertexMask> wall_band;  ///< domain_wall_band() of the frame
     std::shared_ptr<const std::vector<float>> raw;  ///< scale-free (units of 1 / L(M))
     std::shared_ptr<const std::vector<float>> diffused;
     int diffused_beta = -1;
@@ -103,6 +106,54 @@ bool ray_triangle(const Vec3f& o, const Vec3f& d, const Vec3f& a, const Vec3f& b
     return true;
 }
 
+/// The names of `before`'s features carried to the features of `after` that still match them: a
+/// named feature's name goes to the new feature holding the most of its (frame, vertex) members,
+/// when that is at least half of the old feature's members and at least half of the new
+/// feature's; where two names want one feature, the larger overlap keeps it. Frames whose
+/// geometry changed (`changed`, one flag per frame or empty for none) are not compared: their
+/// vertex indices mean other vertices.
+std::vector<std::string> carried_names(const Aggregation& before, std::span<const FrameResult> before_frames,
+                                       std::span<const std::string> names, const Aggregation& after,
+                                       std::span<const FrameResult> after_frames, std::span<const std::uint8_t> changed)
+{
+    std::vector<std::string> result(after.features.size());
+    struct Claim {
+        std::size_t overlap = 0, from = 0;
+    };
+    std::vector<Claim> claims(after.features.size());
+    for (std::size_t f = 0; f < before.features.size() && f < names.size(); ++f) {
+        if (names[f].empty()) continue;
+        const SpaceTimeFeature& old = before.features[f];
+        std::unordered_map<std::int32_t, std::size_t> overlap;
+        std::size_t members = 0;
+        for (std::uint32_t t = old.start; t <= old.end && t < after_frames.size(); ++t) {
+            if ((!changed.empty() && changed[t]) || !before_frames[t].components || !after_frames[t].components) continue;
+            const std::vector<std::int32_t>& was = before_frames[t].components->labels;
+            const std::vector<std::int32_t>& now = after_frames[t].components->labels;
+            if (was.size() != now.size()) continue;
+            const std::vector<std::int32_t>& now_feature = after.feature_of[t];
+            for (std::size_t v = 0; v < was.size(); ++v) {
+                if (was[v] < 0 || before.feature_of[t][std::size_t(was[v])] != std::int32_t(f)) continue;
+                ++members;
+                if (now[v] >= 0) ++overlap[now_feature[std::size_t(now[v])]];
+            }
+        }
+        std::int32_t best = -1;
+        std::size_t best_overlap = 0;
+        for (const auto& [g, n] : overlap)
+            if (n > best_overlap || (n == best_overlap && g < best)) best = g, best_overlap = n;
+        if (best < 0 || 2 * best_overlap < members) continue;
+        std::size_t size = 0;
+        for (const FrameFeatureStats& s : after.features[std::size_t(best)].frames) size += s.vertex_count;
+        if (2 * best_overlap < size) continue;
+        Claim& c = claims[std::size_t(best)];
+        if (best_overlap > c.overlap) c = {best_overlap, f};
+    }
+    for (std::size_t g = 0; g < claims.size(); ++g)
+        if (claims[g].overlap > 0) result[g] = names[claims[g].from];
+    return result;
+}
+
 } // namespace
 
 void validate(const DetectionParameters& p)
@@ -143,12 +194,15 @@ struct FeatureDetector::State {
 
     FrameStore& store;
     float l = 0;  ///< L(M), fixed by the first run from the input frames
+    BoundingBox domain;  ///< the box L(M) is the diagonal of, fixed with it
     bool has_result = false;
     DetectionParameters parameters;
     std::vector<FrameResult> frames;
     std::vector<FrameFeatures> frame_features;
     std::vector<std::vector<PaintStroke>> strokes;
     Aggregation aggregation;
+    std::vector<FeatureSummary> summaries;  ///< per feature of `aggregation`
+    std::vector<std::string> names;  ///< per feature of `aggregation`; empty: none given
     std::unordered_map<std::uint32_t, std::size_t> index_of_id;
     CurvatureColorRange color_range;
 
@@ -165,6 +219,7 @@ struct FeatureDetector::State {
     {
         index_of_id.clear();
         for (std::size_t i = 0; i < aggregation.features.size(); ++i) index_of_id[aggregation.features[i].id] = i;
+        summaries = summarize_features(aggregation.features, frames.size(), l);
     }
 
     const FrameResult& result(std::size_t t) const
@@ -194,7 +249,8 @@ struct FeatureDetector::State {
     {
         VertexMask mask = detection_region(*r.diffused, *frame.mesh, *r.adjacency, p, frame_strokes);
         auto components = std::make_shared<VertexComponents>();
-        features_out = stsculpt::frame_features(*frame.mesh, *r.adjacency, mask, components.get());
+        features_out = stsculpt::frame_features(*frame.mesh, *r.adjacency, mask, components.get(),
+                                                {.curvature = *r.diffused, .wall_band = *r.wall_band});
         r.region = std::make_shared<const VertexMask>(std::move(mask));
         r.components = std::move(components);
         r.region_key = {p.gamma, p.threshold_mode, p.morphology, frame_strokes.size()};
@@ -233,13 +289,13 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
     // L(M) is fixed by the first run, from the bounding boxes of all input frames, so that raw
     // curvature can be computed scale-free directly.
     float l = s.l;
+    BoundingBox domain = s.domain;
     if (l <= 0) {
         std::vector<BoundingBox> boxes(n);
         parallel_for(n, [&](std::size_t t) { boxes[t] = s.store.frame(t)->mesh->bounding_box(); },
                      {.cancel = control.cancel, .threads = control.threads});
-        BoundingBox box;
-        for (const BoundingBox& b : boxes) box.add(b);
-        l = box.diagonal();
+        for (const BoundingBox& b : boxes) domain.add(b);
+        l = domain.diagonal();
         if (!(l > 0) || !std::isfinite(l)) l = 1.0f;  // a single point: no scale to normalise by
     }
 
@@ -259,6 +315,7 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
                 const TriangleMesh& mesh = *frame->mesh;
                 r.adjacency = std::make_shared<const VertexAdjacency>(vertex_adjacency(mesh));
                 r.raw = std::make_shared<const std::vector<float>>(vertex_curvature(mesh, {.length_scale = l}));
+                r.wall_band = std::make_shared<const VertexMask>(domain_wall_band(mesh, domain));
                 r.revision = frame->revision;
                 r.computed = true;
                 new_raw[t] = 1;
@@ -284,8 +341,7 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
     const bool any_region_changed = std::any_of(region_changed.begin(), region_changed.end(), [](auto c) { return c; });
     const AggregationOptions& a = p.aggregation;
     const AggregationOptions& old = s.parameters.aggregation;
-    const bool aggregation_changed = a.weights != old.weights || a.epsilon != old.epsilon || a.method != old.method ||
-                                     a.predict_position != old.predict_position;
+    const bool aggregation_changed = !(a == old);
     Aggregation aggregation;
     const bool reaggregate = !s.has_result || any_region_changed || aggregation_changed;
     if (reaggregate) {
@@ -305,15 +361,20 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
     }
     step(0, 0);
 
+    std::vector<std::string> names;
+    if (reaggregate) names = carried_names(s.aggregation, s.frames, s.names, aggregation, next, new_raw);
+
     // Commit.
     s.frames = std::move(next);
     s.frame_features = std::move(next_features);
+    s.l = l;
+    s.domain = domain;
     if (reaggregate) {
         s.aggregation = std::move(aggregation);
+        s.names = std::move(names);
         s.index_features();
     }
     s.color_range = range;
-    s.l = l;
     s.parameters = p;
     s.has_result = true;
 }
@@ -332,11 +393,15 @@ void FeatureDetector::paint(std::size_t t, const PaintStroke& stroke)
     Aggregation aggregation = s.aggregation;
     relink_frame(aggregation, features, t, s.l, s.parameters.aggregation);
     s.count(&DetectorStats::relinks);
+    std::vector<FrameResult> frames = s.frames;
+    frames[t] = std::move(r);
+    std::vector<std::string> names = carried_names(s.aggregation, s.frames, s.names, aggregation, frames, {});
 
     s.strokes[t] = std::move(strokes);
-    s.frames[t] = std::move(r);
+    s.frames = std::move(frames);
     s.frame_features = std::move(features);
     s.aggregation = std::move(aggregation);
+    s.names = std::move(names);
     s.index_features();
 }
 
@@ -356,6 +421,32 @@ float FeatureDetector::characteristic_length() const { return state_->l; }
 std::size_t FeatureDetector::frame_count() const { return state_->store.frame_count(); }
 const Aggregation& FeatureDetector::aggregation() const { return state_->aggregation; }
 std::span<const SpaceTimeFeature> FeatureDetector::features() const { return state_->aggregation.features; }
+
+std::span<const FeatureSummary> FeatureDetector::summaries() const { return state_->summaries; }
+
+const std::string& FeatureDetector::feature_name(std::size_t index) const
+{
+    if (index >= state_->names.size())
+        throw NotFoundError("feature index " + std::to_string(index) + " out of range (" +
+                            std::to_string(state_->names.size()) + " features)");
+    return state_->names[index];
+}
+
+void FeatureDetector::set_feature_name(std::uint32_t id, std::string name)
+{
+    const auto index = find_feature(id);
+    if (!index) throw NotFoundError("no feature " + std::to_string(id));
+    if (name.size() > max_feature_name_bytes)
+        throw UsageError("a feature name has at most " + std::to_string(max_feature_name_bytes) + " bytes, got " +
+                         std::to_string(name.size()));
+    state_->names[*index] = std::move(name);
+}
+
+std::span<const FrameFeatureStats> FeatureDetector::frame_features(std::size_t t) const
+{
+    state_->result(t);
+    return state_->frame_features[t];
+}
 
 std::optional<std::size_t> FeatureDetector::find_feature(std::uint32_t id) const
 {

@@ -25,6 +25,7 @@ struct ComponentSums {
     Vec3d origin;  // the first vertex's position: sums are taken relative to it
     Vec3d vertex_sum;  // for the centre of a part without area
     Vec3d weighted_corner_sum;  // Σ 2A_f (a + b + c): the centroid sum times 6, scaled at the end
+    double curvature_sum = 0;
     double double_area = 0;
     double signed_volume_6 = 0;  // six times the signed volume
     std::int64_t odd_edges = 0;  // edges of the part seen an odd number of times so far
@@ -41,11 +42,15 @@ struct ComponentSums {
 
 } // namespace
 
-VertexComponents connected_components(const VertexMask& region, const VertexAdjacency& adjacency)
+VertexComponents connected_components(const VertexMask& region, const VertexAdjacency& adjacency,
+                                      std::span<const std::uint8_t> sides)
 {
     if (region.size() != adjacency.vertex_count())
         throw UsageError("connected_components: the mask has " + std::to_string(region.size()) +
                          " entries but the adjacency " + std::to_string(adjacency.vertex_count()) + " vertices");
+    if (!sides.empty() && sides.size() != region.size())
+        throw UsageError("connected_components: " + std::to_string(sides.size()) + " sides for " +
+                         std::to_string(region.size()) + " vertices");
     const auto n = static_cast<std::uint32_t>(region.size());
     VertexComponents result;
     result.labels.assign(n, no_component);
@@ -60,13 +65,25 @@ VertexComponents connected_components(const VertexMask& region, const VertexAdja
         std::size_t head = 0, tail = 0;
         queue[tail++] = seed;
         result.labels[seed] = label;
-        while (head < tail) {
-            const std::uint32_t v = queue[head++];
-            for (std::uint32_t m : adjacency.neighbors_of(v))
-                if (region[m] != 0 && result.labels[m] == no_component) {
-                    result.labels[m] = label;
-                    queue[tail++] = m;
-                }
+        if (sides.empty()) {
+            while (head < tail) {
+                const std::uint32_t v = queue[head++];
+                for (std::uint32_t m : adjacency.neighbors_of(v))
+                    if (region[m] != 0 && result.labels[m] == no_component) {
+                        result.labels[m] = label;
+                        queue[tail++] = m;
+                    }
+            }
+        } else {
+            const bool side = sides[seed] != 0;
+            while (head < tail) {
+                const std::uint32_t v = queue[head++];
+                for (std::uint32_t m : adjacency.neighbors_of(v))
+                    if (region[m] != 0 && result.labels[m] == no_component && (sides[m] != 0) == side) {
+                        result.labels[m] = label;
+                        queue[tail++] = m;
+                    }
+            }
         }
     }
     result.count = static_cast<std::size_t>(next_label);
@@ -74,9 +91,14 @@ VertexComponents connected_components(const VertexMask& region, const VertexAdja
 }
 
 FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
-                                  std::span<const std::int32_t> labels, std::size_t component_count)
+                                  std::span<const std::int32_t> labels, std::size_t component_count,
+                                  const FrameFeatureInputs& inputs)
 {
     const std::size_t n = mesh.vertex_count();
+    if ((!inputs.curvature.empty() && inputs.curvature.size() != n) || (!inputs.wall_band.empty() && inputs.wall_band.size() != n))
+        throw UsageError("frame_feature_stats: " + std::to_string(inputs.curvature.size()) + " curvature values and " +
+                         std::to_string(inputs.wall_band.size()) + " wall flags for a mesh of " + std::to_string(n) +
+                         " vertices");
     if (labels.size() != n)
         throw UsageError("frame_feature_stats: " + std::to_string(labels.size()) + " labels for a mesh of " +
                          std::to_string(n) + " vertices");
@@ -101,6 +123,8 @@ FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacenc
         s.vertex_sum.x += mesh.positions[v].x;
         s.vertex_sum.y += mesh.positions[v].y;
         s.vertex_sum.z += mesh.positions[v].z;
+        if (!inputs.curvature.empty()) s.curvature_sum += inputs.curvature[v];
+        if (!inputs.wall_band.empty()) f.wall_vertex_count += inputs.wall_band[v] != 0 ? 1 : 0;
     }
 
     // Edge parity lives in the adjacency's slots (one per directed neighbour entry; the edge (a, b)
@@ -168,19 +192,20 @@ FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacenc
                         static_cast<float>(s.vertex_sum.z / count)};
         }
         f.closed = s.faces > 0 && !s.has_border && s.odd_edges == 0;
+        f.mean_curvature = static_cast<float>(s.curvature_sum / f.vertex_count);
         f.volume = f.closed ? static_cast<float>(std::abs(s.signed_volume_6) / 6.0) : 0.0f;
     }
     return features;
 }
 
 FrameFeatures frame_features(const TriangleMesh& mesh, const VertexAdjacency& adjacency, const VertexMask& region,
-                             VertexComponents* components)
+                             VertexComponents* components, const FrameFeatureInputs& inputs)
 {
     if (region.size() != mesh.vertex_count())
         throw UsageError("frame_features: the mask has " + std::to_string(region.size()) +
                          " entries but the mesh has " + std::to_string(mesh.vertex_count()) + " vertices");
-    VertexComponents found = connected_components(region, adjacency);
-    FrameFeatures features = frame_feature_stats(mesh, adjacency, found.labels, found.count);
+    VertexComponents found = connected_components(region, adjacency, inputs.wall_band);
+    FrameFeatures features = frame_feature_stats(mesh, adjacency, found.labels, found.count, inputs);
     if (components != nullptr) *components = std::move(found);
     return features;
 }

@@ -150,31 +150,97 @@ ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacen
     return seated.round_trip_error <= result.stamp_error ? seated : result;
 }
 
+namespace {
+
+/// Frame t's labels with `components` relabelled to the lowest of them, and that label (-1 when
+/// none is given): several parts of a frame represented, cut and pasted as one.
+struct Relabelled {
+    std::vector<std::int32_t> labels;
+    std::int32_t label = -1;
+};
+
+Relabelled merge_components(std::span<const std::int32_t> labels, std::vector<std::uint32_t> components)
+{
+    Relabelled r;
+    r.labels.assign(labels.begin(), labels.end());
+    if (components.empty()) return r;
+    std::sort(components.begin(), components.end());
+    r.label = std::int32_t(components.front());
+    if (components.size() > 1)
+        for (std::int32_t& l : r.labels)
+            if (l >= 0 && std::binary_search(components.begin(), components.end(), std::uint32_t(l))) l = r.label;
+    return r;
+}
+
+/// The open (closed) parts of feature f at frame t: its frame features there that are (not) closed.
+std::vector<std::uint32_t> parts_at(const FeatureDetector& detector, const SpaceTimeFeature& f, std::size_t t, bool closed)
+{
+    std::vector<std::uint32_t> result;
+    if (t < f.start || t > f.end) return result;
+    const auto stats = detector.frame_features(t);
+    for (std::uint32_t c : f.parts[t - f.start])
+        if (stats[c].closed == closed) result.push_back(c);
+    return result;
+}
+
+FrameFeatureStats stats_of(const FeatureDetector& detector, std::size_t t, std::span<const std::uint32_t> parts)
+{
+    const auto stats = detector.frame_features(t);
+    std::vector<FrameFeatureStats> members;
+    for (std::uint32_t c : parts) members.push_back(stats[c]);
+    return union_stats(members);
+}
+
+/// A frame's open parts of every selected feature present there, merged into one: parts that
+/// overlap (features of one clip, parts of one feature, grown to where they stand) are
+/// represented, cut and pasted once, by the first selected feature with an open part there.
+struct MergedFrame {
+    Relabelled merged;
+    std::size_t carrier = ~std::size_t{0};  ///< the feature (index into the selection) that holds the merged open part
+    std::vector<std::uint32_t> parts;  ///< the components merged
+};
+
+MergedFrame merge_open_parts(const FeatureDetector& detector, std::span<const SpaceTimeFeature* const> features, std::size_t t)
+{
+    MergedFrame m;
+    for (std::size_t i = 0; i < features.size(); ++i) {
+        const std::vector<std::uint32_t> open = parts_at(detector, *features[i], t, false);
+        if (open.empty()) continue;
+        if (m.carrier == ~std::size_t{0}) m.carrier = i;
+        m.parts.insert(m.parts.end(), open.begin(), open.end());
+    }
+    m.merged = merge_components(detector.components(t), m.parts);
+    return m;
+}
+
+} // namespace
+
 ClipBase clip_base(FeatureDetector& detector, FrameStore& frames, std::span<const SpaceTimeFeature* const> features)
 {
-    // The earliest open frame feature, else the first frame of the earliest feature.
-    const SpaceTimeFeature* open = nullptr;
-    std::size_t open_k = 0;
+    // The earliest frame with an open part, else the first frame of the earliest feature.
     const SpaceTimeFeature* first = nullptr;
+    std::size_t open_t = ~std::size_t{0};
     for (const SpaceTimeFeature* f : features) {
         if (!first || f->start < first->start) first = f;
-        for (std::size_t k = 0; k < f->frames.size(); ++k)
-            if (!f->frames[k].closed && (!open || f->start + k < open->start + open_k)) {
-                open = f;
-                open_k = k;
+        for (std::size_t t = f->start; t <= f->end && t < open_t; ++t)
+            if (!parts_at(detector, *f, t, false).empty()) {
+                open_t = t;
                 break;
             }
     }
     if (!first) return {};
-    const SpaceTimeFeature& f = open ? *open : *first;
-    const std::size_t k = open ? open_k : 0;
-    const std::size_t t = f.start + k;
+    const bool open = open_t != ~std::size_t{0};
+    const std::size_t t = open ? open_t : first->start;
     const std::shared_ptr<const Frame> frame = frames.frame(t);
-    const auto labels = detector.components(t);
-    const auto component = std::int32_t(f.components[k]);
-    if (!open) return base_below(*frame->mesh, labels, component, f.frames[0].center);
-    const MeshPart part = feature_part(*frame->mesh, detector.adjacency(t), labels, component);
-    if (part.mesh.triangles.empty()) return base_below(*frame->mesh, labels, component, f.frames[k].center);
+    if (!open) {
+        const Relabelled drop = merge_components(detector.components(t), first->parts.front());
+        return base_below(*frame->mesh, drop.labels, drop.label, first->frames.front().center);
+    }
+    // The open parts of every selected feature at that frame, as copy represents them.
+    const MergedFrame merged = merge_open_parts(detector, features, t);
+    const MeshPart part = feature_part(*frame->mesh, detector.adjacency(t), merged.merged.labels, merged.merged.label);
+    if (part.mesh.triangles.empty())
+        return base_below(*frame->mesh, merged.merged.labels, merged.merged.label, stats_of(detector, t, merged.parts).center);
     TriangleMesh s_prime;
     s_prime.positions = feature_base(*frame->mesh, part);
     s_prime.triangles = part.mesh.triangles;
@@ -193,38 +259,6 @@ ClipBase clip_base(FeatureDetector& detector, FrameStore& frames, std::span<cons
     return {local.origin, sqrnorm(surface) > 0 ? normalized(surface) : local.normal};
 }
 
-namespace {
-
-/// A frame's labels with the open components of the selected features present there merged into
-/// the first one's: parts that overlap (features of one clip, grown to where they stand) are
-/// represented, cut and pasted once.
-struct MergedFrame {
-    std::vector<std::int32_t> labels;
-    std::size_t carrier = ~std::size_t{0};  ///< the feature (index into the selection) that holds the merged open part
-    std::int32_t component = -1;  ///< its label
-};
-
-MergedFrame merge_open_parts(const FeatureDetector& detector, std::span<const SpaceTimeFeature* const> features, std::size_t t)
-{
-    MergedFrame m;
-    const auto labels = detector.components(t);
-    m.labels.assign(labels.begin(), labels.end());
-    std::vector<std::int32_t> merged;
-    for (std::size_t i = 0; i < features.size(); ++i) {
-        const SpaceTimeFeature& f = *features[i];
-        if (t < f.start || t > f.end || f.frames[t - f.start].closed) continue;
-        const auto component = std::int32_t(f.components[t - f.start]);
-        if (m.carrier == ~std::size_t{0}) m.carrier = i, m.component = component;
-        merged.push_back(component);
-    }
-    if (merged.size() > 1)
-        for (std::int32_t& l : m.labels)
-            if (std::find(merged.begin(), merged.end(), l) != merged.end()) l = m.component;
-    return m;
-}
-
-} // namespace
-
 Clip copy_features(FeatureDetector& detector, FrameStore& frames, std::span<const std::uint32_t> ids,
                    Rasterizer& rasterizer, const RepresentationOptions& options, const ProgressControl& control)
 {
@@ -236,38 +270,62 @@ Clip copy_features(FeatureDetector& detector, FrameStore& frames, std::span<cons
     const ClipBase base = clip_base(detector, frames, features);
     clip.base = base.point;
     clip.up = base.up;
+
+    // Each selected feature is one clip feature. On a frame where it has open parts, its frame
+    // there holds every selected feature's open parts merged (merge_open_parts), or nothing when
+    // an earlier selected feature holds them; where it has only closed parts, it holds them as one
+    // mesh. A feature with open and closed parts on some frames (a wave shedding spray) gets a
+    // second clip feature with the same source id over those frames, holding the closed parts
+    // there (nothing on the frames between).
     struct Job {
-        std::size_t feature, k;
+        std::size_t layer, k, feature;
+        bool closed;  ///< represent the feature's closed parts (else the merged open parts, or nothing)
     };
     std::vector<Job> jobs;
     for (std::size_t i = 0; i < features.size(); ++i) {
         const SpaceTimeFeature& f = *features[i];
+        const std::size_t main = clip.features.size();
         clip.features.push_back({f.id, f.start, f.end, std::vector<ClipFrame>(f.frames.size())});
-        for (std::size_t k = 0; k < f.frames.size(); ++k) jobs.push_back({i, k});
+        std::size_t first_mixed = ~std::size_t{0}, last_mixed = 0;
+        for (std::size_t k = 0; k < f.frames.size(); ++k) {
+            const bool has_open = !parts_at(detector, f, f.start + k, false).empty();
+            const bool has_closed = !parts_at(detector, f, f.start + k, true).empty();
+            jobs.push_back({main, k, i, !has_open});
+            if (has_open && has_closed) first_mixed = std::min(first_mixed, k), last_mixed = k;
+        }
+        if (first_mixed == ~std::size_t{0}) continue;
+        const std::size_t extra = clip.features.size();
+        clip.features.push_back({f.id, f.start + std::uint32_t(first_mixed), f.start + std::uint32_t(last_mixed),
+                                 std::vector<ClipFrame>(last_mixed - first_mixed + 1)});
+        for (std::size_t k = first_mixed; k <= last_mixed; ++k) jobs.push_back({extra, k - first_mixed, i, true});
     }
     parallel_for(
         jobs.size(),
         [&](std::size_t j) {
-            const SpaceTimeFeature& f = *features[jobs[j].feature];
-            const std::size_t t = f.start + jobs[j].k;
-            ClipFrame& out = clip.features[jobs[j].feature].frames[jobs[j].k];
-            const FrameFeatureStats& stats = f.frames[jobs[j].k];
+            const Job& job = jobs[j];
+            const ClipFeature& layer = clip.features[job.layer];
+            const std::size_t t = layer.start + job.k;
+            ClipFrame& out = clip.features[job.layer].frames[job.k];
             const std::shared_ptr<const Frame> frame = frames.frame(t);
             const VertexAdjacency& adjacency = detector.adjacency(t);
-            if (stats.closed) {
-                out = represent_frame_feature(*frame->mesh, adjacency, detector.components(t), std::int32_t(f.components[jobs[j].k]),
-                                              stats, std::uint32_t(t), rasterizer, detector.characteristic_length(), base, options);
+            const std::vector<std::uint32_t> parts = parts_at(detector, *features[job.feature], t, job.closed);
+            if (job.closed && !parts.empty()) {
+                const Relabelled drops = merge_components(detector.components(t), parts);
+                out = represent_frame_feature(*frame->mesh, adjacency, drops.labels, drops.label, stats_of(detector, t, parts),
+                                              std::uint32_t(t), rasterizer, detector.characteristic_length(), base, options);
                 return;
             }
             const MergedFrame merged = merge_open_parts(detector, features, t);
-            if (merged.carrier != jobs[j].feature) {
-                // Held by another feature's frame, merged with it: this one adds nothing.
+            if (parts.empty() || merged.carrier != job.feature) {
+                // Nothing of this feature's here, or its open parts are held by another feature's
+                // frame, merged with it: this one adds nothing.
                 out.source_frame = std::uint32_t(t);
-                out.stats = stats;
+                out.stats = parts.empty() ? features[job.feature]->frames[t - features[job.feature]->start] : stats_of(detector, t, parts);
                 out.kind = RepresentationKind::differential;
                 return;
             }
-            out = represent_frame_feature(*frame->mesh, adjacency, merged.labels, merged.component, stats, std::uint32_t(t), rasterizer,
+            out = represent_frame_feature(*frame->mesh, adjacency, merged.merged.labels, merged.merged.label,
+                                          stats_of(detector, t, merged.parts), std::uint32_t(t), rasterizer,
                                           detector.characteristic_length(), base, options);
         },
         control);
@@ -288,14 +346,17 @@ std::vector<CutPart> cut_parts(FeatureDetector& detector, FrameStore& frames, st
         const VertexAdjacency& adjacency = detector.adjacency(t);
         const MergedFrame merged = merge_open_parts(detector, features, t);
         if (merged.carrier != ~std::size_t{0})
-            parts.push_back({std::uint32_t(t), false, feature_part(*frame->mesh, adjacency, merged.labels, merged.component).source_vertex});
+            parts.push_back({std::uint32_t(t), false,
+                             feature_part(*frame->mesh, adjacency, merged.merged.labels, merged.merged.label).source_vertex});
         for (const SpaceTimeFeature* f : features) {
-            if (t < f->start || t > f->end || !f->frames[t - f->start].closed) continue;
-            const auto component = std::int32_t(f->components[t - f->start]);
+            std::vector<std::uint32_t> closed_parts = parts_at(detector, *f, t, true);
+            if (closed_parts.empty()) continue;
+            std::sort(closed_parts.begin(), closed_parts.end());
             CutPart closed{std::uint32_t(t), true, {}};
             const auto labels = detector.components(t);
             for (std::uint32_t v = 0; v < labels.size(); ++v)
-                if (labels[v] == component) closed.vertices.push_back(v);
+                if (labels[v] >= 0 && std::binary_search(closed_parts.begin(), closed_parts.end(), std::uint32_t(labels[v])))
+                    closed.vertices.push_back(v);
             parts.push_back(std::move(closed));
         }
     }

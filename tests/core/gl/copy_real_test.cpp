@@ -201,7 +201,8 @@ TEST_F(CrownClip, CutRemovesTheFeatureAndKeepsTheRest)
         ASSERT_EQ(mesh.vertex_count(), input.vertex_count());
         // Only vertices of the part copy represents moved: the component with what it encloses.
         const auto labels = detector_->components(t);
-        const MeshPart part = feature_part(input, detector_->adjacency(t), labels, std::int32_t(f.components[t - f.start]));
+        ASSERT_EQ(f.parts[t - f.start].size(), 1u) << "the crown is one part in every frame";
+        const MeshPart part = feature_part(input, detector_->adjacency(t), labels, std::int32_t(f.parts[t - f.start].front()));
         std::vector<std::uint8_t> in_part(input.vertex_count(), 0);
         for (std::uint32_t v : part.source_vertex) in_part[v] = 1;
         for (std::uint32_t v : moved(input, mesh)) EXPECT_TRUE(in_part[v]) << "frame " << t << " vertex " << v;

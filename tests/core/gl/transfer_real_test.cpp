@@ -44,6 +44,12 @@ double percentile(std::vector<float> values, double q)
 
 double median(std::vector<float> values) { return percentile(std::move(values), 0.5); }
 
+/// Whether a vertex's component label is one of a feature's parts on that frame.
+bool in_parts(std::int32_t label, const std::vector<std::uint32_t>& parts)
+{
+    return label >= 0 && std::find(parts.begin(), parts.end(), std::uint32_t(label)) != parts.end();
+}
+
 class CrownTransfer : public ::testing::Test {
 protected:
     static void SetUpTestSuite()
@@ -126,7 +132,7 @@ protected:
             const TriangleMesh& m = *store_->frame(t)->mesh;
             BoundingBox box;
             for (std::size_t v = 0; v < m.vertex_count(); ++v)
-                if (labels[v] == std::int32_t(f.components[t - f.start])) box.add(m.positions[v]);
+                if (in_parts(labels[v], f.parts[t - f.start])) box.add(m.positions[v]);
             own_length[t - f.start] = box.empty() ? 0.0f : box.diagonal();
         }
         const float largest = *std::max_element(own_length.begin(), own_length.end());
@@ -160,7 +166,7 @@ protected:
             const test::TriangleDistance to_output(out), to_source(source);
             std::vector<float> missing, spurious;
             for (std::size_t v = 0; v < source.vertex_count(); ++v)
-                if (labels[v] == std::int32_t(f.components[k])) missing.push_back(to_output.distance_to(source.positions[v]) / length);
+                if (in_parts(labels[v], f.parts[k])) missing.push_back(to_output.distance_to(source.positions[v]) / length);
             for (const Vec3f& q : out.positions)
                 if (std::fabs(q.z) > 1e-3f * length) spurious.push_back(to_source.distance_to(q) / length);
             m.missing.push_back(100 * float(percentile(missing, 0.95)));
@@ -302,8 +308,10 @@ float flat_level(const TriangleMesh& m)
 
 TEST(WakeTransfer, ThreeWakesOnTheOceanKeepTheSurfaceWholeAndAddTheirHeight)
 {
-    // Paper Figure 8: the wake of wake-diag-flip (its bow wave's three features, grouped into one
-    // clip) pasted three times on ocean-tessendorf at scales 6, 8 and 10 and three headings.
+    // Paper Figure 8: the wake of wake-diag-flip (the features of its bow wave at frames 10, 24
+    // and 40, grouped into one clip: one feature with the default connected aggregation, three
+    // with a path cover) pasted three times on ocean-tessendorf at scales 6, 8 and 10 and three
+    // headings.
     STSCULPT_NEEDS_SHARED_DATA("wake-diag-flip");
     STSCULPT_NEEDS_SHARED_DATA("ocean-tessendorf");
     setenv("MESA_SHADER_CACHE_DISABLE", "true", 1);
@@ -387,7 +395,8 @@ TEST(WakeTransfer, ThreeWakesOnTheOceanKeepTheSurfaceWholeAndAddTheirHeight)
         std::vector<std::int32_t> components;
         for (std::uint32_t id : ids) {
             const SpaceTimeFeature& f = detector.features()[*detector.find_feature(id)];
-            if (t >= f.start && t <= f.end) components.push_back(std::int32_t(f.components[t - f.start]));
+            if (t >= f.start && t <= f.end)
+                for (std::uint32_t part : f.parts[t - f.start]) components.push_back(std::int32_t(part));
         }
         // Seen from above: the tank's floor under the surface is neither.
         std::vector<Vec3f> normals(source.vertex_count());

@@ -100,8 +100,13 @@ export class Api {
 	getDetection(id) { return this.get(`/animations/${id}/detection`, { action: 'read the detection' }); }
 	putDetection(id, parameters) { return this.put(`/animations/${id}/detection`, parameters, { action: 'detect features' }); }
 	paint(id, stroke) { return this.post(`/animations/${id}/paint`, stroke, { action: 'paint' }); }
-	features(id) { return this.get(`/animations/${id}/features`, { action: 'list the features' }); }
-	pick(id, frame, ray) { return this.post(`/animations/${id}/pick`, { frame, ray }, { action: 'pick a feature' }); }
+	/** Most salient first; noise included (the list folds it), the boundary only when asked for. */
+	features(id, includeBoundary = false) {
+		return this.get(`/animations/${id}/features?include_noise=1${includeBoundary ? '&include_boundary=1' : ''}`, { action: 'list the features' });
+	}
+	pick(id, frame, ray, includeBoundary = false) {
+		return this.post(`/animations/${id}/pick`, { frame, ray, include_boundary: includeBoundary }, { action: 'pick a feature' });
+	}
 
 	createClip(animation, features, mode, representation = 'auto') {
 		return this.post('/clips', { animation, features, mode, representation }, { action: mode === 'cut' ? 'cut' : 'copy' });

@@ -34,6 +34,8 @@ export class Editor {
 		/** The detection's colour-map range (server `color_range`), null before a detection. */
 		this.colorRange = null;
 		this.features = [];
+		/** Whether lists, bars and picks offer the domain's boundary (the wall meniscus); off by default. */
+		this.showBoundary = false;
 		this.selection = [];
 		this.clip = null;
 		this.pastes = [];
@@ -153,7 +155,7 @@ export class Editor {
 	}
 
 	async refreshFeatures() {
-		this.features = await this.api.features(this.animationId);
+		this.features = await this.api.features(this.animationId, this.showBoundary);
 		const ids = new Set(this.features.map((f) => f.id));
 		this.selection = this.selection.filter((id) => ids.has(id));
 		this.signals.featuresChanged.dispatch(this.features);
@@ -175,7 +177,7 @@ export class Editor {
 
 	/** A click: asks the server which feature the ray hits at the current frame. */
 	async pick(ray, group = false) {
-		const result = await this.api.pick(this.animationId, this.frame, ray);
+		const result = await this.api.pick(this.animationId, this.frame, ray, this.showBoundary);
 		this.select(result.feature, group);
 		return result;
 	}

@@ -1,21 +1,38 @@
 #pragma once
 /// \file aggregation.h
 /// \brief Aggregation of frame features into space-time features (paper section 4.3, Algorithm 1,
-///        appendix C).
+///        appendix C), and the connected reading in which a feature may split and merge.
 ///
-/// The frame features of consecutive frames are joined by weighted links (equation 5); a
-/// vertex-disjoint path cover of the resulting graph is computed and each path is a space-time
-/// feature. The graph only links frame t to frame t + 1, so a path cover is a set of independent
-/// bipartite matchings, one per consecutive frame pair. Two covers are offered:
+/// The frame features of consecutive frames are joined by weighted links (equation 5). The graph
+/// only links frame t to frame t + 1, so a vertex-disjoint path cover is a set of independent
+/// bipartite matchings, one per consecutive frame pair. Three methods:
 ///
 /// - AggregationMethod::greedy is Algorithm 1 with the condition its proof (appendix C) relies on:
 ///   an edge i -> j is accepted iff nothing leaves i yet and nothing arrives at j yet. (The printed
 ///   condition, "both endpoints have degree < 2", would let two edges leave one vertex.) Because
 ///   out-degree(i) and in-degree(j) only ever involve edges of the pair (t, t + 1), running the
-///   global Kruskal-like pass pair by pair gives exactly the same result.
+///   global Kruskal-like pass pair by pair gives exactly the same result. Each path is a feature.
 /// - AggregationMethod::optimal is the exact minimum-cost maximum-cardinality matching of each pair:
 ///   first as many links as possible, then, among those, the least total cost. The greedy pass is a
 ///   maximal matching only; it can take a cheap edge that blocks two others (see the tests).
+/// - AggregationMethod::connected keeps greedy's paths and adds split and merge links: a frame
+///   feature that starts a path (no path link arrives) is linked to the cheapest frame feature of
+///   the frame before, and one that ends a path to the cheapest of the frame after, when that
+///   cost is within split_epsilon. A space-time feature is then a connected set of frame features
+///   (a connected component of the links): a region that splits into several parts and merges
+///   again, as a bow wave shedding spray or a crown breaking into droplets does, stays one
+///   feature, and a frame may hold several of its parts. Path links compete (each frame feature
+///   has at most one of each), split and merge links do not (any number of parts may join), so
+///   their cut is tighter: split_epsilon = 0.001 admits centres about 4% of L(M) apart
+///   (w_d (d / l)^2 <= 0.001), the path links' epsilon = 0.003 about 7%.
+///
+/// The cut: at the paper's 0.3 every pair of frame features within 0.7 L(M) is admitted, so the
+/// matching alone decides, and a track that ends continues into whatever piece is left anywhere
+/// in the domain (on splash-flip-64 the crown, once broken up, went on through ripples across the
+/// tank until frame 43). A connected feature would grow through such links. The default 0.003
+/// keeps links within 7% of L(M) per frame, 1.4 times the fastest step in the real data (the
+/// falling drop of splash-flip-64, 5%); on the synthetic tracks of the tests it scores better
+/// than 0.3 with every method (core/README.md).
 ///
 /// \cite Space-time sculpting of liquid animation, section 4.3.
 
@@ -29,42 +46,60 @@
 
 namespace stsculpt {
 
-/// How the per-pair path cover is chosen.
+/// How frame features are linked into space-time features (see the file comment).
 enum class AggregationMethod : std::uint8_t {
     greedy,   ///< Algorithm 1: edges in ascending (cost, t, from, to) order, proof's degree condition.
     optimal,  ///< Minimum-cost maximum-cardinality bipartite matching per frame pair (Hungarian).
+    connected,  ///< greedy's paths plus split and merge links: features are connected sets.
 };
+
+/// "greedy", "optimal", "connected".
+const char* to_string(AggregationMethod method);
 
 struct AggregationOptions {
     /// (w_d, w_s, w_v) of equation 5; the paper's examples use (0.6, 0.2, 0.2).
     std::array<float, 3> weights{0.6f, 0.2f, 0.2f};
-    /// Links whose cost is above epsilon are dropped (cost == epsilon is kept). The paper writes
-    /// "0.3 x l", but equation 5 already divides every term by the matching power of l, so costs
-    /// are dimensionless and epsilon is a plain number. The paper's text says edges "below" the
-    /// threshold are discarded, its Figure 5 caption says "over": only the latter is meaningful.
-    float epsilon = 0.3f;
-    AggregationMethod method = AggregationMethod::greedy;
+    /// Path links whose cost is above epsilon are dropped (cost == epsilon is kept). The paper
+    /// writes "0.3 x l", but equation 5 already divides every term by the matching power of l, so
+    /// costs are dimensionless and epsilon is a plain number; the default is tighter than the
+    /// paper's (see the file comment). The paper's text says edges "below" the threshold are
+    /// discarded, its Figure 5 caption says "over": only the latter is meaningful.
+    float epsilon = 0.003f;
+    AggregationMethod method = AggregationMethod::connected;
     /// When a frame feature i at t already has an incoming link from h at t - 1, measure the
     /// distance term from its constant-velocity extrapolation C_i + (C_i - C_h) instead of C_i
     /// (the "inferred velocity" the paper's discussion asks for). Costs of pair (t, t + 1) then
     /// depend on the links chosen for (t - 1, t), so pairs are always solved in time order.
     bool predict_position = false;
+    /// AggregationMethod::connected: split and merge links whose cost (equation 5, without
+    /// prediction) is above this are dropped. Ignored by the path covers.
+    float split_epsilon = 0.001f;
 
     friend bool operator==(const AggregationOptions&, const AggregationOptions&) = default;
 };
 
-/// One accepted edge of the path cover: frame feature `from` of frame t to `to` of frame t + 1.
+/// What a link stands for.
+enum class LinkKind : std::uint8_t {
+    path,   ///< a link of the path cover: at most one leaves and one arrives at each frame feature
+    split,  ///< connected: a frame feature starting a path, linked to the frame feature it left
+    merge,  ///< connected: a frame feature ending a path, linked to the frame feature it joined
+};
+
+/// One accepted edge: frame feature `from` of frame t to `to` of frame t + 1.
 struct FrameLink {
     std::uint32_t t = 0;
     std::uint32_t from = 0;
     std::uint32_t to = 0;
-    /// Equation 5's cost of the link (with the predicted centre when predict_position is on).
+    /// Equation 5's cost of the link (with the predicted centre when predict_position is on, for
+    /// path links).
     float cost = 0;
+    LinkKind kind = LinkKind::path;
 
     friend bool operator==(const FrameLink&, const FrameLink&) = default;
 };
 
-/// One path of the cover: the same piece of liquid followed from frame `start` to frame `end`.
+/// One space-time feature: a path of the cover (greedy, optimal), or a connected set of frame
+/// features (connected), followed from frame `start` to frame `end`.
 struct SpaceTimeFeature {
     /// Stable, unique, non-negative and below 2^31 (a JS number, also a non-negative int32).
     /// It is FNV-1a (32 bit) of the 12 bytes start, end, frames.front().first_vertex, each as a
@@ -73,21 +108,33 @@ struct SpaceTimeFeature {
     /// same input always gives the same ids, and editing one feature only moves ids that collide.
     std::uint32_t id = 0;
     std::uint32_t start = 0;  ///< first frame
-    std::uint32_t end = 0;    ///< last frame, inclusive: components.size() == end - start + 1
-    /// components[k] is the frame feature (component index) at frame start + k.
-    std::vector<std::uint32_t> components;
-    /// frames[k] is a copy of that frame feature's statistics.
+    std::uint32_t end = 0;    ///< last frame, inclusive: parts.size() == end - start + 1
+    /// parts[k] are the frame features (component indices, ascending, never empty) of the feature
+    /// at frame start + k: exactly one for a path, one or more for a connected feature.
+    std::vector<std::vector<std::uint32_t>> parts;
+    /// frames[k] are the statistics of the union of parts[k] (union_stats()).
     std::vector<FrameFeatureStats> frames;
+
+    /// The most parts the feature has on one frame.
+    std::size_t max_parts() const;
 };
 
-/// The path cover of a whole sequence.
+/// \brief The statistics of several frame features of one frame taken as one: vertex and wall
+///        vertex counts, area and (when every part is closed) volume summed; the lowest first
+///        vertex; closed when every part is closed; the area-weighted centre (vertex-weighted
+///        when the total area is 0); the vertex-weighted mean curvature. One part gives itself.
+/// \pre parts is not empty.
+FrameFeatureStats union_stats(std::span<const FrameFeatureStats> parts);
+
+/// The links and features of a whole sequence.
 struct Aggregation {
-    /// The accepted links, sorted by (t, from).
+    /// The accepted links, sorted by (t, from, to).
     std::vector<FrameLink> links;
     /// Every frame feature belongs to exactly one space-time feature (a lone frame feature is a
-    /// one-frame path). Sorted by (start, first_vertex of the first frame feature, component).
+    /// one-frame feature). Sorted by (start, lowest first_vertex of the first frame's parts, that
+    /// part's component).
     std::vector<SpaceTimeFeature> features;
-    /// feature_of[t][component] is the index into `features` of the path holding that frame
+    /// feature_of[t][component] is the index into `features` of the feature holding that frame
     /// feature. Always >= 0 after aggregate(); int32 so that callers may mark removed entries -1.
     std::vector<std::vector<std::int32_t>> feature_of;
 };
@@ -109,16 +156,22 @@ float predicted_link_cost(const FrameFeatureStats& predecessor, const FrameFeatu
 /// \brief Builds the space-time features of a sequence from its frame features.
 /// \param frames frames[t] lists the frame features of frame t, in component order.
 /// \param characteristic_length l = L(M), the diagonal of the bounding box of the whole sequence.
-/// \post every link joins t to t + 1, has cost <= options.epsilon; no frame feature has two
-///       outgoing or two incoming links; with AggregationMethod::optimal each frame pair carries as
-///       many links as any matching of the pair's allowed edges, at the least total cost among those.
+/// \post every link joins t to t + 1; path links have cost <= options.epsilon and no frame
+///       feature has two outgoing or two incoming path links; with AggregationMethod::optimal each
+///       frame pair carries as many links as any matching of the pair's allowed edges, at the
+///       least total cost among those. Only connected adds split links (to a frame feature no path
+///       link arrives at, from its cheapest predecessor) and merge links (from one no path link
+///       leaves, to its cheapest successor), each with cost <= options.split_epsilon; its
+///       features are the connected components of all links, the path covers' their paths.
 /// \post the result only depends on the input values (not on timing, threads or memory addresses).
-/// \throw UsageError when a weight is negative or not finite, epsilon is not a positive finite
-///        number, characteristic_length is not a positive finite number, or the method is unknown.
+/// \throw UsageError when a weight is negative or not finite, epsilon or split_epsilon is not a
+///        positive finite number, characteristic_length is not a positive finite number, or the
+///        method is unknown.
 /// \throw InputError when a frame feature has a non-finite centre, area or volume.
 /// Cost: O(sum n_t n_{t+1}) link costs at worst (pairs whose distance term alone exceeds epsilon
-/// are skipped without being costed), then per pair a sort (greedy) or a Hungarian assignment per
-/// connected component of the allowed edges (optimal, cubic in the component size).
+/// are skipped without being costed), then per pair a sort (greedy, connected) or a Hungarian
+/// assignment per connected component of the allowed edges (optimal, cubic in the component size);
+/// connected adds one sweep per pair within split_epsilon and a union-find over all links.
 Aggregation aggregate(std::span<const FrameFeatures> frames, float characteristic_length,
                       const AggregationOptions& options = {});
 

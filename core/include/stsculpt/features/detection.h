@@ -13,6 +13,11 @@
 /// - a paint stroke on frame t: frame t's region, components and statistics and its links to t - 1
 ///   and t + 1 (relink_frame), nothing else;
 /// - aggregation options alone: aggregation only.
+/// Geometry-dependent work also finds the band along the domain's walls (domain_walls.h: the
+/// walls are faces of the bounding box of the whole input sequence), which segmentation never
+/// joins to the rest of the region. After any change of the features, their catalogue
+/// (feature_catalog.h: kind, noise, salience, boundary) is rebuilt, and the names given with
+/// set_feature_name() are carried to the new features that still match them.
 /// Per-frame work runs on every core (parallel_for), reports progress and can be cancelled; a
 /// cancelled run leaves the previous complete result in place.
 ///
@@ -32,9 +37,11 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "stsculpt/features/aggregation.h"
+#include "stsculpt/features/feature_catalog.h"
 #include "stsculpt/features/morphology.h"
 #include "stsculpt/geometry/curvature.h"
 #include "stsculpt/parallel.h"
@@ -48,9 +55,9 @@ namespace stsculpt {
 ///
 /// Defaults (paper section 4.1, equations 2-3, and section 4.3, equation 5): beta = 10,
 /// lambda = 1, gamma = 25 with the signed threshold, then a closing of order 4, and the
-/// AggregationOptions defaults (greedy, weights (0.6, 0.2, 0.2), epsilon = 0.3). They were chosen
-/// on real splash and ocean simulations; what they select there is in core/README.md,
-/// "Detection defaults".
+/// AggregationOptions defaults (connected: greedy's paths with split and merge links within
+/// 0.001, weights (0.6, 0.2, 0.2), epsilon = 0.003). They were chosen on real splash, wake and
+/// ocean simulations; what they select there is in core/README.md, "Detection defaults".
 struct DetectionParameters {
     int beta = 10;  ///< diffusion iterations (equation 2), >= 0
     float lambda = 1.0f;  ///< diffusion factor, in (0, 1]
@@ -121,6 +128,17 @@ public:
     /// Removes frame t's strokes (or every frame's when frame is nullopt) and updates.
     void clear_paint(std::optional<std::size_t> frame = std::nullopt);
 
+    /// The longest name set_feature_name() accepts, in bytes.
+    static constexpr std::size_t max_feature_name_bytes = 200;
+    /// Names the feature with this id (an empty name removes it). The name stays with the feature
+    /// through later detections, paint and clear_paint while a new feature still matches it
+    /// (most of its vertices in most of the old one's, and the other way round; frames whose
+    /// geometry changed are not compared). \throw NotFoundError for an unknown id; UsageError for
+    /// a name longer than max_feature_name_bytes.
+    void set_feature_name(std::uint32_t id, std::string name);
+    /// The name of features()[index], empty when it has none. \throw NotFoundError.
+    const std::string& feature_name(std::size_t index) const;
+
     bool has_result() const;
     const DetectionParameters& parameters() const;
     /// L(M): the diagonal of the input sequence's bounding box.
@@ -129,6 +147,8 @@ public:
 
     const Aggregation& aggregation() const;
     std::span<const SpaceTimeFeature> features() const;
+    /// summaries()[i] describes features()[i] (summarize_features() with the defaults).
+    std::span<const FeatureSummary> summaries() const;
     /// Index into features() of the feature with this id, or nullopt.
     std::optional<std::size_t> find_feature(std::uint32_t id) const;
 
@@ -137,6 +157,8 @@ public:
     std::span<const float> diffused_curvature(std::size_t frame) const;  ///< scale-free, after beta steps
     const VertexMask& region(std::size_t frame) const;  ///< R^t, after morphology and painting
     std::span<const std::int32_t> components(std::size_t frame) const;  ///< per vertex, -1 outside R^t
+    /// The statistics of frame t's frame features, in component order (what aggregation read).
+    std::span<const FrameFeatureStats> frame_features(std::size_t frame) const;
     /// The frame's vertex adjacency, as detection computed it (callers reuse it rather than
     /// building it again).
     const VertexAdjacency& adjacency(std::size_t frame) const;

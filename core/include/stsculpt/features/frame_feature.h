@@ -24,6 +24,12 @@ struct FrameFeatureStats {
     float area = 0;
     /// Enclosed volume V(S) by the divergence theorem; meaningful only when closed (0 otherwise).
     float volume = 0;
+    /// Vertices of the part in the band along the domain's walls (FrameWalls, segmentation.h); 0
+    /// when the statistics were computed without one. Detection only: clip files do not keep it.
+    std::uint32_t wall_vertex_count = 0;
+    /// Mean of the per-vertex curvature given to the statistics (detection: the diffused
+    /// curvature, units of 1 / L(M)) over the part's vertices; 0 without one. Detection only.
+    float mean_curvature = 0;
 
     friend bool operator==(const FrameFeatureStats&, const FrameFeatureStats&) = default;
 };

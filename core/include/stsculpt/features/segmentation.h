@@ -29,11 +29,25 @@ struct VertexComponents {
 
 /// \brief Connected components of R: breadth-first search over the adjacency restricted to R (two
 ///        members are connected when they share a face, equation 9).
+/// \param sides when not empty, a per-vertex side (0 or nonzero): two members are connected only
+///        when they are also on the same side. Detection passes the band along the domain's walls
+///        (domain_walls.h), so that a wall's meniscus and a feature touching it are two
+///        components.
 /// \post Components are numbered by their lowest vertex index: if u < v are the lowest vertices of
 ///       components a and b, then a < b. The numbering is therefore deterministic and stable for
 ///       the same frame and mask.
-/// \throw UsageError when region.size() != adjacency.vertex_count().
-VertexComponents connected_components(const VertexMask& region, const VertexAdjacency& adjacency);
+/// \throw UsageError when region.size() != adjacency.vertex_count() or sides is neither empty nor
+///        of that size.
+VertexComponents connected_components(const VertexMask& region, const VertexAdjacency& adjacency,
+                                      std::span<const std::uint8_t> sides = {});
+
+/// What frame_feature_stats() may measure beyond the geometry.
+struct FrameFeatureInputs {
+    /// Per vertex, the curvature whose mean over each part is FrameFeatureStats::mean_curvature.
+    std::span<const float> curvature;
+    /// Per vertex, nonzero in the band along the domain's walls (FrameFeatureStats::wall_vertex_count).
+    std::span<const std::uint8_t> wall_band;
+};
 
 /// \brief The statistics of every component, in component order, from one pass over the vertices
 ///        and one over the faces (O(V + F); the only allocations are O(components) and one byte
@@ -50,20 +64,25 @@ VertexComponents connected_components(const VertexMask& region, const VertexAdja
 ///   pieces glued along a non-manifold edge (4 faces) are closed; a component with no face at all
 ///   (an isolated vertex) is not.
 /// - volume: |Σ a·(b×c) / 6| over S's faces (divergence theorem) when closed, 0 otherwise.
+/// - wall_vertex_count, mean_curvature: from `inputs` (0 without them).
 /// Sums are accumulated in double precision.
 ///
 /// \pre labels come from connected_components() on the same mesh (any labelling in which faces
-///      never join two different labels gives the same definitions).
+///      never join two different labels gives the same definitions, except that a face joining
+///      two labels makes both parts open).
 /// \throw UsageError when labels.size() != mesh.vertex_count(), adjacency does not match the mesh,
-///        or a label is neither no_component nor in [0, component_count).
+///        a label is neither no_component nor in [0, component_count), or an input is neither
+///        empty nor one value per vertex.
 FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
-                                  std::span<const std::int32_t> labels, std::size_t component_count);
+                                  std::span<const std::int32_t> labels, std::size_t component_count,
+                                  const FrameFeatureInputs& inputs = {});
 
-/// \brief Segmentation and statistics in one call: connected_components() then
-///        frame_feature_stats().
+/// \brief Segmentation and statistics in one call: connected_components() (inputs.wall_band as
+///        the sides) then frame_feature_stats().
 /// \param components when not null, receives the labels.
 /// \throw UsageError as the two functions do.
 FrameFeatures frame_features(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
-                             const VertexMask& region, VertexComponents* components = nullptr);
+                             const VertexMask& region, VertexComponents* components = nullptr,
+                             const FrameFeatureInputs& inputs = {});
 
 } // namespace stsculpt

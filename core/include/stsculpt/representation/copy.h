@@ -55,10 +55,14 @@ ClipFrame represent_frame_feature(const TriangleMesh& frame, const VertexAdjacen
 /// The base of a clip of these features (see ClipBase). \pre detector.has_result().
 ClipBase clip_base(FeatureDetector& detector, FrameStore& frames, std::span<const SpaceTimeFeature* const> features);
 
-/// Builds the clip of the features with these ids (in the order given), one ClipFeature each,
-/// with its base (ClipBase) and options.mode. Where several of them are open in one frame, their
-/// components are represented as one part (their grown parts overlap), held by the first of them
-/// in the order given; the others' frames there are empty stamps that insert nothing. Frames are
+/// Builds the clip of the features with these ids (in the order given), with its base (ClipBase)
+/// and options.mode. Each selected feature is a ClipFeature. On a frame where it has open parts,
+/// every selected feature's open parts there are represented as one part (their grown parts
+/// overlap), held by the first of them in the order given; the others' frames there are empty
+/// stamps that insert nothing. Where a feature has only closed parts, they are one mesh. A feature
+/// with both open and closed parts on some frames (a connected feature: a wave shedding spray, a
+/// crown breaking into drops) gets a second ClipFeature with the same source id, spanning those
+/// frames, that holds the closed parts (empty stamps on the frames between). Frames are
 /// represented in parallel over every core; the rasterizer is shared (both implementations are
 /// thread-safe).
 /// \pre detector.has_result(); the frames have not changed since detection ran.
@@ -68,7 +72,8 @@ Clip copy_features(FeatureDetector& detector, FrameStore& frames, std::span<cons
 
 /// The parts a cut of these features takes out, frame by frame in frame order: per frame, the
 /// open part (feature_part of the open components of every selected feature present there, merged
-/// into one, as copy_features represents them) first, then each closed part (its component).
+/// into one, as copy_features represents them) first, then, per selected feature, its closed
+/// components there (one part).
 struct CutPart {
     std::uint32_t frame = 0;
     bool closed = false;
