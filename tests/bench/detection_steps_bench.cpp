@@ -1,0 +1,124 @@
+// Per-frame detection broken down by step (adjacency, raw curvature, the wall band, diffusion, the
+// region, components with statistics) on one frame of wake-diag-flip (~25k vertices) and of
+// splash-flip-64 (~50k), one core; aggregation of the whole wake sequence per method; and the whole
+// wake sequence detected from scratch. Arg 0: wake-diag-flip, 1: splash-flip-64.
+#include <benchmark/benchmark.h>
+
+#include "stsculpt/features/detection.h"
+#include "stsculpt/features/domain_walls.h"
+#include "stsculpt/features/segmentation.h"
+#include "stsculpt/geometry/curvature.h"
+#include "stsculpt/geometry/topology.h"
+#include "stsculpt/sequence/frame_store.h"
+
+using namespace stsculpt;
+
+namespace {
+
+/// One frame (24 of 48) and what the steps before each one produce, computed once.
+struct StepInputs {
+    std::unique_ptr<FrameStore> store;
+    BoundingBox domain;
+    float l = 1;
+    std::shared_ptr<const TriangleMesh> mesh;
+    VertexAdjacency adjacency;
+    std::vector<float> raw, diffused;
+    VertexMask band, region;
+
+    explicit StepInputs(const char* name)
+    {
+        store = std::make_unique<FrameStore>(list_sequence(std::string(STSCULPT_SHARED_DATA) + "/" + name));
+        for (std::size_t t = 0; t < store->frame_count(); ++t) domain.add(store->frame(t)->mesh->bounding_box());
+        l = domain.diagonal();
+        mesh = store->frame(24)->mesh;
+        adjacency = vertex_adjacency(*mesh);
+        raw = vertex_curvature(*mesh, {.length_scale = l});
+        band = domain_wall_band(*mesh, domain);
+        const DetectionParameters p;
+        diffused = diffuse_curvature(raw, adjacency, {.iterations = p.beta, .lambda = p.lambda});
+        region = detection_region(diffused, *mesh, adjacency, p);
+    }
+};
+
+StepInputs& frame(std::int64_t which)
+{
+    static StepInputs wake("wake-diag-flip"), splash("splash-flip-64");
+    return which == 0 ? wake : splash;
+}
+
+void BM_Adjacency(benchmark::State& state)
+{
+    StepInputs& f = frame(state.range(0));
+    for (auto _ : state) benchmark::DoNotOptimize(vertex_adjacency(*f.mesh));
+    state.counters["vertices"] = double(f.mesh->vertex_count());
+}
+void BM_RawCurvature(benchmark::State& state)
+{
+    StepInputs& f = frame(state.range(0));
+    for (auto _ : state) benchmark::DoNotOptimize(vertex_curvature(*f.mesh, {.length_scale = f.l}));
+}
+void BM_WallBand(benchmark::State& state)
+{
+    StepInputs& f = frame(state.range(0));
+    for (auto _ : state) benchmark::DoNotOptimize(domain_wall_band(*f.mesh, f.domain));
+}
+void BM_Diffusion(benchmark::State& state)
+{
+    StepInputs& f = frame(state.range(0));
+    const DetectionParameters p;
+    for (auto _ : state) benchmark::DoNotOptimize(diffuse_curvature(f.raw, f.adjacency, {.iterations = p.beta, .lambda = p.lambda}));
+}
+void BM_Region(benchmark::State& state)
+{
+    StepInputs& f = frame(state.range(0));
+    const DetectionParameters p;
+    for (auto _ : state) benchmark::DoNotOptimize(detection_region(f.diffused, *f.mesh, f.adjacency, p));
+}
+void BM_ComponentsAndStats(benchmark::State& state)
+{
+    StepInputs& f = frame(state.range(0));
+    for (auto _ : state)
+        benchmark::DoNotOptimize(frame_features(*f.mesh, f.adjacency, f.region, nullptr, {.curvature = f.diffused, .wall_band = f.band}));
+}
+BENCHMARK(BM_Adjacency)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RawCurvature)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WallBand)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Diffusion)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Region)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ComponentsAndStats)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+void BM_AggregateWake(benchmark::State& state)
+{
+    // Arg: 0 greedy, 1 optimal, 2 connected.
+    static const auto [frames, l] = [] {
+        StepInputs& f = frame(0);
+        FeatureDetector d(*f.store);
+        d.detect({});
+        std::vector<FrameFeatures> all;
+        for (std::size_t t = 0; t < f.store->frame_count(); ++t) {
+            const auto s = d.frame_features(t);
+            all.emplace_back(s.begin(), s.end());
+        }
+        return std::pair{all, d.characteristic_length()};
+    }();
+    AggregationOptions o;
+    o.method = AggregationMethod(state.range(0));
+    for (auto _ : state) benchmark::DoNotOptimize(aggregate(frames, l, o).features.size());
+    state.SetLabel(to_string(o.method));
+}
+BENCHMARK(BM_AggregateWake)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
+
+void BM_DetectWakeSequence(benchmark::State& state)
+{
+    FrameStore& store = *frame(0).store;
+    for (auto _ : state) {
+        FeatureDetector detector(store);
+        detector.detect({}, {.threads = unsigned(state.range(0))});
+        benchmark::DoNotOptimize(detector.features().size());
+    }
+}
+BENCHMARK(BM_DetectWakeSequence)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+} // namespace
+
+BENCHMARK_MAIN();
