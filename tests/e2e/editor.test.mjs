@@ -241,6 +241,14 @@ describe('browser editor', { timeout: 840000 }, () => {
 		assert.ok(after.counts.selected > 10, `the selected feature is drawn highlighted: ${JSON.stringify(after.counts)}`);
 		assert.equal(await page.locator(`#feature-list tr.selected[data-feature="${picked.feature}"]`).count(), 1);
 		await shot('04-picked');
+		// What is copied below: the longest feature listed that spans frame 17, chosen in the list
+		// (the paste's timing and keys need a clip of several frames; a click may hit a droplet).
+		const longest = await page.evaluate(() => window.__stsculpt.editor.features
+			.filter((f) => f.start <= 17 && 17 <= f.end && !f.noise)
+			.reduce((a, f) => (!a || f.end - f.start > a.end - a.start ? f : a), null));
+		assert.ok(longest && longest.end - longest.start + 1 >= 8, `a feature of 8 frames or more at frame 17: ${JSON.stringify(longest && { start: longest.start, end: longest.end })}`);
+		await page.locator(`#feature-list tr[data-feature="${longest.id}"]`).click();
+		assert.deepEqual(await page.evaluate(() => window.__stsculpt.editor.selection), [longest.id]);
 	});
 
 	let original;
