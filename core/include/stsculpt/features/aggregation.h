@@ -31,8 +31,8 @@
 /// in the domain (on splash-flip-64 the crown, once broken up, went on through ripples across the
 /// tank until frame 43). A connected feature would grow through such links. The default 0.003
 /// keeps links within 7% of L(M) per frame, 1.4 times the fastest step in the real data (the
-/// falling drop of splash-flip-64, 5%); on the synthetic tracks of the tests it scores better
-/// than 0.3 with every method (core/README.md).
+/// falling drop of splash-flip-64, 5%); on the synthetic tracks of the tests both path covers
+/// score better with it than with 0.3 (core/README.md, "Aggregation on synthetic tracks").
 ///
 /// \cite Space-time sculpting of liquid animation, section 4.3.
 
