@@ -22,9 +22,12 @@ info:
       anything the client got wrong (malformed JSON, wrong types, unknown ids, a frame out of range,
       a file that does not parse), a 5xx only for real server faults. A refused request never
       changes state.
-    - Authentication: `Authorization: Bearer <token>` on every route but `/api/v1/health`. Where
-      headers cannot be set (the browser's `EventSource`, an `<img>`), the same token may be passed
-      as the query parameter `?token=` (security scheme `tokenQuery`). 401 without a valid token,
+    - Authentication: `Authorization: Bearer <token>` on every route but `/api/v1/health` (the
+      scheme's name in any case, RFC 7235). Only where headers cannot be set (the browser's
+      `EventSource`, an `<img>`, a download link: the two event streams, the images, the clip
+      file and a job's result) the same token may be passed as the query parameter `?token=`
+      (security scheme `tokenQuery`); elsewhere it is ignored, since tokens in URLs reach
+      histories and proxy logs. 401 without a valid token,
       403 for a resource of another user that is not shared, 404 for an id that does not exist.
     - Failed authentication is rate-limited per client address: after `--auth-fail-limit` wrong
       tokens (default 20) within `--auth-fail-window` seconds (default 60) of the first, every
@@ -69,7 +72,6 @@ servers:
     description: "`stsculpt-server --host 127.0.0.1 --port 8080 --data-root DIR --state-dir DIR`"
 security:
   - bearerAuth: []
-  - tokenQuery: []
 tags:
   - name: service
   - name: animations
@@ -368,7 +370,7 @@ paths:
           content:
             application/json:
               schema: { $ref: "#/components/schemas/DetectionResult" }
-              example: { features: 17, revision: 4, color_range: { signed: [-14.29, 69.82], magnitude: [0.0, 71.14], samples: 1048576 } }
+              example: { features: 17, aggregation: connected, revision: 4, color_range: { signed: [-14.29, 69.82], magnitude: [0.0, 71.14], samples: 1048576 } }
         "202":
           description: Detection runs as a job.
           content:
@@ -397,7 +399,7 @@ paths:
                 lambda: 1
                 threshold: signed
                 morphology: [{ op: close, order: 4 }]
-                aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.3, method: greedy, predict_position: false }
+                aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.003, method: connected, predict_position: false, split_epsilon: 0.001 }
                 color_range: { signed: [-14.29, 69.82], magnitude: [0.0, 71.14], samples: 1048576 }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "429": { $ref: "#/components/responses/TooManyRequests" }
@@ -440,7 +442,20 @@ paths:
     get:
       tags: [detection]
       operationId: listFeatures
-      summary: The space-time features detected with the parameters in force
+      summary: The space-time features detected with the parameters in force, most salient first
+      description: |
+        The features offered, ordered by `rank` (salience). The domain's boundary (`boundary`) and
+        noise (`noise`) are left out unless asked for; they stay pickable (noise) and coloured by
+        the curvature map. `index` ties each entry to the frames' `feature` attribute.
+      parameters:
+        - name: include_boundary
+          in: query
+          description: "`1`: list the domain's boundary features too."
+          schema: { type: integer, enum: [0, 1], default: 0 }
+        - name: include_noise
+          in: query
+          description: "`1`: list noise features too (fewer than 3 frames or never 20 vertices)."
+          schema: { type: integer, enum: [0, 1], default: 0 }
       responses:
         "200":
           description: The features (as `stsculpt detect --json`).
@@ -451,11 +466,61 @@ paths:
                 items: { $ref: "#/components/schemas/Feature" }
               example:
                 - id: 0
+                  index: 2
                   start: 3
-                  end: 4
+                  end: 5
+                  kind: drop
+                  label: closed drop
+                  name: ""
+                  boundary: false
+                  noise: false
+                  salience: 0.42
+                  rank: 1
+                  max_parts: 2
                   frames:
-                    - { t: 3, component: 1, vertices: 210, closed: true, center: [0.5, 0.5, 0.8], area: 0.012, volume: 0.0004 }
-                    - { t: 4, component: 0, vertices: 198, closed: true, center: [0.5, 0.5, 0.76], area: 0.011, volume: 0.0004 }
+                    - { t: 3, component: 1, parts: [1], vertices: 210, closed: true, center: [0.5, 0.5, 0.8], area: 0.012, volume: 0.0004 }
+                    - { t: 4, component: 0, parts: [0, 3], vertices: 206, closed: true, center: [0.5, 0.5, 0.76], area: 0.011, volume: 0.0004 }
+                    - { t: 5, component: 2, parts: [2], vertices: 198, closed: true, center: [0.5, 0.5, 0.72], area: 0.011, volume: 0.0004 }
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "404": { $ref: "#/components/responses/NotFound" }
+        "409": { $ref: "#/components/responses/Conflict" }
+
+  /api/v1/animations/{id}/features/{fid}:
+    parameters:
+      - $ref: "#/components/parameters/AnimationId"
+      - name: fid
+        in: path
+        required: true
+        description: A feature id of the detection in force.
+        schema: { type: integer, minimum: 0 }
+    patch:
+      tags: [detection]
+      operationId: nameFeature
+      summary: Name a feature
+      description: |
+        The name stays with the feature through later detections, paint and clear while a new
+        feature still matches it (most of its vertices in most of the old one's, and the other
+        way round); an empty name removes it. Bumps the animation's revision.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              type: object
+              required: [name]
+              additionalProperties: false
+              properties:
+                name: { type: string, maxLength: 200 }
+            example: { name: bow wave }
+      responses:
+        "200":
+          description: The feature as listed.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/Feature" }
+        "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
@@ -479,11 +544,12 @@ paths:
         "200":
           description: |
             The picked vertex and feature; `feature` (with `start`, `end`) is null when the vertex
-            is in no feature, `vertex` is null when the ray hits nothing.
+            is in no feature, or only in the domain's boundary without `include_boundary` (then
+            `hidden` names it); `vertex` is null when the ray hits nothing.
           content:
             application/json:
               schema: { $ref: "#/components/schemas/Pick" }
-              example: { feature: 4, vertex: 8000, start: 9, end: 21 }
+              example: { feature: 4, vertex: 8000, start: 9, end: 21, hidden: null }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "429": { $ref: "#/components/responses/TooManyRequests" }
@@ -595,6 +661,9 @@ paths:
     parameters:
       - $ref: "#/components/parameters/ClipId"
     get:
+      security:
+        - bearerAuth: []
+        - tokenQuery: []
       tags: [clips]
       operationId: getClipFile
       summary: The clip as a binary feature file (`proto/feature-file.md`)
@@ -617,6 +686,9 @@ paths:
       - $ref: "#/components/parameters/ClipId"
       - $ref: "#/components/parameters/StampIndex"
     get:
+      security:
+        - bearerAuth: []
+        - tokenQuery: []
       tags: [clips]
       operationId: getStampDisplacement
       summary: The displacement stamp of clip frame k (OpenEXR, float RGB = xyz displacement)
@@ -637,6 +709,9 @@ paths:
       - $ref: "#/components/parameters/ClipId"
       - $ref: "#/components/parameters/StampIndex"
     get:
+      security:
+        - bearerAuth: []
+        - tokenQuery: []
       tags: [clips]
       operationId: getStampNormal
       summary: The normal stamp of clip frame k (OpenEXR, float RGB = normal)
@@ -656,6 +731,9 @@ paths:
     parameters:
       - $ref: "#/components/parameters/ClipId"
     get:
+      security:
+        - bearerAuth: []
+        - tokenQuery: []
       tags: [clips]
       operationId: getClipThumbnail
       summary: A PNG thumbnail of the clip
@@ -892,6 +970,9 @@ paths:
     parameters:
       - $ref: "#/components/parameters/AnimationId"
     get:
+      security:
+        - bearerAuth: []
+        - tokenQuery: []
       tags: [pastes]
       operationId: animationEvents
       summary: Server-Sent Events, one per revision with the frames it changed
@@ -994,6 +1075,9 @@ paths:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
+      security:
+        - bearerAuth: []
+        - tokenQuery: []
       tags: [jobs]
       operationId: jobEvents
       summary: Server-Sent Events of a job's progress and state
@@ -1020,6 +1104,9 @@ paths:
     parameters:
       - $ref: "#/components/parameters/JobId"
     get:
+      security:
+        - bearerAuth: []
+        - tokenQuery: []
       tags: [jobs]
       operationId: getJobResult
       summary: The result of a finished job (an export's zip)
@@ -1160,6 +1247,9 @@ paths:
     parameters:
       - $ref: "#/components/parameters/LibraryItemId"
     get:
+      security:
+        - bearerAuth: []
+        - tokenQuery: []
       tags: [library]
       operationId: getLibraryThumbnail
       summary: The item's PNG thumbnail
@@ -1557,17 +1647,28 @@ components:
           type: number
           exclusiveMinimum: true
           minimum: 0
-          default: 0.3
-          description: Links whose (dimensionless) cost is above epsilon are dropped; equal is kept.
+          default: 0.003
+          description: "Path links whose (dimensionless) cost is above epsilon are dropped; equal is kept. The paper's 0.3 admits any pair within 0.7 L(M) (core/README.md, \"Detection defaults\")."
         method:
           type: string
-          enum: [greedy, optimal]
-          default: greedy
-          description: "`greedy`: cheapest links first; `optimal`: a minimum-cost path cover per frame pair."
+          enum: [connected, greedy, optimal]
+          default: connected
+          description: |
+            `greedy`: Algorithm 1, cheapest links first, each feature a path; `optimal`: a
+            minimum-cost path cover per frame pair; `connected`: greedy's paths plus split and merge
+            links (a frame feature no path reaches, or leaves, joined to its cheapest neighbour
+            frame feature within `split_epsilon`): a feature is a connected set of frame features
+            and may have several parts on a frame (a bow wave, a crown breaking up).
         predict_position:
           type: boolean
           default: false
-          description: Measure the distance term from a constant-velocity extrapolation of the incoming link.
+          description: Measure the distance term of path links from a constant-velocity extrapolation of the incoming link.
+        split_epsilon:
+          type: number
+          exclusiveMinimum: true
+          minimum: 0
+          default: 0.001
+          description: "`connected` only: split and merge links whose cost is above this are dropped."
 
     DetectionParameters:
       type: object
@@ -1608,7 +1709,7 @@ components:
         lambda: 1
         threshold: signed
         morphology: [{ op: close, order: 4 }]
-        aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.3, method: greedy, predict_position: false }
+        aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.003, method: connected, predict_position: false, split_epsilon: 0.001 }
 
     DetectionInForce:
       description: "`GET .../detection`: every parameter, plus `detected`."
@@ -1642,9 +1743,10 @@ components:
 
     DetectionResult:
       type: object
-      required: [features, revision, color_range]
+      required: [features, aggregation, revision, color_range]
       properties:
-        features: { type: integer, minimum: 0, description: Number of space-time features. }
+        features: { type: integer, minimum: 0, description: "Number of space-time features (every one, boundary and noise included)." }
+        aggregation: { type: string, enum: [connected, greedy, optimal], description: The aggregation method that made the features. }
         revision: { type: integer, minimum: 0 }
         color_range: { $ref: "#/components/schemas/CurvatureColorRange" }
 
@@ -1677,13 +1779,18 @@ components:
 
     FeatureFrame:
       type: object
-      description: One frame of a space-time feature.
-      required: [t, component, vertices, closed, center, area, volume]
+      required: [t, component, parts, vertices, closed, center, area, volume]
+      description: "One frame of a space-time feature: the statistics of the union of its parts there (area-weighted centre, summed area, vertices and volume)."
       properties:
         t: { type: integer, minimum: 0, description: The frame. }
-        component: { type: integer, minimum: 0, description: "Index of the frame feature (connected component of R^t) in frame t." }
-        vertices: { type: integer, minimum: 0, description: Its vertex count. }
-        closed: { type: boolean, description: "True when the component is a closed surface (a droplet), deleted rather than replaced when cut." }
+        component: { type: integer, minimum: 0, description: "The lowest of `parts`." }
+        parts:
+          type: array
+          minItems: 1
+          items: { type: integer, minimum: 0 }
+          description: "The frame features (connected components of R^t, ascending) the feature has in frame t: one for `greedy` and `optimal`, one or more for `connected`."
+        vertices: { type: integer, minimum: 0, description: The parts' vertex count. }
+        closed: { type: boolean, description: "True when every part is a closed surface (a droplet), deleted rather than replaced when cut." }
         center: { $ref: "#/components/schemas/Vec3" }
         area: { type: number, minimum: 0 }
         volume: { type: number, description: "Enclosed volume (closed) or that of the surface closed by its boundary's fan." }
@@ -1691,11 +1798,23 @@ components:
     Feature:
       type: object
       description: "A space-time feature (encoder `features_json` in `server/api/detection_json.cpp`)."
-      required: [id, start, end, frames]
+      required: [id, index, start, end, kind, label, name, boundary, noise, salience, rank, max_parts, frames]
       properties:
         id: { type: integer, minimum: 0 }
+        index: { type: integer, minimum: 0, description: "The value of the per-vertex `feature` attribute of the frame routes for this feature." }
         start: { type: integer, minimum: 0, description: First frame. }
         end: { type: integer, minimum: 0, description: Last frame (inclusive). }
+        kind:
+          type: string
+          enum: [drop, splash, wave, boundary]
+          description: "What it is (core/include/stsculpt/features/feature_catalog.h): closed in most frames; a sheet or jet; travelling along the surface; the domain's boundary (on the walls in most frames, barely moving: the wall meniscus, the floor's corner ring, a static obstacle)."
+        label: { type: string, enum: ["closed drop", "splash or crown", "wave", "boundary"], description: "`kind` as a list shows it." }
+        name: { type: string, maxLength: 200, description: "The name given with PATCH .../features/{fid}, empty when none; it stays with the feature through re-detections while a new feature still matches it." }
+        boundary: { type: boolean, description: "`kind` is boundary: hidden from lists and pick unless asked for." }
+        noise: { type: boolean, description: "Spans fewer than 3 frames or never has 20 vertices: folded away from lists unless asked for; still pickable." }
+        salience: { type: number, minimum: 0, description: "(span / frames) x sqrt(mean area) / L(M) x mean curvature (units of 1 / L(M)): the ranking key." }
+        rank: { type: integer, minimum: 0, description: "0 for the most salient feature of the detection (boundary and noise included), then 1, ..." }
+        max_parts: { type: integer, minimum: 1, description: The most parts it has on one frame. }
         frames:
           type: array
           description: "One entry per frame start..end, in order."
@@ -1717,22 +1836,32 @@ components:
           properties:
             frame: { type: integer, minimum: 0 }
             vertex: { type: integer, minimum: 0 }
+            include_boundary: { type: boolean, default: false, description: "Offer a boundary feature (hidden by default)." }
         - type: object
           required: [frame, ray]
           additionalProperties: false
           properties:
             frame: { type: integer, minimum: 0 }
             ray: { $ref: "#/components/schemas/Ray" }
+            include_boundary: { type: boolean, default: false, description: "Offer a boundary feature (hidden by default)." }
 
     Pick:
       type: object
       description: "Encoder `pick_json`: every field present, null when there is nothing."
-      required: [feature, vertex, start, end]
+      required: [feature, vertex, start, end, hidden]
       properties:
         feature: { type: integer, nullable: true, minimum: 0 }
         vertex: { type: integer, nullable: true, minimum: 0 }
         start: { type: integer, nullable: true, minimum: 0 }
         end: { type: integer, nullable: true, minimum: 0 }
+        hidden:
+          type: object
+          nullable: true
+          description: "When the vertex is only in the domain's boundary and `include_boundary` was not set: that feature (`feature` stays null)."
+          required: [feature, kind]
+          properties:
+            feature: { type: integer, minimum: 0 }
+            kind: { type: string, enum: [boundary] }
 
     ClipCreate:
       type: object
@@ -1797,7 +1926,7 @@ components:
         `start`/`end` are source frames. `anchor` is the clip's base: the point of the undisturbed
         surface the feature stands on (for a crown that starts as a falling drop, where the drop
         lands), which a paste's `position` places; `up` is that surface's normal, the axis a
-        paste's `height` offsets along. `bbox` is its extent over all frames in source coordinates.
+        paste's `height` offsets along. `bbox` is its extent over all frames in source coordinates: of each frame's feature and of what it carries (a part's grown rings, a stamp's window).
       required: [id, name, source, frames, start, end, anchor, up, representation, bbox, representations, folded_frames, features]
       properties:
         id: { type: string }

@@ -17,16 +17,21 @@ target_link_libraries(stsculpt_cli PUBLIC stsculpt_api stsculpt_gl stsculpt_imag
 add_executable(stsculpt app/stsculpt_main.cpp)
 target_link_libraries(stsculpt PRIVATE stsculpt_cli)
 
-# stsculpt_http: the REST server as a library (services without HTTP types in service/, the
-# cpp-httplib application in http/); stsculpt-server is its tiny main, tests link it directly.
+# stsculpt_service: the server's resources without HTTP types (service/): animations, detection,
+# clips, pastes, jobs, the library and durable sessions over stsculpt_storage.
+file(GLOB STSCULPT_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/service/*.cpp)
+add_library(stsculpt_service STATIC ${STSCULPT_SERVICE_SOURCES})
+target_include_directories(stsculpt_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(stsculpt_service PUBLIC stsculpt_api stsculpt_core stsculpt_gl stsculpt_images stsculpt_storage Threads::Threads
+                                       PRIVATE ZLIB::ZLIB stsculpt_warnings)
+
+# stsculpt_http: the cpp-httplib application (http/) over the services; stsculpt-server is its
+# tiny main, tests link it directly. The batch CLI links neither.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-file(GLOB STSCULPT_HTTP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/http/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/service/*.cpp)
+file(GLOB STSCULPT_HTTP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/http/*.cpp)
 add_library(stsculpt_http STATIC ${STSCULPT_HTTP_SOURCES})
-target_include_directories(stsculpt_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(stsculpt_http PUBLIC stsculpt_api stsculpt_core stsculpt_gl stsculpt_images stsculpt_storage
-                                           PkgConfig::CPPHTTPLIB Threads::Threads
-                                    PRIVATE ZLIB::ZLIB stsculpt_warnings)
+target_link_libraries(stsculpt_http PUBLIC stsculpt_service PkgConfig::CPPHTTPLIB PRIVATE stsculpt_warnings)
 target_compile_definitions(stsculpt_http PRIVATE STSCULPT_VERSION="${PROJECT_VERSION}"
                                                  STSCULPT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 

@@ -22,21 +22,9 @@
 #include <unordered_map>
 #include <vector>
 
-#include "stsculpt/error.h"
+#include "storage/server_errors.h"
 
 namespace stsculpt::server {
-
-/// An address that failed authentication too often (HTTP 429 with Retry-After).
-class TooManyRequestsError : public Error {
-public:
-    TooManyRequestsError(const std::string& message, std::chrono::seconds retry_after)
-        : Error(message), retry_after_(retry_after) {}
-    /// Whole seconds until the address is served again (at least 1).
-    std::chrono::seconds retry_after() const { return retry_after_; }
-
-private:
-    std::chrono::seconds retry_after_;
-};
 
 /// The address a request's failures count against. When `peer` (the TCP peer) is one of
 /// `trusted_proxies`, it is the rightmost entry of `forwarded_for` (the X-Forwarded-For value)

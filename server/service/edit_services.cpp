@@ -59,6 +59,7 @@ json Services::put_detection(const Principal& p, const std::string& id, const js
         const std::size_t n = a->detector->features().size();
         std::lock_guard el(a->edit_mutex);
         const json result = {{"features", n},
+                             {"aggregation", to_string(a->detector->parameters().aggregation.method)},
                              {"revision", a->revision() + 1},
                              {"color_range", api::color_range_json(a->detector->color_range())}};
         // The parameters, the strokes a full aggregation folded in (restore_paint's base) and the
@@ -117,13 +118,37 @@ json Services::paint(const Principal& p, const std::string& id, const json& body
     return {{"features", a->detector->features().size()}, {"revision", a->revision()}};
 }
 
-json Services::features(const Principal& p, const std::string& id)
+json Services::features(const Principal& p, const std::string& id, const api::FeatureListOptions& options)
 {
     const std::shared_ptr<Animation> a = animation(p, id);
     std::lock_guard lock(a->detect_mutex);
     ensure_detection(*a);
     if (!a->detector->has_result()) return json::array();
-    return api::features_json(a->detector->features());
+    return api::features_json(*a->detector, options);
+}
+
+json Services::name_feature(const Principal& p, const std::string& id, const std::string& fid, const json& body)
+{
+    const std::shared_ptr<Animation> a = animation(p, id);
+    // Feature ids are decimal integers below 2^31 (aggregation.h); anything else names no feature.
+    if (fid.empty() || fid.size() > 10 || fid.find_first_not_of("0123456789") != std::string::npos || std::stoull(fid) > 0x7fffffffull)
+        throw NotFoundError("no feature " + fid);
+    const auto feature = static_cast<std::uint32_t>(std::stoull(fid));
+    std::string name = parse_feature_name_request(body);
+    std::lock_guard dl(a->detect_mutex);
+    ensure_detection(*a);
+    if (!a->detector->has_result()) throw ConflictError("naming a feature needs a detection: PUT .../detection first");
+    a->detector->set_feature_name(feature, std::move(name));  // NotFoundError for an unknown id
+    std::lock_guard el(a->edit_mutex);
+    // The revision moves on as with every change, saved before the answer; the name itself is not
+    // among what a restart restores yet (the detection is made again without it).
+    storage::AnimationUpdate u{.id = a->id, .expected_revision = a->revision(), .counters = counters(*a)};
+    ++u.counters.detection_revision;
+    ++u.counters.revision;
+    save_update(*a, u);
+    ++a->detection_revision;
+    announce(*a, {}, "name feature " + std::to_string(feature));
+    return api::feature_json(*a->detector, *a->detector->find_feature(feature));
 }
 
 json Services::pick(const Principal& p, const std::string& id, const json& body)
@@ -135,7 +160,7 @@ json Services::pick(const Principal& p, const std::string& id, const json& body)
     if (!a->detector->has_result()) throw ConflictError("pick needs a detection: PUT .../detection first");
     const PickResult r = q.vertex ? a->detector->pick_vertex(q.frame, *q.vertex)
                                   : a->detector->pick_ray(q.frame, q.origin, q.direction);
-    return api::pick_json(r, a->detector->features());
+    return api::pick_json(r, *a->detector, q.include_boundary);
 }
 
 // ---- pastes and history

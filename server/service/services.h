@@ -4,9 +4,8 @@
 ///        (frames, detection, edits), clips, jobs and the library. Handlers (server/http) only
 ///        parse, call these and encode.
 ///
-/// Errors: the core's error model (error.h) plus the server ones below. The HTTP layer maps
-/// them in one place: UsageError, InputError -> 400, AuthError -> 401, ForbiddenError -> 403,
-/// NotFoundError -> 404, ConflictError -> 409, QuotaError -> 403, anything else -> 500.
+/// Errors: the core's error model (error.h) plus the server's (storage/server_errors.h); the HTTP
+/// layer maps them in one place (http/transport.h).
 ///
 /// Durability: every change a 2xx answers is in the session store (storage/session_store.h)
 /// before the answer, and a start restores what is there (session_saving.cpp): animations, edit
@@ -42,8 +41,10 @@
 #include <nlohmann/json.hpp>
 
 #include "api/animation_json.h"
+#include "api/detection_json.h"
 #include "storage/database.h"
 #include "storage/library_store.h"
+#include "storage/server_errors.h"
 #include "storage/session_store.h"
 #include "stsculpt/edit/edit_model.h"
 #include "stsculpt/features/detection.h"
@@ -53,25 +54,6 @@
 #include "stsculpt/sequence/sequence.h"
 
 namespace stsculpt::server {
-
-/// No valid token (HTTP 401).
-class AuthError : public Error {
-public:
-    using Error::Error;
-};
-
-/// The request is valid but the resource's state does not allow it (HTTP 409): an animation still
-/// loading, attributes asked for an edited frame whose vertices are not the input's.
-class ConflictError : public Error {
-public:
-    using Error::Error;
-};
-
-/// Storing what a request asks for would take its user over --user-quota (HTTP 403, the detail naming the quota).
-class QuotaError : public Error {
-public:
-    using Error::Error;
-};
 
 struct ServerConfig {
     std::string host = "127.0.0.1";
@@ -315,7 +297,13 @@ public:
                                  std::chrono::milliseconds wait = std::chrono::milliseconds(3000));
     nlohmann::json get_detection(const Principal& p, const std::string& id);
     nlohmann::json paint(const Principal& p, const std::string& id, const nlohmann::json& body);
-    nlohmann::json features(const Principal& p, const std::string& id);
+    /// `GET .../features?include_boundary=&include_noise=`: the features offered (api::features_json).
+    nlohmann::json features(const Principal& p, const std::string& id, const api::FeatureListOptions& options = {});
+    /// `PATCH .../features/{fid}` {"name"}: names a feature of the detection in force (kept
+    /// through re-detections while a feature still matches it); the feature's JSON. \throw
+    /// ConflictError before any detection; NotFoundError for an unknown feature; UsageError for a
+    /// bad body.
+    nlohmann::json name_feature(const Principal& p, const std::string& id, const std::string& fid, const nlohmann::json& body);
     nlohmann::json pick(const Principal& p, const std::string& id, const nlohmann::json& body);
 
     // ---- clips

@@ -17,15 +17,10 @@
 #include <string>
 #include <vector>
 
+#include "storage/server_errors.h"
 #include "stsculpt/error.h"
 
 namespace stsculpt::server {
-
-/// A resource of another user that is not shared (HTTP 403).
-class ForbiddenError : public Error {
-public:
-    using Error::Error;
-};
 
 struct User {
     std::string name;

@@ -33,6 +33,16 @@ using test::run_cli;
 
 namespace {
 
+/// The box of the features' own vertices over the clip's frames (the frames' L(F) boxes), not
+/// Clip::bbox, which also holds what the frames carry around them.
+BoundingBox feature_extent(const Clip& clip)
+{
+    BoundingBox box;
+    for (const ClipFeature& f : clip.features)
+        for (const ClipFrame& fr : f.frames) box.add(fr.bbox);
+    return box;
+}
+
 std::string vec(float x, float y, float z)
 {
     std::ostringstream s;
@@ -150,13 +160,18 @@ void build_scene()
     s->crown_top_vertex = top;
     s->clip_file = s->dir / "crown.stsclip";
     s->cut_dir = s->dir / "cut";
-    // Stamps only: the scene below measures the crown as the plane's displacement.
+    // Stamps only: the scene below measures the crown as the plane's displacement. The paper's
+    // aggregation (greedy, epsilon 0.3): its crown feature goes on through the parts it leaves
+    // (44 frames), long enough for paste B's 80-frame fade to leave the crown most of its weight;
+    // the default's crown ends with the sheet (14 frames), all of them inside the fade.
+    const fs::path paper = s->dir / "paper.json";
+    std::ofstream(paper) << R"({"aggregation": {"method": "greedy", "epsilon": 0.3}})";
     const CliResult copy = run_cli({"copy", seq, "--frame", "10", "--vertex", std::to_string(top), "--out", s->clip_file.string(),
-                                    "--cut", "--cut-out", s->cut_dir.string(), "--stamps-only"});
+                                    "--cut", "--cut-out", s->cut_dir.string(), "--stamps-only", "--params", paper.string()});
     ASSERT_EQ(copy.code, 0) << copy.err;
     s->clip = read_clip_file(s->clip_file);
     s->anchor = s->clip.base;
-    s->bbox = s->clip.bbox();
+    s->bbox = feature_extent(s->clip);
     ASSERT_EQ(s->clip.features.size(), 1u);
     int crown = 0;
     bool first = true;
@@ -490,7 +505,7 @@ static void check_CutThenPasteInPlaceOfTheDefaultClipIsWithinOnePercentOnEveryFr
                        "--format", "ply", "--out", out.string()})
                   .code,
               0);
-    const float size = clip.bbox().diagonal();
+    const float size = feature_extent(clip).diagonal();
     const SequenceListing input = list_sequence(seq);
     float worst = 0;
     for (std::size_t t = first; t <= last; ++t) {

@@ -97,14 +97,6 @@ class Replica:
         with open(self.log_path) as f:
             return f.read()
 
-    def request(self, method, path):
-        c = http.client.HTTPConnection("127.0.0.1", self.port, timeout=TIMEOUT)
-        c.request(method, path, headers={"Authorization": "Bearer " + ADMIN})
-        r = c.getresponse()
-        body = r.read()
-        c.close()
-        return r.status, body
-
     def stop(self):
         self.process.send_signal(signal.SIGTERM)
         code = self.process.wait(timeout=TIMEOUT)
@@ -271,33 +263,37 @@ def main():
         homes = {}  # user -> (token, animation, job, replica index)
         for n in range(40):
             user = client.expect(201, "POST", "/api/v1/users", ADMIN, {"name": f"artist{n}"})
+            # The replicas share their sessions (the database), so either could serve the
+            # animation: its home is the one the proxy sent the POST to, as its access log shows.
+            posts = lambda r: len(re.findall(r" POST /api/v1/animations 202 ", r.text()))
+            before = [posts(r) for r in replicas]
             created = client.expect(202, "POST", "/api/v1/animations", user["token"],
                                     {"name": f"plane{n}", "procedural": {"kind": "plane", "size": 1, "resolution": 8, "frames": 4}})
-            held = [i for i, r in enumerate(replicas) if r.request("GET", "/api/v1/animations/" + created["id"])[0] == 200]
+            wait_for("the POST in a replica's log", lambda: sum(posts(r) for r in replicas) > sum(before))
+            held = [i for i, r in enumerate(replicas) if posts(r) > before[i]]
             if len(held) != 1:
-                fail(f"animation {created['id']} is on replicas {held}, expected exactly one")
+                fail(f"the POST of animation {created['id']} reached replicas {held}, expected exactly one")
             homes[user["name"]] = (user["token"], created["id"], created["job"], held[0])
             if len({h[3] for h in homes.values()}) == len(replicas):
                 break
         if len({h[3] for h in homes.values()}) != len(replicas):
             fail(f"all {len(homes)} users landed on one replica: the proxy does not spread users")
 
-        # Every route of a user's animation and job, by header and by ?token=, reaches the replica
-        # that holds them (any other replica answers 404).
+        # Every route of a user's animation and job reaches the replica that holds them, and no
+        # other (the event stream below passes its token as ?token=).
         for name, (token, animation, job, home) in homes.items():
             wait_for(f"{animation} to load",
                      lambda: client.expect(200, "GET", f"/api/v1/jobs/{job}", token)["state"] == "done")
             for _ in range(5):
                 client.expect(200, "GET", f"/api/v1/animations/{animation}", token)
                 client.expect(200, "GET", f"/api/v1/animations/{animation}/pastes", token)
-                client.expect(200, "GET", f"/api/v1/animations/{animation}/frames/0?token={token}")
+                client.expect(200, "GET", f"/api/v1/animations/{animation}/frames/0", token)
             listed = client.expect(200, "GET", "/api/v1/animations", token)
             if [a["id"] for a in listed] != [animation]:
                 fail(f"{name}'s list through the proxy: {listed}, expected only {animation}")
         for i, r in enumerate(replicas):
             log = r.text()
             for name, (token, animation, job, home) in homes.items():
-                # Answered requests only: the probes above made each other replica log a 404.
                 seen = len(re.findall(rf" /api/v1/animations/{animation}(/\S*)? 2\d\d ", log))
                 if (i == home) != (seen > 0):
                     fail(f"{r.name} answered {seen} requests for {animation}, whose home is {replicas[home].name}")

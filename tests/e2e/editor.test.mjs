@@ -241,6 +241,14 @@ describe('browser editor', { timeout: 840000 }, () => {
 		assert.ok(after.counts.selected > 10, `the selected feature is drawn highlighted: ${JSON.stringify(after.counts)}`);
 		assert.equal(await page.locator(`#feature-list tr.selected[data-feature="${picked.feature}"]`).count(), 1);
 		await shot('04-picked');
+		// What is copied below: the longest feature listed that spans frame 17, chosen in the list
+		// (the paste's timing and keys need a clip of several frames; a click may hit a droplet).
+		const longest = await page.evaluate(() => window.__stsculpt.editor.features
+			.filter((f) => f.start <= 17 && 17 <= f.end && !f.noise)
+			.reduce((a, f) => (!a || f.end - f.start > a.end - a.start ? f : a), null));
+		assert.ok(longest && longest.end - longest.start + 1 >= 8, `a feature of 8 frames or more at frame 17: ${JSON.stringify(longest && { start: longest.start, end: longest.end })}`);
+		await page.locator(`#feature-list tr[data-feature="${longest.id}"]`).click();
+		assert.deepEqual(await page.evaluate(() => window.__stsculpt.editor.selection), [longest.id]);
 	});
 
 	let original;
@@ -722,7 +730,7 @@ describe('browser editor', { timeout: 840000 }, () => {
 		assert.equal(await page.evaluate(() => window.__stsculpt.editor.placing), false);
 
 		// The server's paste has its base there, and the frame shows the feature there: every
-		// vertex off the plane lies in the clip's box moved so that its base is on the clicked
+		// vertex off the plane comes from the clip's box moved so that its base is on the clicked
 		// point (a drop above the plane as high as it was above the pool, a splash on the plane).
 		const [paste] = (await server.api('GET', `/animations/${id}/pastes`)).body;
 		paste.position.forEach((v, i) => assert.ok(Math.abs(v - sent.position[i]) < 1e-6));
@@ -732,10 +740,23 @@ describe('browser editor', { timeout: 840000 }, () => {
 		assert.equal(frame.status, 200);
 		const off = frame.body.split('\n').filter((l) => l.startsWith('v ')).map((l) => l.split(/\s+/).slice(1, 4).map(Number)).filter((v) => Math.abs(v[2]) > 1e-4);
 		assert.ok(off.length > 10, `the paste shows in frame ${paste.start_frame}: ${off.length} vertices off the plane`);
+		// Seating moves a vertex along the clip's up only (by the target's height under it), so
+		// each one lies on a line along up through the placed box: some t has v - t up inside it.
 		const margin = 0.02;
-		for (const v of off)
-			for (let i = 0; i < 3; ++i)
-				assert.ok(v[i] >= clip.bbox.min[i] + shift[i] - margin && v[i] <= clip.bbox.max[i] + shift[i] + margin, `vertex ${v} is outside the placed clip's box`);
+		for (const v of off) {
+			let lo = -Infinity, hi = Infinity;
+			for (let i = 0; i < 3; ++i) {
+				const a = v[i] - (clip.bbox.max[i] + shift[i] + margin), b = v[i] - (clip.bbox.min[i] + shift[i] - margin);
+				const u = clip.up[i];
+				if (Math.abs(u) < 1e-9) {
+					if (a > 0 || b < 0) lo = Infinity;
+				} else {
+					lo = Math.max(lo, Math.min(a / u, b / u));
+					hi = Math.min(hi, Math.max(a / u, b / u));
+				}
+			}
+			assert.ok(lo <= hi, `vertex ${v} is off every line along up ${clip.up} through the placed clip's box`);
+		}
 		await waitFrameCurrent();
 		await shot('14-placed-on-another-animation');
 		assert.deepEqual(pageErrors, [], 'no uncaught error in the page');

@@ -140,7 +140,7 @@ TEST(ServerRoutes, TableIsWhatIsRegisteredAndUsesSpecNames)
         EXPECT_EQ(r.path.rfind("/api/v1/", 0), 0u) << r.path;
         for (std::size_t i = r.path.find('{'); i != std::string::npos; i = r.path.find('{', i + 1)) {
             const std::string name = r.path.substr(i, r.path.find('}', i) - i + 1);
-            EXPECT_TRUE(name == "{id}" || name == "{t}" || name == "{job}" || name == "{pid}" || name == "{k}") << r.path;
+            EXPECT_TRUE(name == "{id}" || name == "{t}" || name == "{job}" || name == "{pid}" || name == "{fid}" || name == "{k}") << r.path;
         }
     }
     EXPECT_EQ(unique.size(), table.size());
@@ -171,7 +171,16 @@ TEST(ServerAuth, TokensUsersAndProblems)
     ASSERT_EQ(me.status, 200);
     EXPECT_EQ(me.body["admin"], true);
     const std::string admin_name = me.body["user"];
-    EXPECT_EQ(get(*anon, std::string("/api/v1/me?token=") + admin_token).body.value("user", ""), admin_name);
+    // ?token= authenticates only where a browser cannot set headers (event streams, images,
+    // downloads): elsewhere it is ignored, as if absent.
+    expect_problem(get(*anon, std::string("/api/v1/me?token=") + admin_token), 401, "?token= on /me");
+    expect_problem(get(*anon, std::string("/api/v1/jobs/jx/result?token=") + admin_token), 404, "?token= on a download");
+    // The scheme's name is case-insensitive (RFC 7235).
+    auto lower = s.client("");
+    lower->set_default_headers({{"Authorization", std::string("bearer ") + admin_token}});
+    EXPECT_EQ(get(*lower, "/api/v1/me").body.value("user", ""), admin_name);
+    lower->set_default_headers({{"Authorization", std::string("BEARER ") + admin_token}});
+    EXPECT_EQ(get(*lower, "/api/v1/me").body.value("user", ""), admin_name);
 
     const Reply bob = post(*admin, "/api/v1/users", json{{"name", "bob"}});
     ASSERT_EQ(bob.status, 201) << bob.raw;

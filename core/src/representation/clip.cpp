@@ -1,6 +1,7 @@
 #include "stsculpt/representation/clip.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <string>
 
@@ -56,7 +57,25 @@ BoundingBox Clip::bbox() const
 {
     BoundingBox box;
     for (const ClipFeature& f : features)
-        for (const ClipFrame& fr : f.frames) box.add(fr.bbox);
+        for (const ClipFrame& fr : f.frames) {
+            box.add(fr.bbox);
+            // What the frame carries beyond S: a part's grown rings and what it encloses, a
+            // stamp's window with as far as its largest displacement moves a vertex from it.
+            for (const Vec3f& p : fr.mesh.positions) box.add(p);
+            if (fr.kind == RepresentationKind::differential) {
+                const LocalFrame& w = fr.differential.frame;
+                const StampImage& image = fr.differential.displacement;
+                const std::vector<float>& d = image.texels;
+                float reach = 0;
+                if (image.channels >= 3)
+                    for (std::size_t i = 0; i + 2 < d.size(); i += image.channels)
+                        reach = std::max(reach, std::sqrt(d[i] * d[i] + d[i + 1] * d[i + 1] + d[i + 2] * d[i + 2]));
+                for (float su : {-1.0f, 1.0f})
+                    for (float sv : {-1.0f, 1.0f})
+                        for (float sn : {-1.0f, 1.0f})
+                            box.add(w.origin + w.tangent * (su * (w.half_u + reach)) + w.bitangent * (sv * (w.half_v + reach)) + w.normal * (sn * reach));
+            }
+        }
     return box;
 }
 

@@ -146,7 +146,8 @@ struct Clip {
     std::uint32_t end() const;
     /// end() - start() + 1, or 0 for an empty clip.
     std::uint32_t frame_count() const;
-    /// Extent over all frames in source coordinates.
+    /// Extent over all frames in source coordinates: of each frame's S and of what it carries
+    /// (a mesh's or part's vertices, a stamp's window).
     BoundingBox bbox() const;
     /// Frames of each representation kind over all features.
     std::size_t count(RepresentationKind kind) const;
