@@ -44,6 +44,20 @@ double percentile(std::vector<float> values, double q)
 
 double median(std::vector<float> values) { return percentile(std::move(values), 0.5); }
 
+/// The undisturbed level of a frame: the median height of its vertices facing straight up.
+float flat_level(const TriangleMesh& m)
+{
+    std::vector<Vec3f> normals(m.vertex_count());
+    for (const Triangle& tr : m.triangles) {
+        const Vec3f n = cross(m.positions[tr[1]] - m.positions[tr[0]], m.positions[tr[2]] - m.positions[tr[0]]);
+        for (std::uint32_t v : tr) normals[v] += n;
+    }
+    std::vector<float> z;
+    for (std::size_t v = 0; v < m.vertex_count(); ++v)
+        if (normalized(normals[v]).z > 0.999f) z.push_back(m.positions[v].z);
+    return float(median(std::move(z)));
+}
+
 /// Whether a vertex's component label is one of a feature's parts on that frame.
 bool in_parts(std::int32_t label, const std::vector<std::uint32_t>& parts)
 {
@@ -94,19 +108,7 @@ protected:
 
     /// The pool's height in a frame, measured on the frame itself: the median height of the
     /// vertices facing straight up (the flat pool covers most of the tank).
-    static float pool_level(std::size_t t)
-    {
-        const TriangleMesh& m = *store_->frame(t)->mesh;
-        std::vector<Vec3f> normals(m.vertex_count());
-        for (const Triangle& tr : m.triangles) {
-            const Vec3f n = cross(m.positions[tr[1]] - m.positions[tr[0]], m.positions[tr[2]] - m.positions[tr[0]]);
-            for (std::uint32_t v : tr) normals[v] += n;
-        }
-        std::vector<float> z;
-        for (std::size_t v = 0; v < m.vertex_count(); ++v)
-            if (normalized(normals[v]).z > 0.999f) z.push_back(m.positions[v].z);
-        return float(median(std::move(z)));
-    }
+    static float pool_level(std::size_t t) { return flat_level(*store_->frame(t)->mesh); }
 
     struct Metrics {
         std::vector<float> missing, spurious;  ///< per frame, % of the pasted L(F)
@@ -288,20 +290,6 @@ float median_edge(const TriangleMesh& m)
     for (const Triangle& t : m.triangles)
         for (int c = 0; c < 3; ++c) lengths.push_back(distance(m.positions[t[c]], m.positions[t[(c + 1) % 3]]));
     return float(median(std::move(lengths)));
-}
-
-/// The undisturbed level of a frame: the median height of its vertices facing straight up.
-float flat_level(const TriangleMesh& m)
-{
-    std::vector<Vec3f> normals(m.vertex_count());
-    for (const Triangle& tr : m.triangles) {
-        const Vec3f n = cross(m.positions[tr[1]] - m.positions[tr[0]], m.positions[tr[2]] - m.positions[tr[0]]);
-        for (std::uint32_t v : tr) normals[v] += n;
-    }
-    std::vector<float> z;
-    for (std::size_t v = 0; v < m.vertex_count(); ++v)
-        if (normalized(normals[v]).z > 0.999f) z.push_back(m.positions[v].z);
-    return float(median(std::move(z)));
 }
 
 } // namespace
