@@ -123,6 +123,29 @@ test('undo with no command of this session still undoes the server\'s last chang
 	assert.equal(editor.revision, 4);
 });
 
+test('a paste pressed while the copy is in flight waits for it and pastes the new clip', async () => {
+	const { editor, server } = editorWithPastes();
+	let answerCopy;
+	const fetch = server.fetch;
+	editor.api = new Api({ token: 'T', fetch: async (url, init) => {
+		if (init.method === 'POST' && url.endsWith('/clips')) {
+			await new Promise((r) => (answerCopy = r));
+			return response(201, { id: 'c2', frames: 8, anchor: [1, 0, 0], bbox: { min: [0.9, 0, 0], max: [1.1, 0, 0] } });
+		}
+		return fetch(url, init);
+	} });
+	editor.selection = [3];
+	const copied = editor.copy();
+	const pasted = editor.paste();
+	await new Promise((r) => setTimeout(r, 10));
+	assert.equal(server.calls.filter((c) => c.key === 'POST /animations/a1/pastes').length, 0, 'no paste before the copy answers');
+	answerCopy();
+	await Promise.all([copied, pasted]);
+	const post = server.calls.find((c) => c.key === 'POST /animations/a1/pastes');
+	assert.equal(post.body.clip, 'c2', 'the clip just copied, not the one before it');
+	assert.equal(editor.clipInFlight, null);
+});
+
 test('overlapping detections apply only the newest result', async () => {
 	let resolveFirst;
 	const routes = {

@@ -65,9 +65,8 @@ export class CutCommand extends ServerCommand {
 
 	async execute() {
 		const editor = this.editor;
-		const clip = await editor.api.createClip(editor.animationId, this.features, 'cut', editor.representation);
+		const clip = await editor.takeClip(editor.api.createClip(editor.animationId, this.features, 'cut', editor.representation));
 		this.clipId = clip.id;
-		editor.setClip(clip);
 		editor.applyChange({ revision: clip.revision, frames: rangeOf(clip.start, clip.end) }, this.name);
 	}
 }

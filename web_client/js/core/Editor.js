@@ -36,6 +36,8 @@ export class Editor {
 		this.showBoundary = false;
 		this.selection = [];
 		this.clip = null;
+		/** The copy or cut whose clip is about to become `clip` (takeClip), or null. */
+		this.clipInFlight = null;
 		this.pastes = [];
 		this.clips = new Map();
 		/** How copies and cuts store open frames (POST /clips `representation`). */
@@ -188,9 +190,31 @@ export class Editor {
 		this.signals.clipChanged.dispatch(clip);
 	}
 
+	/**
+	 * Makes the clip a request answers the current clip. Until it answers, a paste or a placement
+	 * waits for it, so Ctrl+C then Ctrl+V pastes the new clip however quickly they follow.
+	 */
+	async takeClip(request) {
+		const pending = request.then((clip) => {
+			this.setClip(clip);
+			return clip;
+		});
+		this.clipInFlight = pending;
+		try {
+			return await pending;
+		} finally {
+			if (this.clipInFlight === pending) this.clipInFlight = null;
+		}
+	}
+
+	/** Waits for a copy or cut in flight; its failure was reported where it was made. */
+	async settleClip() {
+		if (this.clipInFlight) await this.clipInFlight.catch(() => {});
+	}
+
 	async copy() {
 		if (this.selection.length === 0) throw new Error('Nothing to copy: click a feature first.');
-		this.setClip(await this.api.createClip(this.animationId, this.selection, 'copy', this.representation));
+		await this.takeClip(this.api.createClip(this.animationId, this.selection, 'copy', this.representation));
 		this.signals.status.dispatch(`Copied feature ${this.selection.join(', ')} (${this.clip.frames} frames).`);
 	}
 
@@ -204,6 +228,7 @@ export class Editor {
 	 * the clip's width so it does not land on its own source.
 	 */
 	async paste(fields = {}) {
+		await this.settleClip();
 		if (!this.clip) throw new Error('Nothing to paste: copy a feature or take one from the library first.');
 		const c = this.clip;
 		const width = c.bbox && c.bbox.min ? c.bbox.max[0] - c.bbox.min[0] : 0;
@@ -215,8 +240,9 @@ export class Editor {
 	 * Arms a placement: the next click on the surface pastes the current clip (or `clip`, made
 	 * current) with its base on the clicked point, its first frame at the playhead.
 	 */
-	armPlacement(clip = null) {
+	async armPlacement(clip = null) {
 		if (clip) this.setClip(clip);
+		else await this.settleClip();
 		if (!this.clip) throw new Error('Nothing to place: copy a feature or take one from the library first.');
 		this.placing = true;
 		this.signals.status.dispatch(`Click the surface to place clip ${this.clip.name || this.clip.id} there (Escape cancels).`);
