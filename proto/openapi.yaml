@@ -44,13 +44,15 @@ info:
     - Every animation has a `revision` that increases with each change (detection, paint, cut,
       paste, undo, redo); frame responses carry it in their `ETag`.
     - Durable editing: every change answered `2xx` (a load's source and name, detection
-      parameters, paint strokes, clips, pastes with their fields, keys and trajectory, cuts, undo
-      and redo) is written to the state's database (SQLite in `--state-dir`, or the PostgreSQL
+      parameters, paint strokes, feature names, clips, pastes with their fields, keys and
+      trajectory, cuts, undo and redo) is written to the state's database (SQLite in `--state-dir`, or the PostgreSQL
       `--library`) before the answer, and survives a restart, a crash or `kill -9`. After a start
       the animations, their edit stacks and clips are listed at once under the same ids,
       revisions and ETags; frames and detection results come back when first asked for (a
       detection made again reports its progress as a `restore` job and `restore` events on the
-      animation's stream). A frame served after a restart is byte-identical to the one served
+      animation's stream). A procedural target (plane, ocean) is listed as `loading` until first
+      asked for; that request starts its generation as a `load` job (`409` until it is done).
+      A frame served after a restart is byte-identical to the one served
       before. An animation whose source vanished from the data root (or changed) stays listed with
       `state: failed` and an `error` naming the source; its routes answer `409` saying so, and it
       comes back with its edits once the source is back as it was.
@@ -65,8 +67,6 @@ info:
       room.
     - Ids (`{id}`, `{job}`, `{pid}`) are opaque URL-safe strings. Frame numbers `{t}` and clip
       frame numbers `{k}` are 0-based integers.
-  license:
-    name: see the repository
 servers:
   - url: http://127.0.0.1:8080
     description: "`stsculpt-server --host 127.0.0.1 --port 8080 --data-root DIR --state-dir DIR`"
@@ -74,14 +74,23 @@ security:
   - bearerAuth: []
 tags:
   - name: service
+    description: Health, the caller and users.
   - name: animations
+    description: Sequences loaded from the data root, and procedural targets.
   - name: frames
+    description: One frame as a mesh, input or edited, with per-vertex attributes.
   - name: detection
+    description: "Curvature, regions and space-time features (paper sections 3 and 4): parameters, paint, pick, the feature list."
   - name: clips
+    description: Copied or cut features (the feature file, stamps, thumbnails).
   - name: pastes
+    description: Pastes of clips into an animation, their fields, keys, undo and redo, events.
   - name: export
+    description: Frames with every edit applied, as a zip made by a job.
   - name: jobs
+    description: Long work (load, detect, export, restore) and its progress.
   - name: library
+    description: The shared feature library.
 
 paths:
   # ------------------------------------------------------------------ service
@@ -447,6 +456,8 @@ paths:
         The features offered, ordered by `rank` (salience). The domain's boundary (`boundary`) and
         noise (`noise`) are left out unless asked for; they stay pickable (noise) and coloured by
         the curvature map. `index` ties each entry to the frames' `feature` attribute.
+        Before any detection the list is empty (`GET .../detection` says `detected: false`); 409
+        is an animation still loading or whose source vanished.
       parameters:
         - name: include_boundary
           in: query
@@ -502,7 +513,8 @@ paths:
       description: |
         The name stays with the feature through later detections, paint and clear while a new
         feature still matches it (most of its vertices in most of the old one's, and the other
-        way round); an empty name removes it. Bumps the animation's revision.
+        way round); an empty name removes it. Bumps the animation's revision; saved before the
+        answer, like every change, so it is there after a restart.
       requestBody:
         required: true
         content:
@@ -577,6 +589,8 @@ paths:
           description: The clip.
           headers:
             Location:
+              required: true
+              description: "`/api/v1/clips/{id}` of the new clip."
               schema: { type: string }
           content:
             application/json:
@@ -601,6 +615,11 @@ paths:
       responses:
         "201":
           description: The imported clip.
+          headers:
+            Location:
+              required: true
+              description: "`/api/v1/clips/{id}` of the new clip."
+              schema: { type: string }
           content:
             application/json:
               schema: { $ref: "#/components/schemas/Clip" }
@@ -977,9 +996,13 @@ paths:
       operationId: animationEvents
       summary: Server-Sent Events, one per revision with the frames it changed
       description: |
-        `text/event-stream`. Each change sends
+        `text/event-stream`. The stream opens at once with
+        `event: hello` / `data: {"revision": r, "next_event": n}`: the revision now and the `id`
+        the next event will have. Each change then sends
         `event: revision` / `data: {"revision": r, "frames": [t, ...], "description": "..."}` (a
-        `RevisionChange`, with the history entry's description);
+        `RevisionChange`, with the history entry's description). While an animation is restored
+        after a restart, `event: restore` / `data: {"job": id, "state": s, "progress": p}` follows
+        its restore job (state as in `Job`, progress in [0, 1]);
         each event has an `id:` (its index), and a reconnecting client's `Last-Event-ID` resumes
         after it (without it, only events from now on). Comments (`: keep-alive`) keep the
         connection open. Pass the token as `?token=` from a browser's `EventSource`.
@@ -995,8 +1018,8 @@ paths:
             text/event-stream:
               schema:
                 type: string
-                description: "Events whose `data` is a RevisionChange as JSON."
-              example: "id: 0\nevent: revision\ndata: {\"revision\":6,\"frames\":[3,4,5],\"description\":\"undo\"}\n\n"
+                description: "Events `hello`, `revision` (a RevisionChange as JSON) and `restore`."
+              example: "event: hello\ndata: {\"revision\":5,\"next_event\":0}\n\nid: 0\nevent: revision\ndata: {\"revision\":6,\"frames\":[3,4,5],\"description\":\"undo\"}\n\n"
         "401": { $ref: "#/components/responses/Unauthorized" }
         "429": { $ref: "#/components/responses/TooManyRequests" }
         "403": { $ref: "#/components/responses/Forbidden" }
@@ -1147,6 +1170,11 @@ paths:
       responses:
         "201":
           description: The library item.
+          headers:
+            Location:
+              required: true
+              description: "`/api/v1/library/{id}` of the new item."
+              schema: { type: string }
           content:
             application/json:
               schema: { $ref: "#/components/schemas/LibraryItem" }
@@ -1274,6 +1302,11 @@ paths:
       responses:
         "201":
           description: The new clip (owned by the caller).
+          headers:
+            Location:
+              required: true
+              description: "`/api/v1/clips/{id}` of the new clip."
+              schema: { type: string }
           content:
             application/json:
               schema: { $ref: "#/components/schemas/Clip" }
@@ -1672,6 +1705,7 @@ components:
 
     DetectionParameters:
       type: object
+      additionalProperties: false
       description: |
         The body of `PUT /animations/{id}/detection` and of `stsculpt --params FILE`; every field
         optional (defaults below); unknown fields, here and in `aggregation` and `morphology`
@@ -1712,18 +1746,22 @@ components:
         aggregation: { weights: [0.6, 0.2, 0.2], epsilon: 0.003, method: connected, predict_position: false, split_epsilon: 0.001 }
 
     DetectionInForce:
+      type: object
       description: "`GET .../detection`: every parameter, plus `detected`."
-      allOf:
-        - $ref: "#/components/schemas/DetectionParameters"
-        - type: object
-          required: [beta, gamma, lambda, threshold, morphology, aggregation, detected, color_range]
-          properties:
-            detected: { type: boolean, description: "Whether a detection has run (features, paint and pick need one: 409 before)." }
-            color_range:
-              description: The colour-map range of the detection in force; null before any detection.
-              nullable: true
-              allOf:
-                - $ref: "#/components/schemas/CurvatureColorRange"
+      required: [beta, gamma, lambda, threshold, morphology, aggregation, detected, color_range]
+      properties:
+        beta: { $ref: "#/components/schemas/DetectionParameters/properties/beta" }
+        gamma: { $ref: "#/components/schemas/DetectionParameters/properties/gamma" }
+        lambda: { $ref: "#/components/schemas/DetectionParameters/properties/lambda" }
+        threshold: { $ref: "#/components/schemas/DetectionParameters/properties/threshold" }
+        morphology: { $ref: "#/components/schemas/DetectionParameters/properties/morphology" }
+        aggregation: { $ref: "#/components/schemas/DetectionParameters/properties/aggregation" }
+        detected: { type: boolean, description: "Whether a detection has run (paint, pick and naming a feature need one: 409 before; the feature list is empty before)." }
+        color_range:
+          description: The colour-map range of the detection in force; null before any detection.
+          anyOf:
+            - $ref: "#/components/schemas/CurvatureColorRange"
+            - { type: object, nullable: true, enum: [null] }
 
     CurvatureColorRange:
       type: object
@@ -1997,13 +2035,16 @@ components:
 
     PasteFields:
       type: object
+      additionalProperties: false
       description: |
-        Where and when a clip is pasted. Clip time runs over the clip's frames 0..frames-1;
+        The fields of a paste a request sets (unknown fields are refused, 400): which clip, where
+        and when it is pasted. Clip time runs over the clip's frames 0..frames-1;
         target frame t shows clip time (t - start_frame) * time_scale. `position` places the
         clip's base (`anchor`): a point of the target's surface seats the feature on that surface,
         its open parts re-seated on the surface around it and its drops at their height above
         the base. Rotation and scale apply about the base.
       properties:
+        clip: { type: string, description: Clip id. }
         position: { $ref: "#/components/schemas/Vec3" }
         height: { type: number, default: 0, description: "Raises (> 0) or lowers the base above `position` along the clip's rotated `up`, in target units: closed parts (a falling drop) move with it; open frames stay seated on the target surface." }
         rotation: { $ref: "#/components/schemas/Quat" }
@@ -2032,26 +2073,29 @@ components:
         - $ref: "#/components/schemas/PasteFields"
         - type: object
           required: [clip]
-          properties:
-            clip: { type: string, description: Clip id. }
 
     PasteUpdate:
       description: "`PATCH .../pastes/{pid}`: any subset of the paste fields, `clip` included."
       allOf:
         - $ref: "#/components/schemas/PasteFields"
-        - type: object
-          properties:
-            clip: { type: string, description: Clip id. }
 
     Paste:
+      type: object
       description: A paste as listed by `GET .../pastes`, every field present.
-      allOf:
-        - $ref: "#/components/schemas/PasteFields"
-        - type: object
-          required: [id, clip, position, height, rotation, scale, start_frame, time_scale, fade_in, fade_out, trajectory]
-          properties:
-            id: { type: string }
-            clip: { type: string }
+      required: [id, clip, position, height, rotation, scale, start_frame, time_scale, fade_in, fade_out, trajectory]
+      properties:
+        id: { type: string }
+        clip: { $ref: "#/components/schemas/PasteFields/properties/clip" }
+        position: { $ref: "#/components/schemas/PasteFields/properties/position" }
+        height: { $ref: "#/components/schemas/PasteFields/properties/height" }
+        rotation: { $ref: "#/components/schemas/PasteFields/properties/rotation" }
+        scale: { $ref: "#/components/schemas/PasteFields/properties/scale" }
+        start_frame: { $ref: "#/components/schemas/PasteFields/properties/start_frame" }
+        time_scale: { $ref: "#/components/schemas/PasteFields/properties/time_scale" }
+        fade_in: { $ref: "#/components/schemas/PasteFields/properties/fade_in" }
+        fade_out: { $ref: "#/components/schemas/PasteFields/properties/fade_out" }
+        trajectory: { $ref: "#/components/schemas/PasteFields/properties/trajectory" }
+        keys: { $ref: "#/components/schemas/PasteFields/properties/keys" }
 
     EditResult:
       type: object

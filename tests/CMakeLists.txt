@@ -61,7 +61,8 @@ if(STSCULPT_BUILD_BENCHMARKS)
   target_link_libraries(draco_bench PRIVATE stsculpt_api)
 endif()
 
-# The REST contract: proto/openapi.yaml is valid OpenAPI 3 and lists exactly the server's routes
+# The REST contract: proto/openapi.yaml is valid OpenAPI 3, lint-clean and lists exactly the server's routes,
+# and a real server's answers on a full workflow match its statuses, schemas and headers
 # (node's test runner, packages pinned in tests/contract/package-lock.json).
 if(STSCULPT_BUILD_TESTS)
   find_program(STSCULPT_NPM npm)

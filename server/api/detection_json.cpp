@@ -153,6 +153,14 @@ json color_range_json(const CurvatureColorRange& r)
             {"samples", r.sample_count}};
 }
 
+json detection_result_json(const FeatureDetector& detector, std::uint64_t revision)
+{
+    return {{"features", detector.features().size()},
+            {"aggregation", to_string(detector.parameters().aggregation.method)},
+            {"revision", revision},
+            {"color_range", color_range_json(detector.color_range())}};
+}
+
 json detection_in_force_json(const FeatureDetector& detector)
 {
     json j = detection_parameters_json(detector.parameters());

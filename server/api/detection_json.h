@@ -1,8 +1,9 @@
 #pragma once
 /// \file detection_json.h
-/// \brief JSON of the detection routes (spec rest-api.md "Detection"), shared by the REST handlers
+/// \brief JSON of the detection routes (proto/openapi.yaml, tag "detection"), shared by the REST handlers
 ///        and `stsculpt detect|pick --json`.
 
+#include <cstdint>
 #include <string_view>
 
 #include <nlohmann/json.hpp>
@@ -21,6 +22,12 @@ nlohmann::json detection_parameters_json(const DetectionParameters& parameters);
 /// The colour-map range of the diffused curvature over the whole sequence, for the client's map:
 /// {"signed":[low,high],"magnitude":[low,high],"samples":n} (percentiles, units of 1/L(M)).
 nlohmann::json color_range_json(const CurvatureColorRange& range);
+
+/// The answer of `PUT .../detection` and `POST .../paint` (DetectionResult): {"features": the count
+/// of every feature (boundary and noise included), "aggregation": the method that made them,
+/// "revision", "color_range"}.
+/// \pre detector.has_result().
+nlohmann::json detection_result_json(const FeatureDetector& detector, std::uint64_t revision);
 
 /// `GET /animations/{id}/detection`: the parameters in force, "detected", and "color_range"
 /// (color_range_json, or null before any detection).

@@ -167,6 +167,31 @@ std::vector<std::vector<PaintStroke>> parse_paint_record(std::string_view text, 
     return out;
 }
 
+std::string feature_names_record(const FeatureDetector& detector)
+{
+    json names = json::array();
+    for (std::size_t i = 0; i < detector.features().size(); ++i)
+        if (!detector.feature_name(i).empty()) names.push_back(json::array({detector.features()[i].id, detector.feature_name(i)}));
+    return names.dump();
+}
+
+std::vector<std::pair<std::uint32_t, std::string>> parse_feature_names_record(std::string_view text, std::string_view source)
+{
+    std::vector<std::pair<std::uint32_t, std::string>> out;
+    if (text.empty()) return out;
+    const Reader r{std::string(source)};
+    const json j = parsed(text, r.source());
+    for (std::size_t i = 0; i < r.array(j, "feature_names").size(); ++i) {
+        const std::string f = Reader::index("feature_names", i);
+        const json& entry = r.array(j[i], f, 2);
+        const auto id = static_cast<std::uint32_t>(r.unsigned_integer(entry[0], f + "[0]", 0x7fffffffu));
+        std::string name = r.string(entry[1], f + "[1]");
+        if (name.size() > FeatureDetector::max_feature_name_bytes) r.fail(f + "[1]", "a feature name longer than the limit");
+        out.emplace_back(id, std::move(name));
+    }
+    return out;
+}
+
 std::string frames_record(const FrameFacts& facts)
 {
     json counts = json::array();

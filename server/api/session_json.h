@@ -40,6 +40,12 @@ PaintStroke parse_stroke_record(std::string_view text, std::string_view source);
 std::string paint_record(const FeatureDetector& detector);
 std::vector<std::vector<PaintStroke>> parse_paint_record(std::string_view text, std::size_t frames, std::string_view source);
 
+/// The names given to features, [[id, "name"], ...] in feature order (FeatureDetector's
+/// feature_name of each named feature); parsing "" gives none.
+std::string feature_names_record(const FeatureDetector& detector);
+/// \throw InputError naming `source` for a record that does not parse or a name that is too long.
+std::vector<std::pair<std::uint32_t, std::string>> parse_feature_names_record(std::string_view text, std::string_view source);
+
 /// What a load learnt of the frames, so that a restart need not read them again:
 /// {"counts":[[vertices,faces],...],"bbox":{"min":[...],"max":[...]}|null,"listing":"8 hex digits"}.
 struct FrameFacts {

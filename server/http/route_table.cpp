@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <memory>
 
+#include "http/frame_query.h"
 #include "stsculpt/error.h"
 
 #ifndef STSCULPT_VERSION
@@ -36,23 +37,7 @@ const std::vector<Route>& routes()
         }},
         {"GET", "/api/v1/animations/{id}/frames/{t}", false,
          [](Services& sv, Context& c) {
-            FrameRequest r;
-            const std::string& t = c.param(1);
-            if (t.empty() || t.size() > 9 || t.find_first_not_of("0123456789") != std::string::npos)
-                throw UsageError("frame '" + t.substr(0, 16) + "' must be a non-negative integer");
-            r.t = std::stoul(t);
-            r.edited = parse_flag01(c.req, "edited", true);
-            r.attributes = parse_attribute_list(c.req.has_param("attributes") ? c.req.get_param_value("attributes") : "");
-            const std::string format = c.req.has_param("format") ? c.req.get_param_value("format") : "";
-            const std::string accept = c.req.get_header_value("Accept");
-            if (format == "ply" || (format.empty() && accept.find("application/ply") != std::string::npos))
-                r.format = FrameFormat::ply;
-            else if (format == "obj" || (format.empty() && accept.find("model/obj") != std::string::npos))
-                r.format = FrameFormat::obj;
-            else if (format.empty() || format == "draco")
-                r.format = FrameFormat::draco;
-            else
-                throw UsageError("query parameter 'format' must be draco, ply or obj");
+            const FrameRequest r = parse_frame_request(c.req, c.param(1));
             const std::string inm = c.req.get_header_value("If-None-Match");
             if (!inm.empty()) {
                 const std::string etag = sv.frame_etag(c.who, c.param(0), r);
@@ -66,7 +51,8 @@ const std::vector<Route>& routes()
             c.res.set_header("ETag", f.etag);
             c.res.set_header("Cache-Control", "private, no-cache");
             c.res.set_header("X-Revision", std::to_string(f.revision));
-            if (!f.attributes_header.empty()) c.res.set_header("X-Attributes", f.attributes_header);
+            // Draco and PLY always name their attributes, the empty list included.
+            if (r.format != FrameFormat::obj) c.res.set_header("X-Attributes", f.attributes_header);
             send_uncompressed(c.res, f.body, f.content_type);
         }},
         {"PUT", "/api/v1/animations/{id}/detection", false,
@@ -91,9 +77,9 @@ const std::vector<Route>& routes()
         {"POST", "/api/v1/animations/{id}/pick", false,
          [](Services& sv, Context& c) { c.send(sv.pick(c.who, c.param(0), c.body())); }},
         {"POST", "/api/v1/clips", false,
-         [](Services& sv, Context& c) { c.send(sv.create_clip(c.who, c.body()), 201); }},
+         [](Services& sv, Context& c) { c.send_created(sv.create_clip(c.who, c.body()), "/api/v1/clips/"); }},
         {"POST", "/api/v1/clips/import", false,
-         [](Services& sv, Context& c) { c.send(sv.import_clip(c.who, c.req.body), 201); }},
+         [](Services& sv, Context& c) { c.send_created(sv.import_clip(c.who, c.req.body), "/api/v1/clips/"); }},
         {"GET", "/api/v1/clips/{id}", false,
          [](Services& sv, Context& c) { c.send(sv.get_clip(c.who, c.param(0))); }},
         {"DELETE", "/api/v1/clips/{id}", false,
@@ -223,7 +209,7 @@ const std::vector<Route>& routes()
                 c.res.set_header("Content-Disposition", "attachment; filename=\"" + result.file_name + "\"");
         }},
         {"POST", "/api/v1/library", false,
-         [](Services& sv, Context& c) { c.send(sv.library_add(c.who, c.body()), 201); }},
+         [](Services& sv, Context& c) { c.send_created(sv.library_add(c.who, c.body()), "/api/v1/library/"); }},
         {"GET", "/api/v1/library", false,
          [](Services& sv, Context& c) {
             c.send(sv.library_list(c.who, c.req.has_param("q") ? c.req.get_param_value("q") : "",
@@ -243,7 +229,7 @@ const std::vector<Route>& routes()
             c.send_bytes(sv.library_thumbnail(c.who, c.param(0)), "image/png");
         }},
         {"POST", "/api/v1/library/{id}/clip", false,
-         [](Services& sv, Context& c) { c.send(sv.library_clip(c.who, c.param(0)), 201); }},
+         [](Services& sv, Context& c) { c.send_created(sv.library_clip(c.who, c.param(0)), "/api/v1/clips/"); }},
     };
     return table;
 }

@@ -49,6 +49,12 @@ struct Context {
         res.status = status;
         send_uncompressed(res, json_answer_text(j), "application/json");
     }
+    /// 201 Created, `Location` naming the new resource: `prefix` and the answer's "id".
+    void send_created(const nlohmann::json& j, const std::string& prefix)
+    {
+        res.set_header("Location", prefix + j.at("id").get<std::string>());
+        send(j, 201);
+    }
     void send_bytes(const std::vector<std::byte>& b, const std::string& type)
     {
         res.status = 200;

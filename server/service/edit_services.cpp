@@ -9,6 +9,7 @@
 #include "api/session_json.h"
 #include "service/requests.h"
 #include "service/services.h"
+#include "service/zip_writer.h"
 #include "stsculpt/edit/export.h"
 #include "stsculpt/io/mesh_io.h"
 
@@ -56,12 +57,8 @@ json Services::put_detection(const Principal& p, const std::string& id, const js
                           .cancel = &j.cancel};
         const std::uint64_t aggregations = a->detector->stats().aggregations;
         a->detector->detect(params, c);
-        const std::size_t n = a->detector->features().size();
         std::lock_guard el(a->edit_mutex);
-        const json result = {{"features", n},
-                             {"aggregation", to_string(a->detector->parameters().aggregation.method)},
-                             {"revision", a->revision() + 1},
-                             {"color_range", api::color_range_json(a->detector->color_range())}};
+        const json result = api::detection_result_json(*a->detector, a->revision() + 1);
         // The parameters, the strokes a full aggregation folded in (restore_paint's base) and the
         // job's end, in one transaction.
         storage::AnimationUpdate u{.id = a->id, .expected_revision = a->revision(), .counters = counters(*a)};
@@ -69,6 +66,7 @@ json Services::put_detection(const Principal& p, const std::string& id, const js
         ++u.counters.revision;
         u.detection = api::detection_parameters_json(params).dump();
         if (a->detector->stats().aggregations != aggregations) u.paint_base = api::paint_record(*a->detector);
+        u.feature_names = api::feature_names_record(*a->detector);
         u.job = storage::SavedJobEnd{.id = j.id, .state = "done", .result = result.dump()};
         save_update(*a, u);
         ++a->detection_revision;
@@ -109,13 +107,14 @@ json Services::paint(const Principal& p, const std::string& id, const json& body
     ++u.counters.detection_revision;
     ++u.counters.revision;
     u.add_strokes.push_back({.seq = a->next_stroke, .frame = t, .stroke = record});
+    u.feature_names = api::feature_names_record(*a->detector);
     save_update(*a, u);
     ++a->next_stroke;
     ++a->detection_revision;
     std::vector<std::size_t> frames;
     for (std::size_t f = t == 0 ? 0 : t - 1; f <= std::min(t + 1, a->frames->frame_count() - 1); ++f) frames.push_back(f);
     announce(*a, frames, "paint frame " + std::to_string(t));
-    return {{"features", a->detector->features().size()}, {"revision", a->revision()}};
+    return api::detection_result_json(*a->detector, a->revision());
 }
 
 json Services::features(const Principal& p, const std::string& id, const api::FeatureListOptions& options)
@@ -140,11 +139,10 @@ json Services::name_feature(const Principal& p, const std::string& id, const std
     if (!a->detector->has_result()) throw ConflictError("naming a feature needs a detection: PUT .../detection first");
     a->detector->set_feature_name(feature, std::move(name));  // NotFoundError for an unknown id
     std::lock_guard el(a->edit_mutex);
-    // The revision moves on as with every change, saved before the answer; the name itself is not
-    // among what a restart restores yet (the detection is made again without it).
     storage::AnimationUpdate u{.id = a->id, .expected_revision = a->revision(), .counters = counters(*a)};
     ++u.counters.detection_revision;
     ++u.counters.revision;
+    u.feature_names = api::feature_names_record(*a->detector);
     save_update(*a, u);
     ++a->detection_revision;
     announce(*a, {}, "name feature " + std::to_string(feature));

@@ -72,8 +72,8 @@ std::size_t frame_value(const json& body, const std::string& name, std::size_t f
     if (!body.contains(name)) bad("field '" + name + "' is required");
     const std::int64_t t = integer_value(body.at(name), name, 0, std::numeric_limits<std::int32_t>::max());
     if (static_cast<std::size_t>(t) >= frame_count)
-        bad("frame " + std::to_string(t) + " is out of range: the animation has " + std::to_string(frame_count) +
-            " frames (0-based)");
+        throw NotFoundError("frame " + std::to_string(t) + " is out of range: the animation has " +
+                            std::to_string(frame_count) + " frames (0-based)");
     return static_cast<std::size_t>(t);
 }
 

@@ -6,23 +6,19 @@
 #include <fstream>
 #include <iostream>
 #include <random>
-#include <set>
-#include <sstream>
 
 #include <zlib.h>
 
 #include "api/clip_json.h"
 #include "api/detection_json.h"
-#include "api/draco_frame.h"
 #include "api/paste_json.h"
 #include "api/project_json.h"
 #include "api/session_json.h"
+#include "service/frame_cache.h"
 #include "service/requests.h"
 #include "stsculpt/edit/export.h"
-#include "stsculpt/features/edited_attributes.h"
 #include "stsculpt/gl/egl_rasterizer.h"
 #include "stsculpt/images/stamp_images.h"
-#include "stsculpt/io/mesh_io.h"
 #include "stsculpt/procedural/procedural.h"
 #include "stsculpt/representation/copy.h"
 #include "stsculpt/representation/feature_file.h"
@@ -49,16 +45,6 @@ bool within(const fs::path& a, const fs::path& root)
         if (ai == a.end() || *ai != *ri) return false;
     }
     return true;
-}
-
-std::string format_label(FrameFormat f)
-{
-    switch (f) {
-    case FrameFormat::draco: return "draco";
-    case FrameFormat::ply: return "ply";
-    case FrameFormat::obj: return "obj";
-    }
-    return "?";
 }
 
 } // namespace
@@ -102,59 +88,6 @@ void Job::report(double fraction)
     }
     changed.notify_all();
 }
-
-std::vector<std::string> parse_attribute_list(const std::string& list)
-{
-    static const std::set<std::string> known{"curvature", "region", "feature"};
-    std::vector<std::string> out;
-    if (list.empty()) return out;
-    std::stringstream in(list);
-    std::string name;
-    while (std::getline(in, name, ',')) {
-        if (!known.count(name))
-            bad("unknown attribute '" + name.substr(0, 64) + "' (expected curvature, region, feature)");
-        if (std::find(out.begin(), out.end(), name) != out.end()) bad("attribute '" + name + "' is listed twice");
-        out.push_back(name);
-    }
-    if (!list.empty() && list.back() == ',') bad("empty attribute name in '" + list.substr(0, 64) + "'");
-    return out;
-}
-
-// ------------------------------------------------------------------------------------------------
-// The LRU cache of encoded frames, keyed by ETag (which names animation, revision, frame, edited,
-// attributes and format, so an entry never goes stale: a new revision is a new key).
-
-struct Services::FrameCache {
-    std::mutex mutex;
-    std::size_t budget;
-    std::size_t bytes = 0;
-    std::list<EncodedFrame> order;  ///< most recent first
-    std::unordered_map<std::string, std::list<EncodedFrame>::iterator> index;
-
-    explicit FrameCache(std::size_t b) : budget(b) {}
-
-    std::optional<EncodedFrame> get(const std::string& key)
-    {
-        std::lock_guard lock(mutex);
-        const auto it = index.find(key);
-        if (it == index.end()) return std::nullopt;
-        order.splice(order.begin(), order, it->second);
-        return *it->second;
-    }
-    void put(const EncodedFrame& frame)
-    {
-        std::lock_guard lock(mutex);
-        if (index.count(frame.etag) || frame.body->size() > budget) return;
-        order.push_front(frame);
-        index[frame.etag] = order.begin();
-        bytes += frame.body->size();
-        while (bytes > budget && !order.empty()) {
-            bytes -= order.back().body->size();
-            index.erase(order.back().etag);
-            order.pop_back();
-        }
-    }
-};
 
 // ------------------------------------------------------------------------------------------------
 
@@ -532,165 +465,6 @@ void Services::delete_animation(const Principal& p, const std::string& id)
     a->deleted = true;
     { std::lock_guard l(a->edit_mutex); }
     a->events_changed.notify_all();
-}
-
-// ---- frames
-
-namespace {
-
-std::string make_etag(const Animation& a, std::uint64_t revision, const FrameRequest& r)
-{
-    std::string attrs;
-    for (const std::string& n : r.attributes) attrs += (attrs.empty() ? "" : "+") + n;
-    if (attrs.empty()) attrs = "none";
-    return "\"" + a.id + "-" + std::to_string(revision) + "-" + std::to_string(r.t) + "-" + (r.edited ? "1" : "0") +
-           "-" + attrs + "-" + format_label(r.format) + "\"";
-}
-
-void check_frame_request(const Animation& a, const FrameRequest& r)
-{
-    const std::size_t n = a.frames->frame_count();
-    if (r.t >= n)
-        bad("frame " + std::to_string(r.t) + " is out of range: the animation has " + std::to_string(n) +
-            " frames (0-based)");
-    if (r.format == FrameFormat::obj && !r.attributes.empty())
-        bad("OBJ cannot carry per-vertex attributes: ask for application/ply or Draco");
-}
-
-} // namespace
-
-std::string Services::frame_etag(const Principal& p, const std::string& id, const FrameRequest& r)
-{
-    const std::shared_ptr<Animation> a = animation(p, id);
-    check_frame_request(*a, r);
-    std::lock_guard lock(a->edit_mutex);
-    return make_etag(*a, a->revision(), r);
-}
-
-namespace {
-
-/// The requested attributes, in request order, as float arrays of one frame's vertices.
-std::vector<VertexAttribute> attribute_arrays(const std::vector<std::string>& names, std::span<const float> curvature,
-                                              std::span<const std::uint8_t> region, std::span<const std::int32_t> feature)
-{
-    std::vector<VertexAttribute> attributes;
-    for (const std::string& name : names) {
-        VertexAttribute v{name, 1, {}};
-        if (name == "curvature") {
-            v.values.assign(curvature.begin(), curvature.end());
-        } else if (name == "region") {
-            v.values.resize(region.size());
-            for (std::size_t i = 0; i < region.size(); ++i) v.values[i] = region[i] ? 1.0f : 0.0f;
-        } else {
-            // The index into GET .../features, or -1: ids are 31-bit hashes that a float cannot
-            // hold exactly, indices are small integers it holds exactly.
-            v.values.resize(feature.size());
-            for (std::size_t i = 0; i < feature.size(); ++i) v.values[i] = static_cast<float>(feature[i]);
-        }
-        attributes.push_back(std::move(v));
-    }
-    return attributes;
-}
-
-bool asks_for(const FrameRequest& r, const char* name)
-{
-    return std::find(r.attributes.begin(), r.attributes.end(), name) != r.attributes.end();
-}
-
-} // namespace
-
-EncodedFrame Services::read_frame(const Principal& p, const std::string& id, const FrameRequest& r)
-{
-    const std::shared_ptr<Animation> a = animation(p, id);
-    check_frame_request(*a, r);
-    std::shared_ptr<const TriangleMesh> mesh;
-    std::vector<VertexAttribute> attributes;
-    // An edited frame whose geometry differs from its input frame's: what its own attributes are
-    // computed from, copied under the locks and used after them.
-    std::shared_ptr<const TriangleMesh> changed_input;
-    std::vector<std::int32_t> input_features;
-    std::vector<PaintStroke> input_strokes;
-    EditedAttributeOptions edited_options;
-    EncodedFrame out;
-    {
-        // Revision, geometry and attributes are taken under the same locks, so the ETag always
-        // names the bytes it comes with.
-        std::unique_lock<std::mutex> detect_lock;
-        if (!r.attributes.empty()) {
-            detect_lock = std::unique_lock(a->detect_mutex);
-            ensure_detection(*a);
-        }
-        std::lock_guard lock(a->edit_mutex);
-        out.revision = a->revision();
-        out.etag = make_etag(*a, out.revision, r);
-        if (auto hit = cache_->get(out.etag)) return *hit;
-        mesh = r.edited ? a->edits->frame(r.t) : a->frames->frame(r.t)->mesh;
-        if (!r.attributes.empty()) {
-            const FeatureDetector& detector = *a->detector;
-            if (!detector.has_result())
-                throw ConflictError("attributes need a detection: PUT /api/v1/animations/" + a->id + "/detection first");
-            const std::shared_ptr<const TriangleMesh> input = a->frames->frame(r.t)->mesh;
-            const bool want_feature = asks_for(r, "feature");
-            if (mesh == input || same_geometry(*mesh, *input)) {
-                // No edit changed this frame: the detection's own arrays, as they are.
-                attributes = attribute_arrays(r.attributes, detector.diffused_curvature(r.t), detector.region(r.t),
-                                              want_feature ? detector.feature_labels(r.t) : std::vector<std::int32_t>{});
-            } else {
-                changed_input = input;
-                if (want_feature) input_features = detector.feature_labels(r.t);
-                const std::span<const PaintStroke> strokes = detector.paint_strokes(r.t);
-                input_strokes.assign(strokes.begin(), strokes.end());
-                edited_options = {.detection = detector.parameters(),
-                                  .characteristic_length = detector.characteristic_length(),
-                                  .with_curvature = asks_for(r, "curvature"),
-                                  .with_region = asks_for(r, "region"),
-                                  .with_feature = want_feature};
-            }
-        }
-    }
-    if (changed_input) {
-        // Computed outside the locks (tens of milliseconds per 50k-vertex frame), then cached with
-        // the encoded frame under the ETag of the revision the inputs were copied at.
-        const EditedAttributes e = edited_frame_attributes(*mesh, *changed_input, input_features, input_strokes, edited_options);
-        attributes = attribute_arrays(r.attributes, e.curvature, e.region, e.feature);
-    }
-    // Encoding runs outside the locks: the mesh is an immutable snapshot.
-    std::string body;
-    switch (r.format) {
-    case FrameFormat::draco: {
-        std::vector<const VertexAttribute*> ptrs;
-        for (const VertexAttribute& v : attributes) ptrs.push_back(&v);
-        api::DracoOptions options{config_.draco_position_bits, config_.draco_attribute_bits, config_.draco_level};
-        // Feature indices must arrive exact: quantising generic attributes would round them.
-        for (const VertexAttribute& v : attributes)
-            if (v.name == "feature") options.attribute_bits = 0;
-        api::DracoFrame d = api::encode_draco_frame(*mesh, ptrs, options);
-        body.assign(reinterpret_cast<const char*>(d.bytes.data()), d.bytes.size());
-        out.content_type = "application/vnd.google.draco";
-        out.attributes_header = d.attributes_header;
-        break;
-    }
-    case FrameFormat::ply: {
-        TriangleMesh m = *mesh;
-        for (VertexAttribute& v : attributes) {
-            out.attributes_header += (out.attributes_header.empty() ? "" : ",") + v.name + ":1:float32";
-            m.set_attribute(std::move(v));
-        }
-        const std::vector<std::byte> b = encode_mesh(m, MeshFormat::ply);
-        body.assign(reinterpret_cast<const char*>(b.data()), b.size());
-        out.content_type = "application/ply";
-        break;
-    }
-    case FrameFormat::obj: {
-        const std::vector<std::byte> b = encode_mesh(*mesh, MeshFormat::obj);
-        body.assign(reinterpret_cast<const char*>(b.data()), b.size());
-        out.content_type = "model/obj";
-        break;
-    }
-    }
-    out.body = std::make_shared<const std::string>(std::move(body));
-    cache_->put(out);
-    return out;
 }
 
 } // namespace stsculpt::server

@@ -126,6 +126,7 @@ struct PendingDetection {
     DetectionParameters parameters;
     std::vector<std::vector<PaintStroke>> base_strokes;
     std::vector<std::pair<std::size_t, PaintStroke>> later_strokes;
+    std::vector<std::pair<std::uint32_t, std::string>> feature_names;  ///< by feature id
 };
 
 /// One loaded animation and everything derived from it.
@@ -238,13 +239,6 @@ struct EncodedFrame {
     std::uint64_t revision = 0;
     std::shared_ptr<const std::string> body;
 };
-
-/// Parses "curvature,region,feature" (empty string: none). \throw UsageError for an unknown or
-/// repeated name.
-std::vector<std::string> parse_attribute_list(const std::string& list);
-
-/// A small stored (uncompressed) zip writer: see zip_writer.cpp.
-std::vector<std::byte> make_stored_zip(const std::vector<std::pair<std::string, std::vector<std::byte>>>& files);
 
 class Services {
 public:
@@ -412,7 +406,9 @@ private:
     void ensure_detection(Animation& a);
     /// Reads every saved session back (the constructor).
     void restore_sessions();
-    std::shared_ptr<Animation> restore_animation(const storage::SavedAnimation& saved);
+    /// An animation as saved: frames opened, edits and pending detection installed. `at_start`: a
+    /// procedural target is only marked needs_reload, generated again when first asked for.
+    std::shared_ptr<Animation> restore_animation(const storage::SavedAnimation& saved, bool at_start = false);
     /// Gives a restored animation its frames, edits and pending detection. \throw on damaged rows.
     void install_restored(Animation& a, std::unique_ptr<FrameStore> frames, const storage::SavedAnimation& saved);
     /// Replaces an animation in the registry by a copy read from the database (or removes it when

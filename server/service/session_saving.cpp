@@ -123,6 +123,9 @@ void Services::ensure_detection(Animation& a)
                           .cancel = &job->cancel};
         a.detector->detect(pending.parameters, c);
         for (const auto& [t, stroke] : pending.later_strokes) a.detector->paint(t, stroke);
+        // The same detection gives the same feature ids: each name goes back to its feature.
+        for (const auto& [id, name] : pending.feature_names)
+            if (a.detector->find_feature(id)) a.detector->set_feature_name(id, name);
         a.pending_detection.reset();
         {
             std::lock_guard l(job->mutex);
@@ -201,13 +204,13 @@ void Services::restore_sessions()
         for (const storage::SavedJob& row : saved.jobs) jobs_[row.id] = job_from_saved(row);
     }
     for (const storage::SavedAnimation& row : saved.animations) {
-        std::shared_ptr<Animation> a = restore_animation(row);
+        std::shared_ptr<Animation> a = restore_animation(row, true);
         std::lock_guard lock(animations_mutex_);
         animations_[a->id] = a;
     }
 }
 
-std::shared_ptr<Animation> Services::restore_animation(const storage::SavedAnimation& saved)
+std::shared_ptr<Animation> Services::restore_animation(const storage::SavedAnimation& saved, bool at_start)
 {
     auto a = std::make_shared<Animation>();
     a->id = saved.id;
@@ -238,6 +241,12 @@ std::shared_ptr<Animation> Services::restore_animation(const storage::SavedAnima
         return a;
     }
     const bool procedural = saved.source.rfind("procedural:", 0) == 0;
+    if (procedural && at_start) {
+        // Generated again when first asked for (animation() reloads it), so that a start spends
+        // no time on targets nobody opens.
+        a->needs_reload = true;
+        return a;
+    }
     if (!procedural) {
         const api::FrameFacts facts = api::parse_frames_record(saved.frames, "saved animation " + saved.id);
         if (api::listing_checksum(listing) != facts.listing_checksum) {
@@ -303,6 +312,7 @@ void Services::install_restored(Animation& a, std::unique_ptr<FrameStore> frames
                                                   : api::parse_paint_record(saved.paint_base, n, source);
         for (const storage::SavedStroke& s : saved.strokes)
             p.later_strokes.emplace_back(static_cast<std::size_t>(s.frame), api::parse_stroke_record(s.stroke, source));
+        p.feature_names = api::parse_feature_names_record(saved.feature_names, source);
         pending = std::move(p);
     }
     api::FrameFacts facts;

@@ -1,4 +1,4 @@
-// A minimal zip writer for export results (spec rest-api.md "Export": "a job whose result is a zip").
+// A minimal zip writer for export results (proto/openapi.yaml, exportAnimation: "a job whose result is a zip").
 //
 // Why our own: libzip is not among the project's Debian packages, and an export only needs the
 // simplest form of the format (PKWARE APPNOTE 6.3.x): "stored" entries (method 0, no
@@ -9,6 +9,8 @@
 // are fixed to 1980-01-01 00:00 (the DOS epoch) so that the same frames give the same bytes.
 // File names are flagged UTF-8 (general purpose bit 11).
 
+#include "service/zip_writer.h"
+
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -16,7 +18,7 @@
 
 #include <zlib.h>
 
-#include "service/services.h"
+#include "stsculpt/error.h"
 
 namespace stsculpt::server {
 

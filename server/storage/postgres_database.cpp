@@ -18,7 +18,7 @@ namespace stsculpt::server {
 namespace {
 using namespace storage;
 
-constexpr int schema_version = 2;
+constexpr int schema_version = 3;
 // Advisory lock keys, arbitrary but fixed ("stsc" and "blob" in ASCII) so every replica agrees.
 constexpr const char* schema_lock_sql = "SELECT pg_advisory_xact_lock(1937011555)";
 constexpr const char* blob_lock_sql = "SELECT pg_advisory_lock(1651273570)";
@@ -180,9 +180,11 @@ void create_schema(const std::string& uri) {
         db.run(schema_lock_sql, {});
         db.exec_script(schema_sql);
         db.exec_script(shared_schema_sql);
-        // Version 1 had the library alone; the session tables are new in 2 (nothing to migrate).
-        db.exec_script(session_schema_sql);
+        // Version 1 had the library alone; the session tables are new in 2, their feature names
+        // in 3.
         const auto versions = db.run("SELECT version FROM stsculpt_schema", {});
+        db.exec_script(session_schema_sql);
+        if (!versions.empty() && versions[0].at(0) == "2") db.exec_script(session_schema_2_to_3_sql);
         if (versions.empty()) {
             db.run("INSERT INTO stsculpt_schema (version) VALUES ($1)", {std::int64_t{schema_version}});
         } else if (std::stoi(versions[0].at(0)) > schema_version) {

@@ -91,6 +91,7 @@ struct SavedAnimation {
     std::vector<std::string> base_clips;  ///< the clips `base` names
     std::string detection;  ///< the parameters in force, empty before any detection
     std::string paint_base;  ///< JSON: the strokes in place at the last full detection, or empty
+    std::string feature_names;  ///< JSON: the names given to features, by id, or empty
     std::vector<SavedChange> changes;  ///< by seq
     std::vector<SavedStroke> strokes;  ///< by seq
 };
@@ -152,6 +153,8 @@ struct AnimationUpdate {
     /// Set: replaces the paint base and drops every stroke (a full detection ran).
     std::optional<std::string> paint_base;
     std::vector<SavedStroke> add_strokes;
+    /// Set: the feature names now (a name given, or carried through a detection or paint).
+    std::optional<std::string> feature_names;
     /// A job whose end this change is (a detection): written in the same transaction.
     std::optional<SavedJobEnd> job;
 };
@@ -240,5 +243,8 @@ private:
 
 /// The tables above, for both databases (run by each backend's schema creation).
 extern const char* const session_schema_sql;
+/// Brings the session tables of schema version 2 to 3 (feature names); run only on a version 2
+/// database, after session_schema_sql.
+extern const char* const session_schema_2_to_3_sql;
 
 } // namespace stsculpt::server::storage

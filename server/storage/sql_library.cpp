@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "storage/database.h"
+#include "storage/server_errors.h"
 #include "storage/token_hash.h"
 
 namespace stsculpt::server::storage {
@@ -196,14 +197,14 @@ std::string SqlLibrary::create_user(const std::string& name) {
     SqlPool::Lease db = pool_.acquire();
     Transaction tx(*db, true);
     if (!db->run("SELECT 1 FROM users WHERE name = $1", {name}).empty()) {
-        throw UsageError("user name '" + name + "' is taken");
+        throw ConflictError("user name '" + name + "' is taken");
     }
     try {
         db->run("INSERT INTO users (name, token_hash, admin, created_unix) VALUES ($1, $2, 0, $3)",
                 {name, token_hash(token), unix_now()});
     } catch (const UsageError&) {
         // Another replica inserted the same name between our check and our insert.
-        throw UsageError("user name '" + name + "' is taken");
+        throw ConflictError("user name '" + name + "' is taken");
     }
     tx.commit();
     return token;

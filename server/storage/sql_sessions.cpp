@@ -14,6 +14,9 @@ namespace stsculpt::server::storage {
 
 namespace fs = std::filesystem;
 
+const char* const session_schema_2_to_3_sql =
+    "ALTER TABLE session_animations ADD COLUMN feature_names TEXT NOT NULL DEFAULT ''";
+
 const char* const session_schema_sql = R"sql(
 CREATE TABLE IF NOT EXISTS session_animations (
   id TEXT PRIMARY KEY,
@@ -36,7 +39,8 @@ CREATE TABLE IF NOT EXISTS session_animations (
   base_bytes BIGINT NOT NULL DEFAULT 0,
   detection TEXT NOT NULL DEFAULT '',
   paint_base TEXT NOT NULL DEFAULT '',
-  paint_bytes BIGINT NOT NULL DEFAULT 0
+  paint_bytes BIGINT NOT NULL DEFAULT 0,
+  feature_names TEXT NOT NULL DEFAULT ''
 );
 CREATE INDEX IF NOT EXISTS session_animations_owner ON session_animations(owner);
 CREATE TABLE IF NOT EXISTS session_changes (
@@ -154,10 +158,10 @@ std::int64_t sum_of(SqlConnection& db, const std::string& sql, std::initializer_
 
 const std::string animation_columns =
     "id, owner, name, source, origin, created_unix, state, error, frames, revision, edit_revision, detection_revision, "
-    "next_paste, history_first, history_position, base, base_clips, detection, paint_base";
+    "next_paste, history_first, history_position, base, base_clips, detection, paint_base, feature_names";
 
 SavedAnimation read_animation(const SqlRow& r) {
-    if (r.size() != 19) throw Error("session query returned an unexpected number of columns");
+    if (r.size() != 20) throw Error("session query returned an unexpected number of columns");
     SavedAnimation a;
     a.id = r[0];
     a.owner = r[1];
@@ -178,6 +182,7 @@ SavedAnimation read_animation(const SqlRow& r) {
     a.base_clips = id_list(r[16]);
     a.detection = r[17];
     a.paint_base = r[18];
+    a.feature_names = r[19];
     return a;
 }
 
@@ -439,6 +444,8 @@ std::uint64_t SessionStore::update_animation(const AnimationUpdate& u) {
         delta += signed_of(change.change.size() + change.description.size());
     }
     if (u.detection) db->run("UPDATE session_animations SET detection = $2 WHERE id = $1", {u.id, *u.detection});
+    if (u.feature_names)
+        db->run("UPDATE session_animations SET feature_names = $2 WHERE id = $1", {u.id, *u.feature_names});
     if (u.paint_base) {
         delta += signed_of(u.paint_base->size()) - sql_integer(rows[0].at(2), "paint_bytes");
         delta -= sum_of(*db, "SELECT SUM(bytes) FROM session_strokes WHERE animation_id = $1", {u.id});

@@ -22,7 +22,7 @@ namespace stsculpt::server {
 namespace {
 using namespace storage;
 
-constexpr int schema_version = 2;
+constexpr int schema_version = 3;
 constexpr int busy_timeout_ms = 10000;
 // The users and items tables in this database's types; shared_schema_sql (sql_library.h) adds
 // the rest.
@@ -209,12 +209,14 @@ void create_schema(const std::filesystem::path& file) {
             throw Error("library database " + file.string() + " has schema version " + std::to_string(version) +
                         ", newer than this server's " + std::to_string(schema_version));
         }
-        // Version 1 had the library alone; the session tables are new in 2 (nothing to migrate).
+        // Version 1 had the library alone; the session tables are new in 2, their feature names
+        // in 3.
         db.exec(schema_sql);
         db.exec(shared_schema_sql);
         db.exec(session_schema_sql);
-        static_assert(schema_version == 2, "update the user_version pragma with the schema");
-        db.exec("PRAGMA user_version = 2");
+        if (version == 2) db.exec(session_schema_2_to_3_sql);
+        static_assert(schema_version == 3, "update the user_version pragma with the schema");
+        db.exec("PRAGMA user_version = 3");
         db.commit();
     } catch (...) {
         db.rollback();

@@ -3,7 +3,8 @@
 //                   project file's edit list (api::change_record of a paste with keys and a
 //                   trajectory) plus its transaction in the session store (SessionStore::
 //                   update_animation: compare-and-set of the revision, the change row, usage),
-//                   on SQLite, --edit-sync normal (arg 0) and full (arg 1): p50 / p99 in ms
+//                   on SQLite, --edit-sync normal (arg 0) and full (arg 1), and on PostgreSQL
+//                   (arg 2, a local cluster started for the run): p50 / p99 in ms
 //   BM_PatchOverHttp  a whole acknowledged edit for context: PATCH of a paste through HTTP on an
 //                   in-process server (in-memory edit, save, answer): p50 / p99 in ms
 //   BM_Restart      a server with 20 animations (splash-flip-32) and 200 pastes stopped and started
@@ -33,6 +34,7 @@
 #include "http/server_app.h"
 #include "storage/database.h"
 #include "storage/session_store.h"
+#include "pg_cluster.h"
 #include "test_data.h"
 
 namespace fs = std::filesystem;
@@ -68,12 +70,22 @@ fs::path scratch(const std::string& tag)
     return p;
 }
 
+/// The session database of BM_SaveChange's argument: SQLite with --edit-sync normal (0) or full
+/// (1), or PostgreSQL (2: a new database on the test cluster, pg_cluster.h).
+std::shared_ptr<const server::storage::Database> bench_database(std::int64_t kind, const fs::path& dir)
+{
+    using server::storage::CommitSync;
+    if (kind < 2) return server::storage::open_sqlite_database(dir, kind ? CommitSync::full : CommitSync::normal);
+    const std::string& why = test::PgCluster::instance().failure();
+    if (!why.empty()) die("cannot start the PostgreSQL test cluster: " + why);
+    return server::storage::open_postgres_database(test::PgCluster::instance().new_database(), dir);
+}
+
 void BM_SaveChange(benchmark::State& state)
 {
     const fs::path dir = scratch("store");
-    const auto sync = state.range(0) ? server::storage::CommitSync::full : server::storage::CommitSync::normal;
     {
-        server::storage::SessionStore store(server::storage::open_sqlite_database(dir, sync));
+        server::storage::SessionStore store(bench_database(state.range(0), dir));
         store.add_animation({.id = "abench", .owner = "admin", .name = "bench", .source = "splash-flip-32",
                              .origin = R"({"source":"splash-flip-32"})", .created_unix = 0, .state = "ready"});
         // A paste as the server records it: fields, keys and a trajectory.
@@ -103,6 +115,7 @@ void BM_SaveChange(benchmark::State& state)
 }
 BENCHMARK(BM_SaveChange)->Arg(0)->Iterations(2000)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_SaveChange)->Arg(1)->Iterations(500)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_SaveChange)->Arg(2)->Iterations(2000)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 /// An in-process server on `root/state` with `root/data` as its data root.
 struct Server {
@@ -241,4 +254,12 @@ BENCHMARK(BM_Restart)->Iterations(1)->Unit(benchmark::kMillisecond)->UseRealTime
 
 } // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv)
+{
+    benchmark::Initialize(&argc, argv);
+    if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    stsculpt::test::PgCluster::instance().stop();
+    return 0;
+}

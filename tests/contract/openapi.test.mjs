@@ -180,3 +180,84 @@ test("(c) the routes of openapi.yaml equal `stsculpt-server --print-routes`", ()
     "proto/openapi.yaml and the server's route table differ",
   );
 });
+
+// ---- (d) lint: what a linter (redocly's recommended rules) reports, checked here offline.
+
+const SCHEMA_CHILDREN = ["items", "not", "additionalProperties"];
+const SCHEMA_LISTS = ["allOf", "anyOf", "oneOf"];
+
+/** Calls visit(schema, where) on `schema` and every schema nested in it. */
+function walkSchema(schema, where, visit) {
+  if (!schema || typeof schema !== "object" || Array.isArray(schema)) return;
+  visit(schema, where);
+  for (const [name, child] of Object.entries(schema.properties ?? {})) walkSchema(child, `${where}/properties/${name}`, visit);
+  for (const k of SCHEMA_CHILDREN) if (typeof schema[k] === "object") walkSchema(schema[k], `${where}/${k}`, visit);
+  for (const k of SCHEMA_LISTS) (schema[k] ?? []).forEach((child, i) => walkSchema(child, `${where}/${k}/${i}`, visit));
+}
+
+/** Every schema of the document, with its examples: components, parameters, bodies, headers. */
+function* schemasWithExamples(doc) {
+  for (const [name, schema] of Object.entries(doc.components?.schemas ?? {})) yield { schema, where: `#/components/schemas/${name}`, examples: [] };
+  const mediaTypes = (content, where) =>
+    Object.entries(content ?? {}).map(([type, m]) => ({
+      schema: m.schema,
+      where: `${where}/content/${type}`,
+      examples: [...("example" in m ? [m.example] : []), ...Object.values(m.examples ?? {}).map((e) => e.value)],
+    }));
+  const holders = [];
+  for (const { path, method, item, op } of operations(doc)) {
+    const where = `${method.toUpperCase()} ${path}`;
+    for (const p of [...(item.parameters ?? []), ...(op.parameters ?? [])]) if (!p.$ref) holders.push({ schema: p.schema, where: `${where} parameter ${p.name}`, examples: "example" in p ? [p.example] : [] });
+    if (op.requestBody) holders.push(...mediaTypes(op.requestBody.content, `${where} request`));
+    for (const [status, r] of Object.entries(op.responses ?? {})) {
+      if (r.$ref) continue;
+      holders.push(...mediaTypes(r.content, `${where} ${status}`));
+      for (const [h, header] of Object.entries(r.headers ?? {})) holders.push({ schema: header.schema, where: `${where} ${status} header ${h}`, examples: "example" in header ? [header.example] : [] });
+    }
+  }
+  for (const [name, r] of Object.entries(doc.components?.responses ?? {})) holders.push(...mediaTypes(r.content, `#/components/responses/${name}`));
+  for (const [name, p] of Object.entries(doc.components?.parameters ?? {})) holders.push({ schema: p.schema, where: `#/components/parameters/${name}`, examples: "example" in p ? [p.example] : [] });
+  yield* holders.filter((h) => h.schema);
+}
+
+test("(d) lint: nullable only beside a type, tags described, no licence without a URL", () => {
+  const wrong = [];
+  for (const { schema, where } of schemasWithExamples(spec))
+    walkSchema(schema, where, (s, at) => {
+      if (s.nullable === true && !("type" in s)) wrong.push(`${at}: nullable without type`);
+    });
+  const declared = new Map((spec.tags ?? []).map((t) => [t.name, t]));
+  for (const t of declared.values()) if (!t.description) wrong.push(`tag '${t.name}' has no description`);
+  for (const { path, method, op } of operations(spec))
+    for (const t of op.tags ?? []) if (!declared.has(t)) wrong.push(`${method.toUpperCase()} ${path}: tag '${t}' is not declared`);
+  if (spec.info?.license && !spec.info.license.url) wrong.push("info.license has no url");
+  assert.deepEqual(wrong, []);
+});
+
+test("(d) lint: every example is valid against its schema", async () => {
+  const { default: Ajv } = await import("ajv-draft-04");
+  const { default: addFormats } = await import("ajv-formats");
+  const ajv = new Ajv({ strict: false, allErrors: true });
+  addFormats(ajv);
+  ajv.addSchema({ components: spec.components }, "openapi");
+  const anchored = (s) =>
+    Array.isArray(s) ? s.map(anchored)
+      : s && typeof s === "object" ? Object.fromEntries(Object.entries(s).map(([k, v]) => [k, k === "$ref" && typeof v === "string" ? `openapi${v}` : anchored(v)]))
+      : s;
+  const invalid = [];
+  let checked = 0;
+  for (const { schema, where, examples } of schemasWithExamples(spec)) {
+    const all = [...examples.map((e) => ({ at: where, schema, value: e }))];
+    walkSchema(schema, where, (s, at) => {
+      if ("example" in s) all.push({ at: `${at}/example`, schema: s, value: s.example });
+    });
+    for (const { at, schema: s, value } of all) {
+      if (s.type === "string" && s.format === "binary") continue;
+      const validate = ajv.compile(anchored(s));
+      ++checked;
+      if (!validate(value)) invalid.push(`${at}: ${ajv.errorsText(validate.errors)}`);
+    }
+  }
+  assert.ok(checked > 20, `only ${checked} examples found`);
+  assert.deepEqual(invalid, []);
+});

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Contract tests of proto/openapi.yaml (see openapi.test.mjs). Installs the pinned npm packages
+# Contract tests of proto/openapi.yaml (openapi.test.mjs: the document and its lint;
+# workflow.test.mjs: a real server's answers against it). Installs the pinned npm packages
 # (package-lock.json) when node_modules is missing, then runs node's test runner; exits non-zero
 # when a test fails. The server binary is $STSCULPT_SERVER_BIN, default ../../build/bin/stsculpt-server.
 set -euo pipefail
@@ -10,8 +11,8 @@ if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
     exit 1
 fi
 
-if [ ! -d node_modules/@seriousme/openapi-schema-validator ] || [ ! -d node_modules/yaml ]; then
+if [ ! -d node_modules/@seriousme/openapi-schema-validator ] || [ ! -d node_modules/yaml ] || [ ! -d node_modules/ajv-draft-04 ] || [ ! -d node_modules/ajv-formats ]; then
     npm ci --no-audit --no-fund
 fi
 
-exec node --test openapi.test.mjs
+exec node --test openapi.test.mjs workflow.test.mjs

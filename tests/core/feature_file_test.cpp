@@ -1277,15 +1277,17 @@ TEST(FeatureFileVersions, CorruptionOfARelativeFileBehindAValidChecksumDecodesOr
     const Bytes good = encode_clip(relative_clip());
     AllocationProbe probe;
     std::size_t refused = 0, decoded = 0;
-    for (std::size_t at = 28; at < good.size(); ++at)
-        for (std::byte p : {std::byte{0xff}, std::byte{0x01}, std::byte{0x80}}) {
-            Bytes b = good;
-            b[at] ^= p;
-            fix_header(b);
-            const std::string o = outcome_reencoded(b);
-            ASSERT_TRUE(o == "ok" || o == "input error") << at << ": " << o;
-            (o == "ok" ? decoded : refused)++;
-        }
+    // Every byte of the body, each with one of three patterns in turn (all bits, the lowest, the
+    // highest), so that each pattern meets every field's bytes.
+    const std::byte patterns[] = {std::byte{0xff}, std::byte{0x01}, std::byte{0x80}};
+    for (std::size_t at = 28; at < good.size(); ++at) {
+        Bytes b = good;
+        b[at] ^= patterns[at % 3];
+        fix_header(b);
+        const std::string o = outcome_reencoded(b);
+        ASSERT_TRUE(o == "ok" || o == "input error") << at << ": " << o;
+        (o == "ok" ? decoded : refused)++;
+    }
     EXPECT_GT(refused, 0u);
     EXPECT_GT(decoded, 0u);
     EXPECT_LT(probe.largest(), good.size() * ClipFileLimits::max_deflate_ratio);

@@ -178,12 +178,12 @@ TEST_P(LibraryStoreTest, TokensAreNotStoredInClear) {
 
 TEST_P(LibraryStoreTest, BadOrDuplicateUserNamesAreRefused) {
     store_->create_user("bob");
-    EXPECT_THROW(store_->create_user("bob"), UsageError);
+    EXPECT_THROW(store_->create_user("bob"), ConflictError);
     EXPECT_THROW(store_->create_user(""), UsageError);
     EXPECT_THROW(store_->create_user("two words"), UsageError);
     EXPECT_THROW(store_->create_user(std::string(65, 'a')), UsageError);
     store_->ensure_admin("");
-    EXPECT_THROW(store_->create_user("admin"), UsageError);
+    EXPECT_THROW(store_->create_user("admin"), ConflictError);
 }
 
 TEST_P(LibraryStoreTest, ListShowsOwnAndSharedItemsNewestFirst) {
@@ -406,7 +406,7 @@ TEST_P(LibraryStoreTest, EverythingPersistsAcrossReopen) {
     EXPECT_EQ(again.created_unix, item.created_unix);
     EXPECT_EQ(store_->clip_file("alice", item.id), clip);
     EXPECT_EQ(store_->thumbnail("alice", item.id), bytes_of("img"));
-    EXPECT_THROW(store_->create_user("alice"), UsageError);
+    EXPECT_THROW(store_->create_user("alice"), ConflictError);
     EXPECT_TRUE(store_->check_integrity());
 }
 

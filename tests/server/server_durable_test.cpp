@@ -1,15 +1,19 @@
 // Durable editing sessions across clean restarts of an in-process server on one state directory:
-// what a user made (animation, detection, paint, clip, pastes with keys, a cut, undo and redo) is
-// all there after the restart, under the same ids, revisions and ETags, and frames come back
+// what a user made (animation, detection, feature names, paint, clip, pastes with keys, a cut, undo
+// and redo) is all there after the restart, under the same ids, revisions and ETags, and frames come back
 // byte-identical; a source that vanished is reported on its animation and comes back with it;
 // finished jobs and export results survive, cut-off jobs are reported failed with the reason;
 // DELETE /clips/{id}; the per-user quota. Kill -9: server_durable_crash_test.cpp.
 #include "server_fixture.h"
 
+#include <sqlite3.h>
+
+#include <algorithm>
 #include <atomic>
 #include <thread>
 
 #include "pg_cluster.h"
+#include "server_process.h"
 #include "test_data.h"
 
 using namespace stsculpt;
@@ -43,9 +47,10 @@ public:
             if (configure_) configure_(c);
         });
     }
+    void stop() { server_.reset(); }  // a clean stop, as SIGTERM makes it
     void restart()
     {
-        server_.reset();  // a clean stop, as SIGTERM makes it
+        stop();
         start();
     }
     TestServer& server() { return *server_; }
@@ -91,6 +96,9 @@ TEST(ServerDurable, ACleanRestartKeepsTheSessionUnderTheSameIdsRevisionsEtagsAnd
     auto c = r.client();
     const Detected d = load_and_detect(*c);
     const std::string base = "/api/v1/animations/" + d.id;
+    const Reply named = patch(*c, base + "/features/" + std::to_string(d.feature), json{{"name", "the crown"}});
+    ASSERT_EQ(named.status, 200) << named.raw;
+    // A stroke after the name: the name is carried through the re-aggregation, and saved with it.
     ASSERT_EQ(post(*c, base + "/paint", json{{"frame", d.frame}, {"mode", "add"}, {"vertices", {0, 1, 2}}}).status, 200);
     const Reply clip = post(*c, "/api/v1/clips", json{{"animation", d.id}, {"features", {d.feature}}, {"name", "kept"}});
     ASSERT_EQ(clip.status, 201) << clip.raw;
@@ -134,6 +142,9 @@ TEST(ServerDurable, ACleanRestartKeepsTheSessionUnderTheSameIdsRevisionsEtagsAnd
             ++k;
         }
     EXPECT_EQ(readable_state(*c, d.id), before);
+    const json features = get(*c, base + "/features").body;
+    EXPECT_TRUE(std::any_of(features.begin(), features.end(), [](const json& f) { return f["name"] == "the crown"; }))
+        << "the feature's name is restored: " << features.dump().substr(0, 400);
     EXPECT_TRUE(get(*c, "/api/v1/clips/" + cid + "/file").raw == clip_bytes);
     // The 304 a browser's cache gets with the ETag it kept.
     const Reply cached = get(*c, frame_path(d.id, 6), {{"If-None-Match", frames_before[6].etag}});
@@ -329,4 +340,73 @@ TEST(ServerDurable, TheBoundedHistoryFoldsIntoTheSavedStackAndComesBackTheSame)
     while (post(*c, base + "/undo", std::string()).status == 200) ++undone;
     EXPECT_EQ(undone, history["position"].get<std::size_t>());
     EXPECT_EQ(get(*c, base + "/pastes").body.size(), 25u - history["entries"].size());
+}
+
+TEST(ServerDurable, AVersion2DatabaseIsMigratedAndKeepsItsSessionsThenTheFeatureNames)
+{
+    Restartable r("migrate");
+    auto c = r.client();
+    const Detected d = load_and_detect(*c);
+    const std::string base = "/api/v1/animations/" + d.id;
+    const std::uint64_t revision = get(*c, base).body["revision"];
+    // The database as a version 2 server left it: no feature_names column.
+    r.stop();
+    {
+        sqlite3* db = nullptr;
+        ASSERT_EQ(sqlite3_open((r.root() / "state" / "library.sqlite3").c_str(), &db), SQLITE_OK);
+        char* error = nullptr;
+        const int rc = sqlite3_exec(db, "ALTER TABLE session_animations DROP COLUMN feature_names; PRAGMA user_version = 2;",
+                                    nullptr, nullptr, &error);
+        const std::string why = error ? error : "";
+        sqlite3_free(error);
+        sqlite3_close(db);
+        ASSERT_EQ(rc, SQLITE_OK) << why;
+    }
+    r.start();
+    c = r.client();
+    const Reply again = get(*c, base);
+    ASSERT_EQ(again.status, 200) << again.raw;
+    EXPECT_EQ(again.body["revision"], revision);
+    ASSERT_EQ(patch(*c, base + "/features/" + std::to_string(d.feature), json{{"name", "after the upgrade"}}).status, 200);
+    r.restart();
+    c = r.client();
+    const json features = get(*c, base + "/features").body;
+    EXPECT_TRUE(std::any_of(features.begin(), features.end(), [](const json& f) { return f["name"] == "after the upgrade"; }))
+        << features.dump().substr(0, 300);
+    EXPECT_EQ(sqlite_integrity(r.root() / "state" / "library.sqlite3"), "ok");
+}
+
+TEST(ServerDurable, AProceduralTargetIsGeneratedAgainWhenFirstAskedForWithItsPastes)
+{
+    Restartable r("procedural");
+    auto c = r.client();
+    const Detected d = load_and_detect(*c);
+    const Reply clip = post(*c, "/api/v1/clips", json{{"animation", d.id}, {"features", {d.feature}}});
+    ASSERT_EQ(clip.status, 201) << clip.raw;
+    const Reply plane = post(*c, "/api/v1/animations",
+                             json{{"name", "plane"}, {"procedural", {{"kind", "plane"}, {"size", 2}, {"resolution", 65}, {"frames", 30}}}});
+    ASSERT_EQ(plane.status, 202) << plane.raw;
+    const std::string id = plane.body["id"];
+    ASSERT_EQ(wait_job(*c, plane.body["job"])["state"], "done");
+    ASSERT_EQ(post(*c, "/api/v1/animations/" + id + "/pastes", json{{"clip", clip.body["id"]}, {"start_frame", 2}, {"position", {0, 0, 0}}}).status,
+              201);
+    const FrameAnswer before = frame(*c, id, 5, "");
+    const std::uint64_t revision = get(*c, "/api/v1/animations/" + id).body["revision"];
+
+    r.restart();
+    c = r.client();
+    // Listed at once, not generated before someone asks for it.
+    const Reply list = get(*c, "/api/v1/animations");
+    const auto listed = std::find_if(list.body.begin(), list.body.end(), [&](const json& a) { return a["id"] == id; });
+    ASSERT_NE(listed, list.body.end()) << list.raw;
+    EXPECT_EQ((*listed)["state"], "loading");
+    // The first request starts it (409 while it runs), then it is back as it was.
+    json a = get(*c, "/api/v1/animations/" + id).body;
+    for (int i = 0; i < 600 && a.value("state", "") != "ready"; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        a = get(*c, "/api/v1/animations/" + id).body;
+    }
+    ASSERT_EQ(a.value("state", ""), "ready") << a.dump();
+    EXPECT_EQ(a["revision"], revision);
+    EXPECT_EQ(frame(*c, id, 5, ""), before) << "the pasted frame of the generated plane differs after the restart";
 }

@@ -155,7 +155,7 @@ TEST(ServerEditedAttributes, PastedFramesGetAttributesOfTheirOwnVerticesAndUntou
     const std::uint64_t revision = get(*c, base).body["revision"];
     expect_problem(get(*c, frame_path(d.id, t, "attributes=curvature,colour")), 400, "unknown attribute");
     expect_problem(get(*c, frame_path(d.id, t, "format=obj&attributes=curvature")), 400, "attributes in OBJ");
-    expect_problem(get(*c, frame_path(d.id, int(frames), all)), 400, "frame out of range");
+    expect_problem(get(*c, frame_path(d.id, int(frames), all)), 404, "frame out of range");
     EXPECT_EQ(get(*c, base).body["revision"], revision);
 }
 

@@ -1,6 +1,7 @@
 // The error matrix of the REST API: for every route of the route table, its success answer and
 // each of 400 (bad JSON, wrong types, out of range), 401, 403 (another user's items) and 404
-// (unknown ids) that applies to it, asserted over HTTP with problem+json bodies whose detail names
+// (unknown ids, frames out of range) that applies to it (409s are the routes' own tests' and the
+// contract test's), asserted over HTTP with problem+json bodies whose detail names
 // the problem; a status that does not apply says why. A route added to the table without an entry
 // here fails the test. Every refused request is checked to leave the server's visible state as it
 // was (listings, revisions, histories, pastes, detection parameters, library, jobs).
@@ -55,6 +56,17 @@ using Column = std::variant<NotApplicable, std::function<std::vector<Probe>()>>;
 struct RouteCases {
     Column success, bad_request, unauthorized, forbidden, not_found;
 };
+
+/// `column`'s probes and `more`'s.
+Column also(const Column& column, std::function<std::vector<Probe>()> more)
+{
+    const auto first = std::get<1>(column);
+    return [first, more] {
+        std::vector<Probe> all = first();
+        for (Probe& p : more()) all.push_back(std::move(p));
+        return all;
+    };
+}
 
 /// Everything the probes refer to, made once through HTTP.
 struct World {
@@ -241,7 +253,6 @@ std::map<std::string, RouteCases> error_matrix(World& w)
                      {"name not a string", req(Who::admin, "POST", "/api/v1/users", json{{"name", 7}}), 400, "'name'"},
                      {"empty name", req(Who::admin, "POST", "/api/v1/users", json{{"name", ""}}), 400, "user name"},
                      {"name with a slash", req(Who::admin, "POST", "/api/v1/users", json{{"name", "a/b"}}), 400, "user name"},
-                     {"taken name", req(Who::admin, "POST", "/api/v1/users", json{{"name", "bob"}}), 400, "taken"},
                      {"unknown field", req(Who::admin, "POST", "/api/v1/users", json{{"name", "dan"}, {"admin", true}}), 400,
                       "unknown field 'admin'"}};
         },
@@ -301,13 +312,13 @@ std::map<std::string, RouteCases> error_matrix(World& w)
         RouteCases rc = on_animation("GET", "/frames/0", json());
         rc.success = [=, &w] { return P{{"frame 0 as PLY", req(A, "GET", anim() + "/frames/0?format=ply"), 200}}; };
         rc.bad_request = [=, &w] {
-            return P{{"t out of range", req(A, "GET", anim() + "/frames/30"), 400, "out of range"},
-                     {"t not a number", req(A, "GET", anim() + "/frames/x"), 400, "frame 'x'"},
+            return P{{"t not a number", req(A, "GET", anim() + "/frames/x"), 400, "frame 'x'"},
                      {"bad format", req(A, "GET", anim() + "/frames/0?format=stl"), 400, "'format'"},
                      {"bad edited", req(A, "GET", anim() + "/frames/0?edited=2"), 400, "'edited'"},
                      {"bad attribute", req(A, "GET", anim() + "/frames/0?attributes=colour"), 400, "colour"},
                      {"attributes in OBJ", req(A, "GET", anim() + "/frames/0?format=obj&attributes=region"), 400, "OBJ"}};
         };
+        rc.not_found = also(rc.not_found, [=, &w] { return P{{"t out of range", req(A, "GET", anim() + "/frames/30"), 404, "out of range"}}; });
         m["GET /api/v1/animations/{id}/frames/{t}"] = rc;
     }
 
@@ -339,12 +350,14 @@ std::map<std::string, RouteCases> error_matrix(World& w)
         rc.bad_request = [=, &w] {
             return P{{"bad JSON", req(A, "POST", anim() + "/paint", bad_json), 400, "not valid JSON"},
                      {"frame not an integer", req(A, "POST", anim() + "/paint", json{{"frame", "1"}, {"vertices", {0}}}), 400, "'frame'"},
-                     {"frame out of range", req(A, "POST", anim() + "/paint", json{{"frame", 30}, {"vertices", {0}}}), 400, "out of range"},
                      {"negative vertex", req(A, "POST", anim() + "/paint", json{{"frame", 1}, {"vertices", {-1}}}), 400, "vertices[]"},
                      {"bad mode", req(A, "POST", anim() + "/paint", json{{"frame", 1}, {"vertices", {0}}, {"mode", "xor"}}), 400, "'mode'"},
                      {"zero radius", req(A, "POST", anim() + "/paint", json{{"frame", 1}, {"center", {0, 0, 0}}, {"radius", 0}}), 400,
                       "'radius'"}};
         };
+        rc.not_found = also(rc.not_found, [=, &w] {
+            return P{{"frame out of range", req(A, "POST", anim() + "/paint", json{{"frame", 30}, {"vertices", {0}}}), 404, "out of range"}};
+        });
         m["POST /api/v1/animations/{id}/paint"] = rc;
     }
     {
@@ -381,11 +394,13 @@ std::map<std::string, RouteCases> error_matrix(World& w)
         rc.bad_request = [=, &w] {
             return P{{"bad JSON", req(A, "POST", anim() + "/pick", bad_json), 400, "not valid JSON"},
                      {"vertex not an integer", req(A, "POST", anim() + "/pick", json{{"frame", 0}, {"vertex", "0"}}), 400, "'vertex'"},
-                     {"frame out of range", req(A, "POST", anim() + "/pick", json{{"frame", 30}, {"vertex", 0}}), 400, "out of range"},
                      {"vertex out of range", req(A, "POST", anim() + "/pick", json{{"frame", 0}, {"vertex", 100000000}}), 400, "'vertex'"},
                      {"zero ray", req(A, "POST", anim() + "/pick", json{{"frame", 0}, {"ray", {{"origin", {0, 0, 5}}, {"direction", {0, 0, 0}}}}}),
                       400, "ray.direction"}};
         };
+        rc.not_found = also(rc.not_found, [=, &w] {
+            return P{{"frame out of range", req(A, "POST", anim() + "/pick", json{{"frame", 30}, {"vertex", 0}}), 404, "out of range"}};
+        });
         m["POST /api/v1/animations/{id}/pick"] = rc;
     }
 

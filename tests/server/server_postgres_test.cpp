@@ -127,7 +127,7 @@ TEST(ServerPostgres, LibraryFlowOverHttpAndASecondReplicaOnTheSameDatabase)
         const Reply carol = post(*two.client(admin_token), "/api/v1/users", json{{"name", "carol"}});
         ASSERT_EQ(carol.status, 201) << carol.raw;
         EXPECT_EQ(get(*one.client(carol.body["token"]), "/api/v1/me").body.value("user", ""), "carol");
-        expect_problem(post(*one.client(admin_token), "/api/v1/users", json{{"name", "carol"}}), 400, "a name taken on the other replica");
+        expect_problem(post(*one.client(admin_token), "/api/v1/users", json{{"name", "carol"}}), 409, "a name taken on the other replica");
         EXPECT_TRUE(two.stop()) << "replica two did not stop cleanly:\n" << read_text(scratch + "/two.log");
         EXPECT_TRUE(one.stop()) << "replica one did not stop cleanly:\n" << read_text(scratch + "/one.log");
     }

@@ -191,7 +191,7 @@ TEST(ServerAuth, TokensUsersAndProblems)
     expect_problem(post(*b, "/api/v1/users", json{{"name", "eve"}}), 403, "non-admin creates a user");
     expect_problem(post(*admin, "/api/v1/users", json{{"name", 7}}), 400, "wrong type");
     expect_problem(post(*admin, "/api/v1/users", std::string("{\"name\":")), 400, "bad JSON");
-    expect_problem(post(*admin, "/api/v1/users", json{{"name", "bob"}}), 400, "taken name");
+    expect_problem(post(*admin, "/api/v1/users", json{{"name", "bob"}}), 409, "taken name");
     expect_problem(get(*admin, "/api/v1/no/such/route"), 404, "unknown route");
 }
 
@@ -260,7 +260,7 @@ TEST(ServerAnimations, LoadListConfineAndProcedural)
                    "bad depth");
 
     // Frames: validation.
-    expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/30"), 400, "t out of range");
+    expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/30"), 404, "t out of range");
     expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/-1"), 400, "negative t");
     expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/x"), 400, "t not a number");
     expect_problem(get(*admin, "/api/v1/animations/" + id + "/frames/0?attributes=colour"), 400, "bad attribute");

@@ -114,7 +114,7 @@ TEST(ServerFlow, LoadDetectPickCopyPasteUndoEtagSseExportLibraryCut)
     const Reply pick = post(*c, base + "/pick", json{{"frame", d.frame}, {"vertex", d.vertex}});
     ASSERT_EQ(pick.status, 200) << pick.raw;
     EXPECT_EQ(pick.body["feature"], d.feature);
-    expect_problem(post(*c, base + "/pick", json{{"frame", 30}, {"vertex", 0}}), 400, "frame out of range");
+    expect_problem(post(*c, base + "/pick", json{{"frame", 30}, {"vertex", 0}}), 404, "frame out of range");
     expect_problem(post(*c, base + "/pick", json{{"frame", 0}, {"vertex", 100000000}}), 400, "vertex out of range");
     expect_problem(post(*c, base + "/pick", json{{"frame", 0}}), 400, "neither vertex nor ray");
     expect_problem(post(*c, base + "/pick", json{{"frame", 0}, {"ray", {{"origin", {0, 0, 5}}, {"direction", {0, 0, 0}}}}}),
@@ -476,7 +476,7 @@ TEST(ServerConcurrency, ReadersSeeConsistentRevisionsWhileAWriterPastesAndUndoes
                                     std::string("{\"clip\":\"" + cid + "\",\"rotation\":[0,0,0,0]}"),
                                     std::string("{\"clip\":\"" + cid + "\",\"trajectory\":{\"x\":[1,2,3]}}")})
         EXPECT_EQ(post(*c, base + "/pastes", body).status, 400) << body;
-    EXPECT_EQ(post(*c, base + "/paint", std::string("{\"frame\":99,\"vertices\":[1]}")).status, 400);
+    EXPECT_EQ(post(*c, base + "/paint", std::string("{\"frame\":99,\"vertices\":[1]}")).status, 404);
     EXPECT_EQ(put(*c, base + "/detection", json{{"morphology", "close"}}).status, 400);
     EXPECT_NE(patch(*c, base + "/pastes/p1", json{{"scale", "big"}}).status, 200);
     EXPECT_EQ(get(*c, base).body["revision"], before);
