@@ -681,6 +681,31 @@ describe('browser editor', { timeout: 840000 }, () => {
 		await page.locator('#paint').uncheck();
 	});
 
+	it('each listed feature shows its name or label; the boundary switch lists the domain\'s boundary and hides it again', async () => {
+		const id = await animationId();
+		const rowTexts = () => page.locator('#feature-list tbody tr td:first-child').allTextContents();
+		const offered = (await server.api('GET', `/animations/${id}/features?include_noise=1`)).body;
+		const expectedRows = (list) => list.filter((f) => !f.noise).map((f) => f.name || f.label || String(f.id));
+		assert.ok(offered.every((f) => ['closed drop', 'splash or crown', 'wave'].includes(f.label)), `labels: ${offered.map((f) => f.label)}`);
+		await page.waitForFunction((n) => document.querySelectorAll('#feature-list tbody tr').length >= n, expectedRows(offered).length);
+		const before = await rowTexts();
+		for (const text of expectedRows(offered)) assert.ok(before.includes(text), `the list shows '${text}': ${before}`);
+		assert.ok(!before.includes('boundary'), 'no boundary feature by default');
+
+		const all = (await server.api('GET', `/animations/${id}/features?include_noise=1&include_boundary=1`)).body;
+		const walls = all.filter((f) => f.boundary && !f.noise);
+		assert.ok(walls.length > 0, 'the demo tank has its wall meniscus as a boundary feature');
+		assert.ok(walls.every((f) => f.label === 'boundary'));
+		const listed = page.waitForResponse((r) => r.url().includes('/features?') && r.url().includes('include_boundary=1'));
+		await page.locator('#show-boundary').check();
+		assert.equal((await listed).status(), 200);
+		await page.waitForFunction((n) => document.querySelectorAll('#feature-list tbody tr').length === n, before.length + walls.length);
+		const withWalls = await rowTexts();
+		assert.equal(withWalls.filter((t) => t === 'boundary').length, walls.length, `boundary rows: ${withWalls}`);
+		await page.locator('#show-boundary').uncheck();
+		await page.waitForFunction((n) => document.querySelectorAll('#feature-list tbody tr').length === n, before.length);
+	});
+
 	it('the form loads a sequence from the data root, with progress, and opens it', async () => {
 		const old = await animationId();
 		await page.evaluate(() => {

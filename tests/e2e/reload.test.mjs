@@ -36,6 +36,9 @@ describe('browser editor across a server restart', { timeout: 600000 }, () => {
 
 	it('reloads after a restart and goes on editing the same paste', async () => {
 		await open();
+		// The page detects the demo's features when it first opens it: that change ends first (under
+		// ASan it can outlast the paste below, and its revision would come after the one read).
+		await page.waitForFunction(() => window.__stsculpt.editor.detected, null, { timeout: READY_MS });
 		const id = await page.evaluate(() => window.__stsculpt.editor.animationId);
 		// A clip and a paste through the API (the browser tests of editor.test.mjs make them by hand).
 		const clipBytes = readFileSync(path.join(repoRoot, 'tests/data/clips/v1_0_small.stsclip'));

@@ -26,13 +26,10 @@
 ///   their cut is tighter: split_epsilon = 0.001 admits centres about 4% of L(M) apart
 ///   (w_d (d / l)^2 <= 0.001), the path links' epsilon = 0.003 about 7%.
 ///
-/// The cut: at the paper's 0.3 every pair of frame features within 0.7 L(M) is admitted, so the
-/// matching alone decides, and a track that ends continues into whatever piece is left anywhere
-/// in the domain (on splash-flip-64 the crown, once broken up, went on through ripples across the
-/// tank until frame 43). A connected feature would grow through such links. The default 0.003
-/// keeps links within 7% of L(M) per frame, 1.4 times the fastest step in the real data (the
-/// falling drop of splash-flip-64, 5%); on the synthetic tracks of the tests both path covers
-/// score better with it than with 0.3 (core/README.md, "Aggregation on synthetic tracks").
+/// The cut: the default epsilon 0.003 keeps links within about 7% of L(M) per frame; the paper's
+/// 0.3 admits every pair within 0.7 L(M), through which a connected feature would grow across the
+/// domain. Why these values, measured on the real data and on synthetic tracks: core/README.md,
+/// "Detection defaults" and "Aggregation on synthetic tracks".
 ///
 /// \cite Space-time sculpting of liquid animation, section 4.3.
 

@@ -41,10 +41,10 @@ struct EditedAttributeOptions {
     float characteristic_length = 1.0f;
     /// An edited vertex within coincidence_tolerance * L(M) of an input vertex coincides with it.
     /// 1e-5 is the weld tolerance of stitched insertion (relative to L(S) there): a part cut and
-    /// pasted back in place comes back within it. On splash-flip-64 the median edge is 4.8e-3 L(M)
-    /// and 99.9% of the edges are longer than 5e-5 L(M), so a vertex that truly moved is not taken
-    /// for its old self; an unmoved vertex is at distance 0 from itself, so the sliver edges (down
-    /// to 3e-7 L(M)) never give it a neighbour's label.
+    /// pasted back in place comes back within it. It is far below the edge lengths of liquid
+    /// meshes (core/README.md, "Attributes of edited frames"), so a vertex that truly moved is not
+    /// taken for its old self; an unmoved vertex is at distance 0 from itself, so sliver edges
+    /// never give it a neighbour's label.
     float coincidence_tolerance = 1e-5f;
     bool with_curvature = true;  ///< fill EditedAttributes::curvature
     bool with_region = true;     ///< fill EditedAttributes::region
