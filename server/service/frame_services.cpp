@@ -1,7 +1,6 @@
 // The frame routes of Services: ETags, and frames encoded as Draco, PLY or OBJ with their
 // per-vertex attributes, through the LRU cache (frame_cache.h).
 #include <algorithm>
-#include <cstring>
 #include <string>
 #include <vector>
 

@@ -14,6 +14,8 @@ import { fileURLToPath } from "node:url";
 import { Validator } from "@seriousme/openapi-schema-validator";
 import { parse } from "yaml";
 
+import { schemaValidators } from "./schemas.mjs";
+
 const here = dirname(fileURLToPath(import.meta.url));
 const specPath = resolve(here, "../../proto/openapi.yaml");
 const serverBin = process.env.STSCULPT_SERVER_BIN
@@ -234,16 +236,8 @@ test("(d) lint: nullable only beside a type, tags described, no licence without 
   assert.deepEqual(wrong, []);
 });
 
-test("(d) lint: every example is valid against its schema", async () => {
-  const { default: Ajv } = await import("ajv-draft-04");
-  const { default: addFormats } = await import("ajv-formats");
-  const ajv = new Ajv({ strict: false, allErrors: true });
-  addFormats(ajv);
-  ajv.addSchema({ components: spec.components }, "openapi");
-  const anchored = (s) =>
-    Array.isArray(s) ? s.map(anchored)
-      : s && typeof s === "object" ? Object.fromEntries(Object.entries(s).map(([k, v]) => [k, k === "$ref" && typeof v === "string" ? `openapi${v}` : anchored(v)]))
-      : s;
+test("(d) lint: every example is valid against its schema", () => {
+  const schemas = schemaValidators(spec);
   const invalid = [];
   let checked = 0;
   for (const { schema, where, examples } of schemasWithExamples(spec)) {
@@ -253,9 +247,9 @@ test("(d) lint: every example is valid against its schema", async () => {
     });
     for (const { at, schema: s, value } of all) {
       if (s.type === "string" && s.format === "binary") continue;
-      const validate = ajv.compile(anchored(s));
+      const validate = schemas.compile(s);
       ++checked;
-      if (!validate(value)) invalid.push(`${at}: ${ajv.errorsText(validate.errors)}`);
+      if (!validate(value)) invalid.push(`${at}: ${schemas.errorsText(validate)}`);
     }
   }
   assert.ok(checked > 20, `only ${checked} examples found`);

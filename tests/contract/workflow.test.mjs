@@ -11,11 +11,10 @@ import { readFileSync } from "node:fs";
 import { dirname, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
 
-import Ajv from "ajv-draft-04";
-import addFormats from "ajv-formats";
 import { parse } from "yaml";
 
 import { scratch, startServer } from "../e2e/server.mjs";
+import { schemaValidators } from "./schemas.mjs";
 
 const here = dirname(fileURLToPath(import.meta.url));
 const spec = parse(readFileSync(resolve(here, "../../proto/openapi.yaml"), "utf8"));
@@ -23,23 +22,11 @@ const METHODS = ["get", "put", "post", "delete", "patch"];
 
 // ---- the document as validators
 
-const ajv = new Ajv({ strict: false, allErrors: true });
-addFormats(ajv);
-ajv.addSchema({ components: spec.components }, "openapi");
-
-/** A copy of `schema` whose local references point into the schema registered as "openapi". */
-function anchored(schema) {
-  if (Array.isArray(schema)) return schema.map(anchored);
-  if (!schema || typeof schema !== "object") return schema;
-  const out = {};
-  for (const [k, v] of Object.entries(schema))
-    out[k] = k === "$ref" && typeof v === "string" && v.startsWith("#/") ? `openapi${v}` : anchored(v);
-  return out;
-}
+const schemas = schemaValidators(spec);
 
 const compiled = new Map();
 function validatorFor(where, schema) {
-  if (!compiled.has(where)) compiled.set(where, ajv.compile(anchored(schema)));
+  if (!compiled.has(where)) compiled.set(where, schemas.compile(schema));
   return compiled.get(where);
 }
 
@@ -100,7 +87,7 @@ function check(method, pathname, res, text) {
   }
   const validate = validatorFor(`${method} ${route.template} ${res.status} ${type}`, schema);
   if (!validate(body))
-    problems.push(`${where}: body does not match the schema: ${ajv.errorsText(validate.errors)}; body ${JSON.stringify(body).slice(0, 300)}`);
+    problems.push(`${where}: body does not match the schema: ${schemas.errorsText(validate)}; body ${JSON.stringify(body).slice(0, 300)}`);
 }
 
 /** Records a status other than `status` as a problem (so one run lists every disagreement). */
@@ -214,9 +201,11 @@ test("a full workflow answers as openapi.yaml documents it", { timeout: 600000 }
   const painted = await call("POST", `/animations/${id}/paint`, { body: { frame: longest.start, vertices: [0, 1, 2], mode: "add" } });
   assert.equal(painted.status, 200);
   expect(await call("POST", `/animations/${id}/paint`, { body: { frame: 999, vertices: [0], mode: "add" } }), 404, "paint on a frame out of range");
-  const vertexOf = longest.frames?.[0]?.vertex;
-  const pick = await call("POST", `/animations/${id}/pick`, { body: vertexOf !== undefined ? { frame: longest.start, vertex: vertexOf } : { frame: longest.start, ray: { origin: [0.5, 0.5, 5], direction: [0, 0, -1] } } });
+  // A click straight down onto the centre of the feature's first frame hits the surface.
+  const [cx, cy] = longest.frames[0].center;
+  const pick = await call("POST", `/animations/${id}/pick`, { body: { frame: longest.start, ray: { origin: [cx, cy, 5], direction: [0, 0, -1] } } });
   assert.equal(pick.status, 200);
+  assert.notEqual(pick.body.vertex, null, `the ray hits the surface: ${JSON.stringify(pick.body)}`);
   expect(await call("POST", `/animations/${id}/pick`, { body: { frame: 500, ray: { origin: [0, 0, 5], direction: [0, 0, -1] } } }), 404, "pick on a frame out of range");
   const refreshed = (await call("GET", `/animations/${id}/features`)).body;
   const target = refreshed.reduce((a, f) => (!a || f.end - f.start > a.end - a.start ? f : a), null);
