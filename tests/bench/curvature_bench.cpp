@@ -71,19 +71,6 @@ void BM_Curvature(benchmark::State& state)
 }
 BENCHMARK(BM_Curvature)->Unit(benchmark::kMillisecond);
 
-void BM_CurvatureWithNormals(benchmark::State& state)
-{
-    const TriangleMesh& mesh = bench_frame();
-    std::vector<float> curv;
-    std::vector<Vec3f> normals;
-    for (auto _ : state) {
-        vertex_curvature(mesh, curv, {}, &normals);
-        benchmark::DoNotOptimize(curv.data());
-    }
-    set_counters(state);
-}
-BENCHMARK(BM_CurvatureWithNormals)->Unit(benchmark::kMillisecond);
-
 void BM_VertexAdjacency(benchmark::State& state)
 {
     for (auto _ : state) benchmark::DoNotOptimize(vertex_adjacency(bench_frame()));

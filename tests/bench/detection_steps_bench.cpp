@@ -1,5 +1,5 @@
 // Per-frame detection broken down by step (adjacency, raw curvature, the wall band, diffusion, the
-// region, components with statistics) on one frame of wake-diag-flip (~25k vertices) and of
+// region, components with statistics) and all of them in a row on one frame of wake-diag-flip (~25k vertices) and of
 // splash-flip-64 (~50k), one core; aggregation of the whole wake sequence per method; and the whole
 // wake sequence detected from scratch. Arg 0: wake-diag-flip, 1: splash-flip-64.
 #include <benchmark/benchmark.h>
@@ -80,12 +80,27 @@ void BM_ComponentsAndStats(benchmark::State& state)
     for (auto _ : state)
         benchmark::DoNotOptimize(frame_features(*f.mesh, f.adjacency, f.region, nullptr, {.curvature = f.diffused, .wall_band = f.band}));
 }
+void BM_WholeFrame(benchmark::State& state)
+{
+    // Every step above on the frame, one after another, as the detector runs them on a new frame.
+    StepInputs& f = frame(state.range(0));
+    const DetectionParameters p;
+    for (auto _ : state) {
+        const VertexAdjacency adjacency = vertex_adjacency(*f.mesh);
+        const std::vector<float> raw = vertex_curvature(*f.mesh, {.length_scale = f.l});
+        const VertexMask band = domain_wall_band(*f.mesh, f.domain);
+        const std::vector<float> diffused = diffuse_curvature(raw, adjacency, {.iterations = p.beta, .lambda = p.lambda});
+        const VertexMask region = detection_region(diffused, *f.mesh, adjacency, p);
+        benchmark::DoNotOptimize(frame_features(*f.mesh, adjacency, region, nullptr, {.curvature = diffused, .wall_band = band}));
+    }
+}
 BENCHMARK(BM_Adjacency)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RawCurvature)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WallBand)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Diffusion)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Region)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ComponentsAndStats)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WholeFrame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_AggregateWake(benchmark::State& state)
 {

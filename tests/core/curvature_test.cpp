@@ -265,17 +265,6 @@ TEST(Curvature, BoundaryPolicy)
         }
 }
 
-TEST(Curvature, NormalsReturnedOnTheWayMatchVertexNormals)
-{
-    const TriangleMesh sphere = test::icosphere(3, 1.5f);
-    std::vector<float> curv;
-    std::vector<Vec3f> normals;
-    vertex_curvature(sphere, curv, {}, &normals);
-    const auto expected = vertex_normals(sphere);
-    ASSERT_EQ(normals.size(), expected.size());
-    for (std::size_t v = 0; v < normals.size(); ++v) EXPECT_EQ(normals[v], expected[v]);
-}
-
 TEST(Curvature, DegenerateTrianglesAndIsolatedVerticesAreFinite)
 {
     TriangleMesh m = test::icosphere(3, 1.0f);
@@ -612,14 +601,9 @@ TEST(CurvatureRealData, SplashFramesAreFiniteEverywhere)
     ASSERT_GT(o.length_scale, 0.0f);
     for (const TriangleMesh& frame : frames) {
         std::vector<float> curv;
-        std::vector<Vec3f> normals;
-        vertex_curvature(frame, curv, o, &normals);
+        vertex_curvature(frame, curv, o);
         ASSERT_EQ(curv.size(), frame.vertex_count());
         EXPECT_TRUE(all_finite(curv));
-        for (const Vec3f& n : normals) {
-            const float length = norm(n);
-            EXPECT_TRUE(length == 0.0f || std::fabs(length - 1.0f) < 1e-4f);
-        }
         const auto diffused = diffuse_curvature(curv, vertex_adjacency(frame));
         EXPECT_TRUE(all_finite(diffused));
         // The liquid is mostly a flat pool: the typical value is far below the droplets' and the

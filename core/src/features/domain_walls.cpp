@@ -4,6 +4,7 @@
 #include <string>
 
 #include "stsculpt/error.h"
+#include "../multiversion.h"
 
 namespace stsculpt {
 
@@ -21,7 +22,7 @@ float typical_edge_length(const TriangleMesh& mesh)
     return count ? static_cast<float>(std::sqrt(sum / double(count))) : 0.0f;
 }
 
-VertexMask domain_wall_band(const TriangleMesh& mesh, const BoundingBox& domain, const DomainWallOptions& options)
+STSCULPT_MULTIVERSION VertexMask domain_wall_band(const TriangleMesh& mesh, const BoundingBox& domain, const DomainWallOptions& options)
 {
     for (float v : {options.contact_edges, options.min_contact_share, options.band_edges})
         if (!(v >= 0) || !std::isfinite(v)) throw UsageError("domain walls: options must be finite and >= 0, got " + std::to_string(v));

@@ -55,8 +55,10 @@ VertexComponents connected_components(const VertexMask& region, const VertexAdja
     VertexComponents result;
     result.labels.assign(n, no_component);
     // One queue for all searches: each vertex enters it at most once, so head/tail indices into a
-    // preallocated array replace a deque and its allocations.
-    std::vector<std::uint32_t> queue(n);
+    // preallocated array replace a deque and its allocations. Kept per thread, as the adjacency's
+    // scratch is (topology.h): a sequence's frames reuse its pages.
+    thread_local std::vector<std::uint32_t> queue;
+    if (queue.size() < n) queue.resize(n);
     std::int32_t next_label = 0;
     // Seeding in ascending vertex order is what numbers components by their lowest vertex.
     for (std::uint32_t seed = 0; seed < n; ++seed) {
@@ -127,27 +129,12 @@ FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacenc
         if (!inputs.wall_band.empty()) f.wall_vertex_count += inputs.wall_band[v] != 0 ? 1 : 0;
     }
 
-    // Edge parity lives in the adjacency's slots (one per directed neighbour entry; the edge (a, b)
-    // uses a's row with a < b), so no edge hash map is needed. An odd-edge counter per component,
-    // updated at each toggle, gives "every edge shared by an even number of faces" in this same pass.
-    std::vector<std::uint8_t> edge_parity(adjacency.neighbors.size(), 0);
-    auto toggle_edge = [&](std::uint32_t a, std::uint32_t b, ComponentSums& s) {
-        // A face with a repeated corner (readers drop them; hand-built meshes may not) has no edge
-        // from a vertex to itself; its other two edges coincide and cancel.
-        if (a == b) return;
-        if (a > b) std::swap(a, b);
-        const auto row = adjacency.neighbors_of(a);
-        // Rows are sorted: b's slot is the number of entries below it. Counting without an early exit
-        // avoids a data-dependent branch per entry.
-        std::size_t i = 0;
-        for (std::uint32_t x : row) i += x < b ? 1 : 0;
-        if (i == row.size() || row[i] != b) throw_missing_edge(a, b);
-        std::uint8_t& parity = edge_parity[adjacency.offsets[a] + i];
-        parity ^= 1;
-        s.odd_edges += parity != 0 ? 1 : -1;
-    };
-
-    for (const Triangle& t : mesh.triangles) {
+    // Faces inside one part: sums here; their edges are checked below for the parts that have no
+    // border face (only those can be closed), so the big open parts (a crown, a wall meniscus) skip
+    // the edge search.
+    std::vector<std::uint32_t> inner_faces;
+    for (std::uint32_t face = 0; face < mesh.triangles.size(); ++face) {
+        const Triangle& t = mesh.triangles[face];
         const std::int32_t la = labels[t[0]], lb = labels[t[1]], lc = labels[t[2]];
         if (la != lb || lb != lc) {
             // A face joining a member to a non-member: that member lies on the border of its part.
@@ -171,6 +158,35 @@ FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacenc
         s.weighted_corner_sum.z += double_area * (a.z + b.z + c.z);
         s.signed_volume_6 += dot(a, cross(b, c));
         ++s.faces;
+        inner_faces.push_back(face);
+    }
+
+    // A border-free part is closed when every edge is shared by an even number of its faces. Edge
+    // parity lives in the adjacency's slots (one per directed neighbour entry; the edge (a, b) uses
+    // a's row with a < b), so no edge hash map is needed; an odd-edge counter per part, updated at
+    // each toggle, gives the answer in the same pass.
+    bool any_border_free = false;
+    for (const ComponentSums& s : sums) any_border_free = any_border_free || (!s.has_border && s.faces > 0);
+    if (!any_border_free) inner_faces.clear();
+    std::vector<std::uint8_t> edge_parity(inner_faces.empty() ? 0 : adjacency.neighbors.size(), 0);
+    auto toggle_edge = [&](std::uint32_t a, std::uint32_t b, ComponentSums& s) {
+        // A face with a repeated corner (readers drop them; hand-built meshes may not) has no edge
+        // from a vertex to itself; its other two edges coincide and cancel.
+        if (a == b) return;
+        if (a > b) std::swap(a, b);
+        const auto row = adjacency.neighbors_of(a);
+        // b's slot in a's row, found without an early exit (a data-dependent branch per entry).
+        std::size_t i = row.size();
+        for (std::size_t k = 0; k < row.size(); ++k) i = row[k] == b ? k : i;
+        if (i == row.size()) throw_missing_edge(a, b);
+        std::uint8_t& parity = edge_parity[adjacency.offsets[a] + i];
+        parity ^= 1;
+        s.odd_edges += parity != 0 ? 1 : -1;
+    };
+    for (std::uint32_t face : inner_faces) {
+        const Triangle& t = mesh.triangles[face];
+        ComponentSums& s = sums[static_cast<std::size_t>(labels[t[0]])];
+        if (s.has_border) continue;
         toggle_edge(t[0], t[1], s);
         toggle_edge(t[1], t[2], s);
         toggle_edge(t[2], t[0], s);

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "stsculpt/error.h"
+#include "../multiversion.h"
 
 namespace stsculpt {
 namespace {
@@ -34,7 +35,8 @@ constexpr std::uint64_t mix(std::uint64_t x)
 }
 
 template <bool track_fans>
-void accumulate_faces(const TriangleMesh& mesh, float max_cot, std::vector<VertexSums>& sums)
+[[gnu::always_inline]] inline void accumulate_faces(const TriangleMesh& mesh, float max_cot, std::vector<VertexSums>& sums,
+                                                    const std::uint64_t* hash)
 {
     const Vec3f* p = mesh.positions.data();
     VertexSums* s = sums.data();
@@ -47,7 +49,7 @@ void accumulate_faces(const TriangleMesh& mesh, float max_cot, std::vector<Verte
         s[b].normal += n;
         s[c].normal += n;
         if constexpr (track_fans) {
-            const std::uint64_t ha = mix(a), hb = mix(b), hc = mix(c);
+            const std::uint64_t ha = hash[a], hb = hash[b], hc = hash[c];
             s[a].fan += hb - hc;
             s[b].fan += hc - ha;
             s[c].fan += ha - hb;
@@ -102,8 +104,8 @@ ValueRange percentile_range(std::vector<float>& sample, float percentile)
 
 } // namespace
 
-void vertex_curvature(const TriangleMesh& mesh, std::vector<float>& curvature,
-                      const CurvatureOptions& options, std::vector<Vec3f>* normals)
+STSCULPT_MULTIVERSION void vertex_curvature(const TriangleMesh& mesh, std::vector<float>& curvature,
+                                            const CurvatureOptions& options)
 {
     if (!std::isfinite(options.length_scale))
         throw UsageError("curvature: length_scale must be finite");
@@ -116,18 +118,21 @@ void vertex_curvature(const TriangleMesh& mesh, std::vector<float>& curvature,
     thread_local std::vector<VertexSums> sums;
     sums.assign(n, VertexSums{});
     const bool zero_boundary = options.boundary == BoundaryCurvature::zero;
-    if (zero_boundary)
-        accumulate_faces<true>(mesh, options.max_cotangent, sums);
-    else
-        accumulate_faces<false>(mesh, options.max_cotangent, sums);
+    if (zero_boundary) {
+        // Each vertex's hash computed once rather than at each of its (about six) corners.
+        thread_local std::vector<std::uint64_t> hash;
+        hash.resize(n);
+        for (std::size_t v = 0; v < n; ++v) hash[v] = mix(v);
+        accumulate_faces<true>(mesh, options.max_cotangent, sums, hash.data());
+    } else {
+        accumulate_faces<false>(mesh, options.max_cotangent, sums, nullptr);
+    }
 
     curvature.resize(n);
-    if (normals) normals->resize(n);
     for (std::size_t v = 0; v < n; ++v) {
         const VertexSums& s = sums[v];
         Vec3f unit = normalized(s.normal);
         if (!is_finite(unit)) unit = Vec3f{};
-        if (normals) (*normals)[v] = unit;
         // Delta_pos = laplacian / (2 area); see the header for the sign.
         float value = 0.0f;
         if (s.area > 0.0f && !(zero_boundary && s.fan != 0))
@@ -143,7 +148,7 @@ std::vector<float> vertex_curvature(const TriangleMesh& mesh, const CurvatureOpt
     return curvature;
 }
 
-std::vector<float> diffuse_curvature(std::span<const float> values, const VertexAdjacency& adjacency,
+STSCULPT_MULTIVERSION std::vector<float> diffuse_curvature(std::span<const float> values, const VertexAdjacency& adjacency,
                                      const CurvatureDiffusionOptions& options)
 {
     if (values.size() != adjacency.vertex_count())

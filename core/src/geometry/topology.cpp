@@ -51,12 +51,12 @@ VertexAdjacency vertex_adjacency(const TriangleMesh& mesh)
         cursor[d] += 2;
     }
 
-    // Deduplicated, sorted and compacted in place towards the front of the scratch: the compacted
-    // rows end at or before the current row's start, so writing never overtakes reading. A
-    // neighbour already in the row is recognised by last_row[w] == v, without a branch (each
-    // neighbour of a manifold vertex comes twice, so a branch would be a coin toss); seeding
-    // last_row[v] = v drops v itself, which a degenerate face (a repeated corner) would list.
-    // The rows left (about six) are sorted by insertion.
+    // Deduplicated and compacted in place towards the front of the scratch: the compacted rows end
+    // at or before the current row's start, so writing never overtakes reading. A neighbour already
+    // in the row is recognised by last_row[w] == v, without a branch (each neighbour of a manifold
+    // vertex comes twice, so a branch would be a coin toss); seeding last_row[v] = v drops v itself,
+    // which a degenerate face (a repeated corner) would list. Rows are not sorted: no user needs the
+    // order, and sorting them took a fifth of the time.
     last_row.assign(n, ~std::uint32_t{0});
     std::uint32_t* seen = last_row.data();
     VertexAdjacency result;
@@ -74,12 +74,6 @@ VertexAdjacency vertex_adjacency(const TriangleMesh& mesh)
             *last = w;
             last += seen[w] != v ? 1 : 0;
             seen[w] = v;
-        }
-        for (std::uint32_t* i = first + 1; i < last; ++i) {
-            const std::uint32_t x = *i;
-            std::uint32_t* j = i;
-            for (; j > first && *(j - 1) > x; --j) *j = *(j - 1);
-            *j = x;
         }
         written = static_cast<std::uint32_t>(last - c);
         result.offsets[v + 1] = written;

@@ -58,7 +58,7 @@ std::vector<std::uint32_t> path_between(const VertexAdjacency& adjacency, std::u
 {
     if (a == b) return {};
     const auto near = adjacency.neighbors_of(a);
-    if (std::binary_search(near.begin(), near.end(), b)) return {};
+    if (std::find(near.begin(), near.end(), b) != near.end()) return {};
     constexpr std::size_t search_limit = 4096;
     std::unordered_map<std::uint32_t, std::uint32_t> parent{{a, a}};
     std::vector<std::uint32_t> queue{a};

@@ -77,11 +77,8 @@ struct CurvatureOptions {
 /// \throw UsageError when length_scale is not finite or max_cotangent is not positive.
 std::vector<float> vertex_curvature(const TriangleMesh& mesh, const CurvatureOptions& options = {});
 
-/// \brief vertex_curvature() into `curvature` (resized), reusing the caller's buffer; when
-///        `normals` is not null, the unit area-weighted vertex normals computed on the way are
-///        stored there too (the same values as vertex_normals()).
-void vertex_curvature(const TriangleMesh& mesh, std::vector<float>& curvature,
-                      const CurvatureOptions& options = {}, std::vector<Vec3f>* normals = nullptr);
+/// \brief vertex_curvature() into `curvature` (resized), reusing the caller's buffer.
+void vertex_curvature(const TriangleMesh& mesh, std::vector<float>& curvature, const CurvatureOptions& options = {});
 
 struct CurvatureDiffusionOptions {
     /// beta, the number of diffusion steps; each widens the averaging footprint by one ring.

@@ -15,7 +15,8 @@
 
 namespace stsculpt {
 
-/// neighbors[offsets[v] .. offsets[v + 1]) are v's neighbours, sorted and unique, v excluded.
+/// neighbors[offsets[v] .. offsets[v + 1]) are v's neighbours, unique, v excluded, in the order
+/// of the first face that lists each (not sorted).
 struct VertexAdjacency {
     std::vector<std::uint32_t> offsets;  ///< vertex_count + 1 entries
     std::vector<std::uint32_t> neighbors;
