@@ -322,12 +322,17 @@ paths:
             X-Attributes:
               description: |
                 Draco and PLY responses: the attributes in attribute order after the position,
-                comma-separated, each `name:components:encoding`, where encoding is `float32`
-                (unquantised) or `float32qN` (quantised to N bits by Draco), e.g.
-                `curvature:1:float32q10,region:1:float32q10`. Empty when no attribute was
-                requested. `feature` is the index of the vertex's feature in
-                `GET /api/v1/animations/{id}/features` (-1 outside every feature); when it is
-                requested every attribute is sent unquantised (`float32`) so indices stay exact.
+                comma-separated, each `name:components:encoding`, e.g.
+                `curvature:1:float32q8,region:1:uint8,feature:1:int16`. Empty when no attribute
+                was requested. In Draco, an attribute whose values in this frame are all integers
+                (`region`, `feature`) travels exactly as the narrowest of `uint8`, `int16` and
+                `int32` that holds them; other values are `float32qN` (quantised by Draco to N
+                bits over the frame's range of the attribute, `--draco-attribute-bits`) or
+                `float32` (unquantised). Draco's `curvature` is clamped to the interval the
+                colour maps show, from the detection's `color_range`: [min(signed low,
+                -magnitude high), max(signed high, magnitude high)]. PLY carries every attribute
+                as exact `float32`. `feature` is the index of the vertex's feature in
+                `GET /api/v1/animations/{id}/features` (-1 outside every feature).
               schema: { type: string }
             X-Revision:
               description: The animation's revision the frame was evaluated at.

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <memory>
 #include <string_view>
+#include <type_traits>
 #include <utility>
 
 #include <draco/compression/decode.h>
@@ -36,9 +37,49 @@ bool valid_attribute_name(std::string_view name)
     return true;
 }
 
-std::string encoding_name(int attribute_bits)
+/// How one attribute travels: integers exactly in the narrowest Draco integer type that holds them
+/// (Draco predicts and entropy-codes those losslessly: a 0/1 mask or a small label costs a fraction
+/// of a bit per vertex where neighbours agree), anything else as float32, quantised or not.
+struct ValueEncoding {
+    draco::DataType type = draco::DT_FLOAT32;
+    std::string name;
+};
+
+ValueEncoding value_encoding(const VertexAttribute& a, int attribute_bits)
 {
-    return attribute_bits > 0 ? "float32q" + std::to_string(attribute_bits) : "float32";
+    float low = 0, high = 0;
+    bool integers = true;
+    for (const float v : a.values) {
+        if (!(std::isfinite(v) && v == std::nearbyint(v))) {
+            integers = false;
+            break;
+        }
+        low = std::min(low, v);
+        high = std::max(high, v);
+    }
+    if (integers && high <= 255.0f && low >= 0.0f) return {draco::DT_UINT8, "uint8"};
+    if (integers && high <= 32767.0f && low >= -32768.0f) return {draco::DT_INT16, "int16"};
+    // 2^31 as a float: every float below it in magnitude converts to int32 exactly.
+    if (integers && high < 2147483648.0f && low >= -2147483648.0f) return {draco::DT_INT32, "int32"};
+    return {draco::DT_FLOAT32, attribute_bits > 0 ? "float32q" + std::to_string(attribute_bits) : "float32"};
+}
+
+std::string type_name(draco::DataType type)
+{
+    switch (type) {
+    case draco::DT_UINT8: return "uint8";
+    case draco::DT_INT16: return "int16";
+    case draco::DT_INT32: return "int32";
+    default: return "float32";
+    }
+}
+
+draco::DataType integer_encoding(std::string_view encoding)
+{
+    if (encoding == "uint8") return draco::DT_UINT8;
+    if (encoding == "int16") return draco::DT_INT16;
+    if (encoding == "int32") return draco::DT_INT32;
+    return draco::DT_INVALID;
 }
 
 void check_options(const DracoOptions& options)
@@ -83,28 +124,48 @@ void check_mesh(const TriangleMesh& mesh, const std::vector<const VertexAttribut
     }
 }
 
-/// Adds a float32 attribute whose value i belongs to point i (identity mapping): Draco then
-/// carries each value with its point through every reordering it does. `kept` lists the input
-/// vertex of each point, or is empty when points are the input vertices one to one.
-int add_float_attribute(draco::Mesh& dm, draco::GeometryAttribute::Type type, int components, const float* values,
-                        std::size_t vertices, const std::vector<std::uint32_t>& kept)
+/// Adds an attribute whose value i belongs to point i (identity mapping): Draco then carries each
+/// value with its point through every reordering it does. `kept` lists the input vertex of each
+/// point, or is empty when points are the input vertices one to one. The values are converted to
+/// T, which holds them exactly (value_encoding).
+template <typename T>
+int add_attribute(draco::Mesh& dm, draco::GeometryAttribute::Type type, draco::DataType data_type, int components,
+                  const float* values, std::size_t vertices, const std::vector<std::uint32_t>& kept)
 {
     const std::size_t points = kept.empty() ? vertices : kept.size();
-    const std::size_t value_bytes = sizeof(float) * static_cast<std::size_t>(components);
+    const auto width = static_cast<std::size_t>(components);
+    const std::size_t value_bytes = sizeof(T) * width;
     draco::GeometryAttribute ga;
-    ga.Init(type, nullptr, static_cast<std::uint8_t>(components), draco::DT_FLOAT32, false,
-            static_cast<std::int64_t>(value_bytes), 0);
+    ga.Init(type, nullptr, static_cast<std::uint8_t>(components), data_type, false, static_cast<std::int64_t>(value_bytes), 0);
     const int id = dm.AddAttribute(ga, true, static_cast<draco::AttributeValueIndex::ValueType>(points));
     if (id < 0) throw Error("draco: could not add an attribute");
     draco::DataBuffer& buffer = *dm.attribute(id)->buffer();
-    // With identity mapping and a tight float32 stride the layouts are the same: one bulk copy.
-    if (kept.empty())
-        buffer.Write(0, values, points * value_bytes);
-    else
-        for (std::size_t p = 0; p < points; ++p)
-            buffer.Write(static_cast<std::int64_t>(p * value_bytes), values + kept[p] * static_cast<std::size_t>(components),
-                         value_bytes);
+    if constexpr (std::is_same_v<T, float>) {
+        // With identity mapping and a tight float32 stride the layouts are the same: one bulk copy.
+        if (kept.empty()) {
+            buffer.Write(0, values, points * value_bytes);
+            return id;
+        }
+    }
+    std::vector<T> converted(points * width);
+    for (std::size_t p = 0; p < points; ++p) {
+        const float* from = values + (kept.empty() ? p : kept[p]) * width;
+        for (std::size_t c = 0; c < width; ++c) converted[p * width + c] = static_cast<T>(from[c]);
+    }
+    buffer.Write(0, converted.data(), converted.size() * sizeof(T));
     return id;
+}
+
+int add_generic_attribute(draco::Mesh& dm, const VertexAttribute& a, draco::DataType type, std::size_t vertices,
+                          const std::vector<std::uint32_t>& kept)
+{
+    constexpr auto generic = draco::GeometryAttribute::GENERIC;
+    switch (type) {
+    case draco::DT_UINT8: return add_attribute<std::uint8_t>(dm, generic, type, a.components, a.values.data(), vertices, kept);
+    case draco::DT_INT16: return add_attribute<std::int16_t>(dm, generic, type, a.components, a.values.data(), vertices, kept);
+    case draco::DT_INT32: return add_attribute<std::int32_t>(dm, generic, type, a.components, a.values.data(), vertices, kept);
+    default: return add_attribute<float>(dm, generic, draco::DT_FLOAT32, a.components, a.values.data(), vertices, kept);
+    }
 }
 
 /// The vertices some face uses, in input order, or an empty list when that is all of them.
@@ -124,6 +185,7 @@ std::vector<std::uint32_t> used_vertices(const TriangleMesh& mesh)
 struct HeaderEntry {
     std::string name;
     int components = 0;
+    draco::DataType type = draco::DT_FLOAT32;  ///< what the stream must hold for this entry
 };
 
 int parse_int(std::string_view field, std::size_t offset)
@@ -160,7 +222,9 @@ std::vector<HeaderEntry> parse_header(const std::string& header)
         const std::string_view encoding = entry.substr(c2 + 1);
         // Only what the encoder writes: the decoder output is float32 either way, but an unknown
         // encoding means the header was not written by encode_draco_frame.
-        if (encoding != "float32") {
+        if (const draco::DataType integer = integer_encoding(encoding); integer != draco::DT_INVALID) {
+            e.type = integer;
+        } else if (encoding != "float32") {
             if (encoding.substr(0, 8) != "float32q")
                 throw InputError(kHeaderSource, InputLocation::byte(start + c2 + 1),
                                  "unknown encoding '" + std::string(encoding) + "'");
@@ -176,19 +240,21 @@ std::vector<HeaderEntry> parse_header(const std::string& header)
     return entries;
 }
 
-/// Reads attribute `pa` of every point into `out` as float32, `components` per point.
-void read_point_values(const draco::PointAttribute& pa, std::size_t points, int components, float* out,
-                       const std::string& what)
+/// Reads attribute `pa` of every point into `out` as float32, `components` per point; the stream
+/// must hold it as `type`.
+void read_point_values(const draco::PointAttribute& pa, draco::DataType type, std::size_t points, int components,
+                       float* out, const std::string& what)
 {
-    if (pa.data_type() != draco::DT_FLOAT32 || pa.num_components() != components)
-        throw InputError(kBytesSource, {}, what + " is not float32 x " + std::to_string(components));
+    if (pa.data_type() != type || pa.num_components() != components)
+        throw InputError(kBytesSource, {}, what + " is not " + type_name(type) + " x " + std::to_string(components));
     // The decoder fills the attribute buffer itself; its mapping is checked per point so a
     // hostile stream cannot make us read past the values it decoded.
     const std::size_t size = pa.size();
     for (std::size_t i = 0; i < points; ++i) {
         const draco::AttributeValueIndex v = pa.mapped_index(draco::PointIndex(static_cast<std::uint32_t>(i)));
         if (v.value() >= size) throw InputError(kBytesSource, {}, what + " maps a point past its values");
-        pa.GetValue(v, out + i * static_cast<std::size_t>(components));
+        if (!pa.ConvertValue<float>(v, static_cast<std::int8_t>(components), out + i * static_cast<std::size_t>(components)))
+            throw InputError(kBytesSource, {}, what + " does not convert to float32");
     }
 }
 
@@ -214,15 +280,16 @@ DracoFrame encode_draco_frame(const TriangleMesh& mesh, const std::vector<const 
     }
     dm.set_num_points(static_cast<draco::PointIndex::ValueType>(kept.empty() ? n : kept.size()));
     static_assert(sizeof(Vec3f) == 3 * sizeof(float), "Vec3f must be three tightly packed floats");
-    const int pos_id = add_float_attribute(dm, draco::GeometryAttribute::POSITION, 3,
-                                           reinterpret_cast<const float*>(mesh.positions.data()), n, kept);
+    const int pos_id = add_attribute<float>(dm, draco::GeometryAttribute::POSITION, draco::DT_FLOAT32, 3,
+                                            reinterpret_cast<const float*>(mesh.positions.data()), n, kept);
     dm.attribute(pos_id)->set_unique_id(0);
     // Header entry k is the generic attribute with unique id k + 1; the unique id is stored in the
     // stream, so the decoder (ours or the browser's) finds it whatever order attributes decode in.
+    std::vector<ValueEncoding> encodings;
     for (std::size_t k = 0; k < attributes.size(); ++k) {
         const VertexAttribute& a = *attributes[k];
-        const int id =
-            add_float_attribute(dm, draco::GeometryAttribute::GENERIC, a.components, a.values.data(), n, kept);
+        encodings.push_back(value_encoding(a, options.attribute_bits));
+        const int id = add_generic_attribute(dm, a, encodings.back().type, n, kept);
         dm.attribute(id)->set_unique_id(static_cast<std::uint32_t>(k + 1));
     }
     dm.SetNumFaces(mesh.face_count());
@@ -250,7 +317,7 @@ DracoFrame encode_draco_frame(const TriangleMesh& mesh, const std::vector<const 
     for (std::size_t k = 0; k < attributes.size(); ++k) {
         if (k > 0) frame.attributes_header += ',';
         frame.attributes_header += attributes[k]->name + ':' + std::to_string(attributes[k]->components) + ':' +
-                                   encoding_name(options.attribute_bits);
+                                   encodings[k].name;
     }
     return frame;
 }
@@ -279,7 +346,7 @@ TriangleMesh decode_draco_frame(const std::vector<std::byte>& bytes, const std::
 
     TriangleMesh mesh;
     mesh.positions.resize(points);
-    read_point_values(*pos, points, 3, reinterpret_cast<float*>(mesh.positions.data()), "position");
+    read_point_values(*pos, draco::DT_FLOAT32, points, 3, reinterpret_cast<float*>(mesh.positions.data()), "position");
     mesh.triangles.resize(dm->num_faces());
     for (std::uint32_t f = 0; f < dm->num_faces(); ++f) {
         const draco::Mesh::Face& face = dm->face(draco::FaceIndex(f));
@@ -298,7 +365,7 @@ TriangleMesh decode_draco_frame(const std::vector<std::byte>& bytes, const std::
             throw InputError(kHeaderSource, {},
                              "'" + a.name + "' has " + std::to_string(a.components) + " components, the mesh " +
                                  std::to_string(pa->num_components()));
-        read_point_values(*pa, points, a.components, a.values.data(), "attribute '" + a.name + "'");
+        read_point_values(*pa, entries[k].type, points, a.components, a.values.data(), "attribute '" + a.name + "'");
         mesh.attributes.push_back(std::move(a));
     }
     // Face indices and finiteness: a stream can be well-formed Draco and still not a valid frame.

@@ -16,9 +16,9 @@ namespace stsculpt::api {
 struct DracoOptions {
     int position_bits = 14;  ///< quantisation of positions, 1-30 bits over the largest bounding-box side
     /// Quantisation of generic float attributes, 1-30 bits over each attribute's largest
-    /// per-component range; 0 sends them unquantised (exact float32). Integer-valued attributes
-    /// (region, feature ids) round back to the exact integer only while that range is below
-    /// 2^bits - 1 (the error is half a step, range / (2 (2^bits - 1))).
+    /// per-component range (the error is half a step, range / (2 (2^bits - 1))); 0 sends them
+    /// unquantised (exact float32). Integer-valued attributes (region, feature indices) are never
+    /// quantised: they travel as integers, exactly.
     int attribute_bits = 10;
     int compression_level = 7;  ///< 0-10; Draco's speed = 10 - level (0: sequential, barely compressed)
 };
@@ -26,9 +26,11 @@ struct DracoOptions {
 struct DracoFrame {
     std::vector<std::byte> bytes;
     /// The `X-Attributes` header: "name:components:encoding" for each attribute in attribute-id
-    /// order after the position, comma-separated, e.g. "curvature:1:float32q10,feature:1:float32".
-    /// Encoding is "float32q<bits>" (quantised) or "float32". Entry k is the GENERIC attribute whose
-    /// Draco unique id is k + 1 (the position has unique id 0); empty when no attributes are sent.
+    /// order after the position, comma-separated, e.g. "curvature:1:float32q8,region:1:uint8".
+    /// Encoding is "uint8", "int16" or "int32" for an attribute whose values are all integers (sent
+    /// exactly, in the narrowest of these that holds them), else "float32q<bits>" (quantised) or
+    /// "float32". Entry k is the GENERIC attribute whose Draco unique id is k + 1 (the position has
+    /// unique id 0); empty when no attributes are sent.
     std::string attributes_header;
 };
 
@@ -43,7 +45,8 @@ struct DracoFrame {
 ///      an empty mesh); attribute values finite when attribute_bits > 0.
 /// \post decode_draco_frame(bytes, attributes_header) gives the same faces (count preserved) over
 ///       positions within one quantisation step of the input, each vertex carrying the attribute
-///       values of the input vertex it came from (within one attribute quantisation step).
+///       values of the input vertex it came from (exactly for integer-valued attributes, else
+///       within one attribute quantisation step).
 /// \throw UsageError when a precondition or an option range is violated; Error when Draco fails.
 DracoFrame encode_draco_frame(const TriangleMesh& mesh, const std::vector<const VertexAttribute*>& attributes,
                               const DracoOptions& options = {});

@@ -82,6 +82,24 @@ std::vector<VertexAttribute> attribute_arrays(const std::vector<std::string>& na
     return attributes;
 }
 
+/// The curvature interval the browser's colour maps tell apart (web_client/js/core/colormap.js):
+/// the signed map saturates outside the colour range's signed ends, the magnitude map above its
+/// magnitude end. Draco frames clamp curvature to it, so that the quantisation steps go where
+/// colours differ instead of spanning a few sliver triangles' extreme values. Empty (low == high)
+/// when the range is: nothing is clamped then.
+ValueRange displayable_curvature(const CurvatureColorRange& range)
+{
+    return {std::min(range.signed_values.low, -range.magnitude.high), std::max(range.signed_values.high, range.magnitude.high)};
+}
+
+void clamp_curvature(std::vector<VertexAttribute>& attributes, ValueRange bounds)
+{
+    if (!(bounds.low < bounds.high)) return;
+    for (VertexAttribute& a : attributes)
+        if (a.name == "curvature")
+            for (float& v : a.values) v = std::clamp(v, bounds.low, bounds.high);
+}
+
 bool asks_for(const FrameRequest& r, const char* name)
 {
     return std::find(r.attributes.begin(), r.attributes.end(), name) != r.attributes.end();
@@ -101,6 +119,7 @@ EncodedFrame Services::read_frame(const Principal& p, const std::string& id, con
     std::vector<std::int32_t> input_features;
     std::vector<PaintStroke> input_strokes;
     EditedAttributeOptions edited_options;
+    CurvatureColorRange color_range;
     EncodedFrame out;
     {
         // Revision, geometry and attributes are taken under the same locks, so the ETag always
@@ -121,6 +140,7 @@ EncodedFrame Services::read_frame(const Principal& p, const std::string& id, con
                 throw ConflictError("attributes need a detection: PUT /api/v1/animations/" + a->id + "/detection first");
             const std::shared_ptr<const TriangleMesh> input = a->frames->frame(r.t)->mesh;
             const bool want_feature = asks_for(r, "feature");
+            color_range = detector.color_range();
             if (mesh == input || same_geometry(*mesh, *input)) {
                 // No edit changed this frame: the detection's own arrays, as they are.
                 attributes = attribute_arrays(r.attributes, detector.diffused_curvature(r.t), detector.region(r.t),
@@ -150,10 +170,9 @@ EncodedFrame Services::read_frame(const Principal& p, const std::string& id, con
     case FrameFormat::draco: {
         std::vector<const VertexAttribute*> ptrs;
         for (const VertexAttribute& v : attributes) ptrs.push_back(&v);
-        api::DracoOptions options{config_.draco_position_bits, config_.draco_attribute_bits, config_.draco_level};
-        // Feature indices must arrive exact: quantising generic attributes would round them.
-        for (const VertexAttribute& v : attributes)
-            if (v.name == "feature") options.attribute_bits = 0;
+        const api::DracoOptions options{config_.draco_position_bits, config_.draco_attribute_bits, config_.draco_level};
+        // Region and feature indices are integers and travel exactly (draco_frame.h).
+        clamp_curvature(attributes, displayable_curvature(color_range));
         api::DracoFrame d = api::encode_draco_frame(*mesh, ptrs, options);
         body.assign(reinterpret_cast<const char*>(d.bytes.data()), d.bytes.size());
         out.content_type = "application/vnd.google.draco";

@@ -71,7 +71,7 @@ struct ServerConfig {
     /// Draco frames: position quantisation bits, generic attribute bits (0: unquantised),
     /// compression level 0-10 (--draco-bits, --draco-attribute-bits, --draco-level).
     int draco_position_bits = 14;
-    int draco_attribute_bits = 10;
+    int draco_attribute_bits = 8;
     int draco_level = 7;
     unsigned job_threads = 2;  ///< job workers (--jobs)
     /// What one POST /animations may make the server read (--max-frames, --max-source-bytes): a

@@ -273,13 +273,48 @@ TEST(DracoFrame, RealFramePayloadAtMostOneTwentyFifthOfRaw)
 TEST(DracoFrame, HeaderNamesAttributesInOrder)
 {
     const TriangleMesh input = with_attributes(test::icosphere(2));
+    // feature_of gives integers from -1 up: int16, whatever the float quantisation.
     EXPECT_EQ(encode_draco_frame(input, all_attributes(input)).attributes_header,
-              "curvature:1:float32q10,feature:1:float32q10,direction:3:float32q10");
+              "curvature:1:float32q10,feature:1:int16,direction:3:float32q10");
     EXPECT_EQ(encode_draco_frame(input, {&input.attributes[2], &input.attributes[0]}, {.attribute_bits = 0})
                   .attributes_header,
               "direction:3:float32,curvature:1:float32");
     EXPECT_EQ(encode_draco_frame(input, {&input.attributes[1]}, {.attribute_bits = 12}).attributes_header,
-              "feature:1:float32q12");
+              "feature:1:int16");
+}
+
+TEST(DracoFrame, IntegerAttributesTravelExactlyInTheNarrowestType)
+{
+    // A 0/1 mask, labels from -1 to 30000 and values past 2^24 (a float holds them, a 10-bit
+    // quantisation over their range would not): each comes back exactly; one non-integer value
+    // makes an attribute float32 again.
+    TriangleMesh input = test::icosphere(2);
+    input.attributes.clear();
+    const std::size_t n = input.vertex_count();
+    VertexAttribute mask{"mask", 1, {}}, labels{"labels", 1, {}}, big{"big", 1, {}}, halves{"halves", 1, {}};
+    for (std::size_t v = 0; v < n; ++v) {
+        mask.values.push_back(input.positions[v].z > 0 ? 1.0f : 0.0f);
+        labels.values.push_back(v % 7 == 0 ? -1.0f : float((v * 997) % 30001));
+        big.values.push_back(float(16777216 + 2 * (v % 1000)) * (v % 2 ? 1.0f : -1.0f));
+        halves.values.push_back(v == 5 ? 0.5f : float(v % 3));
+    }
+    input.attributes = {mask, labels, big, halves};
+    const api::DracoFrame frame = encode_draco_frame(input, all_attributes(input));
+    EXPECT_EQ(frame.attributes_header, "mask:1:uint8,labels:1:int16,big:1:int32,halves:1:float32q10");
+    const TriangleMesh decoded = decode_draco_frame(frame.bytes, frame.attributes_header);
+    ASSERT_EQ(decoded.vertex_count(), n);  // a closed manifold sphere: no vertex split
+    // Points come back reordered: each decoded vertex is matched with the input vertex at its
+    // position (the icosphere's vertices are far apart next to the quantisation step).
+    std::size_t exact = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        std::size_t nearest = 0;
+        for (std::size_t j = 1; j < n; ++j)
+            if (distance(input.positions[j], decoded.positions[i]) < distance(input.positions[nearest], decoded.positions[i])) nearest = j;
+        bool same = true;
+        for (int k = 0; k < 3; ++k) same = same && decoded.attributes[std::size_t(k)].values[i] == input.attributes[std::size_t(k)].values[nearest];
+        exact += same ? 1 : 0;
+    }
+    EXPECT_EQ(exact, n);
 }
 
 TEST(DracoFrame, SubsetInAnyOrderStaysAligned)

@@ -37,4 +37,6 @@ test('X-Attributes entries follow the position as unique ids 1, 2, 3', () => {
 	assert.deepEqual(parseAttributesHeader(''), []);
 	assert.throws(() => parseAttributesHeader('curvature:x:float32'), /curvature:x:float32/);
 	assert.throws(() => parseAttributesHeader('curvature:1:int8'), /int8/);
+	assert.deepEqual(parseAttributesHeader('curvature:1:float32q8,region:1:uint8,feature:1:int16,big:1:int32').map((a) => a.encoding), ['float32q8', 'uint8', 'int16', 'int32']);
+	assert.deepEqual(dracoAttributeMaps(parseAttributesHeader('region:1:uint8')).types, { position: 'Float32Array', region: 'Float32Array' });
 });

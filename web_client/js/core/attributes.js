@@ -2,7 +2,8 @@
 // order, and how each is encoded (proto/openapi.yaml, getFrame). Pure: no DOM.
 
 /**
- * Parses `curvature:1:float32q10,region:1:float32q10`.
+ * Parses `curvature:1:float32q8,region:1:uint8,feature:1:int16`: integer encodings carry values
+ * exactly, float32qN quantised; the decoder converts every one to float32.
  * @returns {{name:string, components:number, encoding:string, uniqueId:number}[]} entry k has
  *   Draco unique id k + 1 (the position is 0).
  * @throws {Error} naming the entry when one is malformed.
@@ -12,13 +13,16 @@ export function parseAttributesHeader(header) {
 	return header.split(',').map((entry, k) => {
 		const parts = entry.trim().split(':');
 		const components = Number(parts[1]);
-		if (parts.length !== 3 || parts[0] === '' || !Number.isInteger(components) || components < 1 || !/^float32(q\d+)?$/.test(parts[2]))
-			throw new Error(`X-Attributes entry '${entry}' is not name:components:float32[qN]`);
+		if (parts.length !== 3 || parts[0] === '' || !Number.isInteger(components) || components < 1 || !/^(float32(q\d+)?|uint8|int16|int32)$/.test(parts[2]))
+			throw new Error(`X-Attributes entry '${entry}' is not name:components:encoding (float32[qN], uint8, int16, int32)`);
 		return { name: parts[0], components, encoding: parts[2], uniqueId: k + 1 };
 	});
 }
 
-/** The attribute ids and types DRACOLoader.decodeDracoFile needs for these entries. */
+/**
+ * The attribute ids and types DRACOLoader.decodeDracoFile needs for these entries: Float32Array
+ * for all, Draco's decoder converts integer attributes to it.
+ */
 export function dracoAttributeMaps(entries) {
 	const ids = { position: 0 };
 	const types = { position: 'Float32Array' };
