@@ -30,6 +30,8 @@ std::string usage()
            "  generate plane|ocean --frames N --out DIR [--size S] [--resolution N] [--format obj|ply|bobj]\n"
            "        [ocean: --wind-speed V --wind-direction DEG --choppiness C --seed S --fps F] [--json]\n"
            "                                 write a procedural target as DIR/frame_%04d.EXT\n"
+           "  generate subdivided --source SEQ --levels K --out DIR [--frames N] [--format obj|ply|bobj]\n"
+           "        [--json]                 SEQ's frames after K levels of Loop subdivision (test data)\n"
            "  paste --project P.json [--target SEQ] --clip CLIP [--position x,y,z] [--rotation w,x,y,z]\n"
            "        [--scale sx,sy,sz] [--height H] [--start-frame T] [--time-scale S] [--fade-in N]\n"
            "        [--fade-out N] [--in-place] [--params FILE] [--json]\n"

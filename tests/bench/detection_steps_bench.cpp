@@ -1,13 +1,15 @@
 // Per-frame detection broken down by step (adjacency, raw curvature, the wall band, diffusion, the
 // region, components with statistics) and all of them in a row on one frame of wake-diag-flip (~25k vertices) and of
-// splash-flip-64 (~50k), one core; aggregation of the whole wake sequence per method; and the whole
-// wake sequence detected from scratch. Arg 0: wake-diag-flip, 1: splash-flip-64.
+// splash-flip-64 (~50k), one core (the whole frame also on that frame after two levels of Loop
+// subdivision, ~830k vertices); aggregation of the whole wake sequence per method; and the whole
+// wake sequence detected from scratch. Arg 0: wake-diag-flip, 1: splash-flip-64, 2: subdivided.
 #include <benchmark/benchmark.h>
 
 #include "stsculpt/features/detection.h"
 #include "stsculpt/features/domain_walls.h"
 #include "stsculpt/features/segmentation.h"
 #include "stsculpt/geometry/curvature.h"
+#include "stsculpt/geometry/subdivision.h"
 #include "stsculpt/geometry/topology.h"
 #include "stsculpt/sequence/frame_store.h"
 
@@ -25,12 +27,14 @@ struct StepInputs {
     std::vector<float> raw, diffused;
     VertexMask band, region;
 
-    explicit StepInputs(const char* name)
+    explicit StepInputs(const char* name, int subdivision_levels = 0)
     {
         store = std::make_unique<FrameStore>(list_sequence(std::string(STSCULPT_SHARED_DATA) + "/" + name));
         for (std::size_t t = 0; t < store->frame_count(); ++t) domain.add(store->frame(t)->mesh->bounding_box());
         l = domain.diagonal();
         mesh = store->frame(24)->mesh;
+        if (subdivision_levels > 0)
+            mesh = std::make_shared<const TriangleMesh>(loop_subdivide(*mesh, subdivision_levels).mesh);
         adjacency = vertex_adjacency(*mesh);
         raw = vertex_curvature(*mesh, {.length_scale = l});
         band = domain_wall_band(*mesh, domain);
@@ -43,6 +47,11 @@ struct StepInputs {
 StepInputs& frame(std::int64_t which)
 {
     static StepInputs wake("wake-diag-flip"), splash("splash-flip-64");
+    if (which == 2) {
+        // Production size: the splash frame after two levels of Loop subdivision (~830k vertices).
+        static StepInputs large("splash-flip-64", 2);
+        return large;
+    }
     return which == 0 ? wake : splash;
 }
 
@@ -100,7 +109,7 @@ BENCHMARK(BM_WallBand)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Diffusion)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Region)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ComponentsAndStats)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_WholeFrame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WholeFrame)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 void BM_AggregateWake(benchmark::State& state)
 {

@@ -4,6 +4,9 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <set>
+#include <utility>
+#include <vector>
 
 #include "cli_harness.h"
 #include "stsculpt/io/mesh_io.h"
@@ -117,4 +120,44 @@ TEST(CliGenerate, UsageErrorsExitTwo)
     EXPECT_NE(bogus.err.find("--bogus"), std::string::npos);
     // Nothing was written by a refused command.
     EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(CliGenerate, SubdividedFramesOfTheDemoRepeatAsLinksWithLoopsCounts)
+{
+    // Two demo frames, one level, five frames out: frames 2 and 4 repeat frame 0, frame 3 frame 1.
+    // Each frame has V + E vertices and 4 F faces of its input (E counted here), as one Loop level
+    // gives on a mesh OpenMesh takes whole.
+    TempDir tmp;
+    const fs::path source = tmp.path() / "source";
+    fs::create_directories(source);
+    const fs::path demo = fs::path(STSCULPT_SOURCE_DIR) / "deploy" / "demo" / "splash-flip-32";
+    const std::vector<fs::path> inputs = {demo / "fluid_mesh_0001.bobj.gz", demo / "fluid_mesh_0002.bobj.gz"};
+    for (const fs::path& p : inputs) fs::copy_file(p, source / p.filename());
+
+    const fs::path out = tmp.path() / "out";
+    const CliResult r = run_cli({"generate", "subdivided", "--source", source.string(), "--levels", "1", "--frames", "5",
+                                 "--out", out.string(), "--json"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["frames"], 5);
+    EXPECT_EQ(j["distinct_frames"], 2);
+    EXPECT_EQ(j["faces_refused"], 0);
+    const auto info = info_json(out);
+    ASSERT_EQ(info["frame_info"].size(), 5u);
+    for (std::size_t t = 0; t < 5; ++t) {
+        const stsculpt::TriangleMesh input = stsculpt::read_mesh(inputs[t % 2]);
+        std::set<std::pair<std::uint32_t, std::uint32_t>> edges;
+        for (const auto& f : input.triangles)
+            for (int c = 0; c < 3; ++c) edges.insert(std::minmax(f[c], f[(c + 1) % 3]));
+        EXPECT_EQ(info["frame_info"][t]["vertices"], input.vertex_count() + edges.size()) << "frame " << t;
+        EXPECT_EQ(info["frame_info"][t]["faces"], 4 * input.face_count()) << "frame " << t;
+    }
+    EXPECT_TRUE(fs::equivalent(out / "frame_0000.ply", out / "frame_0004.ply"));
+    EXPECT_TRUE(fs::equivalent(out / "frame_0001.ply", out / "frame_0003.ply"));
+
+    // Options of the other kinds, and the other kinds given subdivided's, are usage errors.
+    EXPECT_EQ(run_cli({"generate", "subdivided", "--source", source.string(), "--levels", "1", "--size", "2", "--out", out.string()}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "subdivided", "--levels", "1", "--out", out.string()}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "subdivided", "--source", source.string(), "--levels", "7", "--out", out.string()}).code, 2);
+    EXPECT_EQ(run_cli({"generate", "plane", "--frames", "1", "--levels", "1", "--out", out.string()}).code, 2);
 }
