@@ -5,14 +5,13 @@
 #include <filesystem>
 #include <utility>
 
+#include <OpenMesh/Core/System/omstream.hh>
 #include <nlohmann/json.hpp>
 
 #include "cli/arguments.h"
 #include "cli/cli.h"
 #include "cli/commands.h"
 #include "cli/progress.h"
-#include <OpenMesh/Core/System/omstream.hh>
-
 #include "stsculpt/error.h"
 #include "stsculpt/geometry/subdivision.h"
 #include "stsculpt/io/mesh_io.h"
