@@ -304,57 +304,16 @@ TEST(FeatureFileV1_2, CommittedRelativeSeedDecodesAndIsWhatTheEncoderWrites)
 
 // ---- truncation and corruption -----------------------------------------------------------------
 
-TEST(FeatureFileDecoder, EveryTruncatedLengthIsRefused)
+TEST(FeatureFileDecoder, EveryTruncatedPrefixIsRefusedWithOrWithoutAConsistentHeader)
 {
     const Bytes full = encode_clip(mixed_clip());
     ASSERT_GT(full.size(), 1000u);
-    for (std::size_t len = 0; len < full.size(); ++len) {
-        const Bytes cut(full.begin(), full.begin() + std::ptrdiff_t(len));
-        const InputError e = expect_input_error(cut);
-        ASSERT_EQ(e.location().kind, InputLocation::Kind::byte_offset) << len;
-        if (len >= 28) {
-            EXPECT_EQ(e.location().value, len) << "data runs out at the end of the input";
-            EXPECT_NE(e.problem().find("truncated"), std::string::npos) << e.what();
-        }
-    }
-}
-
-TEST(FeatureFileDecoder, EveryTruncatedBodyWithAConsistentHeaderIsRefused)
-{
-    // The header is rewritten to match each prefix (length and CRC), so the section parser itself
-    // must notice the missing data.
-    const Bytes full = encode_clip(mixed_clip());
-    for (std::size_t len = 28; len < full.size(); ++len) {
-        Bytes cut(full.begin(), full.begin() + std::ptrdiff_t(len));
-        fix_header(cut);
-        const InputError e = expect_input_error(cut);
-        EXPECT_LE(e.location().value, len) << e.what();
-    }
+    expect_every_prefix_refused(full);
 }
 
 TEST(FeatureFileDecoder, HeaderBitFlipsAreRefusedWithTheRightMessage)
 {
-    const Bytes good = encode_clip(mixed_clip());
-    for (std::size_t at = 0; at < 28; ++at)
-        for (int bit = 0; bit < 8; ++bit) {
-            Bytes b = good;
-            b[at] ^= std::byte(1 << bit);
-            const InputError e = expect_input_error(b);
-            const std::string& p = e.problem();
-            if (at < 8) {
-                EXPECT_NE(p.find("not a stsculpt clip file"), std::string::npos) << at << ": " << p;
-                EXPECT_EQ(e.location().value, at);
-            } else if (at < 10) {
-                EXPECT_NE(p.find("unsupported major version"), std::string::npos) << at << ": " << p;
-            } else if (at >= 16 && at < 24) {
-                EXPECT_TRUE(p.find("truncated") != std::string::npos || p.find("after the end of the body") != std::string::npos)
-                    << at << ": " << p;
-            } else {
-                // minor version, flags and the CRC itself: the checksum covers them.
-                EXPECT_NE(p.find("checksum mismatch"), std::string::npos) << at << ": " << p;
-                EXPECT_EQ(e.location().value, 24u);
-            }
-        }
+    expect_header_bit_flips_refused(encode_clip(mixed_clip()));
 }
 
 TEST(FeatureFileDecoder, EveryBodyByteFlipIsCaughtByTheChecksum)

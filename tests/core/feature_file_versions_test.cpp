@@ -341,54 +341,12 @@ TEST(FeatureFileHostile, BadBaseUpModeAndRelativeFieldsAreRefusedAtTheirOffsets)
 
 TEST(FeatureFileVersions, EveryTruncatedPrefixOfARelativeFileIsRefused)
 {
-    const Bytes full = encode_clip(relative_clip());
-    for (std::size_t len = 0; len < full.size(); ++len) {
-        const Bytes cut(full.begin(), full.begin() + std::ptrdiff_t(len));
-        const InputError e = expect_input_error(cut);
-        ASSERT_EQ(e.location().kind, InputLocation::Kind::byte_offset) << len;
-        if (len >= 28) {
-            EXPECT_EQ(e.location().value, len) << "data runs out at the end of the input";
-            EXPECT_NE(e.problem().find("truncated"), std::string::npos) << e.what();
-        }
-    }
-    // With the header rewritten to match each prefix, the section parser must notice.
-    for (std::size_t len = 28; len < full.size(); ++len) {
-        Bytes cut(full.begin(), full.begin() + std::ptrdiff_t(len));
-        fix_header(cut);
-        const InputError e = expect_input_error(cut);
-        EXPECT_LE(e.location().value, len) << e.what();
-    }
+    expect_every_prefix_refused(encode_clip(relative_clip()));
 }
 
 TEST(FeatureFileVersions, HeaderBitFlipsOfARelativeFileAreRefusedWithTheRightMessage)
 {
-    const Bytes good = encode_clip(relative_clip());
-    for (std::size_t at = 0; at < 28; ++at)
-        for (int bit = 0; bit < 8; ++bit) {
-            Bytes b = good;
-            b[at] ^= std::byte(1 << bit);
-            const InputError e = expect_input_error(b);
-            const std::string& p = e.problem();
-            if (at < 8) {
-                EXPECT_NE(p.find("not a stsculpt clip file"), std::string::npos) << at << ": " << p;
-                EXPECT_EQ(e.location().value, at);
-            } else if (at < 10) {
-                EXPECT_NE(p.find("unsupported major version"), std::string::npos) << at << ": " << p;
-            } else if (at >= 16 && at < 24) {
-                EXPECT_TRUE(p.find("truncated") != std::string::npos || p.find("after the end of the body") != std::string::npos)
-                    << at << ": " << p;
-            } else {
-                EXPECT_NE(p.find("checksum mismatch"), std::string::npos) << at << ": " << p;
-                EXPECT_EQ(e.location().value, 24u);
-            }
-            // Behind a repaired checksum, a flipped minor version or flags field either decodes
-            // or is refused, never anything else.
-            if (at >= 10 && at < 16) {
-                fix_header(b);
-                const std::string o = outcome_reencoded(b);
-                EXPECT_TRUE(o == "ok" || o == "input error") << at << " bit " << bit << ": " << o;
-            }
-        }
+    expect_header_bit_flips_refused(encode_clip(relative_clip()));
 }
 
 TEST(FeatureFileVersions, CorruptionOfARelativeFileBehindAValidChecksumDecodesOrIsRefused)
