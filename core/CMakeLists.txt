@@ -10,6 +10,8 @@ target_link_libraries(stsculpt_core PUBLIC Threads::Threads
 # OpenMesh serves as the independent reference (bridge header, tests, benchmarks); the frame store
 # keeps its own compact indexed mesh (see README, "Mesh representation").
 target_link_libraries(stsculpt_core PUBLIC OpenMeshCore)
+# meshoptimizer's simplifier makes the browser's level-of-detail proxies (geometry/level_of_detail.h).
+target_link_libraries(stsculpt_core PRIVATE meshoptimizer::meshoptimizer)
 target_compile_definitions(stsculpt_core PUBLIC _USE_MATH_DEFINES)
 add_subdirectory(gl)
 add_subdirectory(images)

@@ -14,6 +14,8 @@ packages=(
   libegl-dev libgl-dev libgles-dev libegl1-mesa-dev libgl1-mesa-dri
   libopenimageio-dev openimageio-tools
   libeigen3-dev libnanoflann-dev libfftw3-dev
+  # level-of-detail proxies (core/include/stsculpt/geometry/level_of_detail.h)
+  libmeshoptimizer-dev
   libcpp-httplib-dev libssl-dev libbrotli-dev libdraco-dev draco
   libsqlite3-dev libpq-dev postgresql
   # deploy/ checks (tests/deploy): systemd-analyze for the units, nginx and openssl for the

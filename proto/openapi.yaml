@@ -123,6 +123,45 @@ paths:
         "401": { $ref: "#/components/responses/Unauthorized" }
         "429": { $ref: "#/components/responses/TooManyRequests" }
 
+  /api/v1/memory:
+    get:
+      tags: [service]
+      operationId: getMemory
+      summary: What each part of the server's memory holds against its budget (admin only)
+      description: |
+        Resident bytes and budget of each structure that holds frame-sized data: decoded input
+        frames, evaluated edited frames and prepared paste targets (per animation, summed under
+        `parts`), and the encoded frame cache (server-wide). With `--memory-budget` the budgets are
+        its shares: input frames 50%, edited frames 15% and prepared targets 15% divided among the
+        loaded animations, encoded frames 10%; without it, each part's own default or flag. Clips
+        and event logs are counted, not budgeted yet. `process_resident_bytes` is the server's
+        resident set (VmRSS), null where the system does not tell.
+      responses:
+        "200":
+          description: The report.
+          content:
+            application/json:
+              schema: { $ref: "#/components/schemas/MemoryReport" }
+              example:
+                budget: 4294967296
+                process_resident_bytes: 612368384
+                parts:
+                  input_frames: { bytes: 20987904, budget: 2147483648 }
+                  edited_frames: { bytes: 3145728, budget: 644245094 }
+                  prepared_targets: { bytes: 0, budget: 644245094 }
+                  encoded_frames: { bytes: 1048576, budget: 429496729 }
+                  clips: { bytes: 48211, count: 1 }
+                  events: { count: 3, limit_per_animation: 256 }
+                animations:
+                  - id: a1b2c3
+                    input_frames: { bytes: 20987904, budget: 2147483648 }
+                    edited_frames: { bytes: 3145728, budget: 644245094 }
+                    prepared_targets: { bytes: 0, budget: 644245094 }
+                    events: 3
+        "401": { $ref: "#/components/responses/Unauthorized" }
+        "403": { $ref: "#/components/responses/Forbidden" }
+        "429": { $ref: "#/components/responses/TooManyRequests" }
+
   /api/v1/users:
     post:
       tags: [service]
@@ -301,6 +340,16 @@ paths:
           in: query
           description: "Overrides `Accept` (handy in a browser address bar): `draco`, `ply` or `obj`."
           schema: { type: string, enum: [draco, ply, obj] }
+        - name: lod
+          in: query
+          description: |
+            A level-of-detail proxy of at most this many triangles, for playback and scrubbing: a
+            frame with more is simplified by quadric edge collapse (meshoptimizer), so the
+            proxy's vertices are a subset of the frame's and carry their attributes as they are;
+            a frame with no more is sent whole. The response's `X-Lod` header says what was sent.
+            Proxies are cached per frame, revision and budget like any frame. Picks, paint
+            strokes and pastes always resolve on the full-resolution frame.
+          schema: { type: integer, minimum: 1, maximum: 999999999 }
         - name: If-None-Match
           in: header
           description: "An `ETag` from an earlier response for this frame (or `*`)."
@@ -337,6 +386,14 @@ paths:
             X-Revision:
               description: The animation's revision the frame was evaluated at.
               schema: { type: integer, minimum: 0 }
+            X-Lod:
+              description: |
+                With `lod`, when the frame had more triangles than asked for: `triangles=N;
+                source-triangles=M; distance=D`, D the largest distance from up to 4096 evenly
+                spaced frame vertices to the proxy's surface, in the frame's units (the proxy's own
+                vertices lie on the frame). Absent when the frame was sent whole.
+              schema: { type: string }
+              example: "triangles=20000; source-triangles=1532416; distance=0.0041"
             Cache-Control:
               description: "`private, no-cache` (revalidate with `If-None-Match`)."
               schema: { type: string }
@@ -1470,6 +1527,52 @@ components:
       properties:
         user: { type: string, description: The user name. }
         admin: { type: boolean }
+
+    MemoryPart:
+      type: object
+      required: [bytes, budget]
+      properties:
+        bytes: { type: integer, minimum: 0, description: Resident now. }
+        budget: { type: integer, minimum: 1, description: "What it is kept under (least recently used go first)." }
+
+    MemoryReport:
+      type: object
+      required: [budget, process_resident_bytes, parts, animations]
+      properties:
+        budget: { type: integer, nullable: true, description: "--memory-budget, or null when the parts are set one by one." }
+        process_resident_bytes: { type: integer, nullable: true }
+        parts:
+          type: object
+          required: [input_frames, edited_frames, prepared_targets, encoded_frames, clips, events]
+          properties:
+            input_frames: { $ref: "#/components/schemas/MemoryPart" }
+            edited_frames: { $ref: "#/components/schemas/MemoryPart" }
+            prepared_targets: { $ref: "#/components/schemas/MemoryPart" }
+            encoded_frames: { $ref: "#/components/schemas/MemoryPart" }
+            clips:
+              type: object
+              required: [bytes, count]
+              properties:
+                bytes: { type: integer, minimum: 0, description: Their feature files' bytes. }
+                count: { type: integer, minimum: 0 }
+            events:
+              type: object
+              required: [count, limit_per_animation]
+              properties:
+                count: { type: integer, minimum: 0 }
+                limit_per_animation: { type: integer, minimum: 1, description: "Older events are dropped from an animation's log (its event stream)." }
+        animations:
+          type: array
+          description: The loaded animations (ones still loading are left out).
+          items:
+            type: object
+            required: [id, input_frames, edited_frames, prepared_targets, events]
+            properties:
+              id: { type: string }
+              input_frames: { $ref: "#/components/schemas/MemoryPart" }
+              edited_frames: { $ref: "#/components/schemas/MemoryPart" }
+              prepared_targets: { $ref: "#/components/schemas/MemoryPart" }
+              events: { type: integer, minimum: 0 }
 
     UserCreate:
       type: object

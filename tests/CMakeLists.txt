@@ -59,6 +59,7 @@ if(STSCULPT_BUILD_BENCHMARKS)
   endforeach()
   # draco_bench times server/api/draco_frame.cpp, which lives in stsculpt_api.
   target_link_libraries(draco_bench PRIVATE stsculpt_api)
+  target_link_libraries(level_of_detail_bench PRIVATE stsculpt_api)
 endif()
 
 # The REST contract: proto/openapi.yaml is valid OpenAPI 3, lint-clean and lists exactly the server's routes,

@@ -45,6 +45,12 @@ FrameRequest parse_frame_request(const httplib::Request& req, const std::string&
         r.format = FrameFormat::draco;
     else
         throw UsageError("query parameter 'format' must be draco, ply or obj");
+    if (req.has_param("lod")) {
+        const std::string lod = req.get_param_value("lod");
+        if (lod.empty() || lod.size() > 9 || lod.find_first_not_of("0123456789") != std::string::npos || std::stoul(lod) < 1)
+            throw UsageError("query parameter 'lod' must be a triangle budget from 1 to 999999999, got '" + lod.substr(0, 16) + "'");
+        r.lod_triangles = std::stoul(lod);
+    }
     return r;
 }
 

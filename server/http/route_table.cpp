@@ -22,6 +22,7 @@ const std::vector<Route>& routes()
          [](Services&, Context& c) { c.send({{"status", "ok"}, {"version", STSCULPT_VERSION}}); }},
         {"GET", "/api/v1/me", false,
          [](Services&, Context& c) { c.send({{"user", c.who.name}, {"admin", c.who.admin}}); }},
+        {"GET", "/api/v1/memory", false, [](Services& sv, Context& c) { c.send(sv.memory(c.who)); }},
         {"POST", "/api/v1/users", false,
          [](Services& sv, Context& c) { c.send(sv.create_user(c.who, c.body()), 201); }},
         {"POST", "/api/v1/animations", false,
@@ -53,6 +54,7 @@ const std::vector<Route>& routes()
             c.res.set_header("X-Revision", std::to_string(f.revision));
             // Draco and PLY always name their attributes, the empty list included.
             if (r.format != FrameFormat::obj) c.res.set_header("X-Attributes", f.attributes_header);
+            if (!f.lod_header.empty()) c.res.set_header("X-Lod", f.lod_header);
             send_uncompressed(c.res, f.body, f.content_type);
         }},
         {"PUT", "/api/v1/animations/{id}/detection", false,

@@ -23,7 +23,8 @@ std::string server_usage()
     return "usage: stsculpt-server --data-root DIR --state-dir DIR [--host 127.0.0.1] [--port 8080]\n"
            "                       [--admin-token T] [--demo] [--library postgresql://...]\n"
            "                       [--threads N] [--jobs N] [--web-root DIR] [--max-frames N]\n"
-           "                       [--max-source-bytes N[K|M|G|T]] [--frame-memory-budget N[K|M|G|T]]\n"
+           "                       [--max-source-bytes N[K|M|G|T]] [--memory-budget N[K|M|G|T]]\n"
+           "                       [--frame-memory-budget N[K|M|G|T]]\n"
            "                       [--auth-fail-limit N] [--auth-fail-window S] [--trusted-proxy A]\n"
            "                       [--edit-sync normal|full] [--user-quota N[K|M|G|T]] [--export-ttl S]\n"
            "                       [--print-routes] [--help]\n"
@@ -42,8 +43,14 @@ std::string server_usage()
            "  --max-frames N     the most frame files one animation source may hold (default 10000)\n"
            "  --max-source-bytes N[K|M|G|T]  the most bytes its frame files may hold in all (default 16G);\n"
            "                     a source over either is refused (400) before a frame is read\n"
+           "  --memory-budget N[K|M|G|T]  all frame-sized data together: decoded input frames 50%,\n"
+           "                     edited frames 15%, prepared paste targets 15% (these three shared\n"
+           "                     among the loaded animations), encoded frames 10%; the rest is\n"
+           "                     headroom (GET /api/v1/memory reports each part). Without it, each\n"
+           "                     animation may keep 2G of decoded frames, 256M of edited frames and\n"
+           "                     256M of targets, and the encoded frame cache 256M\n"
            "  --frame-memory-budget N[K|M|G|T]  decoded frames one animation keeps in memory, least\n"
-           "                     recently used evicted first (default 2G)\n"
+           "                     recently used evicted first (default 2G; ignored with --memory-budget)\n"
            "  --auth-fail-limit N  failed authentications per client address and window before\n"
            "                     that address is answered 429 until the window ends (default 20,\n"
            "                     0 no limit); --auth-fail-window S the window in seconds (default 60)\n"
@@ -118,6 +125,7 @@ ServerConfig parse_server_flags(const std::vector<std::string>& args)
         else if (a == "--draco-level") c.draco_level = static_cast<int>(integer(a, value(), 0, 10));
         else if (a == "--max-frames") c.source_limits.max_frames = static_cast<std::size_t>(integer(a, value(), 1, 100000000));
         else if (a == "--max-source-bytes") c.source_limits.max_total_bytes = byte_size(a, value());
+        else if (a == "--memory-budget") c.memory_budget = static_cast<std::size_t>(byte_size(a, value()));
         else if (a == "--frame-memory-budget") c.frame_memory_budget = static_cast<std::size_t>(byte_size(a, value()));
         else if (a == "--auth-fail-limit") c.auth_failure_limit = static_cast<unsigned>(integer(a, value(), 0, 1000000));
         else if (a == "--auth-fail-window") c.auth_failure_window_s = static_cast<int>(integer(a, value(), 1, 86400));

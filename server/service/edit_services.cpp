@@ -41,7 +41,7 @@ json paste_json(const PasteEdit& e, const std::string& clip_id)
 
 void Services::announce(Animation& a, std::vector<std::size_t> frames, const std::string& description)
 {
-    a.events.push_back({{"revision", a.revision()}, {"frames", std::move(frames)}, {"description", description}});
+    a.push_event({{"revision", a.revision()}, {"frames", std::move(frames)}, {"description", description}});
     a.events_changed.notify_all();
 }
 
@@ -311,15 +311,17 @@ std::uint64_t Services::get_animation_revision(Animation& a)
 std::size_t Services::event_count(Animation& a)
 {
     std::lock_guard lock(a.edit_mutex);
-    return a.events.size();
+    return a.events_dropped + a.events.size();
 }
 
 std::vector<json> Services::wait_events(Animation& a, std::size_t& after, std::chrono::milliseconds timeout)
 {
     std::unique_lock lock(a.edit_mutex);
-    a.events_changed.wait_for(lock, timeout, [&] { return a.events.size() > after || shutting_down_ || a.deleted; });
-    std::vector<json> out(a.events.begin() + static_cast<std::ptrdiff_t>(std::min(after, a.events.size())), a.events.end());
-    after = a.events.size();
+    const auto count = [&] { return a.events_dropped + a.events.size(); };
+    a.events_changed.wait_for(lock, timeout, [&] { return count() > after || shutting_down_ || a.deleted; });
+    const std::size_t from = std::min(std::max(after, a.events_dropped) - a.events_dropped, a.events.size());
+    std::vector<json> out(a.events.begin() + static_cast<std::ptrdiff_t>(from), a.events.end());
+    after = count();
     return out;
 }
 

@@ -1,6 +1,7 @@
 // The frame routes of Services: ETags, and frames encoded as Draco, PLY or OBJ with their
 // per-vertex attributes, through the LRU cache (frame_cache.h).
 #include <algorithm>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -9,6 +10,7 @@
 #include "service/services.h"
 #include "stsculpt/error.h"
 #include "stsculpt/features/edited_attributes.h"
+#include "stsculpt/geometry/level_of_detail.h"
 #include "stsculpt/io/mesh_io.h"
 
 namespace stsculpt::server {
@@ -33,8 +35,9 @@ std::string make_etag(const Animation& a, std::uint64_t revision, const FrameReq
     std::string attrs;
     for (const std::string& n : r.attributes) attrs += (attrs.empty() ? "" : "+") + n;
     if (attrs.empty()) attrs = "none";
+    const std::string lod = r.lod_triangles ? "-lod" + std::to_string(r.lod_triangles) : "";
     return "\"" + a.id + "-" + std::to_string(revision) + "-" + std::to_string(r.t) + "-" + (r.edited ? "1" : "0") +
-           "-" + attrs + "-" + format_label(r.format) + "\"";
+           "-" + attrs + "-" + format_label(r.format) + lod + "\"";
 }
 
 void check_frame_request(const Animation& a, const FrameRequest& r)
@@ -163,6 +166,20 @@ EncodedFrame Services::read_frame(const Principal& p, const std::string& id, con
         // the encoded frame under the ETag of the revision the inputs were copied at.
         const EditedAttributes e = edited_frame_attributes(*mesh, *changed_input, input_features, input_strokes, edited_options);
         attributes = attribute_arrays(r.attributes, e.curvature, e.region, e.feature);
+    }
+    if (r.lod_triangles && mesh->face_count() > r.lod_triangles) {
+        // The proxy keeps a subset of the frame's vertices, so their attributes carry over as they are.
+        MeshProxy proxy = simplify_to_budget(*mesh, {.max_triangles = r.lod_triangles});
+        for (VertexAttribute& v : attributes) {
+            std::vector<float> kept(proxy.source_vertex.size());
+            for (std::size_t i = 0; i < kept.size(); ++i) kept[i] = v.values[proxy.source_vertex[i]];
+            v.values = std::move(kept);
+        }
+        std::ostringstream header;
+        header << "triangles=" << proxy.mesh.face_count() << "; source-triangles=" << proxy.source_triangles
+               << "; distance=" << proxy.distance;
+        out.lod_header = header.str();
+        mesh = std::make_shared<const TriangleMesh>(std::move(proxy.mesh));
     }
     // Encoding runs outside the locks: the mesh is an immutable snapshot.
     std::string body;

@@ -15,6 +15,7 @@
 #include "api/project_json.h"
 #include "api/session_json.h"
 #include "service/frame_cache.h"
+#include "service/memory_budget.h"
 #include "service/requests.h"
 #include "stsculpt/edit/export.h"
 #include "stsculpt/gl/egl_rasterizer.h"
@@ -102,7 +103,7 @@ Services::Services(ServerConfig config) : config_(std::move(config))
     if (!fs::is_directory(config_.state_dir)) bad("--state-dir " + config_.state_dir.string() + " cannot be created");
     fs::create_directories(config_.state_dir / "tmp", ec);
     if (config_.job_threads == 0) config_.job_threads = 1;
-    cache_ = std::make_unique<FrameCache>(config_.frame_cache_bytes);
+    cache_ = std::make_unique<FrameCache>(memory_shares(config_, 1).encoded_frames);
     std::random_device rd;
     id_state_ = (std::uint64_t(rd()) << 32) ^ rd();
 
@@ -243,8 +244,7 @@ json Services::load_animation(std::shared_ptr<Animation> a, FrameOpener open)
 {
     const std::string owner = a->owner;
     const std::string id = a->id;
-    const std::shared_ptr<Job> job = submit(owner, "load", [this, a, open = std::move(open), targets = config_.prepared_target_bytes,
-                                                            history = config_.history_limit](Job& j) {
+    const std::shared_ptr<Job> job = submit(owner, "load", [this, a, open = std::move(open)](Job& j) {
         try {
             std::unique_ptr<FrameStore> store = open(j);
             const std::size_t n = store->frame_count();
@@ -261,9 +261,7 @@ json Services::load_animation(std::shared_ptr<Animation> a, FrameOpener open)
                 j.report(double(t + 1) / double(n));
             }
             auto detector = std::make_unique<FeatureDetector>(*store);
-            auto edits = std::make_unique<EditModel>(
-                *store, EditModelOptions{.prepared_target_budget_bytes = targets, .history_limit = history,
-                                         .history_fold = std::max<std::size_t>(1, std::min<std::size_t>(100, history / 10))});
+            auto edits = std::make_unique<EditModel>(*store, edit_options(animation_count()));
             const json result = {{"animation", a->id}, {"frames", n}};
             // Saved with the job's end, so that the two never disagree after a crash.
             sessions_->finish_load(a->id, "ready", "", api::frames_record(facts),
@@ -278,6 +276,7 @@ json Services::load_animation(std::shared_ptr<Animation> a, FrameOpener open)
                 a->edits = std::move(edits);
                 a->ready = true;
             }
+            rebalance_memory();
             std::lock_guard l(j.mutex);
             j.result = result;
             j.end_saved = true;
@@ -304,7 +303,8 @@ json Services::load_animation(std::shared_ptr<Animation> a, FrameOpener open)
 
 Services::FrameOpener Services::frame_opener(const json& origin, std::string* name, SequenceListing* listed)
 {
-    const std::size_t budget = config_.frame_memory_budget;
+    // The share with this animation counted; a later rebalance_memory() corrects it.
+    const std::size_t budget = memory_shares(config_, animation_count() + 1).input_frames;
     if (origin.contains("demo")) {
         SequenceListing listing = list_sequence(config_.demo_sequence.string());
         if (listed) *listed = listing;
@@ -465,6 +465,7 @@ void Services::delete_animation(const Principal& p, const std::string& id)
     a->deleted = true;
     { std::lock_guard l(a->edit_mutex); }
     a->events_changed.notify_all();
+    rebalance_memory();
 }
 
 } // namespace stsculpt::server

@@ -79,11 +79,16 @@ struct ServerConfig {
     /// sequences (hundreds of frames, a few GB) with room to spare.
     SequenceLimits source_limits{.max_frames = 10000, .max_total_bytes = std::uintmax_t{16} << 30};
     std::size_t max_body_bytes = std::size_t{256} << 20;
+    /// All frame-sized data together (--memory-budget; 0: the parts below, each set on its own).
+    /// When set, it is shared as memory_budget.h says and replaces the four parts below.
+    std::size_t memory_budget = 0;
     std::size_t frame_memory_budget = std::size_t{2} << 30;  ///< per animation (--frame-memory-budget)
     std::size_t frame_cache_bytes = std::size_t{256} << 20;  ///< encoded frames (LRU)
     /// Per animation: prepared insertion targets its edit model keeps (EditModelOptions), so that
     /// dragging a paste re-evaluates frames without rebuilding their k-d tree and adjacency.
     std::size_t prepared_target_bytes = std::size_t{256} << 20;
+    /// Per animation: evaluated edited frames its edit model keeps (EditModelOptions).
+    std::size_t edited_frame_bytes = std::size_t{256} << 20;
     int read_timeout_s = 30;
     int write_timeout_s = 60;
     int keep_alive_max_count = 100;
@@ -154,8 +159,12 @@ struct Animation {
     std::uint64_t next_stroke = 0;  ///< seq of the next paint stroke saved (SavedStroke::seq)
     /// Clip ids of the pastes, by paste id (PasteEdit::id).
     std::map<std::string, std::string> paste_clips;
-    /// One entry per change, in order: {"revision","frames":[t...],"description"} (SSE).
-    std::vector<nlohmann::json> events;
+    /// The last event_log_limit entries, one per change, in order:
+    /// {"revision","frames":[t...],"description"} (SSE). An event stream that falls further behind
+    /// skips what was dropped; its next event carries the current revision all the same.
+    std::deque<nlohmann::json> events;
+    std::size_t events_dropped = 0;  ///< events ever dropped from the front: events[0]'s ordinal
+    static constexpr std::size_t event_log_limit = 256;
     std::condition_variable events_changed;
     /// Deleted, or replaced in the registry by a copy reloaded from the database: its event
     /// streams end (a client reconnects to the current copy).
@@ -168,6 +177,15 @@ struct Animation {
     /// EditModel revision plus detection changes: increases with every change of any frame's
     /// bytes or attributes. \pre edit_mutex held, ready.
     std::uint64_t revision() const { return edits->revision() + detection_revision; }
+    /// Appends an event, dropping the oldest past event_log_limit. \pre edit_mutex held.
+    void push_event(nlohmann::json event)
+    {
+        events.push_back(std::move(event));
+        if (events.size() > event_log_limit) {
+            events.pop_front();
+            ++events_dropped;
+        }
+    }
 };
 
 /// A clip held by the server (copied, cut, imported or taken from the library). A clip restored
@@ -230,12 +248,18 @@ struct FrameRequest {
     bool edited = true;
     std::vector<std::string> attributes;  ///< each of "curvature", "region", "feature"
     FrameFormat format = FrameFormat::draco;
+    /// A simplified proxy of at most this many triangles (geometry/level_of_detail.h); 0: the
+    /// frame at full resolution.
+    std::size_t lod_triangles = 0;
 };
 /// An encoded frame, shared with the cache.
 struct EncodedFrame {
     std::string etag;  ///< quoted, e.g. "\"a1b2-3-12-1-curvature-draco\""
     std::string content_type;
     std::string attributes_header;  ///< X-Attributes (Draco: from the encoder; PLY: names)
+    /// X-Lod of a proxy: "triangles=N; source-triangles=M; distance=D" (D in the frame's units);
+    /// empty at full resolution.
+    std::string lod_header;
     std::uint64_t revision = 0;
     std::shared_ptr<const std::string> body;
 };
@@ -277,7 +301,8 @@ public:
     // ---- frames
     /// The current ETag for a request (cheap: no evaluation).
     std::string frame_etag(const Principal& p, const std::string& id, const FrameRequest& r);
-    /// The frame, encoded, from the frame cache or evaluated. Attributes of an edited frame whose
+    /// The frame, encoded, from the frame cache or evaluated; with lod_triangles, a proxy of it
+    /// within that budget when the frame has more, its attributes those of its vertices. Attributes of an edited frame whose
     /// geometry differs from its input frame's are computed on it (edited_frame_attributes) outside
     /// the animation's locks and cached with the encoded frame under its ETag; a frame no edit
     /// changed gets the detection's own arrays. \throw ConflictError for attributes before any
@@ -329,9 +354,10 @@ public:
     /// named "<clip id>.stsclip" with their checksums (GET /clips/{id}/file gives the bytes),
     /// target.sequence the animation's source, the current detection parameters.
     nlohmann::json project(const Principal& p, const std::string& id);
-    /// Waits up to `timeout` for events after index `after`; returns them (maybe none) and moves
-    /// `after` past them.
+    /// Waits up to `timeout` for events after ordinal `after`; returns them (maybe none, and
+    /// none of those the log dropped) and moves `after` past them.
     std::vector<nlohmann::json> wait_events(Animation& a, std::size_t& after, std::chrono::milliseconds timeout);
+    /// Events ever announced (dropped ones included): the ordinal of the next one.
     std::size_t event_count(Animation& a);
     /// The animation's revision now (0 while loading).
     std::uint64_t get_animation_revision(Animation& a);
@@ -352,6 +378,11 @@ public:
         std::string file_name;
     };
     JobResult job_result(const Principal& p, const std::string& id);
+
+    // ---- memory (memory_services.cpp)
+    /// Admin only: each part's resident bytes and budget, in all and per animation, and the
+    /// process's resident set (GET /api/v1/memory). \throw ForbiddenError.
+    nlohmann::json memory(const Principal& p);
 
     // ---- saved sessions
     storage::SessionStore& sessions() { return *sessions_; }
@@ -386,6 +417,12 @@ private:
     void announce(Animation& a, std::vector<std::size_t> frames, const std::string& description);
     std::shared_ptr<StoredClip> store_clip(const std::string& owner, Clip clip, std::vector<std::byte> file);
     Rasterizer& rasterizer();
+    /// The edit model's options: the history bound and this many animations' memory shares.
+    EditModelOptions edit_options(std::size_t animations) const;
+    /// Gives every animation its share of --memory-budget again (after one is added or removed;
+    /// nothing changes without that flag).
+    void rebalance_memory();
+    std::size_t animation_count();
 
     // ---- saved sessions (session_saving.cpp)
     /// Where an animation's edit history stood before a change: what save_edit compares with.

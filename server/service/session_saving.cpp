@@ -105,7 +105,7 @@ void Services::ensure_detection(Animation& a)
     int last_tenth = -1;
     const auto progress_event = [&](double fraction, const char* state) {
         std::lock_guard lock(a.edit_mutex);
-        a.events.push_back({{"event", "restore"}, {"job", job->id}, {"state", state}, {"progress", fraction}});
+        a.push_event({{"event", "restore"}, {"job", job->id}, {"state", state}, {"progress", fraction}});
         a.events_changed.notify_all();
     };
     progress_event(0, "running");
@@ -208,6 +208,7 @@ void Services::restore_sessions()
         std::lock_guard lock(animations_mutex_);
         animations_[a->id] = a;
     }
+    rebalance_memory();
 }
 
 std::shared_ptr<Animation> Services::restore_animation(const storage::SavedAnimation& saved, bool at_start)
@@ -264,6 +265,7 @@ std::shared_ptr<Animation> Services::restore_animation(const storage::SavedAnima
             const std::shared_ptr<Job> job = submit(a->owner, "load", [this, a, open, saved](Job& j) {
                 try {
                     install_restored(*a, open(j), saved);
+                    rebalance_memory();
                 } catch (const std::exception& e) {
                     std::lock_guard lock(a->edit_mutex);
                     a->load_error = e.what();
@@ -299,11 +301,7 @@ void Services::install_restored(Animation& a, std::unique_ptr<FrameStore> frames
         throw InputError(source, {}, "its history position is outside its kept changes");
     history.position = static_cast<std::size_t>(k.history_position - k.history_first);
     history.revision = k.edit_revision;
-    const std::size_t limit = config_.history_limit;
-    auto edits = std::make_unique<EditModel>(
-        *frames, std::move(history),
-        EditModelOptions{.prepared_target_budget_bytes = config_.prepared_target_bytes, .history_limit = limit,
-                         .history_fold = std::max<std::size_t>(1, std::min<std::size_t>(100, limit / 10))});
+    auto edits = std::make_unique<EditModel>(*frames, std::move(history), edit_options(animation_count()));
     std::optional<PendingDetection> pending;
     if (!saved.detection.empty()) {
         PendingDetection p;
@@ -351,6 +349,7 @@ std::shared_ptr<Animation> Services::reload_animation(const std::string& id)
         { std::lock_guard l(old->edit_mutex); }
         old->events_changed.notify_all();
     }
+    rebalance_memory();
     return fresh;
 }
 

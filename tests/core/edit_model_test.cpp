@@ -342,6 +342,49 @@ TEST(EditModel, CutThenPasteInPlaceReproducesTheInput)
     EXPECT_LT(worst, 0.01f * 3.5f * sigma * 2.0f);
 }
 
+TEST(EditModel, EvaluatedFramesStayWithinTheirBudgetAndAnEvictedFrameComesBackTheSame)
+{
+    const auto clip = bump_clip(6);
+    FrameStore store("plane", flat_sequence(10));
+    const std::size_t frame_bytes = store.frame(0)->mesh->memory_bytes();
+    const std::size_t budget = 3 * frame_bytes + frame_bytes / 2;  // three frames fit, not four
+    EditModel model(store, EditModelOptions{.edited_frame_budget_bytes = budget});
+    PasteParameters p;
+    p.position = clip->base;
+    p.start_frame = 2;  // frames 2-7 are edited
+    model.add(paste_of(clip, p));
+
+    // Reference: the same edit in a model whose budget keeps every frame.
+    EditModel unbounded(store);
+    unbounded.add(paste_of(clip, p));
+    std::vector<std::vector<Vec3f>> expected;
+    for (std::size_t t = 0; t < 10; ++t) expected.push_back(unbounded.frame(t)->positions);
+
+    for (int pass = 0; pass < 2; ++pass)
+        for (std::size_t t = 0; t < 10; ++t) {
+            EXPECT_TRUE(model.frame(t)->positions == expected[t]) << "pass " << pass << ", frame " << t;
+            EXPECT_LE(model.stats().edited_frame_bytes, budget) << "pass " << pass << ", frame " << t;
+            EXPECT_GT(model.stats().edited_frame_bytes, 0u);
+        }
+    // Three frames stay, so the second pass evaluates every frame again: 20 evaluations.
+    EXPECT_EQ(model.stats().evaluations, 20u);
+    EXPECT_EQ(model.stats().cache_hits, 0u);
+    EXPECT_EQ(model.frame(9).get(), model.frame(9).get());  // the last ones read are still held
+    EXPECT_EQ(model.stats().cache_hits, 2u);
+
+    // A frame no edit changes is the input's own mesh, not a copy.
+    EXPECT_EQ(model.frame(0).get(), store.frame(0)->mesh.get());
+    EXPECT_NE(model.frame(4).get(), store.frame(4)->mesh.get());
+
+    // A smaller budget applies at once; a frame larger than the budget is still answered (and held
+    // alone until the next one).
+    model.set_memory_budgets(frame_bytes, std::size_t{1} << 20);
+    EXPECT_LE(model.stats().edited_frame_bytes, frame_bytes);
+    model.set_memory_budgets(1, std::size_t{1} << 20);
+    EXPECT_TRUE(model.frame(5)->positions == expected[5]);
+    EXPECT_EQ(model.stats().edited_frame_bytes, model.frame(5)->memory_bytes());
+}
+
 TEST(EditModel, AMovedPasteReusesThePreparedTargetAndGivesTheFrameEvaluatedFromScratch)
 {
     const auto clip = bump_clip(1);

@@ -246,6 +246,10 @@ std::map<std::string, RouteCases> error_matrix(World& w)
                                NotApplicable{"needs no token"}, no_owner, no_id};
     m["GET /api/v1/me"] = {[=, &w] { return P{{"me", req(A, "GET", "/api/v1/me"), 200}}; }, no_input,
                            [=, &w] { return unauthorized(req(A, "GET", "/api/v1/me")); }, no_owner, no_id};
+    m["GET /api/v1/memory"] = {
+        [=, &w] { return P{{"the admin reads it", req(Who::admin, "GET", "/api/v1/memory"), 200}}; }, no_input,
+        [=, &w] { return unauthorized(req(Who::admin, "GET", "/api/v1/memory")); },
+        [=, &w] { return P{{"a plain user reads it", req(A, "GET", "/api/v1/memory"), 403, "admin"}}; }, no_id};
     m["POST /api/v1/users"] = {
         [=, &w] { return P{{"admin creates carol", req(Who::admin, "POST", "/api/v1/users", json{{"name", "carol"}}), 201}}; },
         [=, &w] {
@@ -316,7 +320,8 @@ std::map<std::string, RouteCases> error_matrix(World& w)
                      {"bad format", req(A, "GET", anim() + "/frames/0?format=stl"), 400, "'format'"},
                      {"bad edited", req(A, "GET", anim() + "/frames/0?edited=2"), 400, "'edited'"},
                      {"bad attribute", req(A, "GET", anim() + "/frames/0?attributes=colour"), 400, "colour"},
-                     {"attributes in OBJ", req(A, "GET", anim() + "/frames/0?format=obj&attributes=region"), 400, "OBJ"}};
+                     {"attributes in OBJ", req(A, "GET", anim() + "/frames/0?format=obj&attributes=region"), 400, "OBJ"},
+                     {"zero lod", req(A, "GET", anim() + "/frames/0?lod=0"), 400, "'lod'"}};
         };
         rc.not_found = also(rc.not_found, [=, &w] { return P{{"t out of range", req(A, "GET", anim() + "/frames/30"), 404, "out of range"}}; });
         m["GET /api/v1/animations/{id}/frames/{t}"] = rc;

@@ -1,6 +1,6 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { planCache, framesAhead } from '../../web_client/js/core/cacheSchedule.js';
+import { planCache, framesAhead, frameDetail, heldFrames } from '../../web_client/js/core/cacheSchedule.js';
 
 const base = { frames: 30, loop: true, ahead: 6, behind: 2, maxInFlight: 3, cached: [], inFlight: [] };
 
@@ -42,4 +42,20 @@ test('the window ahead holds every frame that fits the budget, at least the mini
 	assert.equal(aheadForBudget(info, 36 * 2 ** 20), 10);
 	assert.equal(aheadForBudget(info, 1), 4, 'never below the minimum');
 	assert.equal(aheadForBudget([], 1), 4);
+});
+
+test('frames come as proxies only while the playhead moves and only when larger than the budget', () => {
+	assert.equal(frameDetail({ moving: true, faces: 2_000_000, lodTriangles: 100_000 }), 100_000);
+	assert.equal(frameDetail({ moving: false, faces: 2_000_000, lodTriangles: 100_000 }), 0, 'at rest: whole');
+	assert.equal(frameDetail({ moving: true, faces: 24_000, lodTriangles: 100_000 }), 0, 'small frames: whole');
+	assert.equal(frameDetail({ moving: true, faces: 2_000_000, lodTriangles: 0 }), 0, 'proxies turned off');
+});
+
+test('a proxy at the resting playhead is not held, so the plan fetches it whole; elsewhere it stays', () => {
+	const entries = new Map([[3, { lod: 0 }], [4, { lod: 100_000 }], [5, { lod: 100_000 }], [6, { lod: 0 }]]);
+	assert.deepEqual(heldFrames(entries, new Set(), 4, true), [3, 4, 5, 6], 'moving: proxies are fine');
+	assert.deepEqual(heldFrames(entries, new Set(), 4, false), [3, 5, 6], 'at rest on 4: fetch 4 whole');
+	assert.deepEqual(heldFrames(entries, new Set([6]), 4, false), [3, 5], 'stale frames are refetched too');
+	const plan = planCache({ ...base, playhead: 4, cached: heldFrames(entries, new Set(), 4, false) });
+	assert.equal(plan.fetch[0], 4, 'the playhead first');
 });

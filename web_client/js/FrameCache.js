@@ -1,9 +1,11 @@
 // Streams frames as Draco around the playhead (the plan comes from core/cacheSchedule.js): a
 // bounded number of requests in flight, frames behind the playhead dropped and their geometries
-// disposed, changed frames refetched when a revision announces them.
+// disposed, changed frames refetched when a revision announces them. While the playhead moves
+// (playing, scrubbing) frames larger than `lodTriangles` come as the server's simplified proxies;
+// the frame the playhead rests on is fetched again whole.
 
 import * as THREE from 'three';
-import { planCache, aheadForBudget } from './core/cacheSchedule.js';
+import { planCache, aheadForBudget, frameDetail, heldFrames } from './core/cacheSchedule.js';
 import { parseAttributesHeader, dracoAttributeMaps } from './core/attributes.js';
 import { vertexColors } from './core/colormap.js';
 
@@ -15,15 +17,17 @@ export class FrameCache {
 	 * @param {number} o.memoryBudgetBytes decoded frames held at most (about): sets the window ahead
 	 * @param {number} o.behind frames kept behind the playhead for stepping back
 	 * @param {number} o.maxInFlight frame requests at once
+	 * @param {number} o.lodTriangles the proxies' triangle budget while the playhead moves (0: never)
 	 */
-	constructor(editor, dracoLoader, { memoryBudgetBytes = 512 * 2 ** 20, behind = 4, maxInFlight = 4 } = {}) {
+	constructor(editor, dracoLoader, { memoryBudgetBytes = 512 * 2 ** 20, behind = 4, maxInFlight = 4, lodTriangles = 100000 } = {}) {
 		this.editor = editor;
 		this.draco = dracoLoader;
 		this.memoryBudgetBytes = memoryBudgetBytes;
 		this.ahead = 4;
 		this.behind = behind;
 		this.maxInFlight = maxInFlight;
-		this.entries = new Map(); // t -> {geometry, revision}
+		this.lodTriangles = lodTriangles;
+		this.entries = new Map(); // t -> {geometry, revision, lod (0: full resolution)}
 		this.inFlight = new Map(); // t -> AbortController
 		this.stale = new Set(); // cached frames a newer revision changed: shown until refetched
 		this.epoch = 0;
@@ -32,6 +36,7 @@ export class FrameCache {
 		const s = editor.signals;
 		s.animationLoaded.add(() => this.reset());
 		s.frameChanged.add(() => this.update());
+		s.playStateChanged.add(() => this.update()); // a rest: the proxy at the playhead is fetched whole
 		s.revisionChanged.add((change) => this.invalidate(change.frames));
 		s.selectionChanged.add(() => this.recolorAll());
 		s.featuresChanged.add(() => this.recolorAll());
@@ -61,6 +66,25 @@ export class FrameCache {
 		return this.entries.has(t) && !this.stale.has(t);
 	}
 
+	/** Whether frame t is held as a proxy (picking and painting wait for the whole frame). */
+	isProxy(t) {
+		return (this.entries.get(t)?.lod ?? 0) > 0;
+	}
+
+	/** Resolves once frame t is held whole (after the playhead has come to rest on it). */
+	whole(t) {
+		if (this.entries.has(t) && !this.isProxy(t)) return Promise.resolve();
+		return new Promise((resolve) => {
+			const stop = this.editor.signals.cacheChanged.add(() => {
+				if (this.entries.has(t) && !this.isProxy(t)) {
+					stop();
+					resolve();
+				}
+			});
+			this.update();
+		});
+	}
+
 	/** Frames changed by a revision (null: all): refetched, the old ones drawn until then. */
 	invalidate(frames) {
 		const list = frames === null || frames === undefined ? [...this.entries.keys()] : frames;
@@ -77,7 +101,7 @@ export class FrameCache {
 	update() {
 		const editor = this.editor;
 		if (!editor.animationId || editor.frames === 0) return;
-		const cached = [...this.entries.keys()].filter((t) => !this.stale.has(t));
+		const cached = heldFrames(this.entries, this.stale, editor.frame, editor.moving());
 		const plan = planCache({
 			playhead: editor.frame,
 			frames: editor.frames,
@@ -103,8 +127,9 @@ export class FrameCache {
 		const controller = new AbortController();
 		this.inFlight.set(t, controller);
 		const epoch = this.epoch;
+		const lod = frameDetail({ moving: editor.moving(), faces: editor.animation?.frame_info?.[t]?.faces ?? 0, lodTriangles: this.lodTriangles });
 		try {
-			const res = await this.request(t, controller.signal);
+			const res = await this.request(t, controller.signal, lod);
 			const header = res.headers.get('X-Attributes') ?? '';
 			const revision = Number(res.headers.get('X-Revision') ?? 0);
 			const bytes = await res.arrayBuffer();
@@ -118,7 +143,7 @@ export class FrameCache {
 			}
 			const old = this.entries.get(t);
 			if (old) old.geometry.dispose();
-			this.entries.set(t, { geometry, revision });
+			this.entries.set(t, { geometry, revision, lod: res.headers.get('X-Lod') ? lod : 0 });
 			this.stale.delete(t);
 			editor.signals.cacheChanged.dispatch(); // the viewport draws it if it is the current frame
 		} catch (error) {
@@ -135,9 +160,9 @@ export class FrameCache {
 	 * surface, feature labels where the geometry is unchanged), so pasted and cut frames are
 	 * drawn with the colour map and highlight too; a 409 here is an error like any other.
 	 */
-	request(t, signal) {
+	request(t, signal, lod = 0) {
 		const editor = this.editor;
-		return editor.api.frame(editor.animationId, t, editor.detected ? FRAME_ATTRIBUTES : [], { signal });
+		return editor.api.frame(editor.animationId, t, editor.detected ? FRAME_ATTRIBUTES : [], { signal, lod });
 	}
 
 	/** Draco bytes to a BufferGeometry with normals, the attributes and display colours. */

@@ -256,7 +256,13 @@ struct EditModel::State {
     std::vector<HistoryEntry> history;
     std::size_t position = 0;  ///< changes[0 .. position) are applied
     std::uint64_t first = 0;  ///< changes folded into `base` so far
-    std::unordered_map<std::size_t, std::shared_ptr<const TriangleMesh>> cache;
+    struct CachedFrame {
+        std::shared_ptr<const TriangleMesh> mesh;
+        std::size_t bytes = 0;
+        std::uint64_t last_use = 0;
+    };
+    std::unordered_map<std::size_t, CachedFrame> cache;  ///< evaluated frames, by frame
+    std::size_t cache_bytes = 0;
     std::vector<std::size_t> last_changed;
     Stats stats;
     std::unordered_map<std::size_t, PreparedTarget> prepared;  ///< by frame
@@ -281,7 +287,7 @@ struct EditModel::State {
             if (*e)
                 for (std::size_t t : frames_touched(**e, input.frame_count())) touched.insert(t);
         apply_change(edits, c, forward);
-        for (std::size_t t : touched) cache.erase(t);
+        for (std::size_t t : touched) forget_frame(t);
         // A cut changes the frames' base; a paste leaves it (the point of keeping it).
         if ((from && std::holds_alternative<CutEdit>(*from)) || (to && std::holds_alternative<CutEdit>(*to)))
             for (std::size_t t : touched) forget_prepared(t);
@@ -305,6 +311,36 @@ struct EditModel::State {
             history.erase(history.begin(), history.begin() + std::ptrdiff_t(fold));
             position -= fold;
             first += fold;
+        }
+    }
+
+    void forget_frame(std::size_t t)
+    {
+        const auto it = cache.find(t);
+        if (it == cache.end()) return;
+        cache_bytes -= it->second.bytes;
+        cache.erase(it);
+    }
+
+    /// Evicts the least recently used evaluated frames until `more` bytes fit in the budget.
+    void make_room_for_frame(std::size_t more)
+    {
+        while (!cache.empty() && cache_bytes + more > options.edited_frame_budget_bytes) {
+            const auto oldest = std::min_element(cache.begin(), cache.end(), [](const auto& a, const auto& b) {
+                return a.second.last_use < b.second.last_use;
+            });
+            forget_frame(oldest->first);
+        }
+    }
+
+    /// Evicts the least recently used prepared targets until `more` bytes fit in the budget.
+    void make_room_for_target(std::size_t more)
+    {
+        while (!prepared.empty() && prepared_bytes + more > options.prepared_target_budget_bytes) {
+            const auto oldest = std::min_element(prepared.begin(), prepared.end(), [](const auto& a, const auto& b) {
+                return a.second.last_use < b.second.last_use;
+            });
+            forget_prepared(oldest->first);
         }
     }
 
@@ -335,12 +371,7 @@ struct EditModel::State {
         entry.bytes = entry.base->memory_bytes() + target.index_memory_bytes();
         entry.last_use = ++use_clock;
         ++stats.targets_prepared;
-        while (!prepared.empty() && prepared_bytes + entry.bytes > options.prepared_target_budget_bytes) {
-            const auto oldest = std::min_element(prepared.begin(), prepared.end(), [](const auto& a, const auto& b) {
-                return a.second.last_use < b.second.last_use;
-            });
-            forget_prepared(oldest->first);
-        }
+        make_room_for_target(entry.bytes);
         prepared_bytes += entry.bytes;
         prepared.emplace(t, std::move(entry));
         return target;
@@ -401,7 +432,7 @@ struct EditModel::State {
             }
         }
         if (stamps.empty() && stitched.empty() && relative.empty() && meshes.empty())
-            return std::make_shared<const TriangleMesh>(apply_cuts(*frame->mesh, parts, t));
+            return parts.empty() ? frame->mesh : std::make_shared<const TriangleMesh>(apply_cuts(*frame->mesh, parts, t));
         // Stamps and stitched meshes look the frame up through its k-d tree and adjacency (the
         // prepared target, kept across evaluations); relative and closed meshes only scan it.
         InsertionTarget target = stamps.empty() && stitched.empty() ? InsertionTarget(apply_cuts(*frame->mesh, parts, t))
@@ -537,18 +568,40 @@ std::shared_ptr<const TriangleMesh> EditModel::frame(std::size_t t)
     if (t >= frame_count())
         throw NotFoundError("frame " + std::to_string(t) + " out of range (the animation has " +
                             std::to_string(frame_count()) + " frames)");
-    auto it = state_->cache.find(t);
-    if (it != state_->cache.end()) {
-        ++state_->stats.cache_hits;
-        return it->second;
+    State& s = *state_;
+    const auto it = s.cache.find(t);
+    if (it != s.cache.end()) {
+        ++s.stats.cache_hits;
+        it->second.last_use = ++s.use_clock;
+        return it->second.mesh;
     }
-    std::shared_ptr<const TriangleMesh> result = state_->evaluate(t);
-    ++state_->stats.evaluations;
-    state_->cache[t] = result;
+    std::shared_ptr<const TriangleMesh> result = s.evaluate(t);
+    ++s.stats.evaluations;
+    const std::size_t bytes = result->memory_bytes();
+    s.make_room_for_frame(bytes);
+    s.cache_bytes += bytes;
+    s.cache.emplace(t, State::CachedFrame{result, bytes, ++s.use_clock});
     return result;
 }
 
+const EditModelOptions& EditModel::options() const { return state_->options; }
+
+void EditModel::set_memory_budgets(std::size_t edited_frame_bytes, std::size_t prepared_target_bytes)
+{
+    State& s = *state_;
+    s.options.edited_frame_budget_bytes = edited_frame_bytes;
+    s.options.prepared_target_budget_bytes = prepared_target_bytes;
+    s.make_room_for_frame(0);
+    s.make_room_for_target(0);
+}
+
 const std::vector<std::size_t>& EditModel::last_changed_frames() const { return state_->last_changed; }
-EditModel::Stats EditModel::stats() const { return state_->stats; }
+EditModel::Stats EditModel::stats() const
+{
+    Stats stats = state_->stats;
+    stats.edited_frame_bytes = state_->cache_bytes;
+    stats.prepared_target_bytes = state_->prepared_bytes;
+    return stats;
+}
 
 } // namespace stsculpt

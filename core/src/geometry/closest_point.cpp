@@ -8,11 +8,7 @@
 
 namespace stsculpt {
 
-namespace {
-
-/// The closest point of the triangle (a, b, c) to p as barycentric weights, by Voronoi regions
-/// (Ericson, Real-Time Collision Detection, 5.1.5).
-std::array<float, 3> closest_weights(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c)
+std::array<float, 3> closest_triangle_weights(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c)
 {
     const Vec3f ab = b - a, ac = c - a, ap = p - a;
     const float d1 = dot(ab, ap), d2 = dot(ac, ap);
@@ -44,8 +40,6 @@ std::array<float, 3> closest_weights(const Vec3f& p, const Vec3f& a, const Vec3f
     return {1 - v - w, v, w};
 }
 
-} // namespace
-
 struct ClosestPoint::Index {
     explicit Index(const TriangleMesh& mesh)
         : faces(vertex_faces(mesh)), cloud{&mesh.positions},
@@ -76,7 +70,7 @@ ClosestPoint::Result ClosestPoint::operator()(const Vec3f& p) const
     for (std::uint32_t f : index_->faces.faces_of(nearest.index)) {
         const Triangle& t = mesh_.triangles[f];
         const Vec3f &a = mesh_.positions[t[0]], &b = mesh_.positions[t[1]], &c = mesh_.positions[t[2]];
-        const std::array<float, 3> w = closest_weights(p, a, b, c);
+        const std::array<float, 3> w = closest_triangle_weights(p, a, b, c);
         const Vec3f q = a * w[0] + b * w[1] + c * w[2];
         const float d = distance(p, q);
         if (best.triangle == ~0u || d < best.distance) best = {f, w, nearest.index, q, d};

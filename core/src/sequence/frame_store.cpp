@@ -296,6 +296,7 @@ FrameStoreStats FrameStore::stats() const
     FrameStoreStats out;
     out.resident_frames = s.resident_frames;
     out.resident_bytes = s.resident_bytes;
+    out.memory_budget_bytes = s.options.memory_budget_bytes;
     out.loads = s.loads.load();
     out.hits = s.hits.load();
     out.evictions = s.evictions;

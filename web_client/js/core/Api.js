@@ -86,10 +86,13 @@ export class Api {
 	loadAnimation(source, name) { return this.post('/animations', name ? { source, name } : { source }, { action: `load '${source}'` }); }
 	job(id) { return this.get(`/jobs/${id}`, { action: 'follow the job' }); }
 
-	/** The raw Draco response of frame t with the attributes (the caller reads X-Attributes). */
-	frame(id, t, attributes, { edited = true, signal } = {}) {
+	/**
+	 * The raw Draco response of frame t with the attributes (the caller reads X-Attributes); with
+	 * `lod`, a proxy of at most that many triangles (X-Lod says when one was sent).
+	 */
+	frame(id, t, attributes, { edited = true, signal, lod = 0 } = {}) {
 		return this.request('GET', `/animations/${id}/frames/${t}`, {
-			query: { edited: edited ? 1 : 0, attributes: attributes.join(',') },
+			query: { edited: edited ? 1 : 0, attributes: attributes.join(','), ...(lod > 0 ? { lod } : {}) },
 			headers: { Accept: 'application/vnd.google.draco' },
 			action: `load frame ${t}`,
 			raw: true,

@@ -25,6 +25,7 @@ export class Editor {
 		this.revision = 0;
 		this.frame = 0;
 		this.playing = false;
+		this.scrubbing = false;
 		this.loop = true;
 		this.fps = 24;
 		this.detection = { ...DEFAULT_DETECTION };
@@ -122,6 +123,18 @@ export class Editor {
 	setPlaying(playing) {
 		this.playing = playing;
 		this.signals.playStateChanged.dispatch(playing);
+	}
+
+	/** The timeline's playhead is being dragged (frames come as proxies meanwhile, like playing). */
+	setScrubbing(scrubbing) {
+		if (this.scrubbing === scrubbing) return;
+		this.scrubbing = scrubbing;
+		this.signals.playStateChanged.dispatch(this.playing);
+	}
+
+	/** Whether the playhead moves: playing or scrubbing. */
+	moving() {
+		return this.playing || this.scrubbing;
 	}
 
 	// ---- detection (not undoable on the server: the parameters are state, not edits)

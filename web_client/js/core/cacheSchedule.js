@@ -68,3 +68,27 @@ export function aheadForBudget(frameInfo, budgetBytes, minimum = 4) {
 	const largest = Math.max(1, ...frameInfo.map(frameBytes));
 	return Math.min(n, Math.max(minimum, Math.floor(budgetBytes / largest)));
 }
+
+/**
+ * The level of detail to ask for frame t (GET .../frames/{t}?lod=N): a proxy of at most
+ * `lodTriangles` triangles while the playhead moves (playing or scrubbing) and the frame has more,
+ * else the full frame (0).
+ * @param {{moving:boolean, faces:number, lodTriangles:number}} s
+ * @returns {number} the triangle budget, or 0 for full resolution
+ */
+export function frameDetail({ moving, faces, lodTriangles }) {
+	return moving && lodTriangles > 0 && faces > lodTriangles ? lodTriangles : 0;
+}
+
+/**
+ * The frames the plan may treat as held: every fresh entry, except a proxy at the playhead once
+ * the playhead rests, which is fetched again whole.
+ * @param {Map<number, {lod:number}>} entries held frames
+ * @param {Set<number>} stale frames a newer revision changed
+ * @returns {number[]}
+ */
+export function heldFrames(entries, stale, playhead, moving) {
+	const out = [];
+	for (const [t, e] of entries) if (!stale.has(t) && !(e.lod > 0 && !moving && t === playhead)) out.push(t);
+	return out;
+}

@@ -71,11 +71,17 @@ export function Timeline(editor, cache) {
 			return;
 		}
 		scrubbing = true;
+		editor.setScrubbing(true);
 		track.setPointerCapture(e.pointerId);
 		scrubTo(e);
 	});
 	track.addEventListener('pointermove', (e) => scrubbing && scrubTo(e));
-	track.addEventListener('pointerup', () => (scrubbing = false));
+	const endScrub = () => {
+		scrubbing = false;
+		editor.setScrubbing(false);
+	};
+	track.addEventListener('pointerup', endScrub);
+	track.addEventListener('pointercancel', endScrub);
 
 	function draw() {
 		const frames = editor.frames;

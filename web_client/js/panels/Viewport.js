@@ -186,11 +186,17 @@ export function Viewport(editor, cache, tools) {
 	renderer.domElement.addEventListener('pointerdown', (e) => {
 		down = { x: e.clientX, y: e.clientY };
 	});
-	renderer.domElement.addEventListener('pointerup', (e) => {
+	renderer.domElement.addEventListener('pointerup', async (e) => {
 		if (!down || gizmo.dragging || Math.hypot(e.clientX - down.x, e.clientY - down.y) > 4) return;
 		down = null;
 		if (gizmo.axis !== null) return; // a click on the gizmo itself
-		const raycaster = rayAt(e);
+		const raycaster = rayAt(e); // the camera as it was at the click
+		if (cache.isProxy(editor.frame)) {
+			// A click resolves on the whole frame: playback stops, and the whole frame replaces the proxy.
+			editor.setPlaying(false);
+			await cache.whole(editor.frame);
+			mesh.geometry = cache.geometry(editor.frame);
+		}
 		if (editor.placing) {
 			const hit = raycaster.intersectObject(mesh, false)[0];
 			if (hit) editor.attempt(() => editor.placeAt(hit.point.toArray()));

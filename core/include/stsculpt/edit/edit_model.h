@@ -151,6 +151,11 @@ struct EditModelOptions {
     /// Bytes of prepared insertion targets kept (least recently used ones go first; the one just
     /// used always stays). About 5 MB per 50k-vertex frame.
     std::size_t prepared_target_budget_bytes = std::size_t{256} << 20;
+    /// Bytes of evaluated frames kept (TriangleMesh::memory_bytes; least recently read ones go
+    /// first; the one just evaluated always stays). An evicted frame is evaluated again when next
+    /// read, to the same bytes. A frame no edit changes is the input's own mesh, not a copy, and
+    /// counts here while the model holds it (the input store may have let it go).
+    std::size_t edited_frame_budget_bytes = std::size_t{256} << 20;
     /// Undo history kept: when a new change makes it longer than `history_limit`, its oldest
     /// `history_fold` changes are folded into the base (they can no longer be undone), so between
     /// history_limit - history_fold + 1 and history_limit steps stay undoable. Folding several at
@@ -215,8 +220,13 @@ public:
         std::uint64_t targets_prepared = 0;  ///< insertion targets built (cuts applied, index built)
         std::uint64_t targets_reused = 0;  ///< evaluations that reused a prepared target
         std::uint64_t correspondences = 0;  ///< in-between correspondences computed (the rest were cached)
+        std::size_t edited_frame_bytes = 0;  ///< evaluated frames held now (<= their budget, or one frame)
+        std::size_t prepared_target_bytes = 0;  ///< prepared insertion targets held now (likewise)
     };
     Stats stats() const;
+    const EditModelOptions& options() const;
+    /// Changes both budgets, evicting at once what is over them.
+    void set_memory_budgets(std::size_t edited_frame_bytes, std::size_t prepared_target_bytes);
 
 private:
     struct State;

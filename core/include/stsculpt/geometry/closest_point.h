@@ -15,6 +15,10 @@
 
 namespace stsculpt {
 
+/// The closest point of the triangle (a, b, c) to p as barycentric weights, by Voronoi regions
+/// (Ericson, Real-Time Collision Detection, 5.1.5); {1, 0, 0} for a degenerate triangle.
+std::array<float, 3> closest_triangle_weights(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c);
+
 class ClosestPoint {
 public:
     struct Result {

@@ -52,6 +52,7 @@ struct FrameStoreOptions {
 struct FrameStoreStats {
     std::size_t resident_frames = 0;
     std::size_t resident_bytes = 0;
+    std::size_t memory_budget_bytes = 0;  ///< the budget in force
     std::uint64_t loads = 0;  ///< frames read from disk
     std::uint64_t hits = 0;  ///< frame() calls answered from memory
     std::uint64_t evictions = 0;

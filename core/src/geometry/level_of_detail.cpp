@@ -1,0 +1,223 @@
+#include "stsculpt/geometry/level_of_detail.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include <meshoptimizer.h>
+
+#include "stsculpt/error.h"
+#include "stsculpt/geometry/closest_point.h"
+
+namespace stsculpt {
+
+namespace {
+
+/// Compacts `indices` (into `mesh`'s vertices) into a proxy, without degenerate triangles.
+MeshProxy compact(const TriangleMesh& mesh, const std::vector<unsigned>& indices)
+{
+    MeshProxy proxy;
+    proxy.source_triangles = mesh.face_count();
+    std::vector<std::uint32_t> remap(mesh.vertex_count(), ~0u);
+    const auto vertex = [&](unsigned v) {
+        if (remap[v] == ~0u) {
+            remap[v] = static_cast<std::uint32_t>(proxy.source_vertex.size());
+            proxy.source_vertex.push_back(v);
+        }
+        return remap[v];
+    };
+    for (std::size_t i = 0; i + 2 < indices.size(); i += 3) {
+        const unsigned a = indices[i], b = indices[i + 1], c = indices[i + 2];
+        if (a == b || b == c || a == c) continue;
+        proxy.mesh.triangles.push_back({vertex(a), vertex(b), vertex(c)});
+    }
+    proxy.mesh.positions.reserve(proxy.source_vertex.size());
+    for (std::uint32_t v : proxy.source_vertex) proxy.mesh.positions.push_back(mesh.positions[v]);
+    for (const VertexAttribute& a : mesh.attributes) {
+        VertexAttribute kept{a.name, a.components, {}};
+        kept.values.reserve(proxy.source_vertex.size() * std::size_t(a.components));
+        for (std::uint32_t v : proxy.source_vertex)
+            for (int k = 0; k < a.components; ++k) kept.values.push_back(a.values[std::size_t(v) * std::size_t(a.components) + std::size_t(k)]);
+        proxy.mesh.attributes.push_back(std::move(kept));
+    }
+    return proxy;
+}
+
+/// A bounding-volume hierarchy over a mesh's triangles (median splits on the longest axis of
+/// the centroids), for exact point-to-surface distances: a proxy's triangles are of every size,
+/// from the drops' few to the pool surface's huge ones, so the nearest vertices or centroids do
+/// not find the nearest triangle.
+class TriangleTree {
+public:
+    explicit TriangleTree(const TriangleMesh& mesh) : mesh_(mesh), order_(mesh.face_count())
+    {
+        centroids_.reserve(mesh.face_count());
+        for (const Triangle& t : mesh.triangles)
+            centroids_.push_back((mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0f);
+        for (std::uint32_t i = 0; i < order_.size(); ++i) order_[i] = i;
+        nodes_.reserve(2 * order_.size() / leaf_size + 2);
+        nodes_.emplace_back();
+        build(0, 0, static_cast<std::uint32_t>(order_.size()));
+    }
+
+    /// The distance from p to the nearest triangle.
+    float distance_to(const Vec3f& p) const
+    {
+        float best = INFINITY;
+        std::uint32_t stack[64];
+        int top = 0;
+        if (order_.empty()) return best;
+        stack[top++] = 0;
+        while (top > 0) {
+            const Node& n = nodes_[stack[--top]];
+            if (box_distance2(n.box, p) >= best * best) continue;
+            if (n.count > 0) {
+                for (std::uint32_t i = n.first; i < n.first + n.count; ++i) {
+                    const Triangle& t = mesh_.triangles[order_[i]];
+                    const Vec3f &a = mesh_.positions[t[0]], &b = mesh_.positions[t[1]], &c = mesh_.positions[t[2]];
+                    const std::array<float, 3> w = closest_triangle_weights(p, a, b, c);
+                    best = std::min(best, distance(p, a * w[0] + b * w[1] + c * w[2]));
+                }
+                continue;
+            }
+            // The nearer child last, so that it is searched first.
+            const float dl = box_distance2(nodes_[n.left].box, p), dr = box_distance2(nodes_[n.left + 1].box, p);
+            stack[top++] = dl < dr ? n.left + 1 : n.left;
+            stack[top++] = dl < dr ? n.left : n.left + 1;
+        }
+        return best;
+    }
+
+private:
+    static constexpr std::uint32_t leaf_size = 4;
+    struct Node {
+        BoundingBox box;
+        std::uint32_t first = 0, count = 0;  ///< a leaf's triangles in order_ (count 0: inner node)
+        std::uint32_t left = 0;  ///< an inner node's children: left and left + 1
+    };
+
+    static float box_distance2(const BoundingBox& b, const Vec3f& p)
+    {
+        float d2 = 0;
+        for (int k = 0; k < 3; ++k) {
+            const float d = std::max({b.min[k] - p[k], 0.0f, p[k] - b.max[k]});
+            d2 += d * d;
+        }
+        return d2;
+    }
+
+    /// Makes nodes_[index] the node of order_[first, last), its subtree appended to nodes_. Depth
+    /// stays below the traversal stack's 64: the median split halves every range. A node's box
+    /// is its children's, so each level costs one partition; the split axis is the longest of up
+    /// to 64 of its centroids' spread.
+    void build(std::uint32_t index, std::uint32_t first, std::uint32_t last)
+    {
+        if (last - first <= leaf_size) {
+            BoundingBox box;
+            for (std::uint32_t i = first; i < last; ++i)
+                for (std::uint32_t v : mesh_.triangles[order_[i]]) box.add(mesh_.positions[v]);
+            nodes_[index].box = box;
+            nodes_[index].first = first;
+            nodes_[index].count = last - first;
+            return;
+        }
+        BoundingBox spread;
+        const std::uint32_t step = std::max<std::uint32_t>(1, (last - first) / 64);
+        for (std::uint32_t i = first; i < last; i += step) spread.add(centroids_[order_[i]]);
+        const Vec3f extent = spread.max - spread.min;
+        const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : extent.y >= extent.z ? 1 : 2;
+        const std::uint32_t middle = first + (last - first) / 2;
+        std::nth_element(order_.begin() + first, order_.begin() + middle, order_.begin() + last,
+                         [&](std::uint32_t a, std::uint32_t b) { return centroids_[a][axis] < centroids_[b][axis]; });
+        const std::uint32_t left = static_cast<std::uint32_t>(nodes_.size());
+        nodes_.emplace_back();
+        nodes_.emplace_back();
+        nodes_[index].left = left;
+        build(left, first, middle);
+        build(left + 1, middle, last);
+        BoundingBox box = nodes_[left].box;
+        box.add(nodes_[left + 1].box);
+        nodes_[index].box = box;
+    }
+
+    const TriangleMesh& mesh_;
+    std::vector<Vec3f> centroids_;
+    std::vector<std::uint32_t> order_;
+    std::vector<Node> nodes_;
+};
+
+/// The largest distance from every `stride`-th frame vertex to the proxy's surface.
+float sampled_distance(const TriangleMesh& frame, const TriangleMesh& proxy, std::size_t stride)
+{
+    const TriangleTree tree(proxy);
+    float worst = 0;
+    for (std::size_t v = 0; v < frame.vertex_count(); v += stride) worst = std::max(worst, tree.distance_to(frame.positions[v]));
+    return worst;
+}
+
+} // namespace
+
+MeshProxy simplify_to_budget(const TriangleMesh& mesh, const ProxyOptions& options)
+{
+    if (options.max_triangles == 0) throw UsageError("a proxy's triangle budget must be at least 1");
+    const std::size_t faces = mesh.face_count();
+    if (faces <= options.max_triangles) {
+        MeshProxy same;
+        same.mesh = mesh;
+        same.source_triangles = faces;
+        same.source_vertex.resize(mesh.vertex_count());
+        for (std::size_t v = 0; v < mesh.vertex_count(); ++v) same.source_vertex[v] = static_cast<std::uint32_t>(v);
+        return same;
+    }
+    static_assert(sizeof(Vec3f) == 3 * sizeof(float) && sizeof(Triangle) == 3 * sizeof(std::uint32_t));
+    const std::size_t target = 3 * options.max_triangles;
+    std::vector<unsigned> indices;
+    const float* positions = reinterpret_cast<const float*>(mesh.positions.data());
+    const float scale = meshopt_simplifyScale(positions, mesh.vertex_count(), sizeof(Vec3f));
+    float error = 0;
+    // No error bound: the budget is what the client asked for. Edge collapse on frames it is quick
+    // for; on larger ones the grid alone (below), an order of magnitude faster.
+    const unsigned* input = reinterpret_cast<const unsigned*>(mesh.triangles.data());
+    std::size_t count = 3 * faces;
+    if (faces <= options.collapse_limit) {
+        indices.resize(3 * faces);
+        count = meshopt_simplify(indices.data(), input, 3 * faces, positions, mesh.vertex_count(), sizeof(Vec3f), target,
+                                 1.0f, 0, &error);
+        indices.resize(count);
+        input = indices.data();
+    }
+    // Each try starts from the same input, with a smaller target when the grid overshot.
+    for (std::size_t sloppy_target = target; count > target && sloppy_target >= 3; sloppy_target /= 2) {
+        std::vector<unsigned> sloppy(count);
+        float sloppy_error = 0;
+        const std::size_t n = meshopt_simplifySloppy(sloppy.data(), input, count, positions, mesh.vertex_count(), sizeof(Vec3f),
+                                                     sloppy_target, 1.0f, &sloppy_error);
+        if (n == 0) break;  // nothing left: keep the input's first triangles below rather than none
+        if (n <= target) {
+            sloppy.resize(n);
+            indices = std::move(sloppy);
+            input = indices.data();
+            count = n;
+            error = std::max(error, sloppy_error);
+        }
+    }
+    if (count > target) {  // the grid could not merge further: the budget holds all the same
+        indices.assign(input, input + target);
+        count = target;
+    }
+    MeshProxy proxy = compact(mesh, indices);
+    if (proxy.mesh.triangles.empty())  // simplified away entirely: keep one triangle
+        for (const Triangle& t : mesh.triangles)
+            if (t[0] != t[1] && t[1] != t[2] && t[0] != t[2]) {
+                proxy = compact(mesh, {t[0], t[1], t[2]});
+                break;
+            }
+    proxy.simplifier_error = error * scale;
+    if (!proxy.mesh.triangles.empty()) {
+        const std::size_t samples = std::max<std::size_t>(1, options.distance_samples);
+        proxy.distance = sampled_distance(mesh, proxy.mesh, std::max<std::size_t>(1, mesh.vertex_count() / samples));
+    }
+    return proxy;
+}
+
+} // namespace stsculpt

@@ -1,0 +1,34 @@
+#pragma once
+/// \file memory_budget.h
+/// \brief How the server's one memory budget (--memory-budget) is shared among the structures
+///        that hold frame-sized data, and what each part holds (GET /api/v1/memory).
+
+#include <cstddef>
+
+namespace stsculpt::server {
+
+struct ServerConfig;
+
+/// The byte budgets in force: per animation for the parts an animation owns, server-wide for
+/// the encoded frame cache.
+struct MemoryShares {
+    std::size_t input_frames = 0;  ///< per animation: decoded input frames (FrameStore)
+    std::size_t edited_frames = 0;  ///< per animation: evaluated edited frames (EditModel)
+    std::size_t prepared_targets = 0;  ///< per animation: prepared insertion targets (EditModel)
+    std::size_t encoded_frames = 0;  ///< server-wide: encoded frames (the frame cache)
+};
+
+/// Fractions of --memory-budget: what is left (10%) is headroom for what has no budget yet
+/// (detection results, event logs, clips, request buffers).
+inline constexpr double input_frame_share = 0.50;
+inline constexpr double edited_frame_share = 0.15;
+inline constexpr double prepared_target_share = 0.15;
+inline constexpr double encoded_frame_share = 0.10;
+
+/// The shares with `animations` animations loaded: with config.memory_budget set, its fractions
+/// above, the per-animation ones divided among the animations (at least one); without it, the
+/// parts as configured one by one (frame_memory_budget, edited_frame_bytes, prepared_target_bytes,
+/// frame_cache_bytes), which are per animation. \post every share is at least 1 byte.
+MemoryShares memory_shares(const ServerConfig& config, std::size_t animations);
+
+} // namespace stsculpt::server

@@ -1,0 +1,132 @@
+// The memory budget's shares (memory_budget.h), handing them to the animations, and the memory
+// report (GET /api/v1/memory).
+#include <algorithm>
+#include <fstream>
+
+#include "service/frame_cache.h"
+#include "service/memory_budget.h"
+#include "service/services.h"
+
+namespace stsculpt::server {
+
+using nlohmann::json;
+
+MemoryShares memory_shares(const ServerConfig& config, std::size_t animations)
+{
+    const auto at_least_one = [](double bytes) { return std::max<std::size_t>(1, static_cast<std::size_t>(bytes)); };
+    if (config.memory_budget == 0)
+        return {.input_frames = std::max<std::size_t>(1, config.frame_memory_budget),
+                .edited_frames = std::max<std::size_t>(1, config.edited_frame_bytes),
+                .prepared_targets = std::max<std::size_t>(1, config.prepared_target_bytes),
+                .encoded_frames = std::max<std::size_t>(1, config.frame_cache_bytes)};
+    const double total = static_cast<double>(config.memory_budget);
+    const double n = static_cast<double>(std::max<std::size_t>(1, animations));
+    return {.input_frames = at_least_one(total * input_frame_share / n),
+            .edited_frames = at_least_one(total * edited_frame_share / n),
+            .prepared_targets = at_least_one(total * prepared_target_share / n),
+            .encoded_frames = at_least_one(total * encoded_frame_share)};
+}
+
+EditModelOptions Services::edit_options(std::size_t animations) const
+{
+    const MemoryShares shares = memory_shares(config_, animations);
+    const std::size_t limit = config_.history_limit;
+    return {.prepared_target_budget_bytes = shares.prepared_targets,
+            .edited_frame_budget_bytes = shares.edited_frames,
+            .history_limit = limit,
+            .history_fold = std::max<std::size_t>(1, std::min<std::size_t>(100, limit / 10))};
+}
+
+std::size_t Services::animation_count()
+{
+    std::lock_guard lock(animations_mutex_);
+    return animations_.size();
+}
+
+void Services::rebalance_memory()
+{
+    if (config_.memory_budget == 0) return;
+    std::vector<std::shared_ptr<Animation>> all;
+    {
+        std::lock_guard lock(animations_mutex_);
+        for (const auto& [id, a] : animations_) all.push_back(a);
+    }
+    const MemoryShares shares = memory_shares(config_, all.size());
+    for (const std::shared_ptr<Animation>& a : all) {
+        std::lock_guard lock(a->edit_mutex);
+        if (!a->ready) continue;  // a load gets the shares in force when it ends
+        a->frames->set_memory_budget(shares.input_frames);
+        a->edits->set_memory_budgets(shares.edited_frames, shares.prepared_targets);
+    }
+}
+
+namespace {
+
+/// VmRSS of this process in bytes, or -1 where /proc does not tell.
+long long process_resident_bytes()
+{
+    std::ifstream status("/proc/self/status");
+    for (std::string line; std::getline(status, line);)
+        if (line.rfind("VmRSS:", 0) == 0) return std::stoll(line.substr(6)) * 1024;
+    return -1;
+}
+
+json part(std::size_t bytes, std::size_t budget) { return {{"bytes", bytes}, {"budget", budget}}; }
+
+} // namespace
+
+json Services::memory(const Principal& p)
+{
+    if (!p.admin) throw ForbiddenError("only the admin reads the server's memory report");
+    std::vector<std::shared_ptr<Animation>> all;
+    {
+        std::lock_guard lock(animations_mutex_);
+        for (const auto& [id, a] : animations_) all.push_back(a);
+    }
+    struct Sum {
+        std::size_t bytes = 0, budget = 0;
+        void add(std::size_t b, std::size_t cap) { bytes += b, budget += cap; }
+    } input, edited, targets;
+    std::size_t events = 0;
+    json animations = json::array();
+    for (const std::shared_ptr<Animation>& a : all) {
+        std::lock_guard lock(a->edit_mutex);
+        if (!a->ready) continue;
+        const FrameStoreStats frames = a->frames->stats();
+        const EditModel::Stats edits = a->edits->stats();
+        const EditModelOptions options = a->edits->options();
+        input.add(frames.resident_bytes, frames.memory_budget_bytes);
+        edited.add(edits.edited_frame_bytes, options.edited_frame_budget_bytes);
+        targets.add(edits.prepared_target_bytes, options.prepared_target_budget_bytes);
+        events += a->events.size();
+        animations.push_back({{"id", a->id},
+                              {"input_frames", part(frames.resident_bytes, frames.memory_budget_bytes)},
+                              {"edited_frames", part(edits.edited_frame_bytes, options.edited_frame_budget_bytes)},
+                              {"prepared_targets", part(edits.prepared_target_bytes, options.prepared_target_budget_bytes)},
+                              {"events", a->events.size()}});
+    }
+    std::size_t encoded_bytes = 0, encoded_budget = 0;
+    {
+        std::lock_guard lock(cache_->mutex);
+        encoded_bytes = cache_->bytes;
+        encoded_budget = cache_->budget;
+    }
+    std::size_t clip_bytes = 0, clip_count = 0;
+    {
+        std::lock_guard lock(clips_mutex_);
+        for (const auto& [id, c] : clips_) clip_bytes += c->file.size(), ++clip_count;
+    }
+    const long long resident = process_resident_bytes();
+    return {{"budget", config_.memory_budget == 0 ? json(nullptr) : json(config_.memory_budget)},
+            {"process_resident_bytes", resident < 0 ? json(nullptr) : json(resident)},
+            {"parts",
+             {{"input_frames", part(input.bytes, input.budget)},
+              {"edited_frames", part(edited.bytes, edited.budget)},
+              {"prepared_targets", part(targets.bytes, targets.budget)},
+              {"encoded_frames", part(encoded_bytes, encoded_budget)},
+              {"clips", {{"bytes", clip_bytes}, {"count", clip_count}}},
+              {"events", {{"count", events}, {"limit_per_animation", Animation::event_log_limit}}}}},
+            {"animations", std::move(animations)}};
+}
+
+} // namespace stsculpt::server

@@ -1,0 +1,159 @@
+// The server's memory budget (--memory-budget, service/memory_budget.h) and its report
+// (GET /api/v1/memory): the shares, that each part stays within its cap while an edited
+// animation is read frame by frame, and that frames evicted and made again are byte for byte
+// what a server with room for everything answers.
+#include "server_fixture.h"
+
+#include "service/memory_budget.h"
+
+using namespace stsculpt;
+using namespace stsculpt::test;
+
+namespace {
+
+constexpr std::size_t mib = std::size_t{1} << 20;
+
+/// Loads and detects splash-flip-32, copies its longest feature, pastes it twice (overlapping in
+/// time) and cuts nothing; returns the animation id.
+std::string edited_splash(httplib::Client& c)
+{
+    const Detected d = load_and_detect(c);
+    const Reply clip = post(c, "/api/v1/clips", json{{"animation", d.id}, {"features", {d.feature}}});
+    EXPECT_EQ(clip.status, 201) << clip.raw;
+    for (const json& paste : {json{{"clip", clip.body["id"]}, {"position", {0.1, 0.0, 0.05}}, {"start_frame", 2}},
+                              json{{"clip", clip.body["id"]}, {"position", {-0.1, 0.0, 0.1}}, {"start_frame", 9}}}) {
+        const Reply r = post(c, "/api/v1/animations/" + d.id + "/pastes", paste);
+        EXPECT_EQ(r.status, 201) << r.raw;
+    }
+    return d.id;
+}
+
+void expect_within(const json& part, const std::string& what)
+{
+    EXPECT_LE(part["bytes"].get<std::size_t>(), part["budget"].get<std::size_t>()) << what << ": " << part.dump();
+}
+
+} // namespace
+
+TEST(ServerMemory, TheBudgetIsSharedAmongTheAnimationsAndTheFlagTakesByteSuffixes)
+{
+    server::ServerConfig c;
+    c.memory_budget = 100 * mib;
+    const server::MemoryShares one = server::memory_shares(c, 1), four = server::memory_shares(c, 4);
+    EXPECT_EQ(one.input_frames, 50 * mib);
+    EXPECT_EQ(one.edited_frames, 15 * mib);
+    EXPECT_EQ(one.prepared_targets, 15 * mib);
+    EXPECT_EQ(one.encoded_frames, 10 * mib);
+    EXPECT_EQ(four.input_frames, 50 * mib / 4);
+    EXPECT_EQ(four.edited_frames, 15 * mib / 4);
+    EXPECT_EQ(four.encoded_frames, 10 * mib);  // server-wide, not per animation
+    EXPECT_EQ(server::memory_shares(c, 0).input_frames, one.input_frames);
+    // The four shares leave a tenth for what has no budget yet.
+    EXPECT_LE(one.input_frames + one.edited_frames + one.prepared_targets + one.encoded_frames, 90 * mib);
+
+    server::ServerConfig parts;  // without the flag: each part as configured, per animation
+    parts.frame_memory_budget = 7;
+    parts.edited_frame_bytes = 8;
+    parts.prepared_target_bytes = 9;
+    parts.frame_cache_bytes = 10;
+    const server::MemoryShares own = server::memory_shares(parts, 3);
+    EXPECT_EQ(own.input_frames, 7u);
+    EXPECT_EQ(own.edited_frames, 8u);
+    EXPECT_EQ(own.prepared_targets, 9u);
+    EXPECT_EQ(own.encoded_frames, 10u);
+
+    const auto with = [](std::vector<std::string> flags) {
+        flags.insert(flags.end(), {"--data-root", "/d", "--state-dir", "/s"});
+        return server::parse_server_flags(flags).memory_budget;
+    };
+    EXPECT_EQ(with({}), 0u);
+    EXPECT_EQ(with({"--memory-budget", "4G"}), std::size_t{4} << 30);
+    for (const char* bad : {"0", "-1", "4X", ""}) EXPECT_THROW(with({"--memory-budget", bad}), UsageError) << bad;
+    EXPECT_NE(server::server_usage().find("--memory-budget"), std::string::npos);
+}
+
+TEST(ServerMemory, PartsStayWithinTheirCapsAndEvictedFramesComeBackByteForByte)
+{
+    constexpr std::size_t total = 12 * mib;
+    TestServer small("memory_small", 8, {}, [](server::ServerConfig& c) { c.memory_budget = total; });
+    TestServer roomy("memory_roomy");
+    auto s = small.client();
+    auto r = roomy.client();
+    const std::string id = edited_splash(*s);
+    const std::string reference = edited_splash(*r);
+    ASSERT_FALSE(::testing::Test::HasFailure()) << "setup failed";
+
+    const Reply first = get(*s, "/api/v1/memory");
+    ASSERT_EQ(first.status, 200) << first.raw;
+    EXPECT_EQ(first.body["budget"], total);
+    EXPECT_GT(first.body["process_resident_bytes"].get<long long>(), 0);
+    ASSERT_EQ(first.body["animations"].size(), 1u);
+    EXPECT_EQ(first.body["animations"][0]["input_frames"]["budget"], total / 2);
+    EXPECT_EQ(first.body["parts"]["clips"]["count"], 1);
+
+    // Every frame, edited, twice: 30 frames of about 0.5 MB do not fit in 6 MB of input frames or
+    // 1.8 MB of edited ones, so the second pass makes evicted frames again.
+    std::size_t most_input = 0, most_edited = 0;
+    for (int pass = 0; pass < 2; ++pass)
+        for (int t = 0; t < 30; ++t) {
+            const Reply a = get(*s, frame_path(id, t, "format=ply"));
+            const Reply b = get(*r, frame_path(reference, t, "format=ply"));
+            ASSERT_EQ(a.status, 200) << a.raw.substr(0, 200);
+            ASSERT_EQ(b.status, 200);
+            EXPECT_TRUE(a.raw == b.raw) << "frame " << t << ", pass " << pass << ": other bytes than with room for everything";
+            const Reply m = get(*s, "/api/v1/memory");
+            ASSERT_EQ(m.status, 200);
+            const std::string at = "frame " + std::to_string(t) + ", pass " + std::to_string(pass);
+            for (const char* part : {"input_frames", "edited_frames", "prepared_targets", "encoded_frames"})
+                expect_within(m.body["parts"][part], at + ", " + part);
+            most_input = std::max(most_input, m.body["parts"]["input_frames"]["bytes"].get<std::size_t>());
+            most_edited = std::max(most_edited, m.body["parts"]["edited_frames"]["bytes"].get<std::size_t>());
+        }
+    // The caps were reached (the frames did not all stay) and held something all along.
+    EXPECT_GT(most_input, total / 2 / 2);
+    EXPECT_GT(most_edited, total * 15 / 100 / 2);
+    EXPECT_GT(get(*r, "/api/v1/memory").body["parts"]["input_frames"]["bytes"].get<std::size_t>(), total / 2)
+        << "the roomy server keeps more than the small one may";
+
+    // A second animation halves each animation's shares at once.
+    load_splash(*s, "second");
+    const Reply two = get(*s, "/api/v1/memory");
+    ASSERT_EQ(two.body["animations"].size(), 2u);
+    for (const json& a : two.body["animations"]) {
+        EXPECT_EQ(a["input_frames"]["budget"], total / 2 / 2) << a.dump();
+        EXPECT_EQ(a["edited_frames"]["budget"], std::size_t(double(total) * 0.15 / 2)) << a.dump();
+        for (const char* part : {"input_frames", "edited_frames", "prepared_targets"}) expect_within(a[part], part);
+    }
+
+    // Only the admin reads it.
+    const Reply user = post(*s, "/api/v1/users", json{{"name", "bob"}});
+    ASSERT_EQ(user.status, 201);
+    expect_problem(get(*small.client(user.body["token"]), "/api/v1/memory"), 403);
+    expect_problem(get(*small.client(""), "/api/v1/memory"), 401);
+}
+
+TEST(ServerMemory, TheEventLogKeepsItsLastEventsAndAStreamBehindSkipsTheDroppedOnes)
+{
+    TestServer s("memory_events");
+    auto c = s.client();
+    const std::string id = edited_splash(*c);
+    server::Services& services = s.app().services();
+    const std::shared_ptr<server::Animation> a = services.animation({"admin", true}, id);
+    std::size_t after = 0;  // a stream that has read nothing yet
+    const std::size_t before = services.event_count(*a);
+    const std::size_t changes = server::Animation::event_log_limit + 20;
+    for (std::size_t i = 0; i < changes; ++i) {
+        const Reply r = post(*c, "/api/v1/animations/" + id + (i % 2 ? "/redo" : "/undo"), std::string());
+        ASSERT_EQ(r.status, 200) << r.raw;
+    }
+    EXPECT_EQ(services.event_count(*a), before + changes);
+    const Reply m = get(*c, "/api/v1/memory");
+    EXPECT_EQ(m.body["animations"][0]["events"], server::Animation::event_log_limit);
+
+    const std::vector<json> events = services.wait_events(*a, after, std::chrono::milliseconds(0));
+    ASSERT_EQ(events.size(), server::Animation::event_log_limit);
+    EXPECT_EQ(after, before + changes);
+    // The newest is the last change's, with the animation's revision now.
+    EXPECT_EQ(events.back()["revision"], get(*c, "/api/v1/animations/" + id).body["revision"]);
+    EXPECT_TRUE(services.wait_events(*a, after, std::chrono::milliseconds(0)).empty());
+}
