@@ -2,7 +2,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { problemToWords, networkErrorToWords } from '../../web_client/js/core/problem.js';
 import { actionFor, chordOf, SHORTCUTS } from '../../web_client/js/core/keymap.js';
-import { parseAttributesHeader, dracoAttributeMaps } from '../../web_client/js/core/attributes.js';
+import { parseAttributesHeader, dracoAttributeMaps, frameAttributes, FRAME_ATTRIBUTES } from '../../web_client/js/core/attributes.js';
 
 test('a problem becomes a sentence with the action and the detail', () => {
 	assert.equal(problemToWords(409, { type: 'about:blank', title: 'Conflict', status: 409, detail: 'nothing to undo' }, 'undo'),
@@ -39,4 +39,18 @@ test('X-Attributes entries follow the position as unique ids 1, 2, 3', () => {
 	assert.throws(() => parseAttributesHeader('curvature:1:int8'), /int8/);
 	assert.deepEqual(parseAttributesHeader('curvature:1:float32q8,region:1:uint8,feature:1:int16,big:1:int32').map((a) => a.encoding), ['float32q8', 'uint8', 'int16', 'int32']);
 	assert.deepEqual(dracoAttributeMaps(parseAttributesHeader('region:1:uint8')).types, { position: 'Float32Array', region: 'Float32Array' });
+});
+
+test('a frame asks only for the attributes the display shows: curvature only under a colour map', () => {
+	const display = (mode, showRegion) => ({ mode, showRegion });
+	assert.deepEqual(frameAttributes(display('curvature', true), false), [], 'nothing before a detection');
+	assert.deepEqual(frameAttributes(display('curvature', true), true), ['curvature', 'region', 'feature']);
+	assert.deepEqual(frameAttributes(display('magnitude', false), true), ['curvature', 'feature']);
+	assert.deepEqual(frameAttributes(display('plain', true), true), ['region', 'feature']);
+	assert.deepEqual(frameAttributes(display('plain', false), true), ['feature'], 'the selection highlight always');
+	for (const mode of ['curvature', 'magnitude', 'plain'])
+		for (const shown of [true, false]) {
+			const names = frameAttributes(display(mode, shown), true);
+			assert.deepEqual(names, FRAME_ATTRIBUTES.filter((n) => names.includes(n)), 'in the order the editor draws them');
+		}
 });

@@ -6,10 +6,8 @@
 
 import * as THREE from 'three';
 import { planCache, aheadForBudget, frameDetail, heldFrames } from './core/cacheSchedule.js';
-import { parseAttributesHeader, dracoAttributeMaps } from './core/attributes.js';
+import { parseAttributesHeader, dracoAttributeMaps, FRAME_ATTRIBUTES, frameAttributes } from './core/attributes.js';
 import { vertexColors } from './core/colormap.js';
-
-export const FRAME_ATTRIBUTES = ['curvature', 'region', 'feature'];
 
 export class FrameCache {
 	/**
@@ -27,7 +25,7 @@ export class FrameCache {
 		this.behind = behind;
 		this.maxInFlight = maxInFlight;
 		this.lodTriangles = lodTriangles;
-		this.entries = new Map(); // t -> {geometry, revision, lod (0: full resolution)}
+		this.entries = new Map(); // t -> {geometry, revision, lod (0: full resolution), attributes (names)}
 		this.inFlight = new Map(); // t -> AbortController
 		this.stale = new Set(); // cached frames a newer revision changed: shown until refetched
 		this.epoch = 0;
@@ -41,7 +39,7 @@ export class FrameCache {
 		s.selectionChanged.add(() => this.recolorAll());
 		s.featuresChanged.add(() => this.recolorAll());
 		s.detectionChanged.add(() => this.recolorAll());
-		s.displayChanged.add(() => this.recolorAll());
+		s.displayChanged.add(() => this.displayChanged());
 	}
 
 	reset() {
@@ -131,6 +129,7 @@ export class FrameCache {
 		try {
 			const res = await this.request(t, controller.signal, lod);
 			const header = res.headers.get('X-Attributes') ?? '';
+			const attributes = parseAttributesHeader(header).map((e) => e.name);
 			const revision = Number(res.headers.get('X-Revision') ?? 0);
 			const bytes = await res.arrayBuffer();
 			// Counted first: decoding hands the buffer to a worker, which detaches it here.
@@ -143,8 +142,10 @@ export class FrameCache {
 			}
 			const old = this.entries.get(t);
 			if (old) old.geometry.dispose();
-			this.entries.set(t, { geometry, revision, lod: res.headers.get('X-Lod') ? lod : 0 });
+			this.entries.set(t, { geometry, revision, lod: res.headers.get('X-Lod') ? lod : 0, attributes });
 			this.stale.delete(t);
+			// Asked for before the display came to show more: fetched again, drawn until then.
+			if (frameAttributes(editor.display, editor.detected).some((name) => !attributes.includes(name))) this.stale.add(t);
 			editor.signals.cacheChanged.dispatch(); // the viewport draws it if it is the current frame
 		} catch (error) {
 			if (error && error.name !== 'AbortError' && !controller.signal.aborted) editor.report(error);
@@ -155,14 +156,26 @@ export class FrameCache {
 	}
 
 	/**
-	 * The edited frame, with the detection's attributes once there is a detection. The server
+	 * The edited frame, with the detection's attributes the display shows once there is a
+	 * detection (core/attributes.js, frameAttributes). The server
 	 * computes them on the edited frame's own vertices (curvature and region of the edited
 	 * surface, feature labels where the geometry is unchanged), so pasted and cut frames are
 	 * drawn with the colour map and highlight too; a 409 here is an error like any other.
 	 */
 	request(t, signal, lod = 0) {
 		const editor = this.editor;
-		return editor.api.frame(editor.animationId, t, editor.detected ? FRAME_ATTRIBUTES : [], { signal, lod });
+		return editor.api.frame(editor.animationId, t, frameAttributes(editor.display, editor.detected), { signal, lod });
+	}
+
+	/**
+	 * A display change: held frames lacking an attribute it now shows are fetched again (drawn
+	 * as they are until then); frames with attributes it no longer shows keep them.
+	 */
+	displayChanged() {
+		const wanted = frameAttributes(this.editor.display, this.editor.detected);
+		const lacking = [...this.entries].filter(([, e]) => wanted.some((name) => !e.attributes.includes(name))).map(([t]) => t);
+		if (lacking.length) this.invalidate(lacking);
+		this.recolorAll();
 	}
 
 	/** Draco bytes to a BufferGeometry with normals, the attributes and display colours. */

@@ -32,3 +32,19 @@ export function dracoAttributeMaps(entries) {
 	}
 	return { ids, types };
 }
+
+/** Every per-vertex attribute the editor draws, in the order it asks for them. */
+export const FRAME_ATTRIBUTES = ['curvature', 'region', 'feature'];
+
+/**
+ * The attributes to ask for with a frame: none before a detection; then curvature only while a
+ * curvature colour map shows it (it is most of the attributes' payload), region only while the
+ * region is shown, feature always (the selection's highlight).
+ * @param {{mode:'curvature'|'magnitude'|'plain', showRegion:boolean}} display
+ * @returns {string[]} in FRAME_ATTRIBUTES order
+ */
+export function frameAttributes(display, detected) {
+	if (!detected) return [];
+	const shown = { curvature: display.mode === 'curvature' || display.mode === 'magnitude', region: display.showRegion, feature: true };
+	return FRAME_ATTRIBUTES.filter((name) => shown[name]);
+}
