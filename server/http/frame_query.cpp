@@ -1,6 +1,7 @@
 #include "http/frame_query.h"
 
 #include <algorithm>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -27,12 +28,23 @@ std::vector<std::string> parse_attribute_list(const std::string& list)
     return out;
 }
 
+namespace {
+
+/// A decimal of at most 9 digits (so it fits any size_t), or nullopt.
+std::optional<std::size_t> small_decimal(const std::string& text)
+{
+    if (text.empty() || text.size() > 9 || text.find_first_not_of("0123456789") != std::string::npos) return std::nullopt;
+    return std::stoul(text);
+}
+
+} // namespace
+
 FrameRequest parse_frame_request(const httplib::Request& req, const std::string& t)
 {
     FrameRequest r;
-    if (t.empty() || t.size() > 9 || t.find_first_not_of("0123456789") != std::string::npos)
-        throw UsageError("frame '" + t.substr(0, 16) + "' must be a non-negative integer");
-    r.t = std::stoul(t);
+    const std::optional<std::size_t> frame = small_decimal(t);
+    if (!frame) throw UsageError("frame '" + t.substr(0, 16) + "' must be a non-negative integer");
+    r.t = *frame;
     r.edited = parse_flag01(req, "edited", true);
     r.attributes = parse_attribute_list(req.has_param("attributes") ? req.get_param_value("attributes") : "");
     const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
@@ -47,9 +59,10 @@ FrameRequest parse_frame_request(const httplib::Request& req, const std::string&
         throw UsageError("query parameter 'format' must be draco, ply or obj");
     if (req.has_param("lod")) {
         const std::string lod = req.get_param_value("lod");
-        if (lod.empty() || lod.size() > 9 || lod.find_first_not_of("0123456789") != std::string::npos || std::stoul(lod) < 1)
+        const std::optional<std::size_t> budget = small_decimal(lod);
+        if (!budget || *budget < 1)
             throw UsageError("query parameter 'lod' must be a triangle budget from 1 to 999999999, got '" + lod.substr(0, 16) + "'");
-        r.lod_triangles = std::stoul(lod);
+        r.lod_triangles = *budget;
     }
     return r;
 }

@@ -170,11 +170,7 @@ EncodedFrame Services::read_frame(const Principal& p, const std::string& id, con
     if (r.lod_triangles && mesh->face_count() > r.lod_triangles) {
         // The proxy keeps a subset of the frame's vertices, so their attributes carry over as they are.
         MeshProxy proxy = simplify_to_budget(*mesh, {.max_triangles = r.lod_triangles});
-        for (VertexAttribute& v : attributes) {
-            std::vector<float> kept(proxy.source_vertex.size());
-            for (std::size_t i = 0; i < kept.size(); ++i) kept[i] = v.values[proxy.source_vertex[i]];
-            v.values = std::move(kept);
-        }
+        for (VertexAttribute& v : attributes) v = carry_to_proxy(proxy, v);
         std::ostringstream header;
         header << "triangles=" << proxy.mesh.face_count() << "; source-triangles=" << proxy.source_triangles
                << "; distance=" << proxy.distance;

@@ -107,7 +107,6 @@ TEST(LevelOfDetail, ARealSplashFrameWithManyDropsMeetsEveryBudget)
         const float exact = exact_sampled_distance(frame, proxy.mesh, 3000);
         EXPECT_NEAR(proxy.distance, exact, 1e-6f * diagonal);
         std::cout << "[ lod      ] " << frame.face_count() << " -> " << proxy.mesh.face_count() << " triangles: distance "
-                  << proxy.distance / diagonal << " of the diagonal (exact " << exact / diagonal << "), simplifier "
-                  << proxy.simplifier_error / diagonal << "\n";
+                  << proxy.distance / diagonal << " of the diagonal (exact " << exact / diagonal << ")\n";
     }
 }

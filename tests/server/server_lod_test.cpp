@@ -1,5 +1,5 @@
 // Level-of-detail frames (GET .../frames/{t}?lod=N): the budget holds, the proxy's vertices are
-// full-resolution vertices with their exact attributes, X-Lod says what was sent, proxies are
+// full-resolution vertices with their exact attributes (on an input frame and on a pasted one), X-Lod says what was sent, proxies are
 // cached and revalidated like any frame, a pick through a proxy vertex resolves to the
 // full-resolution vertex there, and bad budgets are a 400.
 #include "server_fixture.h"
@@ -41,18 +41,14 @@ struct PositionKey {
     bool operator<(const PositionKey& o) const { return std::tie(x, y, z) < std::tie(o.x, o.y, o.z); }
 };
 
-} // namespace
-
-TEST(ServerLod, AProxyKeepsTheBudgetAndFullResolutionVerticesWithTheirAttributes)
+/// Frame t of animation `id` whole and as proxies of two budgets, as PLY with every attribute:
+/// each proxy within its budget, its X-Lod right, every proxy vertex a vertex of the whole frame
+/// with that vertex's exact curvature, region and feature. Returns the whole frame's reply.
+Reply expect_proxies_of_frame_vertices(httplib::Client& c, const std::string& id, int t)
 {
-    TestServer s("lod");
-    auto c = s.client();
-    const std::string id = load_splash(*c);
-    detect_with_defaults(*c, id);
-    const int t = 20;
     const std::string attrs = "attributes=curvature,region,feature&format=ply";
-    const Reply full = get(*c, frame_path(id, t, attrs));
-    ASSERT_EQ(full.status, 200);
+    const Reply full = get(c, frame_path(id, t, attrs));
+    EXPECT_EQ(full.status, 200);
     EXPECT_FALSE(full.headers.count("X-Lod")) << "a full-resolution frame has no X-Lod";
     const TriangleMesh frame = parse_ply(full.raw);
     std::map<PositionKey, std::uint32_t> vertex_at;
@@ -60,12 +56,14 @@ TEST(ServerLod, AProxyKeepsTheBudgetAndFullResolutionVerticesWithTheirAttributes
         const Vec3f& p = frame.positions[v];
         vertex_at.emplace(PositionKey{p.x, p.y, p.z}, v);
     }
-
     for (const std::size_t budget : {frame.face_count() / 3, std::size_t{1500}}) {
         SCOPED_TRACE(budget);
-        const Reply r = get(*c, frame_path(id, t, attrs + "&lod=" + std::to_string(budget)));
-        ASSERT_EQ(r.status, 200) << r.raw.substr(0, 200);
-        ASSERT_TRUE(r.headers.count("X-Lod"));
+        const Reply r = get(c, frame_path(id, t, attrs + "&lod=" + std::to_string(budget)));
+        EXPECT_EQ(r.status, 200) << r.raw.substr(0, 200);
+        if (!r.headers.count("X-Lod")) {
+            ADD_FAILURE() << "no X-Lod on a proxy";
+            continue;
+        }
         const LodHeader lod = parse_lod(r.headers.find("X-Lod")->second);
         const TriangleMesh proxy = parse_ply(r.raw);
         EXPECT_LE(proxy.face_count(), budget);
@@ -78,21 +76,50 @@ TEST(ServerLod, AProxyKeepsTheBudgetAndFullResolutionVerticesWithTheirAttributes
         for (const char* name : {"curvature", "region", "feature"}) {
             const VertexAttribute* mine = proxy.find_attribute(name);
             const VertexAttribute* theirs = frame.find_attribute(name);
-            ASSERT_TRUE(mine && theirs) << name;
+            if (!mine || !theirs) {
+                ADD_FAILURE() << name << " missing";
+                continue;
+            }
+            std::size_t foreign = 0, differing = 0;
             for (std::size_t i = 0; i < proxy.vertex_count(); ++i) {
                 const Vec3f& p = proxy.positions[i];
                 const auto at = vertex_at.find({p.x, p.y, p.z});
-                ASSERT_NE(at, vertex_at.end()) << "proxy vertex " << i << " is no vertex of the frame";
-                ASSERT_EQ(mine->values[i], theirs->values[at->second]) << name << " of proxy vertex " << i;
+                if (at == vertex_at.end()) ++foreign;
+                else if (mine->values[i] != theirs->values[at->second]) ++differing;
             }
+            EXPECT_EQ(foreign, 0u) << "proxy vertices that are no vertex of the frame";
+            EXPECT_EQ(differing, 0u) << name << " differs from the frame vertex's";
         }
     }
+    return full;
+}
+
+} // namespace
+
+TEST(ServerLod, AProxyKeepsTheBudgetAndFullResolutionVerticesWithTheirAttributes)
+{
+    TestServer s("lod");
+    auto c = s.client();
+    const Detected d = load_and_detect(*c);
+    const std::string& id = d.id;
+    const int t = 20;
+    const Reply full = expect_proxies_of_frame_vertices(*c, id, t);
+
+    // An edited frame's attributes are computed on its own vertices, then carried to the proxy.
+    const Reply clip = post(*c, "/api/v1/clips", json{{"animation", id}, {"features", {d.feature}}});
+    ASSERT_EQ(clip.status, 201) << clip.raw;
+    const Reply paste = post(*c, "/api/v1/animations/" + id + "/pastes",
+                             json{{"clip", clip.body["id"]}, {"position", {0.1, 0.0, 0.05}}, {"start_frame", t - 1}});
+    ASSERT_EQ(paste.status, 201) << paste.raw;
+    const Reply edited = expect_proxies_of_frame_vertices(*c, id, t);
+    EXPECT_FALSE(edited.raw == full.raw) << "the paste did not change frame " << t;
 
     // A budget the frame is within sends it whole: the same bytes, no X-Lod.
-    const Reply whole = get(*c, frame_path(id, t, attrs + "&lod=" + std::to_string(frame.face_count())));
+    const std::string attrs = "attributes=curvature,region,feature&format=ply";
+    const TriangleMesh frame = parse_ply(edited.raw);    const Reply whole = get(*c, frame_path(id, t, attrs + "&lod=" + std::to_string(frame.face_count())));
     ASSERT_EQ(whole.status, 200);
     EXPECT_FALSE(whole.headers.count("X-Lod"));
-    EXPECT_TRUE(whole.raw == full.raw);
+    EXPECT_TRUE(whole.raw == edited.raw);
 
     // Draco proxies are cached and revalidated under their own ETag.
     const Reply draco = get(*c, frame_path(id, t, "lod=2000"));
@@ -115,8 +142,7 @@ TEST(ServerLod, APickThroughAProxyVertexResolvesToTheFullResolutionVertexThere)
 {
     TestServer s("lod_pick");
     auto c = s.client();
-    const std::string id = load_splash(*c);
-    detect_with_defaults(*c, id);
+    const std::string id = load_and_detect(*c).id;
     const int t = 20;
     const TriangleMesh frame = parse_ply(get(*c, frame_path(id, t, "format=ply&edited=0")).raw);
     const TriangleMesh proxy = parse_ply(get(*c, frame_path(id, t, "format=ply&edited=0&lod=1000")).raw);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <memory>
 
 #include <meshoptimizer.h>
 
@@ -33,13 +34,7 @@ MeshProxy compact(const TriangleMesh& mesh, const std::vector<unsigned>& indices
     }
     proxy.mesh.positions.reserve(proxy.source_vertex.size());
     for (std::uint32_t v : proxy.source_vertex) proxy.mesh.positions.push_back(mesh.positions[v]);
-    for (const VertexAttribute& a : mesh.attributes) {
-        VertexAttribute kept{a.name, a.components, {}};
-        kept.values.reserve(proxy.source_vertex.size() * std::size_t(a.components));
-        for (std::uint32_t v : proxy.source_vertex)
-            for (int k = 0; k < a.components; ++k) kept.values.push_back(a.values[std::size_t(v) * std::size_t(a.components) + std::size_t(k)]);
-        proxy.mesh.attributes.push_back(std::move(kept));
-    }
+    for (const VertexAttribute& a : mesh.attributes) proxy.mesh.attributes.push_back(carry_to_proxy(proxy, a));
     return proxy;
 }
 
@@ -157,6 +152,16 @@ float sampled_distance(const TriangleMesh& frame, const TriangleMesh& proxy, std
 
 } // namespace
 
+VertexAttribute carry_to_proxy(const MeshProxy& proxy, const VertexAttribute& attribute)
+{
+    const std::size_t components = static_cast<std::size_t>(attribute.components);
+    VertexAttribute kept{attribute.name, attribute.components, {}};
+    kept.values.reserve(proxy.source_vertex.size() * components);
+    for (std::uint32_t v : proxy.source_vertex)
+        for (std::size_t k = 0; k < components; ++k) kept.values.push_back(attribute.values[std::size_t(v) * components + k]);
+    return kept;
+}
+
 MeshProxy simplify_to_budget(const TriangleMesh& mesh, const ProxyOptions& options)
 {
     if (options.max_triangles == 0) throw UsageError("a proxy's triangle budget must be at least 1");
@@ -173,8 +178,6 @@ MeshProxy simplify_to_budget(const TriangleMesh& mesh, const ProxyOptions& optio
     const std::size_t target = 3 * options.max_triangles;
     std::vector<unsigned> indices;
     const float* positions = reinterpret_cast<const float*>(mesh.positions.data());
-    const float scale = meshopt_simplifyScale(positions, mesh.vertex_count(), sizeof(Vec3f));
-    float error = 0;
     // No error bound: the budget is what the client asked for. Edge collapse on frames it is quick
     // for; on larger ones the grid alone (below), an order of magnitude faster.
     const unsigned* input = reinterpret_cast<const unsigned*>(mesh.triangles.data());
@@ -182,28 +185,23 @@ MeshProxy simplify_to_budget(const TriangleMesh& mesh, const ProxyOptions& optio
     if (faces <= options.collapse_limit) {
         indices.resize(3 * faces);
         count = meshopt_simplify(indices.data(), input, 3 * faces, positions, mesh.vertex_count(), sizeof(Vec3f), target,
-                                 1.0f, 0, &error);
+                                 1.0f, 0, nullptr);
         indices.resize(count);
         input = indices.data();
     }
-    // Each try starts from the same input, with a smaller target when the grid overshot.
-    for (std::size_t sloppy_target = target; count > target && sloppy_target >= 3; sloppy_target /= 2) {
-        std::vector<unsigned> sloppy(count);
-        float sloppy_error = 0;
-        const std::size_t n = meshopt_simplifySloppy(sloppy.data(), input, count, positions, mesh.vertex_count(), sizeof(Vec3f),
-                                                     sloppy_target, 1.0f, &sloppy_error);
-        if (n == 0) break;  // nothing left: keep the input's first triangles below rather than none
-        if (n <= target) {
-            sloppy.resize(n);
-            indices = std::move(sloppy);
-            input = indices.data();
-            count = n;
-            error = std::max(error, sloppy_error);
+    if (count > target) {
+        // Each try starts from the same input, with a smaller target when the grid overshot. The
+        // output buffer is not zeroed first: on a 1M-vertex frame that alone costs milliseconds.
+        const std::unique_ptr<unsigned[]> sloppy(new unsigned[count]);
+        std::size_t n = 0;
+        for (std::size_t sloppy_target = target; sloppy_target >= 3; sloppy_target /= 2) {
+            n = meshopt_simplifySloppy(sloppy.get(), input, count, positions, mesh.vertex_count(), sizeof(Vec3f),
+                                       sloppy_target, 1.0f, nullptr);
+            if (n == 0 || n <= target) break;  // n == 0: nothing left; the input's first triangles below
         }
-    }
-    if (count > target) {  // the grid could not merge further: the budget holds all the same
-        indices.assign(input, input + target);
-        count = target;
+        if (n > 0 && n <= target) indices.assign(sloppy.get(), sloppy.get() + n);
+        else if (input == indices.data()) indices.resize(target);  // the grid could not merge further:
+        else indices.assign(input, input + target);                // the budget holds all the same
     }
     MeshProxy proxy = compact(mesh, indices);
     if (proxy.mesh.triangles.empty())  // simplified away entirely: keep one triangle
@@ -212,7 +210,6 @@ MeshProxy simplify_to_budget(const TriangleMesh& mesh, const ProxyOptions& optio
                 proxy = compact(mesh, {t[0], t[1], t[2]});
                 break;
             }
-    proxy.simplifier_error = error * scale;
     if (!proxy.mesh.triangles.empty()) {
         const std::size_t samples = std::max<std::size_t>(1, options.distance_samples);
         proxy.distance = sampled_distance(mesh, proxy.mesh, std::max<std::size_t>(1, mesh.vertex_count() / samples));

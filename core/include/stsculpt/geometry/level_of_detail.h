@@ -37,8 +37,6 @@ struct MeshProxy {
     /// vertex being a frame vertex. 0 when the frame was within the budget already (the proxy is
     /// the frame).
     float distance = 0;
-    /// meshoptimizer's own estimate of the deviation, in the frame's units.
-    float simplifier_error = 0;
 };
 
 /// \brief A proxy of `mesh` within `options.max_triangles` triangles.
@@ -55,5 +53,10 @@ struct MeshProxy {
 ///       mesh.positions[i] == input.positions[source_vertex[i]].
 /// \throw UsageError when options.max_triangles is 0.
 MeshProxy simplify_to_budget(const TriangleMesh& mesh, const ProxyOptions& options = {});
+
+/// A per-vertex attribute of the proxy's frame, at the proxy's vertices (what simplify_to_budget
+/// does with the frame's own attributes, for arrays kept beside the mesh).
+/// \pre attribute.values holds attribute.components values for every frame vertex.
+VertexAttribute carry_to_proxy(const MeshProxy& proxy, const VertexAttribute& attribute);
 
 } // namespace stsculpt
