@@ -171,6 +171,23 @@ TEST(Morphology, OpeningAndClosingBracketTheRegion)
     }
 }
 
+TEST(Morphology, OpeningAndClosingAreTheComposedSweeps)
+{
+    // Their definitions, dil^k(ero^k(R)) and ero^k(dil^k(R)): the fused forms only look at the
+    // first sweep's outermost level. Orders up to 12 on the 642-vertex sphere let the first sweep
+    // fill the whole mesh or empty it, which leaves no border for the second.
+    for (const TriangleMesh& mesh : {test::icosphere(3), test::flat_grid(40, 1.0f)}) {
+        const VertexAdjacency adj = vertex_adjacency(mesh);
+        for (unsigned percent : {0u, 3u, 20u, 60u, 97u, 100u}) {
+            const VertexMask region = scattered_mask(mesh.vertex_count(), percent, 5 * percent + 1);
+            for (int k : {0, 1, 2, 4, 12}) {
+                EXPECT_EQ(opening(region, adj, k), dilation(erosion(region, adj, k), adj, k)) << percent << "% k = " << k;
+                EXPECT_EQ(closing(region, adj, k), erosion(dilation(region, adj, k), adj, k)) << percent << "% k = " << k;
+            }
+        }
+    }
+}
+
 TEST(Morphology, ErosionIsDualToDilation)
 {
     const TriangleMesh mesh = test::flat_grid(30, 1.0f);

@@ -39,7 +39,12 @@ bool has_neighbor_with_membership(const VertexMask& region, const VertexAdjacenc
 // vertex with the input mask; from then on only the vertices changed at the previous level can
 // cause changes, so later levels walk that frontier instead of the whole mesh. Erosion is the same
 // sweep applied to the complement (ero^k(R) = N \ dil^k(N \ R)), which is why one routine serves both.
-VertexMask grow(const VertexMask& region, const VertexAdjacency& adjacency, int order, bool into_members)
+// `border_candidates`, when given, holds every vertex that can change at level 1 (a superset of the
+// set's border), so level 1 checks those instead of the whole mesh. On return `last_frontier`, when
+// given, holds the vertices changed at the last level that changed any.
+VertexMask grow(const VertexMask& region, const VertexAdjacency& adjacency, int order, bool into_members,
+                const std::vector<std::uint32_t>* border_candidates = nullptr,
+                std::vector<std::uint32_t>* last_frontier = nullptr)
 {
     VertexMask out = as_zero_one(region);
     if (order == 0) return out;
@@ -51,8 +56,14 @@ VertexMask grow(const VertexMask& region, const VertexAdjacency& adjacency, int 
     // source to its neighbours, or gathering at each non-source; a detected region is typically a
     // fifth of the mesh, so a dilation scatters and an erosion gathers.
     std::size_t sources = 0;
-    for (std::uint8_t m : out) sources += m == grown ? 1 : 0;
-    if (sources <= n - sources) {
+    if (!border_candidates)
+        for (std::uint8_t m : out) sources += m == grown ? 1 : 0;
+    if (border_candidates) {
+        for (std::uint32_t v : *border_candidates)
+            if (out[v] != grown && has_neighbor_with_membership(region, adjacency, v, into_members))
+                frontier.push_back(v);
+        for (std::uint32_t v : frontier) out[v] = grown;
+    } else if (sources <= n - sources) {
         for (std::uint32_t v = 0; v < n; ++v) {
             if ((region[v] != 0) != into_members) continue;
             for (std::uint32_t m : adjacency.neighbors_of(v))
@@ -75,8 +86,10 @@ VertexMask grow(const VertexMask& region, const VertexAdjacency& adjacency, int 
                     out[m] = grown;
                     next.push_back(m);
                 }
+        if (next.empty()) break;
         frontier.swap(next);
     }
+    if (last_frontier) *last_frontier = std::move(frontier);
     return out;
 }
 
@@ -113,14 +126,33 @@ VertexMask dilation(const VertexMask& region, const VertexAdjacency& adjacency, 
     return grow(region, adjacency, order, true);
 }
 
+namespace {
+
+// Opening and closing: `first` grows by `order`, then the opposite sweep undoes it where it can. A
+// vertex of the grown set with a neighbour outside it is at exactly `order` hops from the input, so
+// it was changed at the first sweep's last level, and the second sweep's first level need only look
+// there. A first sweep that stopped early (it filled its components) leaves no border at all.
+VertexMask grow_and_return(const VertexMask& region, const VertexAdjacency& adjacency, int order, bool first_into_members,
+                           const char* what)
+{
+    require_same_size(region.size(), adjacency.vertex_count(), what);
+    require_order(order);
+    std::vector<std::uint32_t> outermost;
+    const VertexMask grown = grow(region, adjacency, order, first_into_members, nullptr, &outermost);
+    if (order == 0) return grown;
+    return grow(grown, adjacency, order, !first_into_members, &outermost);
+}
+
+} // namespace
+
 VertexMask opening(const VertexMask& region, const VertexAdjacency& adjacency, int order)
 {
-    return dilation(erosion(region, adjacency, order), adjacency, order);
+    return grow_and_return(region, adjacency, order, false, "opening");
 }
 
 VertexMask closing(const VertexMask& region, const VertexAdjacency& adjacency, int order)
 {
-    return erosion(dilation(region, adjacency, order), adjacency, order);
+    return grow_and_return(region, adjacency, order, true, "closing");
 }
 
 VertexMask mask_union(const VertexMask& a, const VertexMask& b)

@@ -13,30 +13,33 @@
 namespace stsculpt {
 namespace {
 
-// Everything one face pass accumulates for a vertex, kept together so that each triangle touches
-// one cache line per corner.
-struct VertexSums {
+// Everything one face pass accumulates for a vertex, kept together in 32 aligned bytes so that
+// each triangle touches one cache line per corner (40 bytes straddled a line at every other vertex).
+struct alignas(32) VertexSums {
     Vec3f normal;
     Vec3f laplacian;  // sum over incident edges of cot weight * (p_j - p_i)
     float area = 0;
     // sum of hash(next corner) - hash(previous corner) over the incident triangles: in a closed,
     // consistently oriented fan every neighbour is once "next" and once "previous", so the sum is
-    // zero; an open fan leaves hash(first) - hash(last). Collisions are ~2^-64.
-    std::uint64_t fan = 0;
+    // zero; an open fan leaves hash(first) - hash(last), which is never zero because the hash is a
+    // bijection of 32-bit indices. Fans of several open pieces cancel by chance at ~2^-32.
+    std::uint32_t fan = 0;
 };
+static_assert(sizeof(VertexSums) == 32);
 
-constexpr std::uint64_t mix(std::uint64_t x)
+constexpr std::uint32_t mix(std::uint32_t x)
 {
-    // splitmix64's finaliser: neighbouring indices get unrelated hashes.
-    x += 0x9e3779b97f4a7c15ull;
-    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-    return x ^ (x >> 31);
+    // MurmurHash3's 32-bit finaliser, a bijection: neighbouring indices get unrelated hashes.
+    x ^= x >> 16;
+    x *= 0x85ebca6bu;
+    x ^= x >> 13;
+    x *= 0xc2b2ae35u;
+    return x ^ (x >> 16);
 }
 
 template <bool track_fans>
 [[gnu::always_inline]] inline void accumulate_faces(const TriangleMesh& mesh, float max_cot, std::vector<VertexSums>& sums,
-                                                    const std::uint64_t* hash)
+                                                    const std::uint32_t* hash)
 {
     const Vec3f* p = mesh.positions.data();
     VertexSums* s = sums.data();
@@ -49,7 +52,7 @@ template <bool track_fans>
         s[b].normal += n;
         s[c].normal += n;
         if constexpr (track_fans) {
-            const std::uint64_t ha = hash[a], hb = hash[b], hc = hash[c];
+            const std::uint32_t ha = hash[a], hb = hash[b], hc = hash[c];
             s[a].fan += hb - hc;
             s[b].fan += hc - ha;
             s[c].fan += ha - hb;
@@ -120,9 +123,9 @@ STSCULPT_MULTIVERSION void vertex_curvature(const TriangleMesh& mesh, std::vecto
     const bool zero_boundary = options.boundary == BoundaryCurvature::zero;
     if (zero_boundary) {
         // Each vertex's hash computed once rather than at each of its (about six) corners.
-        thread_local std::vector<std::uint64_t> hash;
+        thread_local std::vector<std::uint32_t> hash;
         hash.resize(n);
-        for (std::size_t v = 0; v < n; ++v) hash[v] = mix(v);
+        for (std::size_t v = 0; v < n; ++v) hash[v] = mix(static_cast<std::uint32_t>(v));
         accumulate_faces<true>(mesh, options.max_cotangent, sums, hash.data());
     } else {
         accumulate_faces<false>(mesh, options.max_cotangent, sums, nullptr);
