@@ -130,11 +130,14 @@ paths:
       summary: What each part of the server's memory holds against its budget (admin only)
       description: |
         Resident bytes and budget of each structure that holds frame-sized data: decoded input
-        frames, evaluated edited frames and prepared paste targets (per animation, summed under
+        frames, evaluated edited frames, prepared paste targets and the detection cache (what
+        detection results are computed from: adjacency, curvature; per animation, summed under
         `parts`), and the encoded frame cache (server-wide). With `--memory-budget` the budgets are
-        its shares: input frames 50%, edited frames 15% and prepared targets 15% divided among the
-        loaded animations, encoded frames 10%; without it, each part's own default or flag. Clips
-        and event logs are counted, not budgeted yet. `process_resident_bytes` is the server's
+        its shares: input frames 40%, detection cache 10%, edited frames 15% and prepared targets
+        15% divided among the loaded animations, encoded frames 10%; without it, each part's own
+        default or flag, and no limit on the detection cache (budget null). The detection results
+        (region and components, about 5 bytes per vertex), clips and event logs are counted, not
+        budgeted yet. `process_resident_bytes` is the server's
         resident set (VmRSS), null where the system does not tell.
       responses:
         "200":
@@ -146,17 +149,21 @@ paths:
                 budget: 4294967296
                 process_resident_bytes: 612368384
                 parts:
-                  input_frames: { bytes: 20987904, budget: 2147483648 }
+                  input_frames: { bytes: 20987904, budget: 1717986918 }
                   edited_frames: { bytes: 3145728, budget: 644245094 }
                   prepared_targets: { bytes: 0, budget: 644245094 }
+                  detection_cache: { bytes: 19922944, budget: 429496729 }
+                  detection_results: { bytes: 2490368 }
                   encoded_frames: { bytes: 1048576, budget: 429496729 }
                   clips: { bytes: 48211, count: 1 }
                   events: { count: 3, limit_per_animation: 256 }
                 animations:
                   - id: a1b2c3
-                    input_frames: { bytes: 20987904, budget: 2147483648 }
+                    input_frames: { bytes: 20987904, budget: 1717986918 }
                     edited_frames: { bytes: 3145728, budget: 644245094 }
                     prepared_targets: { bytes: 0, budget: 644245094 }
+                    detection_cache: { bytes: 19922944, budget: 429496729 }
+                    detection_results: { bytes: 2490368 }
                     events: 3
         "401": { $ref: "#/components/responses/Unauthorized" }
         "403": { $ref: "#/components/responses/Forbidden" }
@@ -1535,6 +1542,19 @@ components:
         bytes: { type: integer, minimum: 0, description: Resident now. }
         budget: { type: integer, minimum: 1, description: "What it is kept under (least recently used go first)." }
 
+    CountedBytes:
+      type: object
+      required: [bytes]
+      properties:
+        bytes: { type: integer, minimum: 0, description: Resident now; no budget. }
+
+    DetectionCachePart:
+      type: object
+      required: [bytes, budget]
+      properties:
+        bytes: { type: integer, minimum: 0, description: Resident now (as of the detector's last call). }
+        budget: { type: integer, minimum: 1, nullable: true, description: "What it is kept under (least recently read frames go first); null: no limit." }
+
     MemoryReport:
       type: object
       required: [budget, process_resident_bytes, parts, animations]
@@ -1543,11 +1563,13 @@ components:
         process_resident_bytes: { type: integer, nullable: true }
         parts:
           type: object
-          required: [input_frames, edited_frames, prepared_targets, encoded_frames, clips, events]
+          required: [input_frames, edited_frames, prepared_targets, detection_cache, detection_results, encoded_frames, clips, events]
           properties:
             input_frames: { $ref: "#/components/schemas/MemoryPart" }
             edited_frames: { $ref: "#/components/schemas/MemoryPart" }
             prepared_targets: { $ref: "#/components/schemas/MemoryPart" }
+            detection_cache: { $ref: "#/components/schemas/DetectionCachePart" }
+            detection_results: { $ref: "#/components/schemas/CountedBytes" }
             encoded_frames: { $ref: "#/components/schemas/MemoryPart" }
             clips:
               type: object
@@ -1566,12 +1588,14 @@ components:
           description: The loaded animations (ones still loading are left out).
           items:
             type: object
-            required: [id, input_frames, edited_frames, prepared_targets, events]
+            required: [id, input_frames, edited_frames, prepared_targets, detection_cache, detection_results, events]
             properties:
               id: { type: string }
               input_frames: { $ref: "#/components/schemas/MemoryPart" }
               edited_frames: { $ref: "#/components/schemas/MemoryPart" }
               prepared_targets: { $ref: "#/components/schemas/MemoryPart" }
+              detection_cache: { $ref: "#/components/schemas/DetectionCachePart" }
+              detection_results: { $ref: "#/components/schemas/CountedBytes" }
               events: { type: integer, minimum: 0 }
 
     UserCreate:

@@ -45,10 +45,10 @@ if [[ " $stages " == *" tsan "* ]]; then
   source "$supp/env.sh"
   "$supp/build.sh" tsan --target server_tests core_tests
   # The concurrent suites: the server's flow, concurrency, routes and 64-client load; the frame
-  # store's concurrent readers; the parallel detection.
+  # store's concurrent readers; the parallel detection and its cache's concurrent readers.
   "$root/build-tsan/tests/server_tests" --gtest_filter="$(printf '%s.*:' ServerConcurrency ServerFlow ServerPastes \
     ServerProject ServerAnimations ServerAuth ServerFlags ServerProblems ServerRoutes ServerStatic ServerLoad)"
-  "$root/build-tsan/tests/core_tests" --gtest_filter='FrameStoreDisk.*:FrameStoreMemory.*:FrameStoreRealData.*:Detection.*'
+  "$root/build-tsan/tests/core_tests" --gtest_filter='FrameStoreDisk.*:FrameStoreMemory.*:FrameStoreRealData.*:Detection.*:DetectionBudget.*'
 
 fi
 

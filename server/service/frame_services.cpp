@@ -146,7 +146,7 @@ EncodedFrame Services::read_frame(const Principal& p, const std::string& id, con
             color_range = detector.color_range();
             if (mesh == input || same_geometry(*mesh, *input)) {
                 // No edit changed this frame: the detection's own arrays, as they are.
-                attributes = attribute_arrays(r.attributes, detector.diffused_curvature(r.t), detector.region(r.t),
+                attributes = attribute_arrays(r.attributes, *detector.diffused_curvature(r.t), detector.region(r.t),
                                               want_feature ? detector.feature_labels(r.t) : std::vector<std::int32_t>{});
             } else {
                 changed_input = input;

@@ -15,12 +15,16 @@ struct MemoryShares {
     std::size_t input_frames = 0;  ///< per animation: decoded input frames (FrameStore)
     std::size_t edited_frames = 0;  ///< per animation: evaluated edited frames (EditModel)
     std::size_t prepared_targets = 0;  ///< per animation: prepared insertion targets (EditModel)
+    /// per animation: what detection results are computed from (FeatureDetector's cache);
+    /// unlimited without --memory-budget
+    std::size_t detection_cache = 0;
     std::size_t encoded_frames = 0;  ///< server-wide: encoded frames (the frame cache)
 };
 
 /// Fractions of --memory-budget: what is left (10%) is headroom for what has no budget yet
-/// (detection results, event logs, clips, request buffers).
-inline constexpr double input_frame_share = 0.50;
+/// (detection results, about 5 bytes per vertex, event logs, clips, request buffers).
+inline constexpr double input_frame_share = 0.40;
+inline constexpr double detection_cache_share = 0.10;
 inline constexpr double edited_frame_share = 0.15;
 inline constexpr double prepared_target_share = 0.15;
 inline constexpr double encoded_frame_share = 0.10;
@@ -28,7 +32,8 @@ inline constexpr double encoded_frame_share = 0.10;
 /// The shares with `animations` animations loaded: with config.memory_budget set, its fractions
 /// above, the per-animation ones divided among the animations (at least one); without it, the
 /// parts as configured one by one (frame_memory_budget, edited_frame_bytes, prepared_target_bytes,
-/// frame_cache_bytes), which are per animation. \post every share is at least 1 byte.
+/// frame_cache_bytes), which are per animation, and no limit on the detection cache. \post every
+/// share is at least 1 byte.
 MemoryShares memory_shares(const ServerConfig& config, std::size_t animations);
 
 } // namespace stsculpt::server

@@ -2,6 +2,7 @@
 // report (GET /api/v1/memory).
 #include <algorithm>
 #include <fstream>
+#include <limits>
 
 #include "service/frame_cache.h"
 #include "service/memory_budget.h"
@@ -18,12 +19,14 @@ MemoryShares memory_shares(const ServerConfig& config, std::size_t animations)
         return {.input_frames = std::max<std::size_t>(1, config.frame_memory_budget),
                 .edited_frames = std::max<std::size_t>(1, config.edited_frame_bytes),
                 .prepared_targets = std::max<std::size_t>(1, config.prepared_target_bytes),
+                .detection_cache = std::numeric_limits<std::size_t>::max(),
                 .encoded_frames = std::max<std::size_t>(1, config.frame_cache_bytes)};
     const double total = static_cast<double>(config.memory_budget);
     const double n = static_cast<double>(std::max<std::size_t>(1, animations));
     return {.input_frames = at_least_one(total * input_frame_share / n),
             .edited_frames = at_least_one(total * edited_frame_share / n),
             .prepared_targets = at_least_one(total * prepared_target_share / n),
+            .detection_cache = at_least_one(total * detection_cache_share / n),
             .encoded_frames = at_least_one(total * encoded_frame_share)};
 }
 
@@ -57,6 +60,9 @@ void Services::rebalance_memory()
         if (!a->ready) continue;  // a load gets the shares in force when it ends
         a->frames->set_memory_budget(shares.input_frames);
         a->edits->set_memory_budgets(shares.edited_frames, shares.prepared_targets);
+        // Without detect_mutex, which a detection holds for seconds: the detector applies it at
+        // its next call.
+        a->detector->set_cache_budget(shares.detection_cache);
     }
 }
 
@@ -73,6 +79,13 @@ long long process_resident_bytes()
 
 json part(std::size_t bytes, std::size_t budget) { return {{"bytes", bytes}, {"budget", budget}}; }
 
+/// The detection cache has no limit without --memory-budget: its budget is then null.
+json detection_part(std::size_t bytes, std::size_t budget)
+{
+    const bool unlimited = budget >= std::numeric_limits<std::size_t>::max() / 2;
+    return {{"bytes", bytes}, {"budget", unlimited ? json(nullptr) : json(budget)}};
+}
+
 } // namespace
 
 json Services::memory(const Principal& p)
@@ -85,8 +98,13 @@ json Services::memory(const Principal& p)
     }
     struct Sum {
         std::size_t bytes = 0, budget = 0;
-        void add(std::size_t b, std::size_t cap) { bytes += b, budget += cap; }
-    } input, edited, targets;
+        void add(std::size_t b, std::size_t cap)
+        {
+            bytes += b;
+            budget = cap > std::numeric_limits<std::size_t>::max() - budget ? std::numeric_limits<std::size_t>::max() : budget + cap;
+        }
+    } input, edited, targets, detection;
+    std::size_t detection_results = 0;
     std::size_t events = 0;
     json animations = json::array();
     for (const std::shared_ptr<Animation>& a : all) {
@@ -95,7 +113,10 @@ json Services::memory(const Principal& p)
         const FrameStoreStats frames = a->frames->stats();
         const EditModel::Stats edits = a->edits->stats();
         const EditModelOptions options = a->edits->options();
+        const std::size_t detection_bytes = a->detector->cached_bytes(), detection_budget = a->detector->cache_budget();
         input.add(frames.resident_bytes, frames.memory_budget_bytes);
+        detection.add(detection_bytes, detection_budget);
+        detection_results += a->detector->result_bytes();
         edited.add(edits.edited_frame_bytes, options.edited_frame_budget_bytes);
         targets.add(edits.prepared_target_bytes, options.prepared_target_budget_bytes);
         events += a->events.size();
@@ -103,6 +124,8 @@ json Services::memory(const Principal& p)
                               {"input_frames", part(frames.resident_bytes, frames.memory_budget_bytes)},
                               {"edited_frames", part(edits.edited_frame_bytes, options.edited_frame_budget_bytes)},
                               {"prepared_targets", part(edits.prepared_target_bytes, options.prepared_target_budget_bytes)},
+                              {"detection_cache", detection_part(detection_bytes, detection_budget)},
+                              {"detection_results", {{"bytes", a->detector->result_bytes()}}},
                               {"events", a->events.size()}});
     }
     std::size_t encoded_bytes = 0, encoded_budget = 0;
@@ -123,6 +146,8 @@ json Services::memory(const Principal& p)
              {{"input_frames", part(input.bytes, input.budget)},
               {"edited_frames", part(edited.bytes, edited.budget)},
               {"prepared_targets", part(targets.bytes, targets.budget)},
+              {"detection_cache", detection_part(detection.bytes, detection.budget)},
+              {"detection_results", {{"bytes", detection_results}}},
               {"encoded_frames", part(encoded_bytes, encoded_budget)},
               {"clips", {{"bytes", clip_bytes}, {"count", clip_count}}},
               {"events", {{"count", events}, {"limit_per_animation", Animation::event_log_limit}}}}},

@@ -134,8 +134,14 @@ void Services::ensure_detection(Animation& a)
         finish_job(*job, JobState::done);
         progress_event(1, "done");
     } catch (const std::exception& e) {
-        // The detector may hold part of it: a fresh one tries again at the next request.
-        a.detector = std::make_unique<FeatureDetector>(*a.frames);
+        // The detector may hold part of it: a fresh one tries again at the next request. Replaced
+        // under edit_mutex too, under which rebalance_memory() reaches the detector.
+        auto fresh = std::make_unique<FeatureDetector>(*a.frames);
+        fresh->set_cache_budget(a.detector->cache_budget());
+        {
+            std::lock_guard l(a.edit_mutex);
+            a.detector = std::move(fresh);
+        }
         {
             std::lock_guard l(job->mutex);
             job->error = std::string("the saved detection could not be made again: ") + e.what();

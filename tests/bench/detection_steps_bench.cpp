@@ -134,14 +134,23 @@ BENCHMARK(BM_AggregateWake)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecon
 
 void BM_DetectWakeSequence(benchmark::State& state)
 {
+    // Args: threads, and 1 for a cache budget of a tenth of what detection keeps (the pieces of
+    // about 5 frames of 48). Counters: what the detector keeps per vertex of the sequence.
     FrameStore& store = *frame(0).store;
+    std::size_t vertices = 0;
+    for (std::size_t t = 0; t < store.frame_count(); ++t) vertices += store.frame(t)->mesh->vertex_count();
+    std::size_t cached = 0, results = 0;
     for (auto _ : state) {
         FeatureDetector detector(store);
+        if (state.range(1)) detector.set_cache_budget(vertices * 4);
         detector.detect({}, {.threads = unsigned(state.range(0))});
         benchmark::DoNotOptimize(detector.features().size());
+        cached = detector.cached_bytes(), results = detector.result_bytes();
     }
+    state.counters["cached_B_per_vertex"] = double(cached) / double(vertices);
+    state.counters["result_B_per_vertex"] = double(results) / double(vertices);
 }
-BENCHMARK(BM_DetectWakeSequence)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DetectWakeSequence)->Args({1, 0})->Args({2, 0})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 } // namespace
 

@@ -256,7 +256,7 @@ TEST(Detection, CancelledMidRunKeepsThePreviousResult)
     FrameStore store("bump", moving_bump(4));
     FeatureDetector detector(store);
     detector.detect(bump_parameters());
-    const std::vector<float> diffused_before(detector.diffused_curvature(0).begin(), detector.diffused_curvature(0).end());
+    const std::vector<float> diffused_before = *detector.diffused_curvature(0);
     const std::uint32_t id_before = detector.features()[0].id;
     const DetectorStats before = detector.stats();
 
@@ -280,7 +280,7 @@ TEST(Detection, CancelledMidRunKeepsThePreviousResult)
 
     // The previous result, whole: parameters, curvature, features.
     EXPECT_EQ(detector.parameters().beta, bump_parameters().beta);
-    EXPECT_TRUE(std::ranges::equal(detector.diffused_curvature(0), diffused_before));
+    EXPECT_TRUE(*detector.diffused_curvature(0) == diffused_before);
     ASSERT_EQ(detector.features().size(), 1u);
     EXPECT_EQ(detector.features()[0].id, id_before);
     EXPECT_EQ(detector.features()[0].end, 3u);
@@ -288,7 +288,7 @@ TEST(Detection, CancelledMidRunKeepsThePreviousResult)
     // And the next run does the whole change.
     detector.detect(p);
     EXPECT_EQ(detector.parameters().beta, 6);
-    EXPECT_FALSE(std::ranges::equal(detector.diffused_curvature(0), diffused_before));
+    EXPECT_FALSE(*detector.diffused_curvature(0) == diffused_before);
 }
 
 TEST(Detection, ColorRangeIsThePercentilesOfEveryFrame)
@@ -309,7 +309,7 @@ TEST(Detection, ColorRangeIsThePercentilesOfEveryFrame)
     auto expected = [&] {
         std::vector<std::vector<float>> all;
         for (std::size_t t = 0; t < 4; ++t)
-            all.emplace_back(detector.diffused_curvature(t).begin(), detector.diffused_curvature(t).end());
+            all.push_back(*detector.diffused_curvature(t));
         return curvature_color_range(std::span<const std::vector<float>>(all));
     };
     auto expect_range = [&](const CurvatureColorRange& want) {
@@ -324,7 +324,7 @@ TEST(Detection, ColorRangeIsThePercentilesOfEveryFrame)
     EXPECT_EQ(first.sample_count, 4u * grid_n * grid_n);
     EXPECT_LT(first.signed_values.low, 0.0f);  // the dents
     EXPECT_GT(first.signed_values.high, 0.0f);  // the bumps
-    const CurvatureColorRange last_frame = curvature_color_range(detector.diffused_curvature(3));
+    const CurvatureColorRange last_frame = curvature_color_range(*detector.diffused_curvature(3));
     EXPECT_LT(first.signed_values.high, last_frame.signed_values.high) << "the range is not the last frame's";
     expect_range(first);
 

@@ -211,8 +211,7 @@ TEST(EditedAttributes, AnUneditedFrameGetsTheDetectionsOwnArrays)
     o.characteristic_length = detector.characteristic_length();
     const std::vector<std::int32_t> labels = detector.feature_labels(0);
     const EditedAttributes e = edited_frame_attributes(frame, frame, labels, detector.paint_strokes(0), o);
-    const std::span<const float> diffused = detector.diffused_curvature(0);
-    EXPECT_TRUE(std::equal(e.curvature.begin(), e.curvature.end(), diffused.begin(), diffused.end()));
+    EXPECT_EQ(e.curvature, *detector.diffused_curvature(0));
     EXPECT_EQ(e.region, detector.region(0));
     EXPECT_EQ(e.feature, labels);
     EXPECT_TRUE(same_geometry(frame, frame));

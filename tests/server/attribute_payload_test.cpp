@@ -82,7 +82,9 @@ void check_attribute_payload(TestServer& s, const std::string& source, int t)
         std::cerr << name << ": +" << added << " bytes (" << header_of(one) << ")\n";
         // An integer attribute costs less than a bit per vertex: Draco predicts it from the
         // neighbours, which mostly agree.
-        if (std::string(name) != "curvature") EXPECT_LT(8 * added, geometry_vertices) << name;
+        if (std::string(name) != "curvature") {
+            EXPECT_LT(8 * added, geometry_vertices) << name;
+        }
     }
     const Reply all = get(*c, frame_path(id, t, "attributes=curvature,region,feature"), draco);
     ASSERT_EQ(all.status, 200);

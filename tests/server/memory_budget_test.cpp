@@ -6,6 +6,8 @@
 
 #include "service/memory_budget.h"
 
+#include <limits>
+
 using namespace stsculpt;
 using namespace stsculpt::test;
 
@@ -40,16 +42,19 @@ TEST(ServerMemory, TheBudgetIsSharedAmongTheAnimationsAndTheFlagTakesByteSuffixe
     server::ServerConfig c;
     c.memory_budget = 100 * mib;
     const server::MemoryShares one = server::memory_shares(c, 1), four = server::memory_shares(c, 4);
-    EXPECT_EQ(one.input_frames, 50 * mib);
+    EXPECT_EQ(one.input_frames, 40 * mib);
+    EXPECT_EQ(one.detection_cache, 10 * mib);
     EXPECT_EQ(one.edited_frames, 15 * mib);
     EXPECT_EQ(one.prepared_targets, 15 * mib);
     EXPECT_EQ(one.encoded_frames, 10 * mib);
-    EXPECT_EQ(four.input_frames, 50 * mib / 4);
+    EXPECT_EQ(four.input_frames, 40 * mib / 4);
+    EXPECT_EQ(four.detection_cache, 10 * mib / 4);
     EXPECT_EQ(four.edited_frames, 15 * mib / 4);
     EXPECT_EQ(four.encoded_frames, 10 * mib);  // server-wide, not per animation
     EXPECT_EQ(server::memory_shares(c, 0).input_frames, one.input_frames);
-    // The four shares leave a tenth for what has no budget yet.
-    EXPECT_LE(one.input_frames + one.edited_frames + one.prepared_targets + one.encoded_frames, 90 * mib);
+    // The five shares leave a tenth for what has no budget yet.
+    EXPECT_LE(one.input_frames + one.detection_cache + one.edited_frames + one.prepared_targets + one.encoded_frames,
+              90 * mib);
 
     server::ServerConfig parts;  // without the flag: each part as configured, per animation
     parts.frame_memory_budget = 7;
@@ -61,6 +66,7 @@ TEST(ServerMemory, TheBudgetIsSharedAmongTheAnimationsAndTheFlagTakesByteSuffixe
     EXPECT_EQ(own.edited_frames, 8u);
     EXPECT_EQ(own.prepared_targets, 9u);
     EXPECT_EQ(own.encoded_frames, 10u);
+    EXPECT_EQ(own.detection_cache, std::numeric_limits<std::size_t>::max()) << "no limit without the flag";
 
     const auto with = [](std::vector<std::string> flags) {
         flags.insert(flags.end(), {"--data-root", "/d", "--state-dir", "/s"});
@@ -88,29 +94,40 @@ TEST(ServerMemory, PartsStayWithinTheirCapsAndEvictedFramesComeBackByteForByte)
     EXPECT_EQ(first.body["budget"], total);
     EXPECT_GT(first.body["process_resident_bytes"].get<long long>(), 0);
     ASSERT_EQ(first.body["animations"].size(), 1u);
-    EXPECT_EQ(first.body["animations"][0]["input_frames"]["budget"], total / 2);
+    const std::size_t input_share = std::size_t(double(total) * 0.40), detection_share = std::size_t(double(total) * 0.10);
+    EXPECT_EQ(first.body["animations"][0]["input_frames"]["budget"], input_share);
+    EXPECT_EQ(first.body["animations"][0]["detection_cache"]["budget"], detection_share);
+    EXPECT_TRUE(get(*r, "/api/v1/memory").body["parts"]["detection_cache"]["budget"].is_null());
     EXPECT_EQ(first.body["parts"]["clips"]["count"], 1);
 
-    // Every frame, edited, twice: 30 frames of about 0.5 MB do not fit in 6 MB of input frames or
-    // 1.8 MB of edited ones, so the second pass makes evicted frames again.
-    std::size_t most_input = 0, most_edited = 0;
+    // Every frame, edited and as input with the detection's attributes, twice: 30 frames of about
+    // 0.5 MB do not fit in 4.8 MB of input frames or 1.8 MB of edited ones, nor their detection
+    // pieces (about 0.5 MB each) in 1.2 MB, so the second pass makes evicted ones again.
+    std::size_t most_input = 0, most_edited = 0, most_detection = 0;
     for (int pass = 0; pass < 2; ++pass)
         for (int t = 0; t < 30; ++t) {
-            const Reply a = get(*s, frame_path(id, t, "format=ply"));
-            const Reply b = get(*r, frame_path(reference, t, "format=ply"));
-            ASSERT_EQ(a.status, 200) << a.raw.substr(0, 200);
-            ASSERT_EQ(b.status, 200);
-            EXPECT_TRUE(a.raw == b.raw) << "frame " << t << ", pass " << pass << ": other bytes than with room for everything";
+            for (const char* query : {"format=ply", "format=ply&edited=0&attributes=curvature,region,feature"}) {
+                const Reply a = get(*s, frame_path(id, t, query));
+                const Reply b = get(*r, frame_path(reference, t, query));
+                ASSERT_EQ(a.status, 200) << a.raw.substr(0, 200);
+                ASSERT_EQ(b.status, 200);
+                EXPECT_TRUE(a.raw == b.raw) << "frame " << t << ", pass " << pass << ", " << query
+                                            << ": other bytes than with room for everything";
+            }
             const Reply m = get(*s, "/api/v1/memory");
             ASSERT_EQ(m.status, 200);
             const std::string at = "frame " + std::to_string(t) + ", pass " + std::to_string(pass);
-            for (const char* part : {"input_frames", "edited_frames", "prepared_targets", "encoded_frames"})
+            for (const char* part : {"input_frames", "edited_frames", "prepared_targets", "detection_cache", "encoded_frames"})
                 expect_within(m.body["parts"][part], at + ", " + part);
+            most_detection = std::max(most_detection, m.body["parts"]["detection_cache"]["bytes"].get<std::size_t>());
             most_input = std::max(most_input, m.body["parts"]["input_frames"]["bytes"].get<std::size_t>());
             most_edited = std::max(most_edited, m.body["parts"]["edited_frames"]["bytes"].get<std::size_t>());
         }
     // The caps were reached (the frames did not all stay) and held something all along.
-    EXPECT_GT(most_input, total / 2 / 2);
+    EXPECT_GT(most_input, input_share / 2);
+    EXPECT_GT(most_detection, detection_share / 2);
+    EXPECT_GT(get(*r, "/api/v1/memory").body["parts"]["detection_cache"]["bytes"].get<std::size_t>(), 4 * detection_share)
+        << "the roomy server keeps every frame's detection pieces";
     EXPECT_GT(most_edited, total * 15 / 100 / 2);
     EXPECT_GT(get(*r, "/api/v1/memory").body["parts"]["input_frames"]["bytes"].get<std::size_t>(), total / 2)
         << "the roomy server keeps more than the small one may";
@@ -120,9 +137,13 @@ TEST(ServerMemory, PartsStayWithinTheirCapsAndEvictedFramesComeBackByteForByte)
     const Reply two = get(*s, "/api/v1/memory");
     ASSERT_EQ(two.body["animations"].size(), 2u);
     for (const json& a : two.body["animations"]) {
-        EXPECT_EQ(a["input_frames"]["budget"], total / 2 / 2) << a.dump();
+        EXPECT_EQ(a["input_frames"]["budget"], input_share / 2) << a.dump();
+        EXPECT_EQ(a["detection_cache"]["budget"], detection_share / 2) << a.dump();
         EXPECT_EQ(a["edited_frames"]["budget"], std::size_t(double(total) * 0.15 / 2)) << a.dump();
         for (const char* part : {"input_frames", "edited_frames", "prepared_targets"}) expect_within(a[part], part);
+        if (a["id"] == id) {
+            EXPECT_GT(a["detection_results"]["bytes"].get<std::size_t>(), 0u) << a.dump();
+        }
     }
 
     // Only the admin reads it.

@@ -1,6 +1,7 @@
 #include "stsculpt/features/detection.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -11,99 +12,24 @@
 #include "stsculpt/features/domain_walls.h"
 #include "stsculpt/features/segmentation.h"
 #include "stsculpt/geometry/topology.h"
+#include "frame_result.h"
+#include "ray_pick.h"
 
 namespace stsculpt {
 
+using detail::FrameResult;
+using detail::RegionKey;
+
 namespace {
 
-/// What a frame's cached region was computed from; a region is reused only when all of it matches.
-struct RegionKey {
-    float gamma = std::numeric_limits<float>::quiet_NaN();
-    CurvatureThresholdMode mode = CurvatureThresholdMode::signed_value;
-    std::vector<MorphologyStep> morphology;
-    std::size_t strokes = 0;
-
-    bool operator==(const RegionKey& o) const
-    {
-        if (gamma != o.gamma || mode != o.mode || strokes != o.strokes || morphology.size() != o.morphology.size())
-            return false;
-        for (std::size_t i = 0; i < morphology.size(); ++i)
-            if (morphology[i].op != o.morphology[i].op || morphology[i].order != o.morphology[i].order) return false;
-        return true;
-    }
-};
-
-/// The cached results of one frame. Pieces are shared_ptr<const> so that a run can start from a
-/// cheap copy of the current result and replace only what it recomputes; the copy is committed
-/// when the whole run succeeded.
-struct FrameResult {
-    bool computed = false;
-    std::uint64_t revision = 0;
-    std::shared_ptr<const VertexAdjacency> adjacency;
-    std::shared_ptr<const VertexMask> wall_band;  ///< domain_wall_band() of the frame
-    std::shared_ptr<const std::vector<float>> raw;  ///< scale-free (units of 1 / L(M))
-    std::shared_ptr<const std::vector<float>> diffused;
-    int diffused_beta = -1;
-    float diffused_lambda = std::numeric_limits<float>::quiet_NaN();
-    std::shared_ptr<const VertexMask> region;
-    std::shared_ptr<const VertexComponents> components;
-    RegionKey region_key;
-    /// Boxes of consecutive runs of pick_chunk triangles, built by the first ray pick.
-    std::shared_ptr<const std::vector<BoundingBox>> pick_boxes;
-};
-
-/// Triangles per box of the ray-pick prefilter: mesher output is spatially coherent in face order,
-/// so runs of consecutive faces have tight boxes (a one-level bounding volume hierarchy).
-constexpr std::size_t pick_chunk = 64;
-
-std::vector<BoundingBox> chunk_boxes(const TriangleMesh& mesh)
+/// Every stride-th value of `diffused`, with the stride that keeps at most `quota` of them.
+std::vector<float> color_sample(std::span<const float> diffused, std::size_t quota)
 {
-    const std::size_t faces = mesh.triangles.size();
-    std::vector<BoundingBox> boxes((faces + pick_chunk - 1) / pick_chunk);
-    for (std::size_t b = 0; b < boxes.size(); ++b) {
-        // A local box per chunk: accumulating into boxes[b] through memory would store it after
-        // every corner.
-        BoundingBox box;
-        const std::size_t last = std::min(faces, (b + 1) * pick_chunk);
-        for (std::size_t f = b * pick_chunk; f < last; ++f)
-            for (std::uint32_t v : mesh.triangles[f]) box.add(mesh.positions[v]);
-        boxes[b] = box;
-    }
-    return boxes;
-}
-
-bool ray_hits_box(const Vec3f& o, const Vec3f& inv_d, const BoundingBox& b, float t_max)
-{
-    float t0 = 0, t1 = t_max;
-    for (int a = 0; a < 3; ++a) {
-        float near = (b.min[a] - o[a]) * inv_d[a], far = (b.max[a] - o[a]) * inv_d[a];
-        if (near > far) std::swap(near, far);
-        // NaN (0 * inf on a slab the ray lies in) must not reject the box.
-        if (near > t0) t0 = near;
-        if (far < t1) t1 = far;
-        if (t0 > t1) return false;
-    }
-    return true;
-}
-
-bool ray_triangle(const Vec3f& o, const Vec3f& d, const Vec3f& a, const Vec3f& b, const Vec3f& c, float& t_hit)
-{
-    // Moller-Trumbore, both faces: liquid surfaces are picked from either side.
-    const Vec3f e1 = b - a, e2 = c - a;
-    const Vec3f p = cross(d, e2);
-    const float det = dot(e1, p);
-    if (std::fabs(det) < 1e-20f) return false;
-    const float inv = 1.0f / det;
-    const Vec3f s = o - a;
-    const float u = dot(s, p) * inv;
-    if (u < 0 || u > 1) return false;
-    const Vec3f q = cross(s, e1);
-    const float v = dot(d, q) * inv;
-    if (v < 0 || u + v > 1) return false;
-    const float t = dot(e2, q) * inv;
-    if (t <= 0) return false;
-    t_hit = t;
-    return true;
+    const std::size_t stride = std::max<std::size_t>(1, (diffused.size() + quota - 1) / std::max<std::size_t>(quota, 1));
+    std::vector<float> sample;
+    sample.reserve(diffused.size() / stride + 1);
+    for (std::size_t k = 0; k < diffused.size(); k += stride) sample.push_back(diffused[k]);
+    return sample;
 }
 
 /// The names of `before`'s features carried to the features of `after` that still match them: a
@@ -206,6 +132,10 @@ struct FeatureDetector::State {
     std::unordered_map<std::uint32_t, std::size_t> index_of_id;
     CurvatureColorRange color_range;
 
+    /// Atomic: set_cache_budget() may come from another thread; it is applied by the next trim().
+    std::atomic<std::size_t> cache_budget = std::numeric_limits<std::size_t>::max();
+    std::uint64_t use_clock = 0;
+
     std::mutex stats_mutex;
     DetectorStats stats;
 
@@ -242,8 +172,108 @@ struct FeatureDetector::State {
         return frame;
     }
 
+    /// Computes again what the cache budget released of r's pieces: the adjacency and wall band
+    /// (`geometry`), the diffused curvature with r's parameters, from the raw curvature, itself
+    /// computed again when released (`diffusion`). \pre `mesh` is the frame at r.revision.
+    void refill(FrameResult& r, const TriangleMesh& mesh, bool geometry, bool diffusion)
+    {
+        bool refilled = false;
+        if ((geometry || diffusion) && !r.adjacency) {
+            r.adjacency = std::make_shared<const VertexAdjacency>(vertex_adjacency(mesh));
+            refilled = true;
+        }
+        if (geometry && !r.wall_band) {
+            r.wall_band = std::make_shared<const VertexMask>(domain_wall_band(mesh, domain));
+            refilled = true;
+        }
+        if (diffusion && !r.diffused) {
+            if (!r.raw) r.raw = std::make_shared<const std::vector<float>>(vertex_curvature(mesh, {.length_scale = l}));
+            r.diffused = std::make_shared<const std::vector<float>>(
+                diffuse_curvature(*r.raw, *r.adjacency, {.iterations = r.diffused_beta, .lambda = r.diffused_lambda}));
+            refilled = true;
+        }
+        if (refilled) count(&DetectorStats::refilled_frames);
+    }
+
+    /// Guards `frames`' cached pieces, `use_clock` and the published bytes in cached(): copy
+    /// reads several frames' adjacency from its worker threads at once.
+    std::mutex cache_mutex;
+
+    /// The pieces cached() hands out, held by the caller: another thread's trim() may release
+    /// the detector's own copy meanwhile.
+    struct Pieces {
+        std::shared_ptr<const VertexAdjacency> adjacency;
+        std::shared_ptr<const std::vector<float>> diffused;
+    };
+
+    /// Frame t's adjacency (`geometry`, with its wall band) or diffused curvature (`diffusion`),
+    /// computed again when released (outside the lock, so that threads refill frames at once),
+    /// marked as the most recently used; other frames' cached pieces are then released, least
+    /// recently used first, down to the budget. Safe to call from several threads at once.
+    /// \throw as result(), and as detected_frame() when a piece must be computed again.
+    Pieces cached(std::size_t t, bool geometry, bool diffusion)
+    {
+        result(t);
+        FrameResult& r = frames[t];
+        const auto missing = [&](const FrameResult& x) {
+            return ((geometry || diffusion) && !x.adjacency) || (geometry && !x.wall_band) || (diffusion && !x.diffused);
+        };
+        std::unique_lock lock(cache_mutex);
+        if (missing(r)) {
+            FrameResult copy = r;
+            lock.unlock();
+            refill(copy, *detected_frame(t)->mesh, geometry, diffusion);
+            lock.lock();
+            if (!r.adjacency) r.adjacency = copy.adjacency;
+            if (!r.wall_band) r.wall_band = copy.wall_band;
+            if (!r.raw) r.raw = copy.raw;
+            if (!r.diffused) r.diffused = copy.diffused;
+        }
+        r.last_use = ++use_clock;
+        Pieces pieces{r.adjacency, r.diffused};
+        trim(t);
+        publish();
+        return pieces;
+    }
+
+    std::size_t count_cached_bytes() const
+    {
+        std::size_t bytes = 0;
+        for (const FrameResult& r : frames) bytes += r.cached_bytes();
+        return bytes;
+    }
+
+    /// What the pieces take at the end of a call, readable from any thread (memory reports).
+    std::atomic<std::size_t> published_cached_bytes = 0, published_result_bytes = 0;
+    void publish()
+    {
+        std::size_t results = 0;
+        for (const FrameResult& r : frames) results += r.result_bytes();
+        published_cached_bytes = count_cached_bytes();
+        published_result_bytes = results;
+    }
+
+    /// Releases cached pieces, least recently used frame first, until they fit the budget; never
+    /// those of frame `keep`.
+    void trim(std::size_t keep = std::numeric_limits<std::size_t>::max())
+    {
+        const std::size_t budget = cache_budget.load();
+        if (budget == std::numeric_limits<std::size_t>::max()) return;
+        std::size_t bytes = count_cached_bytes();
+        if (bytes <= budget) return;
+        std::vector<std::size_t> order;
+        for (std::size_t t = 0; t < frames.size(); ++t)
+            if (t != keep && frames[t].cached_bytes() > 0) order.push_back(t);
+        std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return frames[a].last_use < frames[b].last_use; });
+        for (std::size_t t : order) {
+            if (bytes <= budget) break;
+            bytes -= frames[t].cached_bytes();
+            frames[t].release_cached();
+        }
+    }
+
     /// Region, components and statistics of one frame from its diffused curvature.
-    /// \pre `frame` is the frame at r.revision.
+    /// \pre `frame` is the frame at r.revision, r's pieces are present.
     void compute_region(FrameResult& r, const Frame& frame, const DetectionParameters& p,
                         std::span<const PaintStroke> frame_strokes, FrameFeatures& features_out)
     {
@@ -304,12 +334,25 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
     // whose geometry changed, then diffusion, region, components and statistics, each only when
     // what it depends on changed. A frame that is not resident was never replaced (replaced frames
     // are pinned), so its revision is unchanged.
+    //
+    // The cache budget holds in the pass too: a frame whose cached pieces would take the pieces of
+    // `next` past it keeps its result only.
     std::vector<std::uint8_t> new_raw(n, 0);
+    std::vector<std::uint8_t> rediffused(n, 0);
     std::vector<std::uint8_t> region_changed(n, 0);
+    std::atomic<std::size_t> pass_bytes = 0;
+    const std::size_t budget = s.cache_budget.load();
+    for (const FrameResult& r : next) pass_bytes += r.cached_bytes();
+    const std::size_t quota = std::max<std::size_t>(1, ColorRangeOptions{}.max_samples / std::max<std::size_t>(n, 1));
     parallel_for(
         n,
         [&](std::size_t t) {
             FrameResult& r = next[t];
+            // The current result's copy of the pieces goes now rather than at the commit, so that
+            // old and new pieces do not take twice the budget; a cancelled run leaves that frame
+            // to compute them again when they are next read.
+            if (budget != std::numeric_limits<std::size_t>::max() && t < s.frames.size()) s.frames[t].release_cached();
+            const std::size_t bytes_before = r.cached_bytes();
             std::shared_ptr<const Frame> frame = r.computed ? s.store.resident_frame(t) : s.store.frame(t);
             if (frame && (!r.computed || frame->revision != r.revision)) {
                 const TriangleMesh& mesh = *frame->mesh;
@@ -321,20 +364,35 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
                 new_raw[t] = 1;
                 s.count(&DetectorStats::curvature_frames);
             }
-            const bool diffuse = new_raw[t] || r.diffused_beta != p.beta || r.diffused_lambda != p.lambda;
+            const bool diffuse = new_raw[t] || !r.diffused_with(p);
+            const RegionKey key{p.gamma, p.threshold_mode, p.morphology, s.strokes[t].size()};
+            const bool region = diffuse || !r.region || !(r.region_key == key);
+            if (!region) return;
+            // A frame that is not resident was never replaced, so it loads at r.revision.
+            if (!frame) frame = s.store.frame(t);
             if (diffuse) {
-                r.diffused = std::make_shared<const std::vector<float>>(
-                    diffuse_curvature(*r.raw, *r.adjacency, {.iterations = p.beta, .lambda = p.lambda}));
+                r.diffused.reset();
                 r.diffused_beta = p.beta;
                 r.diffused_lambda = p.lambda;
+                if (r.raw && r.adjacency) {
+                    r.diffused = std::make_shared<const std::vector<float>>(
+                        diffuse_curvature(*r.raw, *r.adjacency, {.iterations = p.beta, .lambda = p.lambda}));
+                } else {
+                    s.refill(r, *frame->mesh, true, true);
+                }
+                r.color_sample = std::make_shared<const std::vector<float>>(color_sample(*r.diffused, quota));
+                rediffused[t] = 1;
                 s.count(&DetectorStats::diffusion_frames);
             }
-            const RegionKey key{p.gamma, p.threshold_mode, p.morphology, s.strokes[t].size()};
-            if (diffuse || !r.region || !(r.region_key == key)) {
-                if (!frame) frame = s.store.frame(t);
-                s.compute_region(r, *frame, p, s.strokes[t], next_features[t]);
-                region_changed[t] = 1;
+            s.refill(r, *frame->mesh, true, true);
+            s.compute_region(r, *frame, p, s.strokes[t], next_features[t]);
+            region_changed[t] = 1;
+            const std::size_t bytes = r.cached_bytes();
+            if (pass_bytes.fetch_add(bytes) + bytes - bytes_before > budget) {
+                r.release_cached();
+                pass_bytes -= bytes;
             }
+            pass_bytes -= bytes_before;
         },
         pass_control);
 
@@ -350,14 +408,14 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
     }
     if (control.cancel && control.cancel->load()) throw CancelledError();
 
-    std::vector<std::span<const float>> diffused;
-    const bool color_range_stale = !s.has_result || std::any_of(new_raw.begin(), new_raw.end(), [](auto c) { return c; }) ||
-                                   p.beta != s.parameters.beta || p.lambda != s.parameters.lambda;
+    // The colour range is taken over every frame's sample, so it needs no frame's curvature.
+    const bool color_range_stale = !s.has_result || std::any_of(rediffused.begin(), rediffused.end(), [](auto c) { return c; });
     CurvatureColorRange range = s.color_range;
     if (color_range_stale) {
-        diffused.reserve(n);
-        for (const FrameResult& r : next) diffused.emplace_back(*r.diffused);
-        range = curvature_color_range(std::span<const std::span<const float>>(diffused));
+        std::vector<std::span<const float>> samples;
+        samples.reserve(n);
+        for (const FrameResult& r : next) samples.emplace_back(*r.color_sample);
+        range = curvature_color_range(std::span<const std::span<const float>>(samples));
     }
     step(0, 0);
 
@@ -377,6 +435,8 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
     s.color_range = range;
     s.parameters = p;
     s.has_result = true;
+    s.trim();
+    s.publish();
 }
 
 void FeatureDetector::paint(std::size_t t, const PaintStroke& stroke)
@@ -387,6 +447,7 @@ void FeatureDetector::paint(std::size_t t, const PaintStroke& stroke)
         throw UsageError("paint sphere needs a finite center and a finite radius >= 0");
     std::vector<PaintStroke> strokes = s.strokes[t];
     strokes.push_back(stroke);
+    s.cached(t, true, true);
     FrameResult r = s.frames[t];
     std::vector<FrameFeatures> features = s.frame_features;
     s.compute_region(r, *frame, s.parameters, strokes, features[t]);  // throws on out-of-range vertices
@@ -403,6 +464,7 @@ void FeatureDetector::paint(std::size_t t, const PaintStroke& stroke)
     s.aggregation = std::move(aggregation);
     s.names = std::move(names);
     s.index_features();
+    s.publish();
 }
 
 void FeatureDetector::clear_paint(std::optional<std::size_t> frame)
@@ -465,14 +527,26 @@ std::optional<std::size_t> FeatureDetector::find_feature(std::uint32_t id) const
     return it->second;
 }
 
-std::span<const float> FeatureDetector::diffused_curvature(std::size_t t) const { return *state_->result(t).diffused; }
+std::shared_ptr<const std::vector<float>> FeatureDetector::diffused_curvature(std::size_t t) const
+{
+    return state_->cached(t, false, true).diffused;
+}
 const VertexMask& FeatureDetector::region(std::size_t t) const { return *state_->result(t).region; }
 std::span<const std::int32_t> FeatureDetector::components(std::size_t t) const
 {
     return state_->result(t).components->labels;
 }
 
-const VertexAdjacency& FeatureDetector::adjacency(std::size_t t) const { return *state_->result(t).adjacency; }
+std::shared_ptr<const VertexAdjacency> FeatureDetector::adjacency(std::size_t t) const
+{
+    return state_->cached(t, true, false).adjacency;
+}
+
+void FeatureDetector::set_cache_budget(std::size_t bytes) { state_->cache_budget = bytes; }
+
+std::size_t FeatureDetector::cache_budget() const { return state_->cache_budget; }
+std::size_t FeatureDetector::cached_bytes() const { return state_->published_cached_bytes; }
+std::size_t FeatureDetector::result_bytes() const { return state_->published_result_bytes; }
 
 std::vector<std::int32_t> FeatureDetector::feature_labels(std::size_t t) const
 {
@@ -520,34 +594,17 @@ PickResult FeatureDetector::pick_ray(std::size_t t, Vec3f origin, Vec3f directio
     const std::shared_ptr<const Frame> frame = state_->detected_frame(t);
     if (!is_finite(origin) || !is_finite(direction) || !(sqrnorm(direction) > 0))
         throw UsageError("a pick ray needs a finite origin and a finite non-zero direction");
+    state_->cached(t, false, false);
     FrameResult& r = state_->frames[t];
     const TriangleMesh& mesh = *frame->mesh;
-    if (!r.pick_boxes) r.pick_boxes = std::make_shared<const std::vector<BoundingBox>>(chunk_boxes(mesh));
-    const Vec3f inv_d{1.0f / direction.x, 1.0f / direction.y, 1.0f / direction.z};
-    float best = std::numeric_limits<float>::infinity();
-    std::size_t best_face = mesh.triangles.size();
-    const std::vector<BoundingBox>& boxes = *r.pick_boxes;
-    for (std::size_t b = 0; b < boxes.size(); ++b) {
-        if (!ray_hits_box(origin, inv_d, boxes[b], best)) continue;
-        const std::size_t last = std::min(mesh.triangles.size(), (b + 1) * pick_chunk);
-        for (std::size_t f = b * pick_chunk; f < last; ++f) {
-            const Triangle& tri = mesh.triangles[f];
-            float hit = 0;
-            if (ray_triangle(origin, direction, mesh.positions[tri[0]], mesh.positions[tri[1]], mesh.positions[tri[2]],
-                             hit) &&
-                hit < best) {
-                best = hit;
-                best_face = f;
-            }
-        }
+    if (!r.pick_boxes) {
+        r.pick_boxes = std::make_shared<const std::vector<BoundingBox>>(detail::ray_pick_boxes(mesh));
+        state_->trim(t);
+        state_->publish();
     }
-    if (best_face == mesh.triangles.size()) return {};
-    const Vec3f point = origin + direction * best;
-    const Triangle& tri = mesh.triangles[best_face];
-    std::uint32_t nearest = tri[0];
-    for (std::uint32_t v : tri)
-        if (sqrnorm(mesh.positions[v] - point) < sqrnorm(mesh.positions[nearest] - point)) nearest = v;
-    return pick_vertex(t, nearest);
+    const std::optional<std::uint32_t> nearest = detail::nearest_hit_corner(mesh, *r.pick_boxes, origin, direction);
+    if (!nearest) return {};
+    return pick_vertex(t, *nearest);
 }
 
 DetectorStats FeatureDetector::stats() const

@@ -240,7 +240,7 @@ ClipBase clip_base(FeatureDetector& detector, FrameStore& frames, std::span<cons
     }
     // The open parts of every selected feature at that frame, as copy represents them.
     const MergedFrame merged = merge_open_parts(detector, features, t);
-    const MeshPart part = feature_part(*frame->mesh, detector.adjacency(t), merged.merged.labels, merged.merged.label);
+    const MeshPart part = feature_part(*frame->mesh, *detector.adjacency(t), merged.merged.labels, merged.merged.label);
     if (part.mesh.triangles.empty())
         return base_below(*frame->mesh, merged.merged.labels, merged.merged.label, stats_of(detector, t, merged.parts).center);
     TriangleMesh s_prime;
@@ -309,11 +309,11 @@ Clip copy_features(FeatureDetector& detector, FrameStore& frames, std::span<cons
             const std::size_t t = layer.start + job.k;
             ClipFrame& out = clip.features[job.layer].frames[job.k];
             const std::shared_ptr<const Frame> frame = frames.frame(t);
-            const VertexAdjacency& adjacency = detector.adjacency(t);
+            const std::shared_ptr<const VertexAdjacency> adjacency = detector.adjacency(t);
             const std::vector<std::uint32_t> parts = parts_at(detector, *features[job.feature], t, job.closed);
             if (job.closed && !parts.empty()) {
                 const Relabelled drops = merge_components(detector.components(t), parts);
-                out = represent_frame_feature(*frame->mesh, adjacency, drops.labels, drops.label, stats_of(detector, t, parts),
+                out = represent_frame_feature(*frame->mesh, *adjacency, drops.labels, drops.label, stats_of(detector, t, parts),
                                               std::uint32_t(t), rasterizer, detector.characteristic_length(), base, options);
                 return;
             }
@@ -326,7 +326,7 @@ Clip copy_features(FeatureDetector& detector, FrameStore& frames, std::span<cons
                 out.kind = RepresentationKind::differential;
                 return;
             }
-            out = represent_frame_feature(*frame->mesh, adjacency, merged.merged.labels, merged.merged.label,
+            out = represent_frame_feature(*frame->mesh, *adjacency, merged.merged.labels, merged.merged.label,
                                           stats_of(detector, t, merged.parts), std::uint32_t(t), rasterizer,
                                           detector.characteristic_length(), base, options);
         },
@@ -345,11 +345,11 @@ std::vector<CutPart> cut_parts(FeatureDetector& detector, FrameStore& frames, st
     std::vector<CutPart> parts;
     for (std::size_t t = first; t <= last && first <= last; ++t) {
         const std::shared_ptr<const Frame> frame = frames.frame(t);
-        const VertexAdjacency& adjacency = detector.adjacency(t);
+        const std::shared_ptr<const VertexAdjacency> adjacency = detector.adjacency(t);
         const MergedFrame merged = merge_open_parts(detector, features, t);
         if (merged.carrier != ~std::size_t{0})
             parts.push_back({std::uint32_t(t), false,
-                             feature_part(*frame->mesh, adjacency, merged.merged.labels, merged.merged.label).source_vertex});
+                             feature_part(*frame->mesh, *adjacency, merged.merged.labels, merged.merged.label).source_vertex});
         for (const SpaceTimeFeature* f : features) {
             std::vector<std::uint32_t> closed_parts = parts_at(detector, *f, t, true);
             if (closed_parts.empty()) continue;
@@ -375,7 +375,7 @@ std::vector<std::pair<std::size_t, TriangleMesh>> cut_features(FeatureDetector& 
         // closed parts' vertices removed all at once.
         const std::uint32_t t = parts[i].frame;
         const std::shared_ptr<const Frame> frame = frames.frame(t);
-        const VertexAdjacency& adjacency = detector.adjacency(t);
+        const std::shared_ptr<const VertexAdjacency> adjacency = detector.adjacency(t);
         TriangleMesh mesh = *frame->mesh;
         MeshPart removed;
         for (; i < parts.size() && parts[i].frame == t; ++i) {
@@ -385,7 +385,7 @@ std::vector<std::pair<std::size_t, TriangleMesh>> cut_features(FeatureDetector& 
             }
             std::vector<std::int32_t> labels(mesh.vertex_count(), -1);
             for (std::uint32_t v : parts[i].vertices) labels[v] = 0;
-            const MeshPart part = extract_part(*frame->mesh, adjacency, labels, 0);
+            const MeshPart part = extract_part(*frame->mesh, *adjacency, labels, 0);
             if (!part.mesh.triangles.empty()) mesh.positions = cut_part(mesh, part, RepresentationKind::differential).positions;
         }
         if (!removed.source_vertex.empty()) mesh = cut_part(mesh, removed, RepresentationKind::mesh);

@@ -81,7 +81,9 @@ void expect_paste_confined(const TriangleMesh& before, const TriangleMesh& after
                            const Placement& placement, float feature_length)
 {
     ASSERT_GE(after.vertex_count(), before.vertex_count());
-    if (after.vertex_count() == before.vertex_count()) EXPECT_EQ(after.triangles, before.triangles);
+    if (after.vertex_count() == before.vertex_count()) {
+        EXPECT_EQ(after.triangles, before.triangles);
+    }
     EXPECT_NO_THROW(validate(after, "pasted frame"));
     const Quat inverse{placement.rotation.w, -placement.rotation.x, -placement.rotation.y, -placement.rotation.z};
     auto in_box = [&](const Vec3f& q) {
@@ -204,7 +206,7 @@ TEST_F(CrownClip, CutRemovesTheFeatureAndKeepsTheRest)
         // Only vertices of the part copy represents moved: the component with what it encloses.
         const auto labels = detector_->components(t);
         ASSERT_EQ(f.parts[t - f.start].size(), 1u) << "the crown is one part in every frame";
-        const MeshPart part = feature_part(input, detector_->adjacency(t), labels, std::int32_t(f.parts[t - f.start].front()));
+        const MeshPart part = feature_part(input, *detector_->adjacency(t), labels, std::int32_t(f.parts[t - f.start].front()));
         std::vector<std::uint8_t> in_part(input.vertex_count(), 0);
         for (std::uint32_t v : part.source_vertex) in_part[v] = 1;
         for (std::uint32_t v : moved(input, mesh)) EXPECT_TRUE(in_part[v]) << "frame " << t << " vertex " << v;

@@ -29,7 +29,15 @@
 /// which refuses unknown and repeated ids); the click / shift-click selection that builds the
 /// list is client state (web_client Editor.select), so the library keeps none.
 ///
-/// Not thread-safe: callers serialise calls on one detector (the server holds a lock per animation).
+/// Memory: per frame, the result (region and components, 5 bytes per vertex, and a colour sample)
+/// is always kept; what it was computed from (adjacency, wall band, raw and diffused curvature,
+/// pick boxes: about 40 bytes per vertex) is a cache under set_cache_budget(). The budget holds
+/// during detect() too. A released piece is computed again from the frame's geometry when it is
+/// next needed: a gamma change then costs a frame its adjacency, curvature and diffusion again.
+///
+/// Not thread-safe, but for set_cache_budget(), cache_budget(), cached_bytes() and result_bytes(),
+/// and adjacency() and diffused_curvature() among themselves: callers serialise calls on one
+/// detector (the server holds a lock per animation).
 
 #include <atomic>
 #include <cstddef>
@@ -98,6 +106,8 @@ struct DetectorStats {
     std::uint64_t region_frames = 0;  ///< frames whose region, components and statistics were computed
     std::uint64_t aggregations = 0;  ///< full aggregate() calls
     std::uint64_t relinks = 0;  ///< relink_frame() calls
+    /// Frames whose cached pieces, released by the cache budget, were computed again.
+    std::uint64_t refilled_frames = 0;
 };
 
 /// What a click hit.
@@ -161,23 +171,31 @@ public:
     std::optional<std::size_t> find_feature(std::uint32_t id) const;
 
     /// Per-frame results, valid until the next non-const call. \throw NotFoundError.
-    std::span<const float> diffused_curvature(std::size_t frame) const;  ///< scale-free, after beta steps
+    ///
+    /// The diffused curvature and the adjacency are cached pieces (see the file comment): each
+    /// call hands out shares of them, computed again if the budget released them. These two
+    /// may be called from several threads at once (copy reads adjacency from its workers).
+    /// \throw also UsageError when the piece was released and the frame changed since detection
+    ///        ran.
+    std::shared_ptr<const std::vector<float>> diffused_curvature(std::size_t frame) const;  ///< scale-free, after beta steps
     const VertexMask& region(std::size_t frame) const;  ///< R^t, after morphology and painting
     std::span<const std::int32_t> components(std::size_t frame) const;  ///< per vertex, -1 outside R^t
     /// The statistics of frame t's frame features, in component order (what aggregation read).
     std::span<const FrameFeatureStats> frame_features(std::size_t frame) const;
     /// The frame's vertex adjacency, as detection computed it (callers reuse it rather than
     /// building it again).
-    const VertexAdjacency& adjacency(std::size_t frame) const;
+    std::shared_ptr<const VertexAdjacency> adjacency(std::size_t frame) const;
     /// Per vertex: the index into features() of the vertex's space-time feature, or -1.
     std::vector<std::int32_t> feature_labels(std::size_t frame) const;
     /// The paint strokes of frame t, in the order they were made (input vertex indices).
     /// \throw NotFoundError for a frame out of range.
     std::span<const PaintStroke> paint_strokes(std::size_t frame) const;
     /// Robust colour-map range of the diffused curvature over the whole sequence:
-    /// curvature_color_range() of every frame's diffused_curvature(), recomputed when beta,
-    /// lambda or a frame's geometry change (not gamma, morphology or paint). \throw UsageError
-    /// before any detection.
+    /// curvature_color_range() of a sample of every frame's diffused_curvature() (each frame
+    /// gives every k-th value, k the smallest stride that keeps at most
+    /// ColorRangeOptions::max_samples / frame_count() of them: all of them when no
+    /// frame has more than that), recomputed when beta, lambda or a frame's geometry change (not
+    /// gamma, morphology or paint). \throw UsageError before any detection.
     CurvatureColorRange color_range() const;
 
     /// (frame, vertex) -> feature: O(1). \throw NotFoundError for a frame or vertex out of range.
@@ -189,6 +207,17 @@ public:
     PickResult pick_ray(std::size_t frame, Vec3f origin, Vec3f direction);
 
     DetectorStats stats() const;
+
+    /// The bytes the cached pieces of all frames may take (see the file comment); unlimited by
+    /// default. The one call that may come from any thread, while another runs: a lower budget
+    /// releases the least recently used frames' pieces at the next detect(), paint(), pick_ray(),
+    /// adjacency() or diffused_curvature().
+    void set_cache_budget(std::size_t bytes);
+    std::size_t cache_budget() const;
+    /// What the cached pieces take, and what the kept results take, as of the end of the last
+    /// call; readable from any thread, while another call runs.
+    std::size_t cached_bytes() const;
+    std::size_t result_bytes() const;
 
 private:
     struct State;
