@@ -136,7 +136,7 @@ paths:
         its shares: input frames 40%, detection cache 10%, edited frames 15% and prepared targets
         15% divided among the loaded animations, encoded frames 10%; without it, each part's own
         default or flag, and no limit on the detection cache (budget null). The detection results
-        (region and components, about 5 bytes per vertex), clips and event logs are counted, not
+        (the components, which hold the region: about 4 bytes per vertex), clips and event logs are counted, not
         budgeted yet. `process_resident_bytes` is the server's
         resident set (VmRSS), null where the system does not tell.
       responses:
@@ -1105,6 +1105,10 @@ paths:
       description: |
         Runs as a job (`kind` "export") whose result, once done, is a zip of files
         `frame_%04d.obj|.ply|.bobj.gz` (t = target frame) at `GET /api/v1/jobs/{job}/result`.
+        The zip is written into the state dir frame by frame, so the server's memory holds one
+        frame whatever the range; entries are stored (not compressed), with zip64 records past
+        4 GiB or 65535 entries. The owner's quota (`--user-quota`) is checked after every frame:
+        an export that would pass it fails with the quota named and leaves no file.
       requestBody:
         required: true
         content:
@@ -1208,7 +1212,7 @@ paths:
         kept on disk (`--state-dir/results/<job>`) for `--export-ttl` seconds after the job ends
         (default 86400), restarts included; after that this answers 404 saying it expired, while
         `GET /api/v1/jobs/{job}` still reports the job done. A job cut off by a restart is
-        reported `failed` with an `error` saying so.
+        reported `failed` with an `error` saying so. The file is sent from disk in pieces.
       responses:
         "200":
           description: "The file result: for export jobs a zip (`Content-Disposition: attachment; filename=\"<name>-export.zip\"`)."

@@ -206,7 +206,7 @@ const std::vector<Route>& routes()
         {"GET", "/api/v1/jobs/{job}/result", true,
          [](Services& sv, Context& c) {
             const Services::JobResult result = sv.job_result(c.who, c.param(0));
-            c.send_bytes(result.bytes, result.content_type);
+            c.send_file(result.file.stream, result.file.bytes, result.content_type);
             if (!result.file_name.empty())
                 c.res.set_header("Content-Disposition", "attachment; filename=\"" + result.file_name + "\"");
         }},

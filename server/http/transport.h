@@ -10,7 +10,10 @@
 /// generic detail, the cause logged. Every error body is `application/problem+json`
 /// {"type","title","status","detail"}.
 
+#include <algorithm>
+#include <cstdint>
 #include <exception>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <string>
@@ -59,6 +62,18 @@ struct Context {
     {
         res.status = 200;
         res.set_content(std::string(reinterpret_cast<const char*>(b.data()), b.size()), type);
+    }
+    /// Sends `bytes` bytes of an open file in pieces, so that a large file never sits in memory.
+    void send_file(std::shared_ptr<std::ifstream> file, std::uint64_t bytes, const std::string& type)
+    {
+        res.status = 200;
+        res.set_content_provider(static_cast<std::size_t>(bytes), type,
+                                 [file](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                                     std::vector<char> piece(std::min<std::size_t>(length, std::size_t{1} << 20));
+                                     file->seekg(static_cast<std::streamoff>(offset));
+                                     if (!file->read(piece.data(), static_cast<std::streamsize>(piece.size()))) return false;
+                                     return sink.write(piece.data(), piece.size());
+                                 });
     }
 };
 

@@ -335,25 +335,34 @@ json Services::start_export(const Principal& p, const std::string& id, const jso
     const std::size_t first = r.first, last = r.last;
     const bool edited = r.edited;
     const std::shared_ptr<Job> job = submit(p.name, "export", [this, a, format, first, last, edited](Job& j) {
-        std::vector<std::pair<std::string, std::vector<std::byte>>> files;
-        for (std::size_t t = first; t <= last; ++t) {
-            if (j.cancel) throw CancelledError();
-            std::shared_ptr<const TriangleMesh> mesh;
-            {
-                // Evaluate under the lock (the model is not thread-safe), encode outside it.
-                std::lock_guard lock(a->edit_mutex);
-                mesh = edited ? a->edits->frame(t) : a->frames->frame(t)->mesh;
+        // Written into the state dir frame by frame: memory holds one frame, whatever the range.
+        const std::filesystem::path path = sessions_->new_result_file();
+        try {
+            StoredZipWriter zip(path);
+            for (std::size_t t = first; t <= last; ++t) {
+                if (j.cancel) throw CancelledError();
+                std::shared_ptr<const TriangleMesh> mesh;
+                {
+                    // Evaluate under the lock (the model is not thread-safe), encode outside it.
+                    std::lock_guard lock(a->edit_mutex);
+                    mesh = edited ? a->edits->frame(t) : a->frames->frame(t)->mesh;
+                }
+                zip.add(export_file_name(t, format), encode_mesh(*mesh, format));
+                check_quota(j.owner, zip.bytes_written());  // before the disk fills, not after
+                j.report(double(t - first + 1) / double(last - first + 2));
             }
-            files.emplace_back(export_file_name(t, format), encode_mesh(*mesh, format));
-            j.report(double(t - first + 1) / double(last - first + 2));
+            const std::uint64_t bytes = zip.finish();
+            check_quota(j.owner, bytes);
+            std::lock_guard lock(j.mutex);
+            j.result = {{"frames", last - first + 1}, {"bytes", bytes}, {"url", "/api/v1/jobs/" + j.id + "/result"}};
+            j.result_path = path;
+            j.result_content_type = "application/zip";
+            j.result_file_name = a->name + "-export.zip";
+        } catch (...) {
+            std::error_code ec;
+            std::filesystem::remove(path, ec);
+            throw;
         }
-        std::vector<std::byte> zip = make_stored_zip(files);
-        check_quota(j.owner, zip.size());
-        std::lock_guard lock(j.mutex);
-        j.result = {{"frames", last - first + 1}, {"bytes", zip.size()}, {"url", "/api/v1/jobs/" + j.id + "/result"}};
-        j.result_bytes = std::move(zip);
-        j.result_content_type = "application/zip";
-        j.result_file_name = a->name + "-export.zip";
     }, a->id);
     return {{"job", job->id}};
 }

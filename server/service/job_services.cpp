@@ -92,7 +92,6 @@ void Services::finish_job(Job& job, JobState state)
 {
     bool save = false;
     storage::SavedJobEnd end;
-    std::vector<std::byte> file;
     {
         std::lock_guard l(job.mutex);
         // A job stopped by the server stopping is not saved as cancelled: the next start reports
@@ -106,16 +105,16 @@ void Services::finish_job(Job& job, JobState state)
                    .result_type = job.result_content_type,
                    .result_name = job.result_file_name,
                    .expires_unix = unix_now() + static_cast<std::int64_t>(config_.export_ttl.count())};
-            file = std::move(job.result_bytes);
-            job.result_bytes.clear();
+            end.result_file = std::exchange(job.result_path, {});
         }
     }
     if (save) {
-        end.result_file = file;
         try {
             note_usage(job.owner, sessions_->finish_job(end));
         } catch (const std::exception& e) {
             std::cerr << "job " << job.id << ": its end could not be saved: " << e.what() << "\n";
+            std::error_code ec;
+            if (!end.result_file.empty()) std::filesystem::remove(end.result_file, ec);
             std::lock_guard l(job.mutex);
             state = JobState::failed;
             job.error = std::string("its result could not be saved: ") + e.what();
@@ -162,7 +161,7 @@ Services::JobResult Services::job_result(const Principal& p, const std::string& 
     if (out.content_type.empty()) throw NotFoundError("job '" + j->id + "' has no file result (see its JSON result)");
     expire_results();
     try {
-        out.bytes = sessions_->job_result(j->id);
+        out.file = sessions_->job_result(j->id);
     } catch (const NotFoundError&) {
         throw NotFoundError("the result of job '" + j->id + "' expired: results are kept " +
                             std::to_string(config_.export_ttl.count()) + " s after the job ends (--export-ttl)");

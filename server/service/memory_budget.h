@@ -22,7 +22,7 @@ struct MemoryShares {
 };
 
 /// Fractions of --memory-budget: what is left (10%) is headroom for what has no budget yet
-/// (detection results, about 5 bytes per vertex, event logs, clips, request buffers).
+/// (detection results, about 4 bytes per vertex, event logs, clips, request buffers).
 inline constexpr double input_frame_share = 0.40;
 inline constexpr double detection_cache_share = 0.10;
 inline constexpr double edited_frame_share = 0.15;

@@ -1,9 +1,9 @@
 // The memory budget's shares (memory_budget.h), handing them to the animations, and the memory
 // report (GET /api/v1/memory).
 #include <algorithm>
-#include <fstream>
 #include <limits>
 
+#include "service/allocator_trimmer.h"
 #include "service/frame_cache.h"
 #include "service/memory_budget.h"
 #include "service/services.h"
@@ -67,15 +67,6 @@ void Services::rebalance_memory()
 }
 
 namespace {
-
-/// VmRSS of this process in bytes, or -1 where /proc does not tell.
-long long process_resident_bytes()
-{
-    std::ifstream status("/proc/self/status");
-    for (std::string line; std::getline(status, line);)
-        if (line.rfind("VmRSS:", 0) == 0) return std::stoll(line.substr(6)) * 1024;
-    return -1;
-}
 
 json part(std::size_t bytes, std::size_t budget) { return {{"bytes", bytes}, {"budget", budget}}; }
 

@@ -14,6 +14,7 @@
 #include "api/paste_json.h"
 #include "api/project_json.h"
 #include "api/session_json.h"
+#include "service/allocator_trimmer.h"
 #include "service/frame_cache.h"
 #include "service/memory_budget.h"
 #include "service/requests.h"
@@ -104,6 +105,7 @@ Services::Services(ServerConfig config) : config_(std::move(config))
     fs::create_directories(config_.state_dir / "tmp", ec);
     if (config_.job_threads == 0) config_.job_threads = 1;
     cache_ = std::make_unique<FrameCache>(memory_shares(config_, 1).encoded_frames);
+    if (config_.memory_budget != 0) trimmer_ = std::make_unique<AllocatorTrimmer>(config_.memory_budget);
     std::random_device rd;
     id_state_ = (std::uint64_t(rd()) << 32) ^ rd();
 

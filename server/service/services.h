@@ -55,6 +55,8 @@
 
 namespace stsculpt::server {
 
+class AllocatorTrimmer;
+
 struct ServerConfig {
     std::string host = "127.0.0.1";
     int port = 8080;
@@ -222,12 +224,13 @@ struct Job {
     std::string error;  ///< when failed
     std::exception_ptr exception;  ///< when failed: what the work threw (rethrown by sync waits)
     nlohmann::json result;  ///< when done
-    /// The export zip until it is saved as the job's result file (then served from there).
-    std::vector<std::byte> result_bytes;
+    /// The export zip, written, until finish_job() saves it as the job's result file (then
+    /// served from there); empty: none.
+    std::filesystem::path result_path;
     std::string result_content_type;
     std::string result_file_name;
     bool end_saved = false;  ///< the work saved the job's end with its change (guarded by mutex)
-    mutable std::mutex mutex;  ///< guards error, result, result_bytes
+    mutable std::mutex mutex;  ///< guards error, result, result_path
     std::condition_variable changed;  ///< notified on every progress or state change (SSE)
 
     bool finished() const
@@ -373,7 +376,7 @@ public:
     /// A done job's file result (an export's zip) with its content type and file name.
     /// \throw ConflictError when not done, NotFoundError when it has none or it expired.
     struct JobResult {
-        std::vector<std::byte> bytes;
+        storage::SessionStore::ResultFile file;
         std::string content_type;
         std::string file_name;
     };
@@ -495,6 +498,7 @@ private:
     std::mutex rasterizer_mutex_;
     std::unique_ptr<Rasterizer> rasterizer_;
     std::unique_ptr<FrameCache> cache_;
+    std::unique_ptr<AllocatorTrimmer> trimmer_;  ///< with --memory-budget only
     std::mutex id_mutex_;
     std::uint64_t id_state_;
 };

@@ -1,20 +1,17 @@
-// A minimal zip writer for export results (proto/openapi.yaml, exportAnimation: "a job whose result is a zip").
+// The zip writer of export results (zip_writer.h; proto/openapi.yaml, exportAnimation: "a job whose
+// result is a zip").
 //
 // Why our own: libzip is not among the project's Debian packages, and an export only needs the
-// simplest form of the format (PKWARE APPNOTE 6.3.x): "stored" entries (method 0, no
-// compression; the frames are float arrays that deflate poorly, and bobj frames are gzip already),
-// no encryption, no zip64, no data descriptors. Each entry is a local file header + its bytes; a
-// central directory and the end-of-central-directory record follow. Every size and offset is
-// 32 bit, so the whole archive is refused beyond 4 GiB - 1 and beyond 65535 entries. Timestamps
-// are fixed to 1980-01-01 00:00 (the DOS epoch) so that the same frames give the same bytes.
-// File names are flagged UTF-8 (general purpose bit 11).
+// simplest form of the format (PKWARE APPNOTE 6.3.x): "stored" entries (method 0, no compression;
+// the frames are float arrays that deflate poorly, and bobj frames are gzip already), no
+// encryption, no data descriptors. Each entry is a local file header and its bytes, written as it
+// comes; the central directory and the end records follow at finish(). Sizes and offsets that
+// pass 32 bits, and entry counts past 16 bits, go in zip64 extra fields and the zip64 end records
+// with the 32-bit fields set to all ones, as APPNOTE 4.4.8 and 4.5.3 say. Timestamps are fixed to
+// 1980-01-01 00:00 (the DOS epoch) so that the same frames give the same bytes. File names are
+// flagged UTF-8 (general purpose bit 11).
 
 #include "service/zip_writer.h"
-
-#include <cstdint>
-#include <limits>
-#include <string>
-#include <vector>
 
 #include <zlib.h>
 
@@ -24,89 +21,157 @@ namespace stsculpt::server {
 
 namespace {
 
-void put16(std::vector<std::byte>& out, std::uint32_t v)
-{
-    out.push_back(std::byte(v & 0xff));
-    out.push_back(std::byte((v >> 8) & 0xff));
-}
+constexpr std::uint32_t version_plain = 20, version_zip64 = 45, flags = 0x0800, method = 0, dos_time = 0,
+                        dos_date = (0 << 9) | (1 << 5) | 1;
+constexpr std::uint32_t all_ones32 = 0xffffffff;
 
-void put32(std::vector<std::byte>& out, std::uint32_t v)
-{
-    put16(out, v & 0xffff);
-    put16(out, v >> 16);
-}
+struct Bytes {
+    std::vector<std::byte> out;
+    void u16(std::uint32_t v)
+    {
+        out.push_back(std::byte(v & 0xff));
+        out.push_back(std::byte((v >> 8) & 0xff));
+    }
+    void u32(std::uint32_t v)
+    {
+        u16(v & 0xffff);
+        u16(v >> 16);
+    }
+    void u64(std::uint64_t v)
+    {
+        u32(static_cast<std::uint32_t>(v));
+        u32(static_cast<std::uint32_t>(v >> 32));
+    }
+    void text(const std::string& s)
+    {
+        for (char c : s) out.push_back(std::byte(static_cast<unsigned char>(c)));
+    }
+};
 
-void put_name(std::vector<std::byte>& out, const std::string& name)
+std::uint32_t crc_of(std::span<const std::byte> data)
 {
-    for (char c : name) out.push_back(std::byte(static_cast<unsigned char>(c)));
+    uLong crc = crc32(0L, Z_NULL, 0);
+    // zlib's length is 32 bit: a frame past 4 GiB goes in pieces.
+    for (std::size_t at = 0; at < data.size();) {
+        const std::size_t n = std::min<std::size_t>(data.size() - at, std::size_t{1} << 30);
+        crc = crc32(crc, reinterpret_cast<const Bytef*>(data.data() + at), static_cast<uInt>(n));
+        at += n;
+    }
+    return static_cast<std::uint32_t>(crc);
 }
 
 } // namespace
 
-std::vector<std::byte> make_stored_zip(const std::vector<std::pair<std::string, std::vector<std::byte>>>& files)
+StoredZipWriter::StoredZipWriter(const std::filesystem::path& path, Options options)
+    : path_(path), options_(options), out_(path, std::ios::binary | std::ios::trunc)
 {
-    constexpr std::uint64_t limit = std::numeric_limits<std::uint32_t>::max();
-    if (files.size() > 0xffff) throw UsageError("a zip without zip64 holds at most 65535 files");
-    std::uint64_t total = 22;
-    for (const auto& [name, data] : files) {
-        if (name.empty() || name.size() > 0xffff) throw UsageError("bad zip entry name");
-        total += 30 + 46 + 2 * name.size() + data.size();
-    }
-    if (total > limit) throw UsageError("the export is larger than 4 GiB: export a smaller frame range");
+    if (!out_) throw IoError("cannot write " + path.string());
+}
 
-    constexpr std::uint32_t version = 20, flags = 0x0800, method = 0, dos_time = 0, dos_date = (0 << 9) | (1 << 5) | 1;
-    std::vector<std::byte> out;
-    out.reserve(static_cast<std::size_t>(total));
-    std::vector<std::byte> central;
-    for (const auto& [name, data] : files) {
-        const auto offset = static_cast<std::uint32_t>(out.size());
-        const auto crc = static_cast<std::uint32_t>(
-            crc32(0L, reinterpret_cast<const Bytef*>(data.data()), static_cast<uInt>(data.size())));
-        const auto size = static_cast<std::uint32_t>(data.size());
-        put32(out, 0x04034b50);  // local file header
-        put16(out, version);
-        put16(out, flags);
-        put16(out, method);
-        put16(out, dos_time);
-        put16(out, dos_date);
-        put32(out, crc);
-        put32(out, size);  // compressed = uncompressed (stored)
-        put32(out, size);
-        put16(out, static_cast<std::uint32_t>(name.size()));
-        put16(out, 0);  // extra field length
-        put_name(out, name);
-        out.insert(out.end(), data.begin(), data.end());
+void StoredZipWriter::write(std::span<const std::byte> bytes)
+{
+    out_.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    if (!out_) throw IoError("cannot write " + path_.string() + " (disk full?)");
+    written_ += bytes.size();
+}
 
-        put32(central, 0x02014b50);  // central directory header
-        put16(central, version);  // made by (MS-DOS attributes, spec 2.0)
-        put16(central, version);  // needed to extract
-        put16(central, flags);
-        put16(central, method);
-        put16(central, dos_time);
-        put16(central, dos_date);
-        put32(central, crc);
-        put32(central, size);
-        put32(central, size);
-        put16(central, static_cast<std::uint32_t>(name.size()));
-        put16(central, 0);  // extra
-        put16(central, 0);  // comment
-        put16(central, 0);  // disk number start
-        put16(central, 0);  // internal attributes
-        put32(central, 0);  // external attributes
-        put32(central, offset);
-        put_name(central, name);
+void StoredZipWriter::add(const std::string& name, std::span<const std::byte> data)
+{
+    if (name.empty() || name.size() > 0xffff) throw UsageError("bad zip entry name");
+    Entry e{name, crc_of(data), data.size(), written_};
+    // A local header's zip64 field holds both sizes (APPNOTE 4.5.3); the offset is the central
+    // directory's business.
+    const bool zip64 = e.size >= options_.zip64_from;
+    Bytes h;
+    h.u32(0x04034b50);  // local file header
+    h.u16(zip64 ? version_zip64 : version_plain);
+    h.u16(flags);
+    h.u16(method);
+    h.u16(dos_time);
+    h.u16(dos_date);
+    h.u32(e.crc);
+    h.u32(zip64 ? all_ones32 : static_cast<std::uint32_t>(e.size));  // compressed = uncompressed (stored)
+    h.u32(zip64 ? all_ones32 : static_cast<std::uint32_t>(e.size));
+    h.u16(static_cast<std::uint32_t>(name.size()));
+    h.u16(zip64 ? 20 : 0);  // extra field length
+    h.text(name);
+    if (zip64) {
+        h.u16(0x0001);
+        h.u16(16);
+        h.u64(e.size);
+        h.u64(e.size);
     }
-    const auto central_offset = static_cast<std::uint32_t>(out.size());
-    out.insert(out.end(), central.begin(), central.end());
-    put32(out, 0x06054b50);  // end of central directory
-    put16(out, 0);
-    put16(out, 0);
-    put16(out, static_cast<std::uint32_t>(files.size()));
-    put16(out, static_cast<std::uint32_t>(files.size()));
-    put32(out, static_cast<std::uint32_t>(central.size()));
-    put32(out, central_offset);
-    put16(out, 0);  // comment length
-    return out;
+    write(h.out);
+    write(data);
+    entries_.push_back(std::move(e));
+}
+
+std::uint64_t StoredZipWriter::finish()
+{
+    Bytes c;
+    const std::uint64_t central_offset = written_;
+    for (const Entry& e : entries_) {
+        const bool big_size = e.size >= options_.zip64_from, big_offset = e.offset >= options_.zip64_from;
+        const std::uint32_t extra = (big_size ? 16 : 0) + (big_offset ? 8 : 0);
+        c.u32(0x02014b50);  // central directory header
+        c.u16(extra ? version_zip64 : version_plain);  // made by (MS-DOS attributes)
+        c.u16(extra ? version_zip64 : version_plain);  // needed to extract
+        c.u16(flags);
+        c.u16(method);
+        c.u16(dos_time);
+        c.u16(dos_date);
+        c.u32(e.crc);
+        c.u32(big_size ? all_ones32 : static_cast<std::uint32_t>(e.size));
+        c.u32(big_size ? all_ones32 : static_cast<std::uint32_t>(e.size));
+        c.u16(static_cast<std::uint32_t>(e.name.size()));
+        c.u16(extra ? extra + 4 : 0);
+        c.u16(0);  // comment
+        c.u16(0);  // disk number start
+        c.u16(0);  // internal attributes
+        c.u32(0);  // external attributes
+        c.u32(big_offset ? all_ones32 : static_cast<std::uint32_t>(e.offset));
+        c.text(e.name);
+        if (extra) {
+            // Only the fields that overflowed, in this order (APPNOTE 4.5.3).
+            c.u16(0x0001);
+            c.u16(extra);
+            if (big_size) c.u64(e.size), c.u64(e.size);
+            if (big_offset) c.u64(e.offset);
+        }
+    }
+    const std::uint64_t central_size = c.out.size();
+    const std::uint64_t count = entries_.size();
+    const bool zip64 = count >= options_.zip64_entries_from || central_size >= options_.zip64_from ||
+                       central_offset >= options_.zip64_from;
+    if (zip64) {
+        const std::uint64_t record_offset = central_offset + central_size;
+        c.u32(0x06064b50);  // zip64 end of central directory record
+        c.u64(44);  // its size after this field
+        c.u16(version_zip64);
+        c.u16(version_zip64);
+        c.u32(0);  // this disk
+        c.u32(0);  // the disk with the central directory
+        c.u64(count);
+        c.u64(count);
+        c.u64(central_size);
+        c.u64(central_offset);
+        c.u32(0x07064b50);  // zip64 end of central directory locator
+        c.u32(0);
+        c.u64(record_offset);
+        c.u32(1);  // disks in all
+    }
+    c.u32(0x06054b50);  // end of central directory
+    c.u16(0);
+    c.u16(0);
+    c.u16(zip64 ? 0xffff : static_cast<std::uint32_t>(count));
+    c.u16(zip64 ? 0xffff : static_cast<std::uint32_t>(count));
+    c.u32(zip64 ? all_ones32 : static_cast<std::uint32_t>(central_size));
+    c.u32(zip64 ? all_ones32 : static_cast<std::uint32_t>(central_offset));
+    c.u16(0);  // comment length
+    write(c.out);
+    out_.close();
+    if (!out_) throw IoError("cannot write " + path_.string());
+    return written_;
 }
 
 } // namespace stsculpt::server

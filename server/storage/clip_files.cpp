@@ -117,6 +117,15 @@ void write_file_atomically(const fs::path& final_path, std::span<const std::byte
     fsync_path(dir, O_RDONLY | O_DIRECTORY);
 }
 
+fs::path temporary_path_in(const fs::path& dir) { return dir / (temp_prefix + random_hex(8)); }
+
+void move_file_atomically(const fs::path& from, const fs::path& to) {
+    fsync_path(from, O_RDONLY);
+    if (::rename(from.c_str(), to.c_str()) != 0)
+        throw IoError("cannot rename " + from.string() + " to " + to.string() + ": " + errno_text());
+    fsync_path(to.parent_path(), O_RDONLY | O_DIRECTORY);
+}
+
 std::vector<std::byte> ClipFiles::read(BlobKind kind, const std::string& sha256) const {
     const fs::path file = path(kind, sha256);
     std::ifstream in(file, std::ios::binary);

@@ -62,6 +62,14 @@ private:
 /// the folder. \throw stsculpt::IoError (the temporary is removed).
 void write_file_atomically(const std::filesystem::path& path, std::span<const std::byte> bytes);
 
+/// A fresh `.tmp-*` name in `dir`, for a file written bit by bit and then given its name with
+/// move_file_atomically(); a starting server removes such files left behind.
+std::filesystem::path temporary_path_in(const std::filesystem::path& dir);
+
+/// Gives the written file `from` the name `to` (same folder or file system) so that after a crash
+/// the name holds nothing or all of it: fsync, rename, fsync of the folder. 	hrow stsculpt::IoError.
+void move_file_atomically(const std::filesystem::path& from, const std::filesystem::path& to);
+
 /// True when `text` is 64 lowercase hex characters (the form store() returns).
 bool is_sha256_hex(const std::string& text);
 

@@ -31,6 +31,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <optional>
 #include <span>
@@ -102,8 +103,9 @@ struct SavedJobEnd {
     std::string state;  ///< "done", "failed" or "cancelled"
     std::string error;
     std::string result;  ///< its JSON result, or empty
-    /// An export's file, written into `results/<id>` before the row says so; empty: none.
-    std::span<const std::byte> result_file;
+    /// An export's file, written at a new_result_file() path and moved to `results/<id>` before
+    /// the row says so; empty: none.
+    std::filesystem::path result_file;
     std::string result_type;
     std::string result_name;
     std::int64_t expires_unix = 0;  ///< when the result file is removed (0: never, no file)
@@ -218,8 +220,16 @@ public:
     /// One job's row (a replica asks for the jobs of others), nullopt when unknown. An unfinished
     /// job of a process that no longer runs is marked failed with `cut_off_reason` first.
     std::optional<SavedJob> load_job(const std::string& id, const std::string& cut_off_reason);
-    /// A job's result file. \throw NotFoundError when it has none or it expired, IoError.
-    std::vector<std::byte> job_result(const std::string& id) const;
+    /// Where a job writes its result file before finish_job() gives it its name (a temporary in
+    /// `results/`, so that the move is a rename and a crash leaves only a file the next start removes).
+    std::filesystem::path new_result_file() const;
+    /// A job's result file, open, and its size. \throw NotFoundError when it has none or it
+    /// expired, IoError.
+    struct ResultFile {
+        std::shared_ptr<std::ifstream> stream;
+        std::uint64_t bytes = 0;
+    };
+    ResultFile job_result(const std::string& id) const;
     /// Removes the result files whose time has come (their rows keep saying what they held) and
     /// forgets finished jobs that ended before `forget_before_unix`. Returns the files removed.
     std::size_t expire_results(std::int64_t now_unix, std::int64_t forget_before_unix);

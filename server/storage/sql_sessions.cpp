@@ -537,17 +537,25 @@ void SessionStore::add_job(const SavedJob& j) {
             {j.id, j.owner, j.kind, j.animation, j.instance, j.created_unix});
 }
 
+fs::path SessionStore::new_result_file() const { return temporary_path_in(impl_->results); }
+
 std::uint64_t SessionStore::finish_job(const SavedJobEnd& end) {
-    if (!end.result_file.empty()) write_file_atomically(impl_->result_path(end.id), end.result_file);
+    std::uint64_t file_bytes = 0;
+    if (!end.result_file.empty()) {
+        std::error_code ec;
+        file_bytes = fs::file_size(end.result_file, ec);
+        if (ec) throw IoError("job result " + end.result_file.string() + ": " + ec.message());
+        move_file_atomically(end.result_file, impl_->result_path(end.id));
+    }
     SqlPool::Lease db = impl_->pool.acquire();
     SqlTransaction tx(*db, true);
     const auto rows = db->run(
         "UPDATE session_jobs SET state = $2, error = $3, result = $4, result_bytes = $5, result_type = $6, result_name = $7, "
         "finished_unix = $8, expires_unix = $9 WHERE id = $1 RETURNING owner",
-        {end.id, end.state, end.error, end.result, signed_of(end.result_file.size()), end.result_type, end.result_name,
+        {end.id, end.state, end.error, end.result, signed_of(file_bytes), end.result_type, end.result_name,
          unix_now(), end.result_file.empty() ? std::int64_t{0} : end.expires_unix});
     if (rows.empty()) throw NotFoundError("no saved job '" + end.id + "'");
-    const std::uint64_t usage = add_usage(*db, rows[0].at(0), signed_of(end.result_file.size()));
+    const std::uint64_t usage = add_usage(*db, rows[0].at(0), signed_of(file_bytes));
     tx.commit();
     return usage;
 }
@@ -564,17 +572,18 @@ std::optional<SavedJob> SessionStore::load_job(const std::string& id, const std:
     return read_job(rows.front());
 }
 
-std::vector<std::byte> SessionStore::job_result(const std::string& id) const {
+SessionStore::ResultFile SessionStore::job_result(const std::string& id) const {
     SqlPool::Lease db = impl_->pool.acquire();
     const auto rows = db->run("SELECT result_bytes, expires_unix FROM session_jobs WHERE id = $1", {id});
     if (rows.empty() || rows[0].at(0) == "0") throw NotFoundError("job '" + id.substr(0, 64) + "' has no result file (any more)");
     const fs::path file = impl_->result_path(id);
-    std::ifstream in(file, std::ios::binary);
-    if (!in) throw IoError("job result missing: " + file.string());
-    std::vector<std::byte> bytes(unsigned_of(rows[0][0], "result_bytes"));
-    if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size())))
-        throw IoError("job result shorter than its row says: " + file.string());
-    return bytes;
+    // Opened now: an expiry that removes the name while the file is sent leaves the open file whole.
+    auto in = std::make_shared<std::ifstream>(file, std::ios::binary);
+    if (!*in) throw IoError("job result missing: " + file.string());
+    const std::uint64_t bytes = unsigned_of(rows[0][0], "result_bytes");
+    std::error_code ec;
+    if (fs::file_size(file, ec) != bytes || ec) throw IoError("job result of another size than its row says: " + file.string());
+    return {std::move(in), bytes};
 }
 
 std::size_t SessionStore::expire_results(std::int64_t now_unix, std::int64_t forget_before_unix) {

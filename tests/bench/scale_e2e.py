@@ -2,7 +2,7 @@
 """Production-scale end-to-end run over REST (issue: 1M-vertex frames, hundreds of frames, bounded
 memory): makes a long sequence of subdivided splash-flip-64 frames with `stsculpt generate
 subdivided` (hard links, so the disk holds the distinct frames only), starts the server with a
-memory budget, and times load, detection, a copy, three pastes, one pass over every frame as the
+memory budget, and times load, detection, a copy (the longest feature of at most --clip-frames frames), three pastes, one pass over every frame as the
 browser streams it while playing (level-of-detail proxies of the edited frames) and a gamma-only
 change, sampling the server's resident set all along.
 
@@ -32,6 +32,7 @@ def main():
     ap.add_argument("--distinct", type=int, default=4, help="distinct source frames (splash-flip-64 frames 20 on)")
     ap.add_argument("--levels", type=int, default=2)
     ap.add_argument("--memory-budget", default="3G")
+    ap.add_argument("--clip-frames", type=int, default=40, help="copy the longest feature of at most this many frames")
     ap.add_argument("--lod", type=int, default=100000, help="triangle budget of the streamed proxies")
     ap.add_argument("--shared", default=os.path.join(root, "..", "shared"))
     ap.add_argument("--work", default=None, help="folder for the data and the state (default: a temporary one)")
@@ -133,7 +134,8 @@ def run(a, source, work):
         anim = timed("load", lambda: wait(*api("POST", "/animations", {"source": "big"})))["animation"]
         timed("detect", lambda: wait(*api("PUT", "/animations/%s/detection" % anim, {})))
         _, features = api("GET", "/animations/%s/features" % anim)
-        longest = max(features, key=lambda f: f["end"] - f["start"])
+        short = [f for f in features if f["end"] - f["start"] < a.clip_frames] or features
+        longest = max(short, key=lambda f: f["end"] - f["start"])
         report["copied_feature_frames"] = longest["end"] - longest["start"] + 1
         clip = timed("copy", lambda: api("POST", "/clips", {"animation": anim, "features": [longest["id"]]})[1])["id"]
         for k, start in enumerate((10, a.frames // 3, 2 * a.frames // 3)):

@@ -41,7 +41,7 @@ const DetectionParameters& parameters()
 
 // `frame_bytes`: what one frame's cached pieces take; a frame being read keeps them even when the
 // budget is smaller.
-void expect_same_answers(FeatureDetector& small, FeatureDetector& big, std::size_t frame_bytes = 0)
+void expect_same_answers(FeatureDetector& small, FeatureDetector& big, FrameStore& frames, std::size_t frame_bytes = 0)
 {
     const std::size_t bound = std::max(small.cache_budget(), frame_bytes);
     ASSERT_EQ(small.frame_count(), big.frame_count());
@@ -52,6 +52,10 @@ void expect_same_answers(FeatureDetector& small, FeatureDetector& big, std::size
     }
     for (std::size_t t = 0; t < big.frame_count(); ++t) {
         EXPECT_EQ(small.region(t), big.region(t)) << t;
+        // The region the components hold is the one the threshold, morphology and paint give.
+        EXPECT_EQ(small.region(t), detection_region(*big.diffused_curvature(t), *frames.frame(t)->mesh, *big.adjacency(t),
+                                                    big.parameters(), big.paint_strokes(t)))
+            << t;
         EXPECT_TRUE(std::ranges::equal(small.components(t), big.components(t))) << t;
         EXPECT_EQ(small.feature_labels(t), big.feature_labels(t)) << t;
         // Computed again when released: the same values, bit for bit.
@@ -86,7 +90,7 @@ TEST(DetectionBudget, AnswersEqualAnUnlimitedDetectorsWithinTheBudget)
     EXPECT_EQ(small.stats().refilled_frames, 0u) << "a first detection computes every piece once";
     ASSERT_GT(big.features().size(), 1u);
     EXPECT_EQ(small.result_bytes(), big.result_bytes());
-    expect_same_answers(small, big);
+    expect_same_answers(small, big, big_store);
     EXPECT_GT(small.stats().refilled_frames, 0u) << "reading every frame's curvature computes released pieces again";
 
     // A gamma change recomputes regions from diffused curvature that was released.
@@ -97,20 +101,20 @@ TEST(DetectionBudget, AnswersEqualAnUnlimitedDetectorsWithinTheBudget)
     EXPECT_GT(small.stats().refilled_frames, refilled);
     EXPECT_EQ(small.stats().curvature_frames, 8u) << "no frame is new: refills are counted apart";
     EXPECT_LE(small.cached_bytes(), small.cache_budget());
-    expect_same_answers(small, big);
+    expect_same_answers(small, big, big_store);
 
     // A beta change diffuses again, from raw curvature computed again where it was released.
     p.beta = 4;
     big.detect(p);
     small.detect(p);
     EXPECT_LE(small.cached_bytes(), small.cache_budget());
-    expect_same_answers(small, big);
+    expect_same_answers(small, big, big_store);
 
     // Paint on a frame whose pieces were released, and a ray pick.
     const PaintStroke stroke{.mode = PaintMode::add, .vertices = {0, 1, 2, 41, 42}};
     big.paint(0, stroke);
     small.paint(0, stroke);
-    expect_same_answers(small, big);
+    expect_same_answers(small, big, big_store);
     const Vec3f origin{-0.5f, 0.4f, 2.0f}, down{0, 0, -1};
     EXPECT_EQ(small.pick_ray(1, origin, down).vertex, big.pick_ray(1, origin, down).vertex);
     EXPECT_LE(small.cached_bytes(), small.cache_budget());
@@ -124,10 +128,11 @@ TEST(DetectionBudget, ABudgetOfZeroKeepsOnlyTheResults)
     small.detect(parameters());
     big.detect(parameters());
     EXPECT_EQ(small.cached_bytes(), 0u);
-    // Region and components, 5 bytes per vertex, and the colour sample: here every value, 4 more.
-    EXPECT_GE(small.result_bytes(), 4u * 41 * 41 * 9);
-    EXPECT_LE(small.result_bytes(), 4u * 41 * 41 * 9 + 64);
-    expect_same_answers(small, big, big.cached_bytes() / 4);
+    // The components (which hold the region), 4 bytes per vertex, and the colour sample: here
+    // every value, 4 more.
+    EXPECT_GE(small.result_bytes(), 4u * 41 * 41 * 8);
+    EXPECT_LE(small.result_bytes(), 4u * 41 * 41 * 8 + 64);
+    expect_same_answers(small, big, big_store, big.cached_bytes() / 4);
 
     // Lowering the budget of a detector that kept everything releases all but the frame read next.
     const std::size_t frame_bytes = big.cached_bytes() / 4;

@@ -4,9 +4,11 @@
 // what a server with room for everything answers.
 #include "server_fixture.h"
 
+#include "service/allocator_trimmer.h"
 #include "service/memory_budget.h"
 
 #include <limits>
+#include <thread>
 
 using namespace stsculpt;
 using namespace stsculpt::test;
@@ -177,4 +179,19 @@ TEST(ServerMemory, TheEventLogKeepsItsLastEventsAndAStreamBehindSkipsTheDroppedO
     // The newest is the last change's, with the animation's revision now.
     EXPECT_EQ(events.back()["revision"], get(*c, "/api/v1/animations/" + id).body["revision"]);
     EXPECT_TRUE(services.wait_events(*a, after, std::chrono::milliseconds(0)).empty());
+}
+
+TEST(ServerMemory, TheTrimmerGivesMemoryBackOnlyWhenTheResidentSetPassesTheBudget)
+{
+    const long long resident = server::process_resident_bytes();
+    ASSERT_GT(resident, 0);
+    server::AllocatorTrimmer over(std::size_t(resident) / 2, 10), under(std::size_t(resident) * 64, 10);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+    EXPECT_GE(over.trims(), 1u);
+    // Over a budget it cannot reach, it trims and then waits for the resident set to grow by a
+    // sixteenth of the budget again: not at each of the 30 checks.
+    EXPECT_LE(over.trims(), 3u);
+#endif
+    EXPECT_EQ(under.trims(), 0u);
 }

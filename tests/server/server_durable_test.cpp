@@ -48,6 +48,7 @@ public:
         });
     }
     void stop() { server_.reset(); }  // a clean stop, as SIGTERM makes it
+    fs::path state_dir() const { return root_ / "state"; }
     void restart()
     {
         stop();
@@ -308,6 +309,36 @@ TEST(ServerDurable, TheQuotaRefusesWhatWouldPassItWith403AndKeepsEverythingStore
     // Deleting frees room again.
     ASSERT_EQ(del(*c, "/api/v1/clips/" + first.body["id"].get<std::string>()).status, 204);
     EXPECT_EQ(post(*c, "/api/v1/clips/import", clip_file, "application/octet-stream").status, 201);
+    EXPECT_TRUE(r.server().app().services().sessions().check_integrity());
+}
+
+TEST(ServerDurable, AnExportIsWrittenToDiskAndOneOverTheQuotaFailsLeavingNoFile)
+{
+    // 1.5 MB of quota: three PLY frames of splash-flip-32 (about 0.5 MB each) fit, thirty do not.
+    Restartable r("export_quota", [](server::ServerConfig& c) { c.user_quota_bytes = 1500000; });
+    auto c = r.client();
+    const std::string id = load_splash(*c);
+    const fs::path results = r.state_dir() / "results";
+    const auto files = [&] {
+        std::vector<std::string> names;
+        for (const auto& e : fs::directory_iterator(results)) names.push_back(e.path().filename().string());
+        return names;
+    };
+    const Reply big = post(*c, "/api/v1/animations/" + id + "/export", json{{"format", "ply"}, {"frames", {0, 29}}});
+    ASSERT_EQ(big.status, 202) << big.raw;
+    const json failed = wait_job(*c, big.body["job"]);
+    EXPECT_EQ(failed["state"], "failed") << failed.dump();
+    EXPECT_NE(failed.value("error", "").find("--user-quota"), std::string::npos) << failed.dump();
+    EXPECT_TRUE(files().empty()) << "the partial zip was left in " << results;
+
+    const Reply small = post(*c, "/api/v1/animations/" + id + "/export", json{{"format", "ply"}, {"frames", {0, 1}}});
+    const json done = wait_job(*c, small.body["job"]);
+    ASSERT_EQ(done["state"], "done") << done.dump();
+    EXPECT_EQ(files(), std::vector<std::string>{small.body["job"].get<std::string>()}) << "the zip under its job's name only";
+    const Reply zip = get(*c, "/api/v1/jobs/" + small.body["job"].get<std::string>() + "/result");
+    ASSERT_EQ(zip.status, 200);
+    EXPECT_EQ(zip.raw.size(), done["result"]["bytes"].get<std::size_t>());
+    EXPECT_EQ(zip.raw.size(), fs::file_size(results / small.body["job"].get<std::string>()));
     EXPECT_TRUE(r.server().app().services().sessions().check_integrity());
 }
 

@@ -281,7 +281,6 @@ struct FeatureDetector::State {
         auto components = std::make_shared<VertexComponents>();
         features_out = stsculpt::frame_features(*frame.mesh, *r.adjacency, mask, components.get(),
                                                 {.curvature = *r.diffused, .wall_band = *r.wall_band});
-        r.region = std::make_shared<const VertexMask>(std::move(mask));
         r.components = std::move(components);
         r.region_key = {p.gamma, p.threshold_mode, p.morphology, frame_strokes.size()};
         count(&DetectorStats::region_frames);
@@ -366,7 +365,7 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
             }
             const bool diffuse = new_raw[t] || !r.diffused_with(p);
             const RegionKey key{p.gamma, p.threshold_mode, p.morphology, s.strokes[t].size()};
-            const bool region = diffuse || !r.region || !(r.region_key == key);
+            const bool region = diffuse || !r.components || !(r.region_key == key);
             if (!region) return;
             // A frame that is not resident was never replaced, so it loads at r.revision.
             if (!frame) frame = s.store.frame(t);
@@ -531,7 +530,14 @@ std::shared_ptr<const std::vector<float>> FeatureDetector::diffused_curvature(st
 {
     return state_->cached(t, false, true).diffused;
 }
-const VertexMask& FeatureDetector::region(std::size_t t) const { return *state_->result(t).region; }
+VertexMask FeatureDetector::region(std::size_t t) const
+{
+    // Every member of the region is in a component (segmentation.h), so the labels hold it.
+    const std::vector<std::int32_t>& labels = state_->result(t).components->labels;
+    VertexMask region(labels.size());
+    for (std::size_t v = 0; v < labels.size(); ++v) region[v] = labels[v] >= 0 ? 1 : 0;
+    return region;
+}
 std::span<const std::int32_t> FeatureDetector::components(std::size_t t) const
 {
     return state_->result(t).components->labels;

@@ -46,7 +46,6 @@ struct FrameResult {
     /// What `diffused` is (or was, before it was released) the diffusion of.
     int diffused_beta = -1;
     float diffused_lambda = std::numeric_limits<float>::quiet_NaN();
-    std::shared_ptr<const VertexMask> region;
     std::shared_ptr<const VertexComponents> components;
     RegionKey region_key;
     /// Every k-th diffused value, the frame's share of the colour range's sample.
@@ -68,7 +67,6 @@ struct FrameResult {
     std::size_t result_bytes() const
     {
         std::size_t bytes = 0;
-        if (region) bytes += region->capacity();
         if (components) bytes += components->labels.capacity() * sizeof(std::int32_t);
         if (color_sample) bytes += color_sample->capacity() * sizeof(float);
         return bytes;

@@ -29,7 +29,8 @@
 /// which refuses unknown and repeated ids); the click / shift-click selection that builds the
 /// list is client state (web_client Editor.select), so the library keeps none.
 ///
-/// Memory: per frame, the result (region and components, 5 bytes per vertex, and a colour sample)
+/// Memory: per frame, the result (the components, which hold the region: 4 bytes per vertex, and a
+/// colour sample)
 /// is always kept; what it was computed from (adjacency, wall band, raw and diffused curvature,
 /// pick boxes: about 40 bytes per vertex) is a cache under set_cache_budget(). The budget holds
 /// during detect() too. A released piece is computed again from the frame's geometry when it is
@@ -178,7 +179,7 @@ public:
     /// \throw also UsageError when the piece was released and the frame changed since detection
     ///        ran.
     std::shared_ptr<const std::vector<float>> diffused_curvature(std::size_t frame) const;  ///< scale-free, after beta steps
-    const VertexMask& region(std::size_t frame) const;  ///< R^t, after morphology and painting
+    VertexMask region(std::size_t frame) const;  ///< R^t, after morphology and painting (from the components)
     std::span<const std::int32_t> components(std::size_t frame) const;  ///< per vertex, -1 outside R^t
     /// The statistics of frame t's frame features, in component order (what aggregation read).
     std::span<const FrameFeatureStats> frame_features(std::size_t frame) const;
