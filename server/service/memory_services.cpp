@@ -70,10 +70,11 @@ namespace {
 
 json part(std::size_t bytes, std::size_t budget) { return {{"bytes", bytes}, {"budget", budget}}; }
 
-/// The detection cache has no limit without --memory-budget: its budget is then null.
+/// The detection cache has no limit without --memory-budget (budget SIZE_MAX, which the sums below
+/// keep): its budget is then null.
 json detection_part(std::size_t bytes, std::size_t budget)
 {
-    const bool unlimited = budget >= std::numeric_limits<std::size_t>::max() / 2;
+    const bool unlimited = budget == std::numeric_limits<std::size_t>::max();
     return {{"bytes", bytes}, {"budget", unlimited ? json(nullptr) : json(budget)}};
 }
 
@@ -104,10 +105,11 @@ json Services::memory(const Principal& p)
         const FrameStoreStats frames = a->frames->stats();
         const EditModel::Stats edits = a->edits->stats();
         const EditModelOptions options = a->edits->options();
-        const std::size_t detection_bytes = a->detector->cached_bytes(), detection_budget = a->detector->cache_budget();
+        const std::size_t detection_bytes = a->detector->cached_bytes(), detection_budget = a->detector->cache_budget(),
+                          results = a->detector->result_bytes();
         input.add(frames.resident_bytes, frames.memory_budget_bytes);
         detection.add(detection_bytes, detection_budget);
-        detection_results += a->detector->result_bytes();
+        detection_results += results;
         edited.add(edits.edited_frame_bytes, options.edited_frame_budget_bytes);
         targets.add(edits.prepared_target_bytes, options.prepared_target_budget_bytes);
         events += a->events.size();
@@ -116,7 +118,7 @@ json Services::memory(const Principal& p)
                               {"edited_frames", part(edits.edited_frame_bytes, options.edited_frame_budget_bytes)},
                               {"prepared_targets", part(edits.prepared_target_bytes, options.prepared_target_budget_bytes)},
                               {"detection_cache", detection_part(detection_bytes, detection_budget)},
-                              {"detection_results", {{"bytes", a->detector->result_bytes()}}},
+                              {"detection_results", {{"bytes", results}}},
                               {"events", a->events.size()}});
     }
     std::size_t encoded_bytes = 0, encoded_budget = 0;

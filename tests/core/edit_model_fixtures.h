@@ -56,6 +56,15 @@ inline std::vector<TriangleMesh> flat_sequence(int frames)
     return std::vector<TriangleMesh>(std::size_t(frames), test::flat_grid(n, size));
 }
 
+/// A paste where the clip was taken (at its base), from frame `start_frame`.
+inline PasteParameters at_base(const Clip& clip, float start_frame = 0)
+{
+    PasteParameters p;
+    p.position = clip.base;
+    p.start_frame = start_frame;
+    return p;
+}
+
 inline PasteEdit paste_of(std::shared_ptr<const Clip> clip, PasteParameters p = {})
 {
     return PasteEdit{{std::move(clip), "bump.stsclip", 0}, std::move(p)};

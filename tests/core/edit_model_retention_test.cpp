@@ -18,9 +18,7 @@ TEST(EditModel, EvaluatedFramesStayWithinTheirBudgetAndAnEvictedFrameComesBackTh
     const std::size_t frame_bytes = store.frame(0)->mesh->memory_bytes();
     const std::size_t budget = 3 * frame_bytes + frame_bytes / 2;  // three frames fit, not four
     EditModel model(store, EditModelOptions{.edited_frame_budget_bytes = budget});
-    PasteParameters p;
-    p.position = clip->base;
-    p.start_frame = 2;  // frames 2-7 are edited
+    PasteParameters p = at_base(*clip, 2);  // frames 2-7 are edited
     model.add(paste_of(clip, p));
 
     // Reference: the same edit in a model whose budget keeps every frame.
@@ -86,8 +84,7 @@ TEST(EditModel, ACutOrANewInputFrameInvalidatesThePreparedTarget)
     const auto clip = bump_clip(1);
     FrameStore store("plane", flat_sequence(1));
     EditModel model(store);
-    PasteParameters p;
-    p.position = clip->base;
+    PasteParameters p = at_base(*clip);
     model.add(paste_of(clip, p));
     const std::vector<Vec3f> pasted = model.frame(0)->positions;
 
@@ -124,8 +121,7 @@ TEST(EditModel, PreparedTargetsOverTheBudgetAreDroppedLeastRecentlyUsedFirst)
     const auto clip = bump_clip(2);
     FrameStore store("plane", flat_sequence(2));
     EditModel model(store, {.prepared_target_budget_bytes = 1});  // room for the last one only
-    PasteParameters p;
-    p.position = clip->base;
+    PasteParameters p = at_base(*clip);
     model.add(paste_of(clip, p));
     model.frame(0);
     model.frame(1);

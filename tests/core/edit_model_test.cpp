@@ -38,8 +38,7 @@ TEST(EditModel, IdentityPasteEqualsTheInsertion)
     const auto clip = bump_clip(3);
     FrameStore store("plane", flat_sequence(4));
     EditModel model(store);
-    PasteParameters p;
-    p.position = clip->base;
+    PasteParameters p = at_base(*clip);
     model.add(paste_of(clip, p));
     for (std::size_t t = 0; t < 3; ++t)
         EXPECT_TRUE(same_positions(*model.frame(t), inserted_alone(clip->features[0].frames[t], {}))) << t;
@@ -52,8 +51,7 @@ TEST(EditModel, TranslationMovesTheDisplacedRegionByTheOffset)
     const auto clip = bump_clip(1);
     FrameStore store("plane", flat_sequence(1));
     EditModel model(store);
-    PasteParameters p;
-    p.position = clip->base;
+    PasteParameters p = at_base(*clip);
     model.add(paste_of(clip, p));
     const TriangleMesh here = *model.frame(0);
     const int di = 6, dj = -4;  // a whole number of grid cells
@@ -104,9 +102,7 @@ TEST(EditModel, HalfTimeScaleDoublesTheDurationAndBlendsNeighbouringStamps)
     const auto clip = bump_clip(5);
     FrameStore store("plane", flat_sequence(12));
     EditModel model(store);
-    PasteParameters p;
-    p.position = clip->base;
-    p.start_frame = 2;
+    PasteParameters p = at_base(*clip, 2);
     p.time_scale = 0.5f;
     model.add(paste_of(clip, p));
     // Five clip frames at half speed: target frames 2 .. 10.
@@ -355,9 +351,7 @@ TEST(EditModel, AStartJustOffAWholeFrameInvalidatesEveryFrameItShowsOn)
         FrameStore store("plane", flat_sequence(8));
         EditModel model(store);
         for (std::size_t t = 0; t < 8; ++t) model.frame(t);
-        PasteParameters p;
-        p.position = clip->base;
-        p.start_frame = start;
+        PasteParameters p = at_base(*clip, start);
         model.add(paste_of(clip, p));
         EXPECT_EQ(model.last_changed_frames(), (std::vector<std::size_t>{3, 4, 5}));
         EXPECT_EQ(frames_touched(model.edits()[0], 8), (std::vector<std::size_t>{3, 4, 5}));
@@ -409,8 +403,7 @@ TEST(EditModel, ATrajectoryOffsetMovesTheDisplacedRegionByTheInterpolatedOffset)
     const auto clip = held_clip(3);
     FrameStore store("plane", flat_sequence(3));
     EditModel plain(store), offset(store);
-    PasteParameters p;
-    p.position = clip->base;
+    PasteParameters p = at_base(*clip);
     plain.add(paste_of(clip, p));
     // Offsets at clip frames 0 and 2; frame 1 is halfway: (4, -2) grid cells.
     p.trajectory = {{0, Vec3f{0, 0, 0}}, {2, Vec3f{8 * spacing, -4 * spacing, 0}}};
@@ -434,8 +427,7 @@ TEST(EditModel, AWeightCurveOfOneHalfHalvesTheDisplacement)
     const auto clip = held_clip(2);
     FrameStore store("plane", flat_sequence(2));
     EditModel full(store), half(store);
-    PasteParameters p;
-    p.position = clip->base;
+    PasteParameters p = at_base(*clip);
     full.add(paste_of(clip, p));
     p.weight_curve.keys = {{0, 0.5f}};
     half.add(paste_of(clip, p));
@@ -578,9 +570,7 @@ TEST(EditModel, RedoOfACutIsBitIdenticalAndInvalidatesOnlyItsFrames)
     const auto clip = bump_clip(1);
     FrameStore store("plane", flat_sequence(4));
     EditModel model(store);
-    PasteParameters p;
-    p.position = clip->base;
-    p.start_frame = 2;
+    PasteParameters p = at_base(*clip, 2);
     model.add(paste_of(clip, p));
     CutEdit cut;
     CutEdit::Part part{2, true, {}};
@@ -623,8 +613,7 @@ TEST(EditModel, RetimedMeshFramesShowTheNearestFrameAndTheLaterOneAtATie)
 
     FrameStore store("plane", flat_sequence(6));
     EditModel model(store);
-    PasteParameters p;
-    p.position = clip->base;
+    PasteParameters p = at_base(*clip);
     p.time_scale = 0.5f;
     model.add(paste_of(clip, p));
     EXPECT_EQ(model.frame(0)->vertex_count(), plane + small);  // clip time 0

@@ -172,9 +172,10 @@ struct FeatureDetector::State {
         return frame;
     }
 
-    /// Computes again what the cache budget released of r's pieces: the adjacency and wall band
-    /// (`geometry`), the diffused curvature with r's parameters, from the raw curvature, itself
-    /// computed again when released (`diffusion`). \pre `mesh` is the frame at r.revision.
+    /// Computes what r lacks: the adjacency and wall band (`geometry`), the diffused curvature
+    /// with r's parameters, from the raw curvature (`diffusion`). A released piece of the frame's
+    /// geometry (adjacency, wall band, raw curvature: the cache releases them all together) counts
+    /// as a refill. \pre `mesh` is the frame at r.revision.
     void refill(FrameResult& r, const TriangleMesh& mesh, bool geometry, bool diffusion)
     {
         bool refilled = false;
@@ -187,10 +188,12 @@ struct FeatureDetector::State {
             refilled = true;
         }
         if (diffusion && !r.diffused) {
-            if (!r.raw) r.raw = std::make_shared<const std::vector<float>>(vertex_curvature(mesh, {.length_scale = l}));
+            if (!r.raw) {
+                r.raw = std::make_shared<const std::vector<float>>(vertex_curvature(mesh, {.length_scale = l}));
+                refilled = true;
+            }
             r.diffused = std::make_shared<const std::vector<float>>(
                 diffuse_curvature(*r.raw, *r.adjacency, {.iterations = r.diffused_beta, .lambda = r.diffused_lambda}));
-            refilled = true;
         }
         if (refilled) count(&DetectorStats::refilled_frames);
     }
@@ -231,8 +234,7 @@ struct FeatureDetector::State {
         }
         r.last_use = ++use_clock;
         Pieces pieces{r.adjacency, r.diffused};
-        trim(t);
-        publish();
+        published_cached_bytes = trim(t);
         return pieces;
     }
 
@@ -245,22 +247,22 @@ struct FeatureDetector::State {
 
     /// What the pieces take at the end of a call, readable from any thread (memory reports).
     std::atomic<std::size_t> published_cached_bytes = 0, published_result_bytes = 0;
+    /// Trims, and publishes both; after a call that changed the results (detect, paint).
     void publish()
     {
         std::size_t results = 0;
         for (const FrameResult& r : frames) results += r.result_bytes();
-        published_cached_bytes = count_cached_bytes();
+        published_cached_bytes = trim();
         published_result_bytes = results;
     }
 
     /// Releases cached pieces, least recently used frame first, until they fit the budget; never
-    /// those of frame `keep`.
-    void trim(std::size_t keep = std::numeric_limits<std::size_t>::max())
+    /// those of frame `keep`. Returns what the cached pieces take then.
+    std::size_t trim(std::size_t keep = std::numeric_limits<std::size_t>::max())
     {
         const std::size_t budget = cache_budget.load();
-        if (budget == std::numeric_limits<std::size_t>::max()) return;
         std::size_t bytes = count_cached_bytes();
-        if (bytes <= budget) return;
+        if (bytes <= budget) return bytes;
         std::vector<std::size_t> order;
         for (std::size_t t = 0; t < frames.size(); ++t)
             if (t != keep && frames[t].cached_bytes() > 0) order.push_back(t);
@@ -270,6 +272,7 @@ struct FeatureDetector::State {
             bytes -= frames[t].cached_bytes();
             frames[t].release_cached();
         }
+        return bytes;
     }
 
     /// Region, components and statistics of one frame from its diffused curvature.
@@ -373,17 +376,13 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
                 r.diffused.reset();
                 r.diffused_beta = p.beta;
                 r.diffused_lambda = p.lambda;
-                if (r.raw && r.adjacency) {
-                    r.diffused = std::make_shared<const std::vector<float>>(
-                        diffuse_curvature(*r.raw, *r.adjacency, {.iterations = p.beta, .lambda = p.lambda}));
-                } else {
-                    s.refill(r, *frame->mesh, true, true);
-                }
+            }
+            s.refill(r, *frame->mesh, true, true);
+            if (diffuse) {
                 r.color_sample = std::make_shared<const std::vector<float>>(color_sample(*r.diffused, quota));
                 rediffused[t] = 1;
                 s.count(&DetectorStats::diffusion_frames);
             }
-            s.refill(r, *frame->mesh, true, true);
             s.compute_region(r, *frame, p, s.strokes[t], next_features[t]);
             region_changed[t] = 1;
             const std::size_t bytes = r.cached_bytes();
@@ -434,7 +433,6 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
     s.color_range = range;
     s.parameters = p;
     s.has_result = true;
-    s.trim();
     s.publish();
 }
 
@@ -605,8 +603,7 @@ PickResult FeatureDetector::pick_ray(std::size_t t, Vec3f origin, Vec3f directio
     const TriangleMesh& mesh = *frame->mesh;
     if (!r.pick_boxes) {
         r.pick_boxes = std::make_shared<const std::vector<BoundingBox>>(detail::ray_pick_boxes(mesh));
-        state_->trim(t);
-        state_->publish();
+        state_->published_cached_bytes = state_->trim(t);
     }
     const std::optional<std::uint32_t> nearest = detail::nearest_hit_corner(mesh, *r.pick_boxes, origin, direction);
     if (!nearest) return {};
