@@ -155,7 +155,7 @@ paths:
                   detection_cache: { bytes: 19922944, budget: 429496729 }
                   detection_results: { bytes: 2490368 }
                   encoded_frames: { bytes: 1048576, budget: 429496729 }
-                  clips: { bytes: 48211, count: 1 }
+                  clips: { bytes: 412880, budget: 214748364, count: 1, decoded: 1 }
                   events: { count: 3, limit_per_animation: 256 }
                 animations:
                   - id: a1b2c3
@@ -1577,10 +1577,16 @@ components:
             encoded_frames: { $ref: "#/components/schemas/MemoryPart" }
             clips:
               type: object
-              required: [bytes, count]
+              description: >-
+                Clips in memory, decoded. Past the budget the least recently used one that no
+                paste or undo step holds is released (its feature file stays in the session store
+                and is decoded again when next used); the clip used last always stays.
+              required: [bytes, budget, count, decoded]
               properties:
-                bytes: { type: integer, minimum: 0, description: Their feature files' bytes. }
-                count: { type: integer, minimum: 0 }
+                bytes: { type: integer, minimum: 0, description: "Heap bytes of the decoded clips (meshes, stamps)." }
+                budget: { type: integer, minimum: 1 }
+                count: { type: integer, minimum: 0, description: "Clips the server holds (not deleted)." }
+                decoded: { type: integer, minimum: 0, description: "Of those, and of deleted ones that undo steps hold, the ones in memory." }
             events:
               type: object
               required: [count, limit_per_animation]

@@ -91,9 +91,8 @@ const std::vector<Route>& routes()
         }},
         {"GET", "/api/v1/clips/{id}/file", true,
          [](Services& sv, Context& c) {
-            const auto clip = sv.clip(c.who, c.param(0));
-            c.send_bytes(clip->file, "application/octet-stream");
-            c.res.set_header("Content-Disposition", "attachment; filename=\"" + clip->id + ".stsclip\"");
+            c.send_bytes(sv.clip_file(c.who, c.param(0)), "application/octet-stream");
+            c.res.set_header("Content-Disposition", "attachment; filename=\"" + c.param(0) + ".stsclip\"");
         }},
         {"GET", "/api/v1/clips/{id}/stamps/{k}/displacement.exr", true,
          [](Services& sv, Context& c) {

@@ -1,11 +1,13 @@
 // The services' clips (copy, cut, import, stamps, thumbnails, deletion) and the feature library
 // on top of them.
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 
 #include <zlib.h>
 
 #include "api/clip_json.h"
+#include "service/memory_budget.h"
 #include "service/requests.h"
 #include "service/services.h"
 #include "stsculpt/gl/egl_rasterizer.h"
@@ -47,7 +49,7 @@ json library_item_json(const LibraryItem& item)
 
 // ---- clips
 
-std::shared_ptr<StoredClip> Services::store_clip(const std::string& owner, Clip clip, std::vector<std::byte> file)
+std::shared_ptr<const StoredClip> Services::store_clip(const std::string& owner, Clip clip, std::vector<std::byte> file)
 {
     check_quota(owner, file.size());
     auto c = std::make_shared<StoredClip>();
@@ -58,11 +60,52 @@ std::shared_ptr<StoredClip> Services::store_clip(const std::string& owner, Clip 
     c->saved = {.id = c->id, .owner = owner, .bytes = file.size(), .checksum = c->checksum, .created_unix = unix_now()};
     // Saved before the 201 that names it.
     note_usage(owner, sessions_->add_clip(c->saved, file));
-    c->file = std::move(file);
+    c->memory_bytes = clip.memory_bytes();
     c->clip = std::make_shared<const Clip>(std::move(clip));
-    std::lock_guard lock(clips_mutex_);
-    clips_[c->id] = c;
-    return c;
+    {
+        std::lock_guard lock(clips_mutex_);
+        clips_[c->id] = c;
+    }
+    return resident_clip(*c);
+}
+
+std::shared_ptr<const StoredClip> Services::resident_clip(StoredClip& c)
+{
+    std::lock_guard lock(clip_load_mutex_);
+    if (!c.clip) {
+        const std::vector<std::byte> file = sessions_->clip_file(c.saved);
+        c.clip = std::make_shared<const Clip>(decode_clip(file, "saved clip " + c.id));
+        c.memory_bytes = c.clip->memory_bytes();
+    }
+    c.last_use = ++clip_clock_;
+    auto copy = std::make_shared<const StoredClip>(c);
+    trim_clips();
+    return copy;
+}
+
+void Services::trim_clips()
+{
+    const std::size_t cap = memory_shares(config_, 1).clips;
+    std::vector<StoredClip*> releasable;
+    std::size_t bytes = 0;
+    {
+        std::lock_guard lock(clips_mutex_);
+        for (const auto* registry : {&clips_, &retired_clips_})
+            for (const auto& [id, c] : *registry) {
+                if (!c->clip) continue;
+                bytes += c->memory_bytes;
+                // Held elsewhere (a paste, a request's copy): releasing it here would free nothing.
+                if (c->clip.use_count() == 1) releasable.push_back(c.get());
+            }
+    }
+    if (bytes <= cap) return;
+    std::sort(releasable.begin(), releasable.end(), [](const StoredClip* a, const StoredClip* b) { return a->last_use < b->last_use; });
+    for (StoredClip* c : releasable) {
+        if (bytes <= cap) break;
+        bytes -= c->memory_bytes;
+        c->clip.reset();
+        c->memory_bytes = 0;
+    }
 }
 
 std::shared_ptr<const StoredClip> Services::clip(const Principal& p, const std::string& id)
@@ -82,8 +125,12 @@ std::shared_ptr<const StoredClip> Services::clip(const Principal& p, const std::
     }
     if (!c) throw NotFoundError("no clip '" + id.substr(0, 64) + "'");
     if (c->owner != p.name && !p.admin) throw ForbiddenError("clip '" + id + "' belongs to another user");
-    clip_reference(c->id, c->checksum);  // decodes a restored clip on first use
-    return c;
+    return resident_clip(*c);
+}
+
+std::vector<std::byte> Services::clip_file(const Principal& p, const std::string& id)
+{
+    return sessions_->clip_file(clip(p, id)->saved);
 }
 
 void Services::delete_clip(const Principal& p, const std::string& id)
@@ -131,7 +178,7 @@ json Services::create_clip(const Principal& p, const json& body)
     std::vector<std::byte> file = encode_clip(clip);
     // The clip is saved first: a crash between the two leaves an unnamed clip, never a cut whose
     // clip is lost.
-    const std::shared_ptr<StoredClip> stored = store_clip(p.name, std::move(clip), std::move(file));
+    const std::shared_ptr<const StoredClip> stored = store_clip(p.name, std::move(clip), std::move(file));
     std::optional<std::uint64_t> revision;
     if (r.cut) {
         CutEdit cut;
@@ -205,7 +252,8 @@ json Services::library_add(const Principal& p, const json& body)
     const fs::path tmp = config_.state_dir / "tmp" / (new_id('t') + ".png");
     write_clip_thumbnail_png(tmp, *c->clip, 256);
     const std::vector<std::byte> png = read_and_remove(tmp);
-    return library_item_json(store_->add_item(p.name, r.name.value_or(c->clip->name), r.tags, r.visibility, c->file, png));
+    return library_item_json(store_->add_item(p.name, r.name.value_or(c->clip->name), r.tags, r.visibility,
+                                             sessions_->clip_file(c->saved), png));
 }
 
 namespace {

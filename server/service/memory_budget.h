@@ -19,20 +19,22 @@ struct MemoryShares {
     /// unlimited without --memory-budget
     std::size_t detection_cache = 0;
     std::size_t encoded_frames = 0;  ///< server-wide: encoded frames (the frame cache)
+    std::size_t clips = 0;  ///< server-wide: decoded clips (Services' clip registry)
 };
 
-/// Fractions of --memory-budget: what is left (10%) is headroom for what has no budget yet
-/// (detection results, about 4 bytes per vertex, event logs, clips, request buffers).
+/// Fractions of --memory-budget: what is left (5%) is headroom for what has no budget yet
+/// (detection results, about 4 bytes per vertex, event logs, request buffers).
 inline constexpr double input_frame_share = 0.40;
 inline constexpr double detection_cache_share = 0.10;
 inline constexpr double edited_frame_share = 0.15;
 inline constexpr double prepared_target_share = 0.15;
 inline constexpr double encoded_frame_share = 0.10;
+inline constexpr double clip_share = 0.05;
 
 /// The shares with `animations` animations loaded: with config.memory_budget set, its fractions
 /// above, the per-animation ones divided among the animations (at least one); without it, the
 /// parts as configured one by one (frame_memory_budget, edited_frame_bytes, prepared_target_bytes,
-/// frame_cache_bytes), which are per animation, and no limit on the detection cache. \post every
+/// frame_cache_bytes, clip_memory_bytes), no limit on the detection cache. \post every
 /// share is at least 1 byte.
 MemoryShares memory_shares(const ServerConfig& config, std::size_t animations);
 

@@ -20,14 +20,16 @@ MemoryShares memory_shares(const ServerConfig& config, std::size_t animations)
                 .edited_frames = std::max<std::size_t>(1, config.edited_frame_bytes),
                 .prepared_targets = std::max<std::size_t>(1, config.prepared_target_bytes),
                 .detection_cache = std::numeric_limits<std::size_t>::max(),
-                .encoded_frames = std::max<std::size_t>(1, config.frame_cache_bytes)};
+                .encoded_frames = std::max<std::size_t>(1, config.frame_cache_bytes),
+                .clips = std::max<std::size_t>(1, config.clip_memory_bytes)};
     const double total = static_cast<double>(config.memory_budget);
     const double n = static_cast<double>(std::max<std::size_t>(1, animations));
     return {.input_frames = at_least_one(total * input_frame_share / n),
             .edited_frames = at_least_one(total * edited_frame_share / n),
             .prepared_targets = at_least_one(total * prepared_target_share / n),
             .detection_cache = at_least_one(total * detection_cache_share / n),
-            .encoded_frames = at_least_one(total * encoded_frame_share)};
+            .encoded_frames = at_least_one(total * encoded_frame_share),
+            .clips = at_least_one(total * clip_share)};
 }
 
 EditModelOptions Services::edit_options(std::size_t animations) const
@@ -127,10 +129,13 @@ json Services::memory(const Principal& p)
         encoded_bytes = cache_->bytes;
         encoded_budget = cache_->budget;
     }
-    std::size_t clip_bytes = 0, clip_count = 0;
+    std::size_t clip_bytes = 0, clip_count = 0, clips_decoded = 0;
     {
-        std::lock_guard lock(clips_mutex_);
-        for (const auto& [id, c] : clips_) clip_bytes += c->file.size(), ++clip_count;
+        std::scoped_lock lock(clip_load_mutex_, clips_mutex_);
+        for (const auto* registry : {&clips_, &retired_clips_})
+            for (const auto& [id, c] : *registry)
+                if (c->clip) clip_bytes += c->memory_bytes, ++clips_decoded;
+        clip_count = clips_.size();
     }
     const long long resident = process_resident_bytes();
     return {{"budget", config_.memory_budget == 0 ? json(nullptr) : json(config_.memory_budget)},
@@ -142,7 +147,11 @@ json Services::memory(const Principal& p)
               {"detection_cache", detection_part(detection.bytes, detection.budget)},
               {"detection_results", {{"bytes", detection_results}}},
               {"encoded_frames", part(encoded_bytes, encoded_budget)},
-              {"clips", {{"bytes", clip_bytes}, {"count", clip_count}}},
+              {"clips",
+               {{"bytes", clip_bytes},
+                {"budget", memory_shares(config_, 1).clips},
+                {"count", clip_count},
+                {"decoded", clips_decoded}}},
               {"events", {{"count", events}, {"limit_per_animation", Animation::event_log_limit}}}}},
             {"animations", std::move(animations)}};
 }

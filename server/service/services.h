@@ -82,7 +82,7 @@ struct ServerConfig {
     SequenceLimits source_limits{.max_frames = 10000, .max_total_bytes = std::uintmax_t{16} << 30};
     std::size_t max_body_bytes = std::size_t{256} << 20;
     /// All frame-sized data together (--memory-budget; 0: the parts below, each set on its own).
-    /// When set, it is shared as memory_budget.h says and replaces the four parts below.
+    /// When set, it is shared as memory_budget.h says and replaces the parts below.
     std::size_t memory_budget = 0;
     std::size_t frame_memory_budget = std::size_t{2} << 30;  ///< per animation (--frame-memory-budget)
     std::size_t frame_cache_bytes = std::size_t{256} << 20;  ///< encoded frames (LRU)
@@ -91,6 +91,9 @@ struct ServerConfig {
     std::size_t prepared_target_bytes = std::size_t{256} << 20;
     /// Per animation: evaluated edited frames its edit model keeps (EditModelOptions).
     std::size_t edited_frame_bytes = std::size_t{256} << 20;
+    /// All users' decoded clips kept in memory; the least recently used one that no paste holds
+    /// is released first and decoded again from the session store when next used.
+    std::size_t clip_memory_bytes = std::size_t{512} << 20;
     int read_timeout_s = 30;
     int write_timeout_s = 60;
     int keep_alive_max_count = 100;
@@ -190,15 +193,17 @@ struct Animation {
     }
 };
 
-/// A clip held by the server (copied, cut, imported or taken from the library). A clip restored
-/// at start is decoded when first used (Services::clip): `clip` and `file` are empty until then.
+/// A clip held by the server (copied, cut, imported or taken from the library). Its feature file
+/// lives in the session store; `clip` is its decoded form, null until first used after a start
+/// and again once the clip memory cap released it (Services::clip decodes it then).
 struct StoredClip {
     std::string id;
     std::string owner;
     std::shared_ptr<const Clip> clip;
-    std::vector<std::byte> file;  ///< its feature-file bytes
-    std::uint32_t checksum = 0;  ///< CRC-32 of `file`
+    std::uint32_t checksum = 0;  ///< CRC-32 of its feature file
     storage::SavedClip saved;  ///< its row in the session store
+    std::size_t memory_bytes = 0;  ///< clip->memory_bytes() while decoded
+    std::uint64_t last_use = 0;  ///< the services' clip clock when last used
 };
 
 /// The error of a job that a stop of the server cut off, as the next start reports it.
@@ -331,9 +336,11 @@ public:
     // ---- clips
     /// {"animation","features","mode"} -> clip_json (+ "revision" for a cut).
     nlohmann::json create_clip(const Principal& p, const nlohmann::json& body);
-    /// The clip, decoded. \throw NotFoundError, ForbiddenError; IoError, InputError when a saved
-    ///        clip's file cannot be read back.
+    /// The clip, decoded: a copy that the clip memory cap leaves whole. \throw NotFoundError,
+    ///        ForbiddenError; IoError, InputError when a saved clip's file cannot be read back.
     std::shared_ptr<const StoredClip> clip(const Principal& p, const std::string& id);
+    /// The clip's feature file as saved. \throw as clip().
+    std::vector<std::byte> clip_file(const Principal& p, const std::string& id);
     /// Deletes a clip no animation's stack pastes (its bytes go once no undo step names it).
     /// \throw ConflictError naming a paste that uses it, NotFoundError, ForbiddenError.
     void delete_clip(const Principal& p, const std::string& id);
@@ -418,7 +425,14 @@ private:
     /// create_animation and a restore both do. \throw UsageError, ForbiddenError as create_animation.
     FrameOpener frame_opener(const nlohmann::json& origin, std::string* name, SequenceListing* listing);
     void announce(Animation& a, std::vector<std::size_t> frames, const std::string& description);
-    std::shared_ptr<StoredClip> store_clip(const std::string& owner, Clip clip, std::vector<std::byte> file);
+    /// Saves a new clip; returns a copy as clip() does.
+    std::shared_ptr<const StoredClip> store_clip(const std::string& owner, Clip clip, std::vector<std::byte> file);
+    /// A copy of `c` with its clip decoded (read back from the session store when not in memory),
+    /// marked used; then releases the least recently used clips that nothing else holds while
+    /// the decoded ones pass the clip share. \throw IoError, InputError as clip().
+    std::shared_ptr<const StoredClip> resident_clip(StoredClip& c);
+    /// \pre clip_load_mutex_ held.
+    void trim_clips();
     Rasterizer& rasterizer();
     /// The edit model's options: the history bound and this many animations' memory shares.
     EditModelOptions edit_options(std::size_t animations) const;
@@ -476,7 +490,10 @@ private:
     std::unique_ptr<storage::SessionStore> sessions_;
     std::mutex usage_mutex_;
     std::map<std::string, std::uint64_t> usage_;  ///< per user, as the store last said
-    std::mutex clip_load_mutex_;  ///< serialises decoding restored clips
+    /// Serialises decoding clips and releasing them; guards every StoredClip's clip, memory_bytes
+    /// and last_use, and clip_clock_.
+    std::mutex clip_load_mutex_;
+    std::uint64_t clip_clock_ = 0;
     /// Clips deleted (or restored deleted) that undo steps may still name, for restores.
     std::map<std::string, std::shared_ptr<StoredClip>> retired_clips_;
     std::atomic<std::int64_t> last_expiry_{0};

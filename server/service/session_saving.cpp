@@ -182,13 +182,7 @@ ClipReference Services::clip_reference(const std::string& id, std::uint32_t chec
     if (!c) throw InputError("saved session", {}, "it names clip '" + id + "', which the database does not hold");
     if (c->checksum != checksum)
         throw InputError("saved session", {}, "clip '" + id + "' has another checksum than the paste that names it");
-    std::lock_guard lock(clip_load_mutex_);
-    if (!c->clip) {
-        std::vector<std::byte> file = sessions_->clip_file(c->saved);
-        c->clip = std::make_shared<const Clip>(decode_clip(file, "saved clip " + id));
-        c->file = std::move(file);
-    }
-    return ClipReference{c->clip, c->id, c->checksum};
+    return ClipReference{resident_clip(*c)->clip, c->id, c->checksum};
 }
 
 void Services::restore_sessions()

@@ -201,8 +201,9 @@ public:
     void delete_animation(const std::string& id);
 
     // ---- clips
-    /// Stores `file` (content-addressed, atomically) and then the row. Returns the owner's usage.
-    std::uint64_t add_clip(const SavedClip& clip, std::span<const std::byte> file);
+    /// Stores `file` (content-addressed, atomically) and then the row; sets clip.sha256 and
+    /// clip.bytes. Returns the owner's usage.
+    std::uint64_t add_clip(SavedClip& clip, std::span<const std::byte> file);
     /// One clip's row (deleted ones included), nullopt when unknown: a replica asks for the clips
     /// another one saved.
     std::optional<SavedClip> load_clip(const std::string& id);

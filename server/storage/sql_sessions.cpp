@@ -482,7 +482,7 @@ void SessionStore::delete_animation(const std::string& id) {
     impl_->purge_deleted_clips();
 }
 
-std::uint64_t SessionStore::add_clip(const SavedClip& clip, std::span<const std::byte> file) {
+std::uint64_t SessionStore::add_clip(SavedClip& clip, std::span<const std::byte> file) {
     check_plain_id(clip.id, "clip");
     SqlPool::Lease db = impl_->pool.acquire();
     SqlBlobLock blobs(*db);
@@ -494,6 +494,8 @@ std::uint64_t SessionStore::add_clip(const SavedClip& clip, std::span<const std:
                 {clip.id, clip.owner, sha, signed_of(file.size()), std::int64_t{clip.checksum}, clip.created_unix});
         const std::uint64_t usage = add_usage(*db, clip.owner, signed_of(file.size()));
         tx.commit();
+        clip.sha256 = sha;
+        clip.bytes = file.size();
         return usage;
     } catch (...) {
         try {

@@ -511,3 +511,27 @@ TEST(StitchedMesh, PastedElsewhereWithTransformsItIsWatertightAndConfined)
         expect_kept_outside(flat, out, box, 0.5f * box.diagonal() * tilt + 2 * spacing);
     }
 }
+
+TEST(Clip, MemoryBytesCountEveryFramesMeshLoopsBaseAndStamps)
+{
+    Clip clip;
+    const std::size_t empty = clip.memory_bytes();
+    EXPECT_GE(empty, sizeof(Clip));
+
+    ClipFeature f;
+    f.frames.resize(2);
+    f.frames[0].mesh.positions.resize(1000);
+    f.frames[0].mesh.triangles.resize(500);
+    f.frames[0].boundary_loops = {std::vector<std::uint32_t>(100)};
+    f.frames[0].base_positions.resize(1000);
+    f.frames[1].kind = RepresentationKind::differential;
+    f.frames[1].differential.displacement.texels.resize(64 * 64 * 3);
+    f.frames[1].differential.normal.texels.resize(64 * 64 * 3);
+    f.frames[1].differential.support.texels.resize(64 * 64);
+    clip.features.push_back(f);
+    // The payloads alone, each counted once: positions and base points (12 B), triangles (12 B),
+    // the loop's indices (4 B) and the stamp's seven channels of floats.
+    const std::size_t payload = 1000 * 12 * 2 + 500 * 12 + 100 * 4 + 64 * 64 * 7 * 4;
+    EXPECT_GE(clip.memory_bytes() - empty, payload);
+    EXPECT_LE(clip.memory_bytes() - empty, payload + 4 * sizeof(ClipFrame) + 1024) << "no more than the frames' own structs";
+}

@@ -49,25 +49,30 @@ TEST(ServerMemory, TheBudgetIsSharedAmongTheAnimationsAndTheFlagTakesByteSuffixe
     EXPECT_EQ(one.edited_frames, 15 * mib);
     EXPECT_EQ(one.prepared_targets, 15 * mib);
     EXPECT_EQ(one.encoded_frames, 10 * mib);
+    EXPECT_EQ(one.clips, 5 * mib);
+    EXPECT_EQ(four.clips, 5 * mib);  // server-wide
     EXPECT_EQ(four.input_frames, 40 * mib / 4);
     EXPECT_EQ(four.detection_cache, 10 * mib / 4);
     EXPECT_EQ(four.edited_frames, 15 * mib / 4);
     EXPECT_EQ(four.encoded_frames, 10 * mib);  // server-wide, not per animation
     EXPECT_EQ(server::memory_shares(c, 0).input_frames, one.input_frames);
-    // The five shares leave a tenth for what has no budget yet.
-    EXPECT_LE(one.input_frames + one.detection_cache + one.edited_frames + one.prepared_targets + one.encoded_frames,
-              90 * mib);
+    // The six shares leave a twentieth for what has no budget yet.
+    EXPECT_LE(one.input_frames + one.detection_cache + one.edited_frames + one.prepared_targets + one.encoded_frames +
+                  one.clips,
+              95 * mib);
 
     server::ServerConfig parts;  // without the flag: each part as configured, per animation
     parts.frame_memory_budget = 7;
     parts.edited_frame_bytes = 8;
     parts.prepared_target_bytes = 9;
     parts.frame_cache_bytes = 10;
+    parts.clip_memory_bytes = 11;
     const server::MemoryShares own = server::memory_shares(parts, 3);
     EXPECT_EQ(own.input_frames, 7u);
     EXPECT_EQ(own.edited_frames, 8u);
     EXPECT_EQ(own.prepared_targets, 9u);
     EXPECT_EQ(own.encoded_frames, 10u);
+    EXPECT_EQ(own.clips, 11u);
     EXPECT_EQ(own.detection_cache, std::numeric_limits<std::size_t>::max()) << "no limit without the flag";
 
     const auto with = [](std::vector<std::string> flags) {
@@ -153,6 +158,86 @@ TEST(ServerMemory, PartsStayWithinTheirCapsAndEvictedFramesComeBackByteForByte)
     ASSERT_EQ(user.status, 201);
     expect_problem(get(*small.client(user.body["token"]), "/api/v1/memory"), 403);
     expect_problem(get(*small.client(""), "/api/v1/memory"), 401);
+}
+
+TEST(ServerMemory, ClipsPastTheCapAreReleasedUnlessPastedAndComeBackByteForByte)
+{
+    // A cap of one byte: every clip that nothing holds is released as soon as another is used.
+    TestServer small("clips_small", 8, {}, [](server::ServerConfig& c) { c.clip_memory_bytes = 1; });
+    TestServer roomy("clips_roomy");
+    auto s = small.client();
+    auto r = roomy.client();
+    const auto decoded = [](httplib::Client& c) {
+        const Reply m = get(c, "/api/v1/memory");
+        EXPECT_EQ(m.status, 200) << m.raw;
+        return m.body["parts"]["clips"];
+    };
+
+    // Three clips of three features, made alike on both servers.
+    std::string small_id, roomy_id;
+    std::vector<std::string> small_clips, roomy_clips, files;
+    std::vector<json> made;
+    for (auto* side : {&s, &r}) {
+        const Detected d = load_and_detect(**side);
+        const Reply features = get(**side, "/api/v1/animations/" + d.id + "/features");
+        ASSERT_GE(features.body.size(), 3u);
+        (side == &s ? small_id : roomy_id) = d.id;
+        for (int k = 0; k < 3; ++k) {
+            const Reply clip = post(**side, "/api/v1/clips", json{{"animation", d.id}, {"features", {features.body[k]["id"]}}});
+            ASSERT_EQ(clip.status, 201) << clip.raw;
+            (side == &s ? small_clips : roomy_clips).push_back(clip.body["id"]);
+            if (side != &s) continue;
+            json without_id = clip.body;
+            without_id.erase("id");
+            made.push_back(without_id);
+            const Reply file = get(**side, "/api/v1/clips/" + clip.body["id"].get<std::string>() + "/file");
+            ASSERT_EQ(file.status, 200) << file.raw;
+            files.push_back(file.raw);
+        }
+    }
+    EXPECT_EQ(decoded(*s)["count"], 3);
+    EXPECT_EQ(decoded(*s)["decoded"], 1) << "only the last one used stays";
+    EXPECT_EQ(decoded(*s)["budget"], 1);
+    EXPECT_EQ(decoded(*r)["decoded"], 3);
+    const std::size_t roomy_bytes = decoded(*r)["bytes"];
+    EXPECT_GT(roomy_bytes, 3 * 1000u) << "three clips' meshes and stamps";
+
+    // Released clips are decoded again to what they were.
+    for (int k = 0; k < 3; ++k) {
+        const std::string path = "/api/v1/clips/" + small_clips[k];
+        Reply clip = get(*s, path);
+        ASSERT_EQ(clip.status, 200) << clip.raw;
+        clip.body.erase("id");
+        EXPECT_EQ(clip.body, made[k]) << "clip " << k;
+        EXPECT_TRUE(get(*s, path + "/file").raw == files[k]) << "clip " << k;
+        EXPECT_EQ(decoded(*s)["decoded"], 1);
+    }
+
+    // A pasted clip is held by the paste: it stays while others come and go, and the edited frames
+    // equal the roomy server's.
+    const json paste{{"position", {0.1, 0.0, 0.05}}, {"start_frame", 3}};
+    json on_small = paste, on_roomy = paste;
+    on_small["clip"] = small_clips[0];
+    on_roomy["clip"] = roomy_clips[0];
+    const Reply pasted = post(*s, "/api/v1/animations/" + small_id + "/pastes", on_small);
+    ASSERT_EQ(pasted.status, 201) << pasted.raw;
+    ASSERT_EQ(post(*r, "/api/v1/animations/" + roomy_id + "/pastes", on_roomy).status, 201);
+    for (int k : {1, 2, 1}) {
+        ASSERT_EQ(get(*s, "/api/v1/clips/" + small_clips[k]).status, 200);
+        EXPECT_EQ(decoded(*s)["decoded"], 2) << "the pasted clip and the last one used";
+    }
+    for (int t = 0; t < 30; ++t) {
+        const Reply a = get(*s, frame_path(small_id, t, "format=ply"));
+        const Reply b = get(*r, frame_path(roomy_id, t, "format=ply"));
+        ASSERT_EQ(a.status, 200) << a.raw.substr(0, 200);
+        EXPECT_TRUE(a.raw == b.raw) << "frame " << t << ": other bytes than with every clip in memory";
+    }
+
+    // A deleted paste stays in the undo history, which still holds its clip.
+    ASSERT_EQ(del(*s, "/api/v1/animations/" + small_id + "/pastes/" + pasted.body["id"].get<std::string>()).status, 200);
+    ASSERT_EQ(get(*s, "/api/v1/clips/" + small_clips[2]).status, 200);
+    EXPECT_EQ(decoded(*s)["decoded"], 2) << "the undo step's clip and the last one used";
+    EXPECT_LE(decoded(*s)["bytes"].get<std::size_t>(), roomy_bytes);
 }
 
 TEST(ServerMemory, TheEventLogKeepsItsLastEventsAndAStreamBehindSkipsTheDroppedOnes)

@@ -87,4 +87,21 @@ std::size_t Clip::count(RepresentationKind kind) const
     return n;
 }
 
+std::size_t Clip::memory_bytes() const
+{
+    const auto image_bytes = [](const StampImage& image) { return image.texels.capacity() * sizeof(float); };
+    std::size_t bytes = sizeof(*this) + name.capacity() + source_animation.capacity() + features.capacity() * sizeof(ClipFeature);
+    for (const ClipFeature& f : features) {
+        bytes += f.frames.capacity() * sizeof(ClipFrame);
+        for (const ClipFrame& fr : f.frames) {
+            bytes += fr.mesh.memory_bytes() - sizeof(fr.mesh) + fr.base_positions.capacity() * sizeof(Vec3f) +
+                     fr.boundary_loops.capacity() * sizeof(fr.boundary_loops[0]);
+            for (const auto& loop : fr.boundary_loops) bytes += loop.capacity() * sizeof(std::uint32_t);
+            bytes += image_bytes(fr.differential.displacement) + image_bytes(fr.differential.normal) +
+                     image_bytes(fr.differential.support);
+        }
+    }
+    return bytes;
+}
+
 } // namespace stsculpt

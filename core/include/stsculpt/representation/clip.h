@@ -151,6 +151,9 @@ struct Clip {
     BoundingBox bbox() const;
     /// Frames of each representation kind over all features.
     std::size_t count(RepresentationKind kind) const;
+    /// Heap bytes held (capacities: meshes, loops, base positions, stamp images), for the
+    /// server's clip memory cap.
+    std::size_t memory_bytes() const;
 };
 
 } // namespace stsculpt
