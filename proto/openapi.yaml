@@ -135,9 +135,9 @@ paths:
         `parts`), and the encoded frame cache (server-wide). With `--memory-budget` the budgets are
         its shares: input frames 40%, detection cache 10%, edited frames 15% and prepared targets
         15% divided among the loaded animations, encoded frames 10%; without it, each part's own
-        default or flag, and no limit on the detection cache (budget null). The detection results
-        (the components, which hold the region: about 4 bytes per vertex), clips and event logs are counted, not
-        budgeted yet. `process_resident_bytes` is the server's
+        default or flag, and no limit on the detection cache (budget null); decoded clips 5%
+        (server-wide). The detection results (the component labels, which hold the region: about
+        2 bytes per vertex) and event logs are counted, not budgeted yet. `process_resident_bytes` is the server's
         resident set (VmRSS), null where the system does not tell.
       responses:
         "200":

@@ -128,10 +128,10 @@ TEST(DetectionBudget, ABudgetOfZeroKeepsOnlyTheResults)
     small.detect(parameters());
     big.detect(parameters());
     EXPECT_EQ(small.cached_bytes(), 0u);
-    // The components (which hold the region), 4 bytes per vertex, and the colour sample: here
-    // every value, 4 more.
-    EXPECT_GE(small.result_bytes(), 4u * 41 * 41 * 8);
-    EXPECT_LE(small.result_bytes(), 4u * 41 * 41 * 8 + 64);
+    // The component labels (which hold the region), 2 bytes per vertex with so few components,
+    // and the colour sample: here every value, 4 more.
+    EXPECT_GE(small.result_bytes(), 4u * 41 * 41 * (2 + 4));
+    EXPECT_LE(small.result_bytes(), 4u * 41 * 41 * (2 + 4) + 64);
     expect_same_answers(small, big, big_store, big.cached_bytes() / 4);
 
     // Lowering the budget of a detector that kept everything releases all but the frame read next.
@@ -167,4 +167,31 @@ TEST(DetectionBudget, ThreadsReadingReleasedPiecesAtOnceGetTheRightOnes)
     EXPECT_EQ(wrong, std::vector<int>(4, 0));
     EXPECT_GT(small.stats().refilled_frames, 8u);
     EXPECT_LE(small.cached_bytes(), small.cache_budget());
+}
+
+TEST(DetectionBudget, AFrameWithMoreComponentsThanTwoBytesNumberKeepsThemAll)
+{
+    // 70000 separate triangles painted into the region: 70000 components, past the 65535 that
+    // two-byte labels hold. Components are numbered by their lowest vertex, so triangle i is i.
+    constexpr std::uint32_t triangles = 70000;
+    TriangleMesh mesh;
+    for (std::uint32_t i = 0; i < triangles; ++i) {
+        const float x = float(i % 280), y = float(i / 280);
+        mesh.positions.insert(mesh.positions.end(), {{x, y, 0}, {x + 0.5f, y, 0}, {x, y + 0.5f, 0}});
+        mesh.triangles.push_back({3 * i, 3 * i + 1, 3 * i + 2});
+    }
+    FrameStore store("triangles", std::vector<TriangleMesh>{mesh});
+    FeatureDetector detector(store);
+    DetectionParameters p = parameters();
+    p.morphology.clear();
+    detector.detect(p);
+    detector.paint(0, {.mode = PaintMode::add, .center = Vec3f{140, 125, 0}, .radius = 1000});
+
+    const std::vector<std::int32_t> labels = detector.components(0);
+    ASSERT_EQ(labels.size(), 3u * triangles);
+    for (std::uint32_t v = 0; v < labels.size(); ++v) ASSERT_EQ(labels[v], std::int32_t(v / 3)) << "vertex " << v;
+    EXPECT_GE(detector.result_bytes(), 4u * 3 * triangles) << "four bytes per vertex";
+    const VertexMask region = detector.region(0);
+    EXPECT_EQ(std::count(region.begin(), region.end(), 1), std::ptrdiff_t(3 * triangles));
+    EXPECT_EQ(detector.pick_vertex(0, 3 * triangles - 1).vertex, 3 * triangles - 1);
 }

@@ -72,7 +72,7 @@ protected:
     {
         const TriangleMesh& frame = *store_->frame(t)->mesh;
         const VertexAdjacency adjacency = vertex_adjacency(frame);
-        const std::span<const std::int32_t> labels = detector_->components(t);
+        const std::vector<std::int32_t> labels = detector_->components(t);
         const SpaceTimeFeature& f = detector_->features()[std::size_t(detector_->aggregation().feature_of[t][std::size_t(component)])];
         auto raster = cpu_rasterizer();
         const SpaceTimeFeature* feature = &f;

@@ -17,6 +17,7 @@
 
 namespace stsculpt {
 
+using detail::CompactLabels;
 using detail::FrameResult;
 using detail::RegionKey;
 
@@ -54,8 +55,8 @@ std::vector<std::string> carried_names(const Aggregation& before, std::span<cons
         std::size_t members = 0;
         for (std::uint32_t t = old.start; t <= old.end && t < after_frames.size(); ++t) {
             if ((!changed.empty() && changed[t]) || !before_frames[t].components || !after_frames[t].components) continue;
-            const std::vector<std::int32_t>& was = before_frames[t].components->labels;
-            const std::vector<std::int32_t>& now = after_frames[t].components->labels;
+            const CompactLabels& was = *before_frames[t].components;
+            const CompactLabels& now = *after_frames[t].components;
             if (was.size() != now.size()) continue;
             const std::vector<std::int32_t>& now_feature = after.feature_of[t];
             for (std::size_t v = 0; v < was.size(); ++v) {
@@ -281,10 +282,10 @@ struct FeatureDetector::State {
                         std::span<const PaintStroke> frame_strokes, FrameFeatures& features_out)
     {
         VertexMask mask = detection_region(*r.diffused, *frame.mesh, *r.adjacency, p, frame_strokes);
-        auto components = std::make_shared<VertexComponents>();
-        features_out = stsculpt::frame_features(*frame.mesh, *r.adjacency, mask, components.get(),
+        VertexComponents components;
+        features_out = stsculpt::frame_features(*frame.mesh, *r.adjacency, mask, &components,
                                                 {.curvature = *r.diffused, .wall_band = *r.wall_band});
-        r.components = std::move(components);
+        r.components = std::make_shared<const CompactLabels>(components.labels);
         r.region_key = {p.gamma, p.threshold_mode, p.morphology, frame_strokes.size()};
         count(&DetectorStats::region_frames);
     }
@@ -531,14 +532,14 @@ std::shared_ptr<const std::vector<float>> FeatureDetector::diffused_curvature(st
 VertexMask FeatureDetector::region(std::size_t t) const
 {
     // Every member of the region is in a component (segmentation.h), so the labels hold it.
-    const std::vector<std::int32_t>& labels = state_->result(t).components->labels;
+    const CompactLabels& labels = *state_->result(t).components;
     VertexMask region(labels.size());
     for (std::size_t v = 0; v < labels.size(); ++v) region[v] = labels[v] >= 0 ? 1 : 0;
     return region;
 }
-std::span<const std::int32_t> FeatureDetector::components(std::size_t t) const
+std::vector<std::int32_t> FeatureDetector::components(std::size_t t) const
 {
-    return state_->result(t).components->labels;
+    return state_->result(t).components->expanded();
 }
 
 std::shared_ptr<const VertexAdjacency> FeatureDetector::adjacency(std::size_t t) const
@@ -554,7 +555,7 @@ std::size_t FeatureDetector::result_bytes() const { return state_->published_res
 
 std::vector<std::int32_t> FeatureDetector::feature_labels(std::size_t t) const
 {
-    const std::vector<std::int32_t>& labels = state_->result(t).components->labels;
+    const CompactLabels& labels = *state_->result(t).components;
     const std::vector<std::int32_t>& feature_of = state_->aggregation.feature_of[t];
     std::vector<std::int32_t> result(labels.size(), -1);
     for (std::size_t v = 0; v < labels.size(); ++v)
@@ -579,7 +580,7 @@ CurvatureColorRange FeatureDetector::color_range() const
 PickResult FeatureDetector::pick_vertex(std::size_t t, std::uint32_t vertex) const
 {
     const FrameResult& r = state_->result(t);
-    const std::vector<std::int32_t>& labels = r.components->labels;
+    const CompactLabels& labels = *r.components;
     if (vertex >= labels.size())
         throw NotFoundError("vertex " + std::to_string(vertex) + " out of range (frame " + std::to_string(t) + " has " +
                             std::to_string(labels.size()) + " vertices)");

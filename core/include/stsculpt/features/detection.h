@@ -29,9 +29,8 @@
 /// which refuses unknown and repeated ids); the click / shift-click selection that builds the
 /// list is client state (web_client Editor.select), so the library keeps none.
 ///
-/// Memory: per frame, the result (the components, which hold the region: 4 bytes per vertex, and a
-/// colour sample)
-/// is always kept; what it was computed from (adjacency, wall band, raw and diffused curvature,
+/// Memory: per frame, the result (the component labels, which hold the region: 2 bytes per vertex
+/// while a frame has fewer than 65535 components, and a colour sample) is always kept; what it was computed from (adjacency, wall band, raw and diffused curvature,
 /// pick boxes: about 40 bytes per vertex) is a cache under set_cache_budget(). The budget holds
 /// during detect() too. A released piece is computed again from the frame's geometry when it is
 /// next needed: a gamma change then costs a frame its adjacency, curvature and diffusion again.
@@ -180,7 +179,7 @@ public:
     ///        ran.
     std::shared_ptr<const std::vector<float>> diffused_curvature(std::size_t frame) const;  ///< scale-free, after beta steps
     VertexMask region(std::size_t frame) const;  ///< R^t, after morphology and painting (from the components)
-    std::span<const std::int32_t> components(std::size_t frame) const;  ///< per vertex, -1 outside R^t
+    std::vector<std::int32_t> components(std::size_t frame) const;  ///< per vertex, -1 outside R^t
     /// The statistics of frame t's frame features, in component order (what aggregation read).
     std::span<const FrameFeatureStats> frame_features(std::size_t frame) const;
     /// The frame's vertex adjacency, as detection computed it (callers reuse it rather than
