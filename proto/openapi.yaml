@@ -134,7 +134,8 @@ paths:
         detection results are computed from: adjacency, curvature; per animation, summed under
         `parts`), and the encoded frame cache (server-wide). With `--memory-budget` the budgets are
         its shares: input frames 40%, detection cache 10%, edited frames 15% and prepared targets
-        15% divided among the loaded animations, encoded frames 10%; without it, each part's own
+        15% divided among the loaded animations by what each demands (deploy/configuration.md,
+        Memory), encoded frames 10%; without it, each part's own
         default or flag, and no limit on the detection cache (budget null); decoded clips 5%
         (server-wide). The detection results (the component labels, which hold the region: about
         2 bytes per vertex) and event logs are counted, not budgeted yet. `process_resident_bytes` is the server's

@@ -32,6 +32,43 @@ MemoryShares memory_shares(const ServerConfig& config, std::size_t animations)
             .clips = at_least_one(total * clip_share)};
 }
 
+std::vector<MemoryShares> memory_shares_by_demand(const ServerConfig& config, std::span<const std::size_t> demands)
+{
+    const std::size_t n = demands.size();
+    const MemoryShares equal = memory_shares(config, n);
+    if (config.memory_budget == 0 || n == 0) return std::vector<MemoryShares>(n, equal);
+    // Water-filling: the smallest demands are met first; the rest share what is left equally.
+    const double total = static_cast<double>(config.memory_budget) * input_frame_share;
+    std::vector<std::size_t> order(n);
+    for (std::size_t i = 0; i < n; ++i) order[i] = i;
+    const auto demand = [&](std::size_t i) {
+        return demands[i] == 0 ? std::numeric_limits<double>::infinity() : demand_headroom * static_cast<double>(demands[i]);
+    };
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return demand(a) < demand(b); });
+    std::vector<double> portion(n, 0);
+    double left = total;
+    std::size_t k = 0;
+    for (; k < n && demand(order[k]) <= left / static_cast<double>(n - k); ++k) {
+        portion[order[k]] = demand(order[k]);
+        left -= demand(order[k]);
+    }
+    // Everyone met: the surplus is divided equally; else the unmet ones share what is left.
+    const double level = k == n ? left / static_cast<double>(n) : left / static_cast<double>(n - k);
+    for (std::size_t j = 0; j < n; ++j)
+        if (j >= k || k == n) portion[order[j]] += level;
+    const auto at_least_one = [](double bytes) { return std::max<std::size_t>(1, static_cast<std::size_t>(bytes)); };
+    const MemoryShares one = memory_shares(config, 1);
+    std::vector<MemoryShares> out(n, equal);
+    for (std::size_t i = 0; i < n; ++i) {
+        const double fraction = portion[i] / total;
+        out[i].input_frames = at_least_one(static_cast<double>(one.input_frames) * fraction);
+        out[i].detection_cache = at_least_one(static_cast<double>(one.detection_cache) * fraction);
+        out[i].edited_frames = at_least_one(static_cast<double>(one.edited_frames) * fraction);
+        out[i].prepared_targets = at_least_one(static_cast<double>(one.prepared_targets) * fraction);
+    }
+    return out;
+}
+
 EditModelOptions Services::edit_options(std::size_t animations) const
 {
     const MemoryShares shares = memory_shares(config_, animations);
@@ -56,10 +93,18 @@ void Services::rebalance_memory()
         std::lock_guard lock(animations_mutex_);
         for (const auto& [id, a] : animations_) all.push_back(a);
     }
-    const MemoryShares shares = memory_shares(config_, all.size());
-    for (const std::shared_ptr<Animation>& a : all) {
+    // Loading ones count at an equal share; a load gets the shares in force when it ends.
+    std::vector<std::size_t> demands(all.size(), 0);
+    for (std::size_t i = 0; i < all.size(); ++i) {
+        std::lock_guard lock(all[i]->edit_mutex);
+        if (all[i]->ready) demands[i] = all[i]->frames->stats().demand_bytes;
+    }
+    const std::vector<MemoryShares> by_demand = memory_shares_by_demand(config_, demands);
+    for (std::size_t i = 0; i < all.size(); ++i) {
+        const std::shared_ptr<Animation>& a = all[i];
+        const MemoryShares& shares = by_demand[i];
         std::lock_guard lock(a->edit_mutex);
-        if (!a->ready) continue;  // a load gets the shares in force when it ends
+        if (!a->ready) continue;
         a->frames->set_memory_budget(shares.input_frames);
         a->edits->set_memory_budgets(shares.edited_frames, shares.prepared_targets);
         // Without detect_mutex, which a detection holds for seconds: the detector applies it at

@@ -242,10 +242,14 @@ TEST_F(FrameStoreDisk, EvictsLeastRecentlyUsedWithinBudget)
         EXPECT_LE(store.stats().resident_bytes, budget);
     };
 
+    EXPECT_EQ(store.stats().demand_bytes, 0u) << "nothing read: not known";
     access(0);
+    // One frame read: the others are taken to be as large.
+    EXPECT_EQ(store.stats().demand_bytes, 6 * frame_bytes);
     access(1);
     EXPECT_EQ(resident(), (std::vector<std::size_t>{0, 1}));
     access(2);  // three frames do not fit: 0 is the least recently used
+    EXPECT_EQ(store.stats().demand_bytes, 6 * frame_bytes) << "an evicted frame still counts";
     EXPECT_EQ(resident(), (std::vector<std::size_t>{1, 2}));
     access(1);  // now 2 is the least recently used
     access(3);
@@ -273,6 +277,14 @@ TEST_F(FrameStoreDisk, EvictsLeastRecentlyUsedWithinBudget)
     store.evict_all();
     EXPECT_EQ(store.stats().resident_frames, 0u);
     EXPECT_EQ(store.stats().resident_bytes, 0u);
+    EXPECT_EQ(store.stats().demand_bytes, 6 * frame_bytes) << "evicted frames still count";
+
+    // A frame that gains an attribute demands that much more.
+    store.set_memory_budget(10 * frame_bytes);
+    const std::shared_ptr<const Frame> three = store.frame(3);
+    ASSERT_TRUE(store.attach_attribute(3, three->revision, {"extra", 1, std::vector<float>(16, 1.0f)}));
+    EXPECT_GE(store.stats().demand_bytes, 6 * frame_bytes + 16 * sizeof(float));
+    EXPECT_LE(store.stats().demand_bytes, 6 * frame_bytes + 16 * sizeof(float) + 256);
 }
 
 TEST_F(FrameStoreDisk, AFrameLargerThanTheBudgetIsReturnedButNotKept)

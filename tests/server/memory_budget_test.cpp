@@ -85,6 +85,37 @@ TEST(ServerMemory, TheBudgetIsSharedAmongTheAnimationsAndTheFlagTakesByteSuffixe
     EXPECT_NE(server::server_usage().find("--memory-budget"), std::string::npos);
 }
 
+TEST(ServerMemory, SharesFollowWhatEachAnimationDemands)
+{
+    server::ServerConfig c;
+    c.memory_budget = 1000;  // input frames 400, detection cache 100, edited frames 150
+    // Demands 40 and 100 (50 and 125 with a quarter's headroom), one unknown, one of 1000: the
+    // first is met (50 of 400); 350 is left for three, and 125 > 350 / 3, so those share it.
+    const std::vector<std::size_t> demands{40, 0, 1000, 100};
+    const std::vector<server::MemoryShares> s = server::memory_shares_by_demand(c, demands);
+    ASSERT_EQ(s.size(), 4u);
+    EXPECT_EQ(s[0].input_frames, 50u);
+    for (int i : {1, 2, 3}) EXPECT_EQ(s[i].input_frames, 116u) << i;  // 350 / 3
+    EXPECT_EQ(s[0].detection_cache, 12u);  // 100 * 50 / 400
+    EXPECT_EQ(s[0].edited_frames, 18u);  // 150 * 50 / 400
+    EXPECT_EQ(s[2].detection_cache, 29u);  // 100 * 116.67 / 400
+    EXPECT_EQ(s[0].encoded_frames, 100u) << "server-wide parts are not divided";
+    EXPECT_EQ(s[0].clips, 50u);
+
+    // All met: what they leave (400 - 50 - 100) is divided equally.
+    const std::vector<std::size_t> small{40, 80};
+    const std::vector<server::MemoryShares> met = server::memory_shares_by_demand(c, small);
+    EXPECT_EQ(met[0].input_frames, 175u);
+    EXPECT_EQ(met[1].input_frames, 225u);
+
+    // Equal demands, or none known: equal shares, as memory_shares() gives.
+    for (const std::vector<std::size_t>& same : {std::vector<std::size_t>{7, 7}, std::vector<std::size_t>{0, 0}})
+        for (const server::MemoryShares& one : server::memory_shares_by_demand(c, same))
+            EXPECT_EQ(one.input_frames, server::memory_shares(c, 2).input_frames);
+    server::ServerConfig without;  // without --memory-budget: each part as configured
+    EXPECT_EQ(server::memory_shares_by_demand(without, demands)[0].input_frames, without.frame_memory_budget);
+}
+
 TEST(ServerMemory, PartsStayWithinTheirCapsAndEvictedFramesComeBackByteForByte)
 {
     constexpr std::size_t total = 12 * mib;
@@ -152,6 +183,29 @@ TEST(ServerMemory, PartsStayWithinTheirCapsAndEvictedFramesComeBackByteForByte)
             EXPECT_GT(a["detection_results"]["bytes"].get<std::size_t>(), 0u) << a.dump();
         }
     }
+
+    // A small third animation gets what it demands and no more; the two splashes, which want more
+    // than there is, share the rest.
+    const Reply plane = post(*s, "/api/v1/animations",
+                             json{{"name", "plane"}, {"procedural", {{"kind", "plane"}, {"resolution", 17}, {"frames", 4}}}});
+    ASSERT_EQ(plane.status, 202) << plane.raw;
+    ASSERT_EQ(wait_job(*s, plane.body["job"])["state"], "done");
+    const Reply three = get(*s, "/api/v1/memory");
+    ASSERT_EQ(three.body["animations"].size(), 3u);
+    std::size_t splash_budgets = 0, plane_budget = 0, plane_bytes = 0;
+    for (const json& a : three.body["animations"]) {
+        const std::size_t budget = a["input_frames"]["budget"];
+        if (a["id"] == plane.body["id"]) {
+            plane_budget = budget;
+            plane_bytes = a["input_frames"]["bytes"];
+        } else {
+            EXPECT_GT(budget, input_share / 3) << "more than an equal third";
+            splash_budgets += budget;
+        }
+    }
+    EXPECT_GT(plane_bytes, 0u);
+    EXPECT_NEAR(double(plane_budget), 1.25 * double(plane_bytes), 1.0) << "its frames and a quarter's room";
+    EXPECT_NEAR(double(splash_budgets), double(input_share - plane_budget), 2.0);
 
     // Only the admin reads it.
     const Reply user = post(*s, "/api/v1/users", json{{"name", "bob"}});

@@ -44,6 +44,7 @@ struct Slot {
     std::uint64_t revision = 0;
     bool pinned = false;  ///< exists only in memory: never evicted
     std::size_t bytes = 0;  ///< accounted while resident
+    std::size_t known_bytes = 0;  ///< when last resident; 0: never read
     bool in_lru = false;
     std::list<std::size_t>::iterator lru_position;
 };
@@ -60,6 +61,7 @@ struct FrameStore::State {
     std::size_t resident_frames = 0;
     std::size_t resident_bytes = 0;
     std::uint64_t evictions = 0;
+    std::size_t known_frames = 0, known_bytes = 0;  ///< over the slots' known_bytes
     // Counted without the lock: waiters on a shared load count their hit after it completes.
     std::atomic<std::uint64_t> loads{0};
     std::atomic<std::uint64_t> hits{0};
@@ -94,6 +96,9 @@ struct FrameStore::State {
         slot.frame = std::move(frame);
         slot.revision = slot.frame->revision;
         slot.bytes = frame_bytes(*slot.frame);
+        known_frames += slot.known_bytes == 0;
+        known_bytes = known_bytes - slot.known_bytes + slot.bytes;
+        slot.known_bytes = slot.bytes;
         slot.pinned = slot.pinned || pinned;
         resident_bytes += slot.bytes;
         ++resident_frames;
@@ -300,6 +305,8 @@ FrameStoreStats FrameStore::stats() const
     out.loads = s.loads.load();
     out.hits = s.hits.load();
     out.evictions = s.evictions;
+    if (s.known_frames > 0)
+        out.demand_bytes = s.known_bytes + (s.slots.size() - s.known_frames) * (s.known_bytes / s.known_frames);
     return out;
 }
 

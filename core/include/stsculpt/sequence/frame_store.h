@@ -56,6 +56,9 @@ struct FrameStoreStats {
     std::uint64_t loads = 0;  ///< frames read from disk
     std::uint64_t hits = 0;  ///< frame() calls answered from memory
     std::uint64_t evictions = 0;
+    /// What every frame would take resident: each frame's bytes when it was last resident, and
+    /// for frames never read the mean of those; 0 when no frame was read yet.
+    std::size_t demand_bytes = 0;
 };
 
 class FrameStore {
