@@ -352,8 +352,9 @@ paths:
           in: query
           description: |
             A level-of-detail proxy of at most this many triangles, for playback and scrubbing: a
-            frame with more is simplified by quadric edge collapse (meshoptimizer), so the
-            proxy's vertices are a subset of the frame's and carry their attributes as they are;
+            frame with more is simplified with meshoptimizer, by quadric edge collapse up to 200k
+            triangles and by vertex clustering on a grid past that (an order of magnitude faster),
+            so the proxy's vertices are a subset of the frame's and carry their attributes as they are;
             a frame with no more is sent whole. The response's `X-Lod` header says what was sent.
             Proxies are cached per frame, revision and budget like any frame. Picks, paint
             strokes and pastes always resolve on the full-resolution frame.

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <memory>
+#include <utility>
 
 #include <meshoptimizer.h>
 
@@ -122,8 +123,13 @@ private:
         const Vec3f extent = spread.max - spread.min;
         const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : extent.y >= extent.z ? 1 : 2;
         const std::uint32_t middle = first + (last - first) / 2;
-        std::nth_element(order_.begin() + first, order_.begin() + middle, order_.begin() + last,
-                         [&](std::uint32_t a, std::uint32_t b) { return centroids_[a][axis] < centroids_[b][axis]; });
+        // Partitioned on (coordinate, triangle) pairs side by side rather than through the
+        // centroids: one scattered read per triangle and level instead of one per comparison.
+        keyed_.resize(last - first);
+        for (std::uint32_t i = first; i < last; ++i) keyed_[i - first] = {centroids_[order_[i]][axis], order_[i]};
+        std::nth_element(keyed_.begin(), keyed_.begin() + (middle - first), keyed_.end(),
+                         [](const auto& a, const auto& b) { return a.first < b.first; });
+        for (std::uint32_t i = first; i < last; ++i) order_[i] = keyed_[i - first].second;
         const std::uint32_t left = static_cast<std::uint32_t>(nodes_.size());
         nodes_.emplace_back();
         nodes_.emplace_back();
@@ -139,6 +145,7 @@ private:
     std::vector<Vec3f> centroids_;
     std::vector<std::uint32_t> order_;
     std::vector<Node> nodes_;
+    std::vector<std::pair<float, std::uint32_t>> keyed_;  ///< build()'s scratch
 };
 
 /// The largest distance from every `stride`-th frame vertex to the proxy's surface.
