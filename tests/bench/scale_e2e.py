@@ -37,6 +37,8 @@ def main():
     ap.add_argument("--shared", default=os.path.join(root, "..", "shared"))
     ap.add_argument("--work", default=None, help="folder for the data and the state (default: a temporary one)")
     ap.add_argument("--keep", action="store_true", help="keep the work folder")
+    ap.add_argument("--huge-pages", action=argparse.BooleanOptionalAction, default=True,
+                    help="run the server with glibc.malloc.hugetlb=1, as deploy/systemd does")
     a = ap.parse_args()
 
     source = os.path.join(a.shared, "data", "splash-flip-64")
@@ -52,7 +54,7 @@ def main():
 
 
 def run(a, source, work):
-    report = {"frames": a.frames, "memory_budget": a.memory_budget}
+    report = {"frames": a.frames, "memory_budget": a.memory_budget, "huge_pages": a.huge_pages}
     frames = sorted(f for f in os.listdir(source) if f.endswith((".ply", ".obj", ".bobj.gz")))
     picked = os.path.join(work, "picked")
     os.makedirs(picked, exist_ok=True)
@@ -78,7 +80,8 @@ def run(a, source, work):
     server = subprocess.Popen([os.path.join(root, "build/bin/stsculpt-server"), "--host", "127.0.0.1", "--port", "0",
                                "--data-root", data, "--state-dir", state, "--admin-token", token,
                                "--memory-budget", a.memory_budget, "--max-source-bytes", "1T"],
-                              stderr=subprocess.PIPE, text=True)
+                              stderr=subprocess.PIPE, text=True,
+                              env=dict(os.environ, GLIBC_TUNABLES="glibc.malloc.hugetlb=1") if a.huge_pages else None)
     url = None
     for line in server.stderr:
         if "listening on " in line:
