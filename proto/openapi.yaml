@@ -137,8 +137,8 @@ paths:
         15% divided among the loaded animations by what each demands (deploy/configuration.md,
         Memory), encoded frames 10%; without it, each part's own
         default or flag, and no limit on the detection cache (budget null); decoded clips 5%
-        (server-wide). The detection results (the component labels, which hold the region: about
-        2 bytes per vertex) and event logs are counted, not budgeted yet. `process_resident_bytes` is the server's
+        (server-wide). The detection results (the component labels, which hold the region: a bit
+        per vertex and 2 bytes per member) and event logs are counted, not budgeted yet. `process_resident_bytes` is the server's
         resident set (VmRSS), null where the system does not tell.
       responses:
         "200":

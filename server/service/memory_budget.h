@@ -25,7 +25,8 @@ struct MemoryShares {
 };
 
 /// Fractions of --memory-budget: what is left (5%) is headroom for what has no budget yet
-/// (detection results, about 2 bytes per vertex, event logs, request buffers).
+/// (detection results, a bit per vertex and 2 bytes per region member, event logs, request
+/// buffers).
 inline constexpr double input_frame_share = 0.40;
 inline constexpr double detection_cache_share = 0.10;
 inline constexpr double edited_frame_share = 0.15;

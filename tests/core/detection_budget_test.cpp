@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "stsculpt/features/detection.h"
+#include "stsculpt/features/segmentation.h"
 #include "test_meshes.h"
 
 using namespace stsculpt;
@@ -128,10 +129,28 @@ TEST(DetectionBudget, ABudgetOfZeroKeepsOnlyTheResults)
     small.detect(parameters());
     big.detect(parameters());
     EXPECT_EQ(small.cached_bytes(), 0u);
-    // The component labels (which hold the region), 2 bytes per vertex with so few components,
-    // and the colour sample: here every value, 4 more.
-    EXPECT_GE(small.result_bytes(), 4u * 41 * 41 * (2 + 4));
-    EXPECT_LE(small.result_bytes(), 4u * 41 * 41 * (2 + 4) + 64);
+    // Per frame, the component labels (which hold the region): a bit per vertex, a 4-byte count
+    // per 64 vertices and 2 bytes per member with so few components; and the colour sample, here
+    // every value, 4 bytes per vertex.
+    constexpr std::size_t vertices = 41 * 41, words = (vertices + 63) / 64;
+    std::size_t expected = 0;
+    for (std::size_t t = 0; t < 4; ++t) {
+        const VertexMask region = small.region(t);
+        const auto members = static_cast<std::size_t>(std::count(region.begin(), region.end(), 1));
+        EXPECT_GT(members, 0u) << t;
+        EXPECT_LT(members, vertices / 4) << t;
+        expected += words * (8 + 4) + 2 * members + 4 * vertices;
+    }
+    EXPECT_GE(small.result_bytes(), expected);
+    EXPECT_LE(small.result_bytes(), expected + 4 * 64);
+    // What the compact form gives back is what segmentation computes from the region (the bumps
+    // are far from the walls, whose band would split a component).
+    for (std::size_t t = 0; t < 4; ++t) {
+        const auto mesh = big_store.frame(t)->mesh;
+        const auto adjacency = big.adjacency(t);
+        const VertexMask region = detection_region(*big.diffused_curvature(t), *mesh, *adjacency, parameters());
+        EXPECT_EQ(small.components(t), connected_components(region, *adjacency).labels) << t;
+    }
     expect_same_answers(small, big, big_store, big.cached_bytes() / 4);
 
     // Lowering the budget of a detector that kept everything releases all but the frame read next.

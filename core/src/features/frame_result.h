@@ -2,13 +2,12 @@
 // What FeatureDetector keeps per frame (detection.cpp): the result, and the cached pieces it was
 // computed from, which the cache budget may release. Private to the core library.
 
-#include <algorithm>
 #include <cstdint>
 #include <limits>
 #include <memory>
-#include <span>
 #include <vector>
 
+#include "compact_labels.h"
 #include "stsculpt/features/detection.h"
 #include "stsculpt/features/segmentation.h"
 
@@ -29,43 +28,6 @@ struct RegionKey {
             if (morphology[i].op != o.morphology[i].op || morphology[i].order != o.morphology[i].order) return false;
         return true;
     }
-};
-
-/// A frame's component labels (connected_components) at 2 bytes per vertex while it has fewer
-/// than 65535 components, at 4 otherwise: the part of a result that every frame keeps.
-class CompactLabels {
-public:
-    explicit CompactLabels(std::span<const std::int32_t> labels)
-    {
-        std::int32_t most = -1;
-        for (std::int32_t l : labels) most = std::max(most, l);
-        if (most >= std::int32_t{none}) {
-            wide_.assign(labels.begin(), labels.end());
-            return;
-        }
-        narrow_.resize(labels.size());
-        for (std::size_t v = 0; v < labels.size(); ++v) narrow_[v] = labels[v] < 0 ? none : std::uint16_t(labels[v]);
-    }
-    std::size_t size() const { return wide_.empty() ? narrow_.size() : wide_.size(); }
-    /// v's component, or no_component.
-    std::int32_t operator[](std::size_t v) const
-    {
-        if (!wide_.empty()) return wide_[v];
-        return narrow_[v] == none ? no_component : std::int32_t{narrow_[v]};
-    }
-    std::vector<std::int32_t> expanded() const
-    {
-        if (!wide_.empty()) return wide_;
-        std::vector<std::int32_t> labels(narrow_.size());
-        for (std::size_t v = 0; v < labels.size(); ++v) labels[v] = (*this)[v];
-        return labels;
-    }
-    std::size_t bytes() const { return narrow_.capacity() * sizeof(std::uint16_t) + wide_.capacity() * sizeof(std::int32_t); }
-
-private:
-    static constexpr std::uint16_t none = 0xFFFF;
-    std::vector<std::uint16_t> narrow_;
-    std::vector<std::int32_t> wide_;
 };
 
 /// The cached results of one frame. Pieces are shared_ptr<const> so that a run can start from a

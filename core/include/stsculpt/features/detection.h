@@ -29,9 +29,9 @@
 /// which refuses unknown and repeated ids); the click / shift-click selection that builds the
 /// list is client state (web_client Editor.select), so the library keeps none.
 ///
-/// Memory: per frame, the result (the component labels, which hold the region: 2 bytes per vertex
-/// while a frame has fewer than 65535 components, and a colour sample) is always kept; what it was computed from (adjacency, wall band, raw and diffused curvature,
-/// pick boxes: about 40 bytes per vertex) is a cache under set_cache_budget(). The budget holds
+/// Memory: per frame, the result (the component labels, which hold the region: a bit per vertex
+/// and 2 bytes per member of the region, and a colour sample) is always kept; what it was computed
+/// from (adjacency, wall band, raw and diffused curvature, pick boxes: about 40 bytes per vertex) is a cache under set_cache_budget(). The budget holds
 /// during detect() too. A released piece is computed again from the frame's geometry when it is
 /// next needed: a gamma change then costs a frame its adjacency, curvature and diffusion again.
 ///
