@@ -230,17 +230,10 @@ void write_atomically(const fs::path& path, const std::string& text)
     }
 }
 
+/// crc32_z takes a size_t length, so large files need no pieces.
 std::uint32_t crc_of(const std::vector<std::byte>& bytes)
 {
-    uLong crc = crc32(0L, Z_NULL, 0);
-    std::size_t done = 0;
-    // zlib's crc32 takes a uInt length: feed large files in chunks.
-    while (done < bytes.size()) {
-        const std::size_t n = std::min<std::size_t>(bytes.size() - done, std::size_t{1} << 30);
-        crc = crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + done), static_cast<uInt>(n));
-        done += n;
-    }
-    return static_cast<std::uint32_t>(crc);
+    return static_cast<std::uint32_t>(crc32_z(0L, reinterpret_cast<const Bytef*>(bytes.data()), bytes.size()));
 }
 
 } // namespace

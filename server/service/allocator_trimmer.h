@@ -26,7 +26,7 @@ public:
     AllocatorTrimmer(const AllocatorTrimmer&) = delete;
     AllocatorTrimmer& operator=(const AllocatorTrimmer&) = delete;
 
-    /// Trims done so far (GET /api/v1/memory).
+    /// Trims done so far.
     std::size_t trims() const { return trims_; }
 
 private:

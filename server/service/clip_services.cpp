@@ -56,7 +56,7 @@ std::shared_ptr<const StoredClip> Services::store_clip(const std::string& owner,
     c->id = new_id('c');
     c->owner = owner;
     c->checksum = static_cast<std::uint32_t>(
-        crc32(0L, reinterpret_cast<const Bytef*>(file.data()), static_cast<uInt>(file.size())));
+        crc32_z(0L, reinterpret_cast<const Bytef*>(file.data()), file.size()));
     c->saved = {.id = c->id, .owner = owner, .bytes = file.size(), .checksum = c->checksum, .created_unix = unix_now()};
     // Saved before the 201 that names it.
     note_usage(owner, sessions_->add_clip(c->saved, file));

@@ -48,16 +48,10 @@ struct Bytes {
     }
 };
 
+/// crc32_z takes a size_t length: a frame past 4 GiB needs no pieces.
 std::uint32_t crc_of(std::span<const std::byte> data)
 {
-    uLong crc = crc32(0L, Z_NULL, 0);
-    // zlib's length is 32 bit: a frame past 4 GiB goes in pieces.
-    for (std::size_t at = 0; at < data.size();) {
-        const std::size_t n = std::min<std::size_t>(data.size() - at, std::size_t{1} << 30);
-        crc = crc32(crc, reinterpret_cast<const Bytef*>(data.data() + at), static_cast<uInt>(n));
-        at += n;
-    }
-    return static_cast<std::uint32_t>(crc);
+    return static_cast<std::uint32_t>(crc32_z(0L, reinterpret_cast<const Bytef*>(data.data()), data.size()));
 }
 
 } // namespace

@@ -1,6 +1,7 @@
 // The feature-extraction pipeline on the real splash-flip-64 (48 frames, ~50k vertices each), frames
 // resident in memory: the whole sequence from scratch on every core, a gamma-only change, a
-// beta change, picking by vertex and by ray (warm, and the first ray pick of a frame).
+// beta change, the region and feature labels of a frame, picking by vertex and by ray (warm, and
+// the first ray pick of a frame).
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -77,6 +78,21 @@ void BM_PickVertex(benchmark::State& state)
     for (auto _ : state) benchmark::DoNotOptimize(detector.pick_vertex(t, vertex(rng)));
 }
 BENCHMARK(BM_PickVertex)->Unit(benchmark::kMicrosecond);
+
+// What the frame route reads for the region and feature attributes of one frame.
+void BM_RegionAndFeatureLabels(benchmark::State& state)
+{
+    FrameStore& store = splash();
+    FeatureDetector detector(store);
+    detector.detect({});
+    const std::size_t t = 26;
+    for (auto _ : state) {
+        benchmark::DoNotOptimize(detector.region(t).data());
+        benchmark::DoNotOptimize(detector.feature_labels(t).data());
+    }
+    state.counters["vertices"] = double(store.frame(t)->mesh->vertex_count());
+}
+BENCHMARK(BM_RegionAndFeatureLabels)->Unit(benchmark::kMicrosecond);
 
 void BM_PickRay(benchmark::State& state)
 {

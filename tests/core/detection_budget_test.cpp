@@ -212,5 +212,12 @@ TEST(DetectionBudget, AFrameWithMoreComponentsThanTwoBytesNumberKeepsThemAll)
     EXPECT_GE(detector.result_bytes(), 4u * 3 * triangles) << "four bytes per vertex";
     const VertexMask region = detector.region(0);
     EXPECT_EQ(std::count(region.begin(), region.end(), 1), std::ptrdiff_t(3 * triangles));
-    EXPECT_EQ(detector.pick_vertex(0, 3 * triangles - 1).vertex, 3 * triangles - 1);
+    // A pick past the 65536th component reads its label from the 32-bit list: the last
+    // triangle's corners are one feature, and not the first triangle's.
+    const PickResult last = detector.pick_vertex(0, 3 * triangles - 1), first = detector.pick_vertex(0, 0);
+    ASSERT_TRUE(last.feature.has_value());
+    ASSERT_TRUE(first.feature.has_value());
+    EXPECT_EQ(detector.pick_vertex(0, 3 * triangles - 3).feature, last.feature);
+    EXPECT_NE(*last.feature, *first.feature);
+    EXPECT_EQ(detector.feature_labels(0)[3 * triangles - 1], std::int32_t(*last.feature));
 }

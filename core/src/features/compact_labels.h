@@ -53,16 +53,21 @@ public:
         const std::size_t member = ranks_[v / 64] + static_cast<std::size_t>(std::popcount(word & (bit - 1)));
         return wide_.empty() ? std::int32_t{narrow_[member]} : wide_[member];
     }
+    /// f(vertex, label) for every member of the region, in vertex order: a pass over the set bits,
+    /// not over every vertex.
+    template <class F>
+    void for_each_member(F&& f) const
+    {
+        std::size_t member = 0;
+        for (std::size_t w = 0; w < words_.size(); ++w)
+            for (std::uint64_t word = words_[w]; word != 0; word &= word - 1, ++member)
+                f(w * 64 + static_cast<std::size_t>(std::countr_zero(word)),
+                  wide_.empty() ? std::int32_t{narrow_[member]} : wide_[member]);
+    }
     std::vector<std::int32_t> expanded() const
     {
         std::vector<std::int32_t> labels(size_, no_component);
-        std::size_t member = 0;
-        for (std::size_t w = 0; w < words_.size(); ++w)
-            for (std::uint64_t word = words_[w]; word != 0; word &= word - 1) {
-                const std::size_t v = w * 64 + static_cast<std::size_t>(std::countr_zero(word));
-                labels[v] = wide_.empty() ? std::int32_t{narrow_[member]} : wide_[member];
-                ++member;
-            }
+        for_each_member([&](std::size_t v, std::int32_t label) { labels[v] = label; });
         return labels;
     }
     std::size_t bytes() const

@@ -59,11 +59,11 @@ std::vector<std::string> carried_names(const Aggregation& before, std::span<cons
             const CompactLabels& now = *after_frames[t].components;
             if (was.size() != now.size()) continue;
             const std::vector<std::int32_t>& now_feature = after.feature_of[t];
-            for (std::size_t v = 0; v < was.size(); ++v) {
-                if (was[v] < 0 || before.feature_of[t][std::size_t(was[v])] != std::int32_t(f)) continue;
+            was.for_each_member([&](std::size_t v, std::int32_t c) {
+                if (before.feature_of[t][std::size_t(c)] != std::int32_t(f)) return;
                 ++members;
-                if (now[v] >= 0) ++overlap[now_feature[std::size_t(now[v])]];
-            }
+                if (const std::int32_t n = now[v]; n >= 0) ++overlap[now_feature[std::size_t(n)]];
+            });
         }
         std::int32_t best = -1;
         std::size_t best_overlap = 0;
@@ -533,8 +533,8 @@ VertexMask FeatureDetector::region(std::size_t t) const
 {
     // Every member of the region is in a component (segmentation.h), so the labels hold it.
     const CompactLabels& labels = *state_->result(t).components;
-    VertexMask region(labels.size());
-    for (std::size_t v = 0; v < labels.size(); ++v) region[v] = labels[v] >= 0 ? 1 : 0;
+    VertexMask region(labels.size(), 0);
+    labels.for_each_member([&](std::size_t v, std::int32_t) { region[v] = 1; });
     return region;
 }
 std::vector<std::int32_t> FeatureDetector::components(std::size_t t) const
@@ -558,8 +558,7 @@ std::vector<std::int32_t> FeatureDetector::feature_labels(std::size_t t) const
     const CompactLabels& labels = *state_->result(t).components;
     const std::vector<std::int32_t>& feature_of = state_->aggregation.feature_of[t];
     std::vector<std::int32_t> result(labels.size(), -1);
-    for (std::size_t v = 0; v < labels.size(); ++v)
-        if (labels[v] >= 0) result[v] = feature_of[static_cast<std::size_t>(labels[v])];
+    labels.for_each_member([&](std::size_t v, std::int32_t c) { result[v] = feature_of[static_cast<std::size_t>(c)]; });
     return result;
 }
 

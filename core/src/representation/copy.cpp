@@ -161,10 +161,10 @@ struct Relabelled {
     std::int32_t label = -1;
 };
 
-Relabelled merge_components(std::span<const std::int32_t> labels, std::vector<std::uint32_t> components)
+Relabelled merge_components(std::vector<std::int32_t> labels, std::vector<std::uint32_t> components)
 {
     Relabelled r;
-    r.labels.assign(labels.begin(), labels.end());
+    r.labels = std::move(labels);
     if (components.empty()) return r;
     std::sort(components.begin(), components.end());
     r.label = std::int32_t(components.front());
@@ -350,12 +350,13 @@ std::vector<CutPart> cut_parts(FeatureDetector& detector, FrameStore& frames, st
         if (merged.carrier != ~std::size_t{0})
             parts.push_back({std::uint32_t(t), false,
                              feature_part(*frame->mesh, *adjacency, merged.merged.labels, merged.merged.label).source_vertex});
+        std::vector<std::int32_t> labels;  // read once per frame, when a closed part needs them
         for (const SpaceTimeFeature* f : features) {
             std::vector<std::uint32_t> closed_parts = parts_at(detector, *f, t, true);
             if (closed_parts.empty()) continue;
             std::sort(closed_parts.begin(), closed_parts.end());
             CutPart closed{std::uint32_t(t), true, {}};
-            const auto labels = detector.components(t);
+            if (labels.empty()) labels = detector.components(t);
             for (std::uint32_t v = 0; v < labels.size(); ++v)
                 if (labels[v] >= 0 && std::binary_search(closed_parts.begin(), closed_parts.end(), std::uint32_t(labels[v])))
                     closed.vertices.push_back(v);

@@ -31,8 +31,8 @@
 ///
 /// Memory: per frame, the result (the component labels, which hold the region: a bit per vertex
 /// and 2 bytes per member of the region, and a colour sample) is always kept; what it was computed
-/// from (adjacency, wall band, raw and diffused curvature, pick boxes: about 40 bytes per vertex) is a cache under set_cache_budget(). The budget holds
-/// during detect() too. A released piece is computed again from the frame's geometry when it is
+/// from (adjacency, wall band, raw and diffused curvature, pick boxes: about 40 bytes per vertex)
+/// is a cache under set_cache_budget(). The budget holds during detect() too. A released piece is computed again from the frame's geometry when it is
 /// next needed: a gamma change then costs a frame its adjacency, curvature and diffusion again.
 ///
 /// Not thread-safe, but for set_cache_budget(), cache_budget(), cached_bytes() and result_bytes(),
