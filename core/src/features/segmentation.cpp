@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "stsculpt/error.h"
+#include "../thread_scratch.h"
 
 namespace stsculpt {
 namespace {
@@ -55,9 +56,10 @@ VertexComponents connected_components(const VertexMask& region, const VertexAdja
     VertexComponents result;
     result.labels.assign(n, no_component);
     // One queue for all searches: each vertex enters it at most once, so head/tail indices into a
-    // preallocated array replace a deque and its allocations. Kept per thread, as the adjacency's
-    // scratch is (topology.h): a sequence's frames reuse its pages.
+    // preallocated array replace a deque and its allocations. Kept per thread, up to a cap
+    // (thread_scratch.h): a sequence's frames reuse its pages.
     thread_local std::vector<std::uint32_t> queue;
+    const detail::ScratchRelease release(queue);
     if (queue.size() < n) queue.resize(n);
     std::int32_t next_label = 0;
     // Seeding in ascending vertex order is what numbers components by their lowest vertex.

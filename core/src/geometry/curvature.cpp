@@ -9,6 +9,7 @@
 
 #include "stsculpt/error.h"
 #include "../multiversion.h"
+#include "../thread_scratch.h"
 
 namespace stsculpt {
 namespace {
@@ -116,14 +117,16 @@ STSCULPT_MULTIVERSION void vertex_curvature(const TriangleMesh& mesh, std::vecto
         throw UsageError("curvature: max_cotangent must be positive");
 
     const std::size_t n = mesh.vertex_count();
-    // Kept per thread: over a sequence, fresh pages for each frame's sums cost more in page faults
-    // than the zeroing.
+    // Kept per thread, up to a cap (thread_scratch.h): over a sequence, fresh pages for each
+    // frame's sums cost more in page faults than the zeroing.
     thread_local std::vector<VertexSums> sums;
+    const detail::ScratchRelease release(sums);
     sums.assign(n, VertexSums{});
     const bool zero_boundary = options.boundary == BoundaryCurvature::zero;
     if (zero_boundary) {
         // Each vertex's hash computed once rather than at each of its (about six) corners.
         thread_local std::vector<std::uint32_t> hash;
+        const detail::ScratchRelease release_hash(hash);
         hash.resize(n);
         for (std::size_t v = 0; v < n; ++v) hash[v] = mix(static_cast<std::uint32_t>(v));
         accumulate_faces<true>(mesh, options.max_cotangent, sums, hash.data());
@@ -165,6 +168,7 @@ STSCULPT_MULTIVERSION std::vector<float> diffuse_curvature(std::span<const float
     // The steps alternate between the result and a scratch buffer kept per thread (see
     // vertex_curvature); an odd number of steps ends in the scratch and is copied back.
     thread_local std::vector<float> scratch;
+    const detail::ScratchRelease release(scratch);
     scratch.resize(values.size());
     const std::uint32_t* offsets = adjacency.offsets.data();
     const std::uint32_t* neighbors = adjacency.neighbors.data();

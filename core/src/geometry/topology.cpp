@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "../thread_scratch.h"
+
 namespace stsculpt {
 
 VertexFaces vertex_faces(const TriangleMesh& mesh)
@@ -23,10 +25,11 @@ VertexAdjacency vertex_adjacency(const TriangleMesh& mesh)
 {
     // Each corner scatters its two triangle neighbours into its vertex's slice of a scratch array
     // (a counting sort: rows fill without any per-vertex search or face list); each row of
-    // candidates (about twelve) is then deduplicated and sorted. The scratch is kept per thread:
-    // fresh pages cost a fault each, more than the whole scatter, when a sequence's frames are
-    // processed one after another.
+    // candidates (about twelve) is then deduplicated and sorted. The scratch is kept per thread, up
+    // to a cap (thread_scratch.h): fresh pages cost a fault each, more than the whole scatter, when
+    // a sequence's frames are processed one after another.
     thread_local std::vector<std::uint32_t> start, cursor, candidates, last_row;
+    const detail::ScratchRelease release(start, cursor, candidates, last_row);
     const std::size_t n = mesh.vertex_count();
     start.assign(n + 1, 0);
     for (const Triangle& t : mesh.triangles)
