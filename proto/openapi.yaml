@@ -316,7 +316,9 @@ paths:
         Draco's vertex reordering.
 
         The `ETag` names the animation's revision (and the query), so a client that sends it back
-        in `If-None-Match` gets `304` until the frame changes.
+        in `If-None-Match` gets `304` until the frame changes. While a detection with a playhead
+        runs (putDetection), its window's frames asked for `region` or `curvature` without
+        `feature` come from that detection, and their ETag ends in `-preview-<job>`.
       parameters:
         - name: edited
           in: query
@@ -438,6 +440,25 @@ paths:
         the stages a change affects are recomputed (beta/lambda: diffusion onwards; gamma,
         threshold, morphology: regions onwards; aggregation: linking only). Answers 200 when done
         quickly, else 202 with a job (`kind` "detect") whose result is a `DetectionResult`.
+
+        With `playhead`, the `window` frames nearest to it are computed first. The answer then
+        comes as soon as they are (202 with `ready_frames`, unless the whole detection is done
+        within 50 ms more: a small animation answers 200 as without a playhead), and the job's
+        events carry `ready_frames` too. Until the job ends, those frames are
+        served with the new parameters' `region` and `curvature` (`getFrame`: the ETag carries
+        `-preview-<job>`; curvature is clamped to the colour range in force before the change).
+        A request for `feature`, or for another frame's attributes, waits for the whole detection.
+      parameters:
+        - name: playhead
+          in: query
+          required: false
+          description: The frame the user looks at (0-based); its window is computed first.
+          schema: { type: integer, minimum: 0 }
+        - name: window
+          in: query
+          required: false
+          description: "How many frames nearest to the playhead (the earlier of two as near) come first; needs `playhead`."
+          schema: { type: integer, minimum: 1, default: 25 }
       requestBody:
         required: true
         content:
@@ -452,10 +473,11 @@ paths:
               schema: { $ref: "#/components/schemas/DetectionResult" }
               example: { features: 17, aggregation: connected, revision: 4, color_range: { signed: [-14.29, 69.82], magnitude: [0.0, 71.14], samples: 1048576 } }
         "202":
-          description: Detection runs as a job.
+          description: Detection runs as a job; with a playhead, its window's frames are ready.
           content:
             application/json:
-              schema: { $ref: "#/components/schemas/JobAccepted" }
+              schema: { $ref: "#/components/schemas/DetectionAccepted" }
+              example: { job: "j-4f1c2a", ready_frames: [0, 1, 2, 3, 4, 5] }
         "400": { $ref: "#/components/responses/BadRequest" }
         "401": { $ref: "#/components/responses/Unauthorized" }
         "429": { $ref: "#/components/responses/TooManyRequests" }
@@ -1801,6 +1823,17 @@ components:
       properties:
         job: { type: string }
 
+    DetectionAccepted:
+      type: object
+      required: [job]
+      additionalProperties: false
+      properties:
+        job: { type: string }
+        ready_frames:
+          type: array
+          items: { type: integer, minimum: 0 }
+          description: "With a playhead: the frames served with the new parameters already, ascending."
+
     MorphologyStep:
       type: object
       required: [op]
@@ -2305,6 +2338,10 @@ components:
         state: { type: string, enum: [queued, running, done, failed, cancelled] }
         progress: { type: number, minimum: 0, maximum: 1 }
         error: { type: string, nullable: true, description: When failed. }
+        ready_frames:
+          type: array
+          items: { type: integer, minimum: 0 }
+          description: "A detection run with a playhead, once its window is computed: those frames, ascending (putDetection)."
         result:
           type: object
           nullable: true

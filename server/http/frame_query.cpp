@@ -37,6 +37,18 @@ std::optional<std::size_t> small_decimal(const std::string& text)
     return std::stoul(text);
 }
 
+/// Query parameter `name` as a whole number from `low` to 999999999 (`what` it counts names it
+/// in the error). \pre req has the parameter. \throw UsageError.
+std::size_t query_number(const httplib::Request& req, const char* name, std::size_t low, const char* what)
+{
+    const std::string text = req.get_param_value(name);
+    const std::optional<std::size_t> value = small_decimal(text);
+    if (!value || *value < low)
+        throw UsageError(std::string("query parameter '") + name + "' must be " + what + " from " + std::to_string(low) +
+                         " to 999999999, got '" + text.substr(0, 16) + "'");
+    return *value;
+}
+
 } // namespace
 
 FrameRequest parse_frame_request(const httplib::Request& req, const std::string& t)
@@ -57,14 +69,20 @@ FrameRequest parse_frame_request(const httplib::Request& req, const std::string&
         r.format = FrameFormat::draco;
     else
         throw UsageError("query parameter 'format' must be draco, ply or obj");
-    if (req.has_param("lod")) {
-        const std::string lod = req.get_param_value("lod");
-        const std::optional<std::size_t> budget = small_decimal(lod);
-        if (!budget || *budget < 1)
-            throw UsageError("query parameter 'lod' must be a triangle budget from 1 to 999999999, got '" + lod.substr(0, 16) + "'");
-        r.lod_triangles = *budget;
-    }
+    if (req.has_param("lod")) r.lod_triangles = query_number(req, "lod", 1, "a triangle budget");
     return r;
+}
+
+std::optional<DetectionPlayhead> parse_detection_playhead(const httplib::Request& req)
+{
+    if (!req.has_param("playhead")) {
+        if (req.has_param("window")) throw UsageError("query parameter 'window' needs 'playhead'");
+        return std::nullopt;
+    }
+    DetectionPlayhead playhead;
+    playhead.frame = query_number(req, "playhead", 0, "a frame number");
+    if (req.has_param("window")) playhead.window = query_number(req, "window", 1, "a frame count");
+    return playhead;
 }
 
 } // namespace stsculpt::server

@@ -1,8 +1,10 @@
 #pragma once
 /// \file frame_query.h
 /// \brief The query of `GET /animations/{id}/frames/{t}` (proto/openapi.yaml, getFrame): the frame
-///        number, `edited`, `attributes`, and the format from `format` or `Accept`.
+///        number, `edited`, `attributes`, and the format from `format` or `Accept`; and the
+///        frames a detection computes first (`PUT .../detection?playhead=`).
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,5 +23,10 @@ std::vector<std::string> parse_attribute_list(const std::string& list);
 /// \throw UsageError naming the parameter that is wrong (`t` not a non-negative integer, `edited`
 ///        not 0 or 1, an unknown attribute or format).
 FrameRequest parse_frame_request(const httplib::Request& req, const std::string& t);
+
+/// The `playhead` and `window` query of `PUT /animations/{id}/detection`: nullopt without
+/// `playhead`; the window defaults to DetectionPlayhead's. \throw UsageError for a value that is
+/// not a non-negative integer (the range is checked against the animation by put_detection).
+std::optional<DetectionPlayhead> parse_detection_playhead(const httplib::Request& req);
 
 } // namespace stsculpt::server

@@ -59,7 +59,7 @@ const std::vector<Route>& routes()
         }},
         {"PUT", "/api/v1/animations/{id}/detection", false,
          [](Services& sv, Context& c) {
-            const json j = sv.put_detection(c.who, c.param(0), c.body());
+            const json j = sv.put_detection(c.who, c.param(0), c.body(), parse_detection_playhead(c.req));
             c.send(j, j.contains("features") ? 200 : 202);
         }},
         {"GET", "/api/v1/animations/{id}/detection", false,

@@ -26,6 +26,19 @@ VertexCountOf vertex_count_of(const Animation& a)
     return [&a](std::size_t t) { return a.frames->frame(t)->mesh->vertex_count(); };
 }
 
+/// The window's frames, nearest to the playhead first (the earlier of two as near).
+std::vector<std::size_t> frames_around(const DetectionPlayhead& playhead, std::size_t frame_count)
+{
+    std::vector<std::size_t> frames;
+    const std::size_t t = playhead.frame;
+    frames.push_back(t);
+    for (std::size_t d = 1; frames.size() < std::min(playhead.window, frame_count); ++d) {
+        if (d <= t) frames.push_back(t - d);
+        if (t + d < frame_count && frames.size() < playhead.window) frames.push_back(t + d);
+    }
+    return frames;
+}
+
 json history_entry_json(const HistoryEntry& e) { return {{"description", e.description}, {"revision", e.revision}}; }
 
 json paste_json(const PasteEdit& e, const std::string& clip_id)
@@ -45,18 +58,57 @@ void Services::announce(Animation& a, std::vector<std::size_t> frames, const std
     a.events_changed.notify_all();
 }
 
-json Services::put_detection(const Principal& p, const std::string& id, const json& body, std::chrono::milliseconds wait)
+json Services::put_detection(const Principal& p, const std::string& id, const json& body,
+                             std::optional<DetectionPlayhead> playhead, std::chrono::milliseconds wait)
 {
     const std::shared_ptr<Animation> a = animation(p, id);
     const DetectionParameters params = api::parse_detection_parameters(body, "detection parameters");
     validate(params);
-    const std::shared_ptr<Job> job = submit(p.name, "detect", [this, a, params](Job& j) {
+    DetectionSchedule schedule;
+    if (playhead) {
+        const std::size_t n = a->frames->frame_count();
+        if (playhead->frame >= n)
+            throw UsageError("query parameter 'playhead' is " + std::to_string(playhead->frame) +
+                             ", out of range: the animation has " + std::to_string(n) + " frames (0-based)");
+        if (playhead->window < 1) throw UsageError("query parameter 'window' must be at least 1");
+        schedule.first_frames = frames_around(*playhead, n);
+    }
+    const std::shared_ptr<Job> job = submit(p.name, "detect", [this, a, params, schedule](Job& j) mutable {
         std::lock_guard dl(a->detect_mutex);
         ensure_detection(*a);
         ProgressControl c{.on_progress = [&j](std::size_t d, std::size_t n) { j.report(double(d) / double(n)); },
                           .cancel = &j.cancel};
         const std::uint64_t aggregations = a->detector->stats().aggregations;
-        a->detector->detect(params, c);
+        // The preview lives while the job runs: cleared on every way out, the commit included
+        // (it equals the result there).
+        struct PreviewEnd {
+            Animation& a;
+            ~PreviewEnd()
+            {
+                std::lock_guard l(a.preview_mutex);
+                a.detection_preview.reset();
+            }
+        } preview_end{*a};
+        if (!schedule.first_frames.empty()) {
+            const CurvatureColorRange range = a->detector->has_result() ? a->detector->color_range() : CurvatureColorRange{};
+            schedule.on_first_frames = [&](std::span<const DetectedFrame> first) {
+                auto preview = std::make_shared<DetectionPreview>(
+                    DetectionPreview{.job = j.id, .frames = {first.begin(), first.end()}, .color_range = range});
+                std::vector<std::size_t> ready;
+                for (const DetectedFrame& f : first) ready.push_back(f.frame);
+                std::sort(ready.begin(), ready.end());
+                {
+                    std::lock_guard l(a->preview_mutex);
+                    a->detection_preview = std::move(preview);
+                }
+                {
+                    std::lock_guard jl(j.mutex);
+                    j.ready_frames = std::move(ready);
+                }
+                j.report(j.progress.load());  // wakes the request and the job's event streams
+            };
+        }
+        a->detector->detect(params, c, schedule);
         std::lock_guard el(a->edit_mutex);
         const json result = api::detection_result_json(*a->detector, a->revision() + 1);
         // The parameters, the strokes a full aggregation folded in (restore_paint's base) and the
@@ -78,10 +130,16 @@ json Services::put_detection(const Principal& p, const std::string& id, const js
         j.end_saved = true;
     }, a->id);
     std::unique_lock lock(job->mutex);
-    job->changed.wait_for(lock, wait, [&] { return job->finished() || shutting_down_; });
+    job->changed.wait_for(lock, wait, [&] { return job->finished() || !job->ready_frames.empty() || shutting_down_; });
+    // A window is worth answering early only when the rest takes a while: a small animation's
+    // whole detection is done within moments, and answers with its result as without a playhead.
+    if (!job->finished() && !job->ready_frames.empty())
+        job->changed.wait_for(lock, std::chrono::milliseconds(50), [&] { return job->finished() || shutting_down_; });
     if (job->state == JobState::done) return job->result;
     if (job->state == JobState::failed && job->exception) std::rethrow_exception(job->exception);
-    return {{"job", job->id}};
+    json answer{{"job", job->id}};
+    if (!job->ready_frames.empty()) answer["ready_frames"] = job->ready_frames;
+    return answer;
 }
 
 json Services::get_detection(const Principal& p, const std::string& id)

@@ -50,14 +50,25 @@ void check_frame_request(const Animation& a, const FrameRequest& r)
         bad("OBJ cannot carry per-vertex attributes: ask for application/ply or Draco");
 }
 
+/// A preview's ETag: the frame's, marked with the detection's job.
+std::string preview_etag(const Animation& a, std::uint64_t revision, const FrameRequest& r, const DetectionPreview& preview)
+{
+    std::string etag = make_etag(a, revision, r);
+    etag.insert(etag.size() - 1, "-preview-" + preview.job);
+    return etag;
+}
+
 } // namespace
 
 std::string Services::frame_etag(const Principal& p, const std::string& id, const FrameRequest& r)
 {
     const std::shared_ptr<Animation> a = animation(p, id);
     check_frame_request(*a, r);
+    // A preview's mark whenever read_frame might answer from it (an edited geometry, which it
+    // does not, only costs that revalidation a 304).
+    const std::shared_ptr<const DetectionPreview> preview = preview_for(*a, r);
     std::lock_guard lock(a->edit_mutex);
-    return make_etag(*a, a->revision(), r);
+    return preview ? preview_etag(*a, a->revision(), r, *preview) : make_etag(*a, a->revision(), r);
 }
 
 namespace {
@@ -110,10 +121,46 @@ bool asks_for(const FrameRequest& r, const char* name)
 
 } // namespace
 
+std::shared_ptr<const DetectionPreview> Services::preview_for(Animation& a, const FrameRequest& r)
+{
+    if (r.attributes.empty() || asks_for(r, "feature")) return nullptr;
+    std::shared_ptr<const DetectionPreview> preview;
+    {
+        std::lock_guard l(a.preview_mutex);
+        preview = a.detection_preview;
+    }
+    if (!preview) return nullptr;
+    const DetectedFrame* f = preview->find(r.t);
+    if (!f || (asks_for(r, "curvature") && !f->diffused)) return nullptr;
+    return preview;
+}
+
+std::optional<EncodedFrame> Services::read_preview_frame(Animation& a, const DetectionPreview& preview, const FrameRequest& r)
+{
+    const DetectedFrame& f = *preview.find(r.t);
+    std::shared_ptr<const TriangleMesh> mesh;
+    EncodedFrame out;
+    {
+        std::lock_guard lock(a.edit_mutex);
+        out.revision = a.revision();
+        out.etag = preview_etag(a, out.revision, r, preview);
+        if (auto hit = cache_->get(out.etag)) return *hit;
+        mesh = r.edited ? a.edits->frame(r.t) : a.frames->frame(r.t)->mesh;
+        const std::shared_ptr<const TriangleMesh> input = a.frames->frame(r.t)->mesh;
+        if (mesh != input && !same_geometry(*mesh, *input)) return std::nullopt;
+    }
+    std::vector<VertexAttribute> attributes =
+        attribute_arrays(r.attributes, f.diffused ? std::span<const float>(*f.diffused) : std::span<const float>(), f.region, {});
+    return encode_frame(std::move(mesh), std::move(attributes), preview.color_range, r, std::move(out));
+}
+
 EncodedFrame Services::read_frame(const Principal& p, const std::string& id, const FrameRequest& r)
 {
     const std::shared_ptr<Animation> a = animation(p, id);
     check_frame_request(*a, r);
+    // While a detection with a playhead runs, its first frames answer without waiting for it.
+    if (const std::shared_ptr<const DetectionPreview> preview = preview_for(*a, r))
+        if (std::optional<EncodedFrame> f = read_preview_frame(*a, *preview, r)) return *f;
     std::shared_ptr<const TriangleMesh> mesh;
     std::vector<VertexAttribute> attributes;
     // An edited frame whose geometry differs from its input frame's: what its own attributes are
@@ -167,6 +214,12 @@ EncodedFrame Services::read_frame(const Principal& p, const std::string& id, con
         const EditedAttributes e = edited_frame_attributes(*mesh, *changed_input, input_features, input_strokes, edited_options);
         attributes = attribute_arrays(r.attributes, e.curvature, e.region, e.feature);
     }
+    return encode_frame(std::move(mesh), std::move(attributes), color_range, r, std::move(out));
+}
+
+EncodedFrame Services::encode_frame(std::shared_ptr<const TriangleMesh> mesh, std::vector<VertexAttribute> attributes,
+                                    const CurvatureColorRange& color_range, const FrameRequest& r, EncodedFrame out)
+{
     if (r.lod_triangles && mesh->face_count() > r.lod_triangles) {
         // The proxy keeps a subset of the frame's vertices, so their attributes carry over as they are.
         MeshProxy proxy = simplify_to_budget(*mesh, {.max_triangles = r.lod_triangles});

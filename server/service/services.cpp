@@ -73,12 +73,14 @@ std::string_view job_state_name(JobState state)
 json Job::json() const
 {
     std::lock_guard lock(mutex);
-    return {{"id", id},
-            {"kind", kind},
-            {"state", std::string(job_state_name(state.load()))},
-            {"progress", progress.load()},
-            {"error", error.empty() ? nlohmann::json(nullptr) : nlohmann::json(error)},
-            {"result", result.is_null() ? nlohmann::json(nullptr) : result}};
+    nlohmann::json j{{"id", id},
+                     {"kind", kind},
+                     {"state", std::string(job_state_name(state.load()))},
+                     {"progress", progress.load()},
+                     {"error", error.empty() ? nlohmann::json(nullptr) : nlohmann::json(error)},
+                     {"result", result.is_null() ? nlohmann::json(nullptr) : result}};
+    if (!ready_frames.empty()) j["ready_frames"] = ready_frames;
+    return j;
 }
 
 void Job::report(double fraction)

@@ -139,6 +139,30 @@ struct PendingDetection {
     std::vector<std::pair<std::uint32_t, std::string>> feature_names;  ///< by feature id
 };
 
+/// The first frames of a detection that runs with a playhead (PUT .../detection?playhead=), served
+/// with their new region and curvature while the other frames are computed.
+struct DetectionPreview {
+    std::string job;  ///< the detection's job id (named in the frames' ETags)
+    std::vector<DetectedFrame> frames;
+    /// The colour range in force when the detection started: it clamps the preview's curvature
+    /// (a beta or lambda change moves it; the job's result has the new one).
+    CurvatureColorRange color_range;
+    /// The frame's entry, or null.
+    const DetectedFrame* find(std::size_t t) const
+    {
+        for (const DetectedFrame& f : frames)
+            if (f.frame == t) return &f;
+        return nullptr;
+    }
+};
+
+/// Where the user looks while a detection runs: the window of frames nearest to `frame` is
+/// computed first and served before the job ends.
+struct DetectionPlayhead {
+    std::size_t frame = 0;
+    std::size_t window = 25;  ///< >= 1; more than the frame count means every frame
+};
+
 /// One loaded animation and everything derived from it.
 struct Animation {
     std::string id;
@@ -158,6 +182,9 @@ struct Animation {
 
     std::mutex detect_mutex;  ///< serialises `detector` and `pending_detection`
     std::optional<PendingDetection> pending_detection;
+    std::mutex preview_mutex;  ///< guards detection_preview (readers do not wait for detect_mutex)
+    /// Set while a detection with a playhead runs, once its first frames are computed.
+    std::shared_ptr<const DetectionPreview> detection_preview;
     std::mutex edit_mutex;  ///< serialises `edits` and everything below
     std::uint64_t detection_revision = 0;  ///< +1 per detection or paint change
     std::uint64_t next_paste = 1;
@@ -235,6 +262,9 @@ struct Job {
     std::string result_content_type;
     std::string result_file_name;
     bool end_saved = false;  ///< the work saved the job's end with its change (guarded by mutex)
+    /// A detection's frames that are served with the new parameters before it ends, ascending
+    /// (guarded by mutex; "ready_frames" in json() when not empty).
+    std::vector<std::size_t> ready_frames;
     mutable std::mutex mutex;  ///< guards error, result, result_path
     std::condition_variable changed;  ///< notified on every progress or state change (SSE)
 
@@ -243,7 +273,7 @@ struct Job {
         const JobState s = state.load();
         return s == JobState::done || s == JobState::failed || s == JobState::cancelled;
     }
-    /// {"id","kind","state","progress","error","result"}.
+    /// {"id","kind","state","progress","error","result"}, and "ready_frames" when set.
     nlohmann::json json() const;
     /// Sets progress and wakes waiters.
     void report(double fraction);
@@ -319,8 +349,13 @@ public:
 
     // ---- detection
     /// Runs detection; returns {"features","revision"} when it finishes within `wait`, else
-    /// {"job"} (the HTTP layer answers 200 or 202).
+    /// {"job"} (the HTTP layer answers 200 or 202). With a playhead, the window's frames are
+    /// computed first and served (read_frame) until the job ends; the answer then comes as soon
+    /// as they are, {"job","ready_frames"}, unless the whole detection ends within 50 ms more.
+    /// \throw UsageError (bad parameters, playhead or window out of range), NotFoundError,
+    ///        ForbiddenError.
     nlohmann::json put_detection(const Principal& p, const std::string& id, const nlohmann::json& body,
+                                 std::optional<DetectionPlayhead> playhead = std::nullopt,
                                  std::chrono::milliseconds wait = std::chrono::milliseconds(3000));
     nlohmann::json get_detection(const Principal& p, const std::string& id);
     nlohmann::json paint(const Principal& p, const std::string& id, const nlohmann::json& body);
@@ -458,6 +493,14 @@ private:
     void save_update(Animation& a, const storage::AnimationUpdate& update);
     /// Makes a saved detection again if there is one. \pre detect_mutex held, a ready.
     void ensure_detection(Animation& a);
+    /// The running detection's preview of frame r.t (DetectionPreview) when it can answer r:
+    /// no feature asked for, the curvature at hand when asked for. Null otherwise.
+    static std::shared_ptr<const DetectionPreview> preview_for(Animation& a, const FrameRequest& r);
+    /// A frame answered from the preview, or nullopt when the frame's geometry was edited.
+    std::optional<EncodedFrame> read_preview_frame(Animation& a, const DetectionPreview& preview, const FrameRequest& r);
+    /// The tail of read_frame: the proxy when asked for, then the encoding; cached under out.etag.
+    EncodedFrame encode_frame(std::shared_ptr<const TriangleMesh> mesh, std::vector<VertexAttribute> attributes,
+                              const CurvatureColorRange& color_range, const FrameRequest& r, EncodedFrame out);
     /// Reads every saved session back (the constructor).
     void restore_sessions();
     /// An animation as saved: frames opened, edits and pending detection installed. `at_start`: a

@@ -4,7 +4,7 @@ memory): makes a long sequence of subdivided splash-flip-64 frames with `stsculp
 subdivided` (hard links, so the disk holds the distinct frames only), starts the server with a
 memory budget, and times load, detection, a copy (the longest feature of at most --clip-frames frames), three pastes, one pass over every frame as the
 browser streams it while playing (level-of-detail proxies of the edited frames) and a gamma-only
-change, sampling the server's resident set all along.
+change at a playhead (the time until its 25 frames are served, then the whole change), sampling the server's resident set all along.
 
     tests/bench/scale_e2e.py --frames 300 --memory-budget 3G [--distinct 4] [--levels 2]
 
@@ -156,7 +156,26 @@ def run(a, source, work):
 
         times = timed("stream", stream)
         report["stream_frame_ms_p50_p99"] = [round(1000 * times[len(times) // 2]), round(1000 * times[int(len(times) * 0.99)])]
-        timed("gamma_change", lambda: wait(*api("PUT", "/animations/%s/detection" % anim, {"gamma": 30})))
+        # The artist looks at the middle of the sequence with the colour map on (the window's
+        # frames with their attributes), then moves the gamma slider: the window around the
+        # playhead is answered first, the rest follows in the background.
+        playhead = a.frames // 2
+        window = [t for t in range(playhead - 12, playhead + 13) if 0 <= t < a.frames]
+        attributes = "attributes=curvature,region,feature&lod=%d" % a.lod
+        timed("look", lambda: [api("GET", "/animations/%s/frames/%d?%s" % (anim, t, attributes), raw=True) for t in window])
+
+        def gamma_change():
+            t0 = time.time()
+            status, body = api("PUT", "/animations/%s/detection?playhead=%d" % (anim, playhead), {"gamma": 30})
+            report["gamma_window_ready_ms"] = round(1000 * (time.time() - t0))
+            report["gamma_window_frames"] = len(body.get("ready_frames", []))
+            if body.get("ready_frames"):
+                t1 = time.time()
+                api("GET", "/animations/%s/frames/%d?attributes=curvature,region&lod=%d" % (anim, playhead, a.lod), raw=True)
+                report["gamma_window_frame_ms"] = round(1000 * (time.time() - t1))
+            return wait(status, body)
+
+        timed("gamma_change", gamma_change)
         _, memory = api("GET", "/memory")
         report["memory_parts"] = {k: v.get("bytes") for k, v in memory["parts"].items() if isinstance(v, dict)}
     finally:

@@ -191,6 +191,17 @@ test("a full workflow answers as openapi.yaml documents it", { timeout: 600000 }
   assert.ok(detected.status === 200 || detected.status === 202, `detection: ${detected.status}`);
   if (detected.status === 202) await until("detection", async () => (await call("GET", `/jobs/${detected.body.job}`)).body.state === "done");
   assert.equal((await call("GET", `/animations/${id}/detection`)).body.detected, true);
+  // With a playhead: the answer and the job as documented (ready_frames), then the same
+  // parameters again.
+  const previewed = await call("PUT", `/animations/${id}/detection?playhead=17&window=3`, { body: { ...params, gamma: 30 } });
+  assert.ok(previewed.status === 200 || previewed.status === 202, `detection with a playhead: ${previewed.status}`);
+  if (previewed.status === 202) {
+    await until("detection with a playhead", async () => (await call("GET", `/jobs/${previewed.body.job}`)).body.state === "done");
+    assert.deepEqual((await call("GET", `/jobs/${previewed.body.job}`)).body.ready_frames, [16, 17, 18]);
+  }
+  expect(await call("PUT", `/animations/${id}/detection?playhead=100000`, { body: params }), 400, "a playhead past the end");
+  const again = await call("PUT", `/animations/${id}/detection`, { body: params });
+  if (again.status === 202) await until("detection", async () => (await call("GET", `/jobs/${again.body.job}`)).body.state === "done");
   const attributed = await call("GET", `/animations/${id}/frames/17?attributes=curvature,region,feature`);
   assert.match(attributed.headers.get("x-attributes"), /^curvature:1:float32q\d+,region:1:uint8,feature:1:int16$/);
   expect(await call("GET", `/animations/${id}/frames/17?attributes=colour`), 400);

@@ -161,6 +161,42 @@ TEST(DetectionBudget, ABudgetOfZeroKeepsOnlyTheResults)
     EXPECT_EQ(big.cached_bytes(), frame_bytes);
 }
 
+TEST(DetectionBudget, TheGeometryPiecesGoFirstSoEveryFrameKeepsItsDiffusedCurvature)
+{
+    // Room for every frame's diffused curvature (4 bytes per vertex) and less than one frame's
+    // geometry pieces (about 36 bytes per vertex).
+    constexpr std::size_t frames = 8, vertices = 41 * 41, diffused_bytes = frames * vertices * sizeof(float);
+    FrameStore small_store("bumps", two_bumps(frames)), big_store("bumps", two_bumps(frames));
+    FeatureDetector small(small_store), big(big_store);
+    small.set_cache_budget(diffused_bytes + 1000);
+    small.detect(parameters());
+    big.detect(parameters());
+    EXPECT_EQ(small.cached_bytes(), diffused_bytes) << "each frame keeps its diffused curvature and nothing else";
+    std::vector<std::shared_ptr<const std::vector<float>>> before;
+    for (std::size_t t = 0; t < frames; ++t) before.push_back(small.diffused_curvature(t));
+    EXPECT_EQ(small.cached_bytes(), diffused_bytes) << "reading it computes nothing";
+
+    // A gamma change starts from the kept curvature: the adjacency comes again, not the diffusion.
+    DetectionParameters p = parameters();
+    p.gamma = 12.0f;
+    const DetectorStats stats = small.stats();
+    small.detect(p);
+    big.detect(p);
+    EXPECT_EQ(small.stats().refilled_frames - stats.refilled_frames, frames);
+    for (std::size_t t = 0; t < frames; ++t) EXPECT_EQ(small.diffused_curvature(t).get(), before[t].get()) << t;
+    EXPECT_EQ(small.cached_bytes(), diffused_bytes);
+    // A frame being read keeps all of its pieces, past the budget.
+    const std::size_t frame_bytes = big.cached_bytes() / frames;
+    expect_same_answers(small, big, big_store, diffused_bytes + frame_bytes);
+
+    // A beta change needs the raw curvature, released with the geometry: computed again, right.
+    p.beta = 3;
+    small.detect(p);
+    big.detect(p);
+    EXPECT_LE(small.cached_bytes(), small.cache_budget());
+    expect_same_answers(small, big, big_store, diffused_bytes + frame_bytes);
+}
+
 TEST(DetectionBudget, ThreadsReadingReleasedPiecesAtOnceGetTheRightOnes)
 {
     // As copy's workers do: several threads ask for different frames' adjacency and curvature

@@ -251,6 +251,64 @@ TEST(Detection, ProgressReachesTheEnd)
     EXPECT_EQ(last_done, last_total);
 }
 
+TEST(Detection, ScheduledFirstFramesAreHandedOutBeforeTheOthersWithTheirNewRegions)
+{
+    FrameStore store("bump", moving_bump(8));
+    FeatureDetector detector(store);
+    DetectionParameters p = bump_parameters();
+    detector.detect(p);
+    const std::size_t members_before = member_count(detector.region(5));
+
+    // A gamma change, the playhead on frame 5: frames 5, 4 and 6 first (5 again is a repeat).
+    p.gamma = 20.0f;
+    std::size_t steps = 0, steps_at_callback = 0, callbacks = 0;
+    std::vector<DetectedFrame> handed;
+    detector.detect(p, {.on_progress = [&](std::size_t, std::size_t) { ++steps; }, .threads = 1},
+                    {.first_frames = {5, 4, 6, 5}, .on_first_frames = [&](std::span<const DetectedFrame> f) {
+                         steps_at_callback = steps;
+                         ++callbacks;
+                         handed.assign(f.begin(), f.end());
+                     }});
+    EXPECT_EQ(callbacks, 1u);
+    EXPECT_EQ(steps_at_callback, 3u) << "the other frames ran before the first ones were handed out";
+    EXPECT_EQ(steps, 9u);
+    ASSERT_EQ(handed.size(), 3u);
+    EXPECT_EQ(handed[0].frame, 5u);
+    EXPECT_EQ(handed[1].frame, 4u);
+    EXPECT_EQ(handed[2].frame, 6u);
+
+    // What was handed out is the new detection's, and the order changed nothing: a detector that
+    // ran the same parameters in plain order gives the same regions, components and features.
+    FeatureDetector plain(store);
+    plain.detect(p);
+    for (const DetectedFrame& f : handed) {
+        EXPECT_TRUE(f.region == plain.region(f.frame)) << "frame " << f.frame;
+        ASSERT_TRUE(f.diffused);
+        EXPECT_TRUE(*f.diffused == *plain.diffused_curvature(f.frame)) << "frame " << f.frame;
+    }
+    EXPECT_LT(member_count(handed[0].region), members_before);  // the higher threshold, already
+    for (std::size_t t = 0; t < store.frame_count(); ++t) EXPECT_TRUE(detector.components(t) == plain.components(t)) << t;
+    ASSERT_EQ(detector.features().size(), plain.features().size());
+    for (std::size_t i = 0; i < plain.features().size(); ++i) {
+        EXPECT_EQ(detector.features()[i].start, plain.features()[i].start);
+        EXPECT_EQ(detector.features()[i].end, plain.features()[i].end);
+    }
+
+    // Nothing to recompute: the first frames are still handed out, with the regions in force.
+    handed.clear();
+    const DetectorStats before = detector.stats();
+    detector.detect(p, {}, {.first_frames = {7}, .on_first_frames = [&](std::span<const DetectedFrame> f) { handed.assign(f.begin(), f.end()); }});
+    EXPECT_EQ(detector.stats().region_frames, before.region_frames);
+    ASSERT_EQ(handed.size(), 1u);
+    EXPECT_TRUE(handed[0].region == detector.region(7));
+
+    // A first frame out of range is refused before any work; the result stays.
+    p.gamma = 30.0f;
+    EXPECT_THROW(detector.detect(p, {}, {.first_frames = {8}}), NotFoundError);
+    EXPECT_EQ(detector.parameters().gamma, 20.0f);
+    EXPECT_EQ(detector.stats().region_frames, before.region_frames);
+}
+
 TEST(Detection, CancelledMidRunKeepsThePreviousResult)
 {
     FrameStore store("bump", moving_bump(4));

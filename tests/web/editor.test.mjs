@@ -169,6 +169,29 @@ test('overlapping detections apply only the newest result', async () => {
 	assert.equal(server.calls.filter((c) => c.key === 'GET /animations/a1/features').length, 1, 'the stale result is dropped');
 });
 
+test('a detection is sent with the playhead, and the frames the server has first are shown before the job ends', async () => {
+	const routes = {
+		'PUT /animations/a1/detection': () => [202, { job: 'j1', ready_frames: [2, 3, 4] }],
+		'GET /animations/a1/features': () => [200, []],
+	};
+	const server = fakeServer(routes);
+	const editor = new Editor(new Api({ token: 'T', fetch: server.fetch }));
+	editor.animationId = 'a1';
+	editor.frame = 3;
+	const order = [];
+	editor.signals.detectionPreviewed.add((frames) => order.push(['previewed', frames]));
+	editor.api.followJob = async (id, onProgress) => {
+		order.push(['following', id]);
+		onProgress({ id, state: 'running', progress: 0.5, ready_frames: [2, 3, 4] });
+		return { id, state: 'done', result: { features: 0, revision: 9 } };
+	};
+	await editor.setDetection({ gamma: 30 });
+	const put = server.calls.find((c) => c.key === 'PUT /animations/a1/detection');
+	assert.equal(put.query.get('playhead'), '3');
+	assert.deepEqual(order, [['previewed', [2, 3, 4]], ['following', 'j1']], 'previewed once, before the job is followed');
+	assert.equal(editor.revision, 9);
+});
+
 test('the colour range comes from GET .../detection, then from each detection result; it never goes back as a parameter', async () => {
 	const first = { signed: [-12, 30], magnitude: [0.2, 31], samples: 100 };
 	const second = { signed: [-8, 20], magnitude: [0.1, 21], samples: 100 };

@@ -39,6 +39,7 @@ export class FrameCache {
 		s.selectionChanged.add(() => this.recolorAll());
 		s.featuresChanged.add(() => this.recolorAll());
 		s.detectionChanged.add(() => this.recolorAll());
+		s.detectionPreviewed.add((frames) => this.preview(frames));
 		s.displayChanged.add(() => this.displayChanged());
 	}
 
@@ -96,6 +97,21 @@ export class FrameCache {
 		this.update();
 	}
 
+	/**
+	 * A detection's first frames, served while it runs: held ones are fetched again without the
+	 * feature labels, which wait for the whole detection. Lacking them, they count as stale, so
+	 * the labels come with the next fetch, which the server answers when the detection is done.
+	 */
+	preview(frames) {
+		const shown = frameAttributes(this.editor.display, this.editor.detected).filter((name) => name !== 'feature');
+		if (!shown.length) return;
+		for (const t of frames) {
+			if (!this.entries.has(t)) continue;
+			this.inFlight.get(t)?.abort();
+			this.fetch(t, shown);
+		}
+	}
+
 	update() {
 		const editor = this.editor;
 		if (!editor.animationId || editor.frames === 0) return;
@@ -120,14 +136,15 @@ export class FrameCache {
 		if (plan.drop.length) editor.signals.cacheChanged.dispatch();
 	}
 
-	async fetch(t) {
+	/** Fetches frame t with the attributes `asked` for (by default those the display shows). */
+	async fetch(t, asked = undefined) {
 		const editor = this.editor;
 		const controller = new AbortController();
 		this.inFlight.set(t, controller);
 		const epoch = this.epoch;
 		const lod = frameDetail({ moving: editor.moving(), faces: editor.animation?.frame_info?.[t]?.faces ?? 0, lodTriangles: this.lodTriangles });
 		try {
-			const res = await this.request(t, controller.signal, lod);
+			const res = await this.request(t, controller.signal, lod, asked);
 			const header = res.headers.get('X-Attributes') ?? '';
 			const attributes = parseAttributesHeader(header).map((e) => e.name);
 			const revision = Number(res.headers.get('X-Revision') ?? 0);
@@ -162,9 +179,9 @@ export class FrameCache {
 	 * surface, feature labels where the geometry is unchanged), so pasted and cut frames are
 	 * drawn with the colour map and highlight too; a 409 here is an error like any other.
 	 */
-	request(t, signal, lod = 0) {
+	request(t, signal, lod = 0, attributes = frameAttributes(this.editor.display, this.editor.detected)) {
 		const editor = this.editor;
-		return editor.api.frame(editor.animationId, t, frameAttributes(editor.display, editor.detected), { signal, lod });
+		return editor.api.frame(editor.animationId, t, attributes, { signal, lod });
 	}
 
 	/**

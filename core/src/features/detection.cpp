@@ -23,6 +23,14 @@ using detail::RegionKey;
 
 namespace {
 
+/// The region the labels hold: every member of the region is in a component (segmentation.h).
+VertexMask region_mask(const CompactLabels& labels)
+{
+    VertexMask region(labels.size(), 0);
+    labels.for_each_member([&](std::size_t v, std::int32_t) { region[v] = 1; });
+    return region;
+}
+
 /// Every stride-th value of `diffused`, with the stride that keeps at most `quota` of them.
 std::vector<float> color_sample(std::span<const float> diffused, std::size_t quota)
 {
@@ -180,7 +188,7 @@ struct FeatureDetector::State {
     void refill(FrameResult& r, const TriangleMesh& mesh, bool geometry, bool diffusion)
     {
         bool refilled = false;
-        if ((geometry || diffusion) && !r.adjacency) {
+        if ((geometry || (diffusion && !r.diffused)) && !r.adjacency) {
             r.adjacency = std::make_shared<const VertexAdjacency>(vertex_adjacency(mesh));
             refilled = true;
         }
@@ -220,7 +228,7 @@ struct FeatureDetector::State {
         result(t);
         FrameResult& r = frames[t];
         const auto missing = [&](const FrameResult& x) {
-            return ((geometry || diffusion) && !x.adjacency) || (geometry && !x.wall_band) || (diffusion && !x.diffused);
+            return (geometry && (!x.adjacency || !x.wall_band)) || (diffusion && !x.diffused);
         };
         std::unique_lock lock(cache_mutex);
         if (missing(r)) {
@@ -257,8 +265,10 @@ struct FeatureDetector::State {
         published_result_bytes = results;
     }
 
-    /// Releases cached pieces, least recently used frame first, until they fit the budget; never
-    /// those of frame `keep`. Returns what the cached pieces take then.
+    /// Releases cached pieces until they fit the budget, never those of frame `keep`: first the
+    /// geometry pieces, least recently used frame first, then the diffused curvature in the same
+    /// order. The diffused curvature is a tenth of a frame's pieces, and a frame that keeps it costs
+    /// a gamma change its adjacency and wall band only. Returns what the pieces take then.
     std::size_t trim(std::size_t keep = std::numeric_limits<std::size_t>::max())
     {
         const std::size_t budget = cache_budget.load();
@@ -268,6 +278,11 @@ struct FeatureDetector::State {
         for (std::size_t t = 0; t < frames.size(); ++t)
             if (t != keep && frames[t].cached_bytes() > 0) order.push_back(t);
         std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return frames[a].last_use < frames[b].last_use; });
+        for (std::size_t t : order) {
+            if (bytes <= budget) break;
+            bytes -= frames[t].geometry_bytes();
+            frames[t].release_geometry();
+        }
         for (std::size_t t : order) {
             if (bytes <= budget) break;
             bytes -= frames[t].cached_bytes();
@@ -298,11 +313,26 @@ FeatureDetector::FeatureDetector(FrameStore& frames) : state_(std::make_unique<S
 
 FeatureDetector::~FeatureDetector() = default;
 
-void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl& control)
+void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl& control, const DetectionSchedule& schedule)
 {
     validate(p);
     State& s = *state_;
     const std::size_t n = s.store.frame_count();
+    // The pass's order: the schedule's first frames (repeats dropped), then the others in order.
+    std::vector<std::size_t> order;
+    order.reserve(n);
+    std::vector<std::uint8_t> placed(n, 0);
+    for (const std::size_t t : schedule.first_frames) {
+        if (t >= n)
+            throw NotFoundError("detection: first frame " + std::to_string(t) + " is out of range: the animation has " +
+                                std::to_string(n) + " frames");
+        if (!placed[t]) order.push_back(t), placed[t] = 1;
+    }
+    const std::size_t first_count = order.size();
+    for (std::size_t t = 0; t < n; ++t)
+        if (!placed[t]) order.push_back(t);
+    // What on_first_frames is given, filled by the pass over the first frames.
+    std::vector<DetectedFrame> first(first_count);
     std::vector<FrameResult> next = s.frames;
     next.resize(n);
     std::vector<FrameFeatures> next_features = s.frame_features;
@@ -343,57 +373,68 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
     std::vector<std::uint8_t> new_raw(n, 0);
     std::vector<std::uint8_t> rediffused(n, 0);
     std::vector<std::uint8_t> region_changed(n, 0);
-    std::atomic<std::size_t> pass_bytes = 0;
+    // What the frames' pieces in `next` take, each frame counted by what it keeps once done.
+    std::size_t pass_bytes = 0;
+    std::mutex pass_mutex;
     const std::size_t budget = s.cache_budget.load();
     for (const FrameResult& r : next) pass_bytes += r.cached_bytes();
     const std::size_t quota = std::max<std::size_t>(1, ColorRangeOptions{}.max_samples / std::max<std::size_t>(n, 1));
-    parallel_for(
-        n,
-        [&](std::size_t t) {
-            FrameResult& r = next[t];
-            // The current result's copy of the pieces goes now rather than at the commit, so that
-            // old and new pieces do not take twice the budget; a cancelled run leaves that frame
-            // to compute them again when they are next read.
-            if (budget != std::numeric_limits<std::size_t>::max() && t < s.frames.size()) s.frames[t].release_cached();
-            const std::size_t bytes_before = r.cached_bytes();
-            std::shared_ptr<const Frame> frame = r.computed ? s.store.resident_frame(t) : s.store.frame(t);
-            if (frame && (!r.computed || frame->revision != r.revision)) {
-                const TriangleMesh& mesh = *frame->mesh;
-                r.adjacency = std::make_shared<const VertexAdjacency>(vertex_adjacency(mesh));
-                r.raw = std::make_shared<const std::vector<float>>(vertex_curvature(mesh, {.length_scale = l}));
-                r.wall_band = std::make_shared<const VertexMask>(domain_wall_band(mesh, domain));
-                r.revision = frame->revision;
-                r.computed = true;
-                new_raw[t] = 1;
-                s.count(&DetectorStats::curvature_frames);
-            }
-            const bool diffuse = new_raw[t] || !r.diffused_with(p);
-            const RegionKey key{p.gamma, p.threshold_mode, p.morphology, s.strokes[t].size()};
-            const bool region = diffuse || !r.components || !(r.region_key == key);
-            if (!region) return;
-            // A frame that is not resident was never replaced, so it loads at r.revision.
-            if (!frame) frame = s.store.frame(t);
-            if (diffuse) {
-                r.diffused.reset();
-                r.diffused_beta = p.beta;
-                r.diffused_lambda = p.lambda;
-            }
-            s.refill(r, *frame->mesh, true, true);
-            if (diffuse) {
-                r.color_sample = std::make_shared<const std::vector<float>>(color_sample(*r.diffused, quota));
-                rediffused[t] = 1;
-                s.count(&DetectorStats::diffusion_frames);
-            }
-            s.compute_region(r, *frame, p, s.strokes[t], next_features[t]);
-            region_changed[t] = 1;
-            const std::size_t bytes = r.cached_bytes();
-            if (pass_bytes.fetch_add(bytes) + bytes - bytes_before > budget) {
-                r.release_cached();
-                pass_bytes -= bytes;
-            }
-            pass_bytes -= bytes_before;
-        },
-        pass_control);
+    // `slot`: where the frame's DetectedFrame goes in `first`, or null.
+    auto pass = [&](std::size_t t, DetectedFrame* slot) {
+        FrameResult& r = next[t];
+        // The current result's copy of the pieces goes now rather than at the commit, so that
+        // old and new pieces do not take twice the budget; a cancelled run leaves that frame
+        // to compute them again when they are next read.
+        if (budget != std::numeric_limits<std::size_t>::max() && t < s.frames.size()) s.frames[t].release_cached();
+        const std::size_t bytes_before = r.cached_bytes();
+        std::shared_ptr<const Frame> frame = r.computed ? s.store.resident_frame(t) : s.store.frame(t);
+        if (frame && (!r.computed || frame->revision != r.revision)) {
+            const TriangleMesh& mesh = *frame->mesh;
+            r.adjacency = std::make_shared<const VertexAdjacency>(vertex_adjacency(mesh));
+            r.raw = std::make_shared<const std::vector<float>>(vertex_curvature(mesh, {.length_scale = l}));
+            r.wall_band = std::make_shared<const VertexMask>(domain_wall_band(mesh, domain));
+            r.revision = frame->revision;
+            r.computed = true;
+            new_raw[t] = 1;
+            s.count(&DetectorStats::curvature_frames);
+        }
+        const bool diffuse = new_raw[t] || !r.diffused_with(p);
+        const RegionKey key{p.gamma, p.threshold_mode, p.morphology, s.strokes[t].size()};
+        const bool region = diffuse || !r.components || !(r.region_key == key);
+        if (!region) {
+            if (slot) *slot = {t, region_mask(*r.components), r.diffused};
+            return;
+        }
+        // A frame that is not resident was never replaced, so it loads at r.revision.
+        if (!frame) frame = s.store.frame(t);
+        if (diffuse) {
+            r.diffused.reset();
+            r.diffused_beta = p.beta;
+            r.diffused_lambda = p.lambda;
+        }
+        s.refill(r, *frame->mesh, true, true);
+        if (diffuse) {
+            r.color_sample = std::make_shared<const std::vector<float>>(color_sample(*r.diffused, quota));
+            rediffused[t] = 1;
+            s.count(&DetectorStats::diffusion_frames);
+        }
+        s.compute_region(r, *frame, p, s.strokes[t], next_features[t]);
+        region_changed[t] = 1;
+        if (slot) *slot = {t, region_mask(*r.components), r.diffused};
+        // Past the budget, the geometry pieces go first, as in trim(). Frames still being worked
+        // on count what they held before, so that they do not crowd out this one's.
+        std::lock_guard lock(pass_mutex);
+        const std::size_t others = pass_bytes - bytes_before;
+        if (others + r.cached_bytes() > budget) r.release_geometry();
+        if (others + r.cached_bytes() > budget) r.release_cached();
+        pass_bytes = others + r.cached_bytes();
+    };
+    if (first_count) {
+        parallel_for(first_count, [&](std::size_t i) { pass(order[i], &first[i]); }, pass_control);
+        if (schedule.on_first_frames) schedule.on_first_frames(first);
+        first.clear();
+    }
+    parallel_for(n - first_count, [&](std::size_t i) { pass(order[first_count + i], nullptr); }, pass_control);
 
     const bool any_region_changed = std::any_of(region_changed.begin(), region_changed.end(), [](auto c) { return c; });
     const AggregationOptions& a = p.aggregation;
@@ -531,11 +572,7 @@ std::shared_ptr<const std::vector<float>> FeatureDetector::diffused_curvature(st
 }
 VertexMask FeatureDetector::region(std::size_t t) const
 {
-    // Every member of the region is in a component (segmentation.h), so the labels hold it.
-    const CompactLabels& labels = *state_->result(t).components;
-    VertexMask region(labels.size(), 0);
-    labels.for_each_member([&](std::size_t v, std::int32_t) { region[v] = 1; });
-    return region;
+    return region_mask(*state_->result(t).components);
 }
 std::vector<std::int32_t> FeatureDetector::components(std::size_t t) const
 {

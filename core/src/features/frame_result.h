@@ -72,13 +72,22 @@ struct FrameResult {
         if (color_sample) bytes += color_sample->capacity() * sizeof(float);
         return bytes;
     }
-    void release_cached()
+    /// What release_geometry() frees.
+    std::size_t geometry_bytes() const { return cached_bytes() - (diffused ? diffused->capacity() * sizeof(float) : 0); }
+    /// Releases the pieces made from the geometry alone (adjacency, wall band, raw curvature, pick
+    /// boxes: about 36 bytes per vertex) and keeps the diffused curvature (4), which the colour
+    /// map reads and a gamma change starts from.
+    void release_geometry()
     {
         adjacency.reset();
         wall_band.reset();
         raw.reset();
-        diffused.reset();
         pick_boxes.reset();
+    }
+    void release_cached()
+    {
+        release_geometry();
+        diffused.reset();
     }
     bool diffused_with(const DetectionParameters& p) const
     {

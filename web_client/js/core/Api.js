@@ -101,7 +101,10 @@ export class Api {
 	}
 
 	getDetection(id) { return this.get(`/animations/${id}/detection`, { action: 'read the detection' }); }
-	putDetection(id, parameters) { return this.put(`/animations/${id}/detection`, parameters, { action: 'detect features' }); }
+	/** With a playhead, the frames around it are computed first and served before the job ends. */
+	putDetection(id, parameters, playhead) {
+		return this.put(`/animations/${id}/detection`, parameters, { action: 'detect features', query: playhead === undefined ? undefined : { playhead } });
+	}
 	paint(id, stroke) { return this.post(`/animations/${id}/paint`, stroke, { action: 'paint' }); }
 	/** Most salient first; noise included (the list folds it), the boundary only when asked for. */
 	features(id, includeBoundary = false) {

@@ -140,16 +140,28 @@ export class Editor {
 	// ---- detection (not undoable on the server: the parameters are state, not edits)
 	/**
 	 * Sets the detection parameters and re-detects. Calls that overlap (a slider moving) are
-	 * resolved in order: only the latest one's result is applied.
+	 * resolved in order: only the latest one's result is applied. The frames around the playhead
+	 * come first: once the server has them (`ready_frames`), they are shown with the new region
+	 * while the rest of the sequence is detected.
 	 */
 	async setDetection(parameters) {
 		const serial = ++this.detectionSerial;
 		this.detection = { ...this.detection, ...parameters };
 		this.signals.detectionChanged.dispatch(this.detection);
 		const body = pickDetectionFields(this.detection);
-		let result = await this.api.putDetection(this.animationId, body);
+		let result = await this.api.putDetection(this.animationId, body, this.frame);
 		if (result && result.job && result.revision === undefined) {
-			const job = await this.api.followJob(result.job, (j) => this.progress('detect features', j), 'detect features');
+			let previewed = false;
+			const preview = (frames) => {
+				if (previewed || !frames || serial !== this.detectionSerial) return;
+				previewed = true;
+				this.signals.detectionPreviewed.dispatch(frames);
+			};
+			preview(result.ready_frames);
+			const job = await this.api.followJob(result.job, (j) => {
+				this.progress('detect features', j);
+				preview(j.ready_frames);
+			}, 'detect features');
 			result = job.result;
 		}
 		if (serial !== this.detectionSerial) return;

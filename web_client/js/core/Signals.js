@@ -40,6 +40,7 @@ export const SIGNAL_NAMES = [
 	'cacheChanged', // ()
 	'revisionChanged', // ({revision, frames, description})
 	'detectionChanged', // (parameters)
+	'detectionPreviewed', // (frames: served with the new parameters while the detection runs)
 	'featuresChanged', // (features)
 	'selectionChanged', // (featureIds)
 	'displayChanged', // (display settings)

@@ -32,8 +32,12 @@
 /// Memory: per frame, the result (the component labels, which hold the region: a bit per vertex
 /// and 2 bytes per member of the region, and a colour sample) is always kept; what it was computed
 /// from (adjacency, wall band, raw and diffused curvature, pick boxes: about 40 bytes per vertex)
-/// is a cache under set_cache_budget(). The budget holds during detect() too. A released piece is computed again from the frame's geometry when it is
-/// next needed: a gamma change then costs a frame its adjacency, curvature and diffusion again.
+/// is a cache under set_cache_budget(). The budget holds during detect() too. Past it, the pieces
+/// made from the geometry alone go first (least recently used frame first), then the diffused
+/// curvature (4 bytes per vertex), which the colour map reads and a gamma change starts from. A
+/// released piece is computed again from the frame's geometry when it is next needed: a gamma
+/// change costs a frame that kept its diffused curvature the adjacency again, and one that did
+/// not its curvature and diffusion too.
 ///
 /// Not thread-safe, but for set_cache_budget(), cache_budget(), cached_bytes() and result_bytes(),
 /// and adjacency() and diffused_curvature() among themselves: callers serialise calls on one
@@ -42,6 +46,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -110,6 +115,29 @@ struct DetectorStats {
     std::uint64_t refilled_frames = 0;
 };
 
+/// One frame's new region, handed out before the whole detection is done (DetectionSchedule).
+struct DetectedFrame {
+    std::size_t frame = 0;
+    VertexMask region;  ///< R^t with the new parameters: what region() gives once detect() returns
+    /// The frame's diffused curvature with the new parameters, or null when the frame needed no
+    /// new region and the cache budget had released it.
+    std::shared_ptr<const std::vector<float>> diffused;
+};
+
+/// The order of detect()'s per-frame pass, for an editor that shows a change at the playhead
+/// first: the first frames are computed before the others, and on_first_frames hears of them
+/// while the rest is computed.
+struct DetectionSchedule {
+    /// Frames to compute first, in this order (for example the playhead, then its neighbours
+    /// nearest first). Repeats are ignored.
+    std::vector<std::size_t> first_frames;
+    /// Called once, on the thread that called detect(), when every first frame's region is
+    /// computed and before the other frames are: one DetectedFrame per first frame, in order. Not
+    /// called when first_frames is empty or the run is cancelled before. What it throws ends the
+    /// run as any error does.
+    std::function<void(std::span<const DetectedFrame>)> on_first_frames;
+};
+
 /// What a click hit.
 struct PickResult {
     std::optional<std::uint32_t> vertex;  ///< the picked vertex (for a ray: the hit triangle's nearest corner)
@@ -127,9 +155,11 @@ public:
     /// Brings the result up to date with `parameters` and the frames' current revisions, doing
     /// only the work the change needs (see the file comment).
     /// Progress counts one step per frame, then one for aggregation: total frame_count() + 1.
-    /// \throw UsageError (invalid parameters), errors of the frame readers, CancelledError; the
-    ///        previous result stays in place on any throw.
-    void detect(const DetectionParameters& parameters, const ProgressControl& control = {});
+    /// `schedule` orders the per-frame pass (the result does not depend on it).
+    /// \throw UsageError (invalid parameters), NotFoundError (a first frame out of range), errors of
+    ///        the frame readers, CancelledError; the previous result stays in place on any throw.
+    void detect(const DetectionParameters& parameters, const ProgressControl& control = {},
+                const DetectionSchedule& schedule = {});
 
     /// Adds a stroke to frame t and updates that frame and its links.
     /// \pre detect() has completed. \throw UsageError (bad stroke, no detection yet, or frame t
