@@ -91,7 +91,8 @@ json Services::put_detection(const Principal& p, const std::string& id, const js
         } preview_end{*a};
         if (!schedule.first_frames.empty()) {
             const CurvatureColorRange range = a->detector->has_result() ? a->detector->color_range() : CurvatureColorRange{};
-            schedule.on_first_frames = [&](std::span<const DetectedFrame> first) {
+            // `range` by value: the callback runs after this block, inside detect().
+            schedule.on_first_frames = [&j, &a, range](std::span<const DetectedFrame> first) {
                 auto preview = std::make_shared<DetectionPreview>(
                     DetectionPreview{.job = j.id, .frames = {first.begin(), first.end()}, .color_range = range});
                 std::vector<std::size_t> ready;

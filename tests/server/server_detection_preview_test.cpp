@@ -40,7 +40,7 @@ TEST(ServerDetectionPreview, TheWindowIsServedBeforeTheJobEndsAndEqualsTheResult
     ASSERT_EQ(started.status, 202) << started.raw;
     const std::string job = started.body.value("job", "");
     ASSERT_FALSE(job.empty()) << started.raw;
-    EXPECT_EQ(started.body["ready_frames"], json::array({t})) << started.raw;
+    EXPECT_EQ(started.body.value("ready_frames", json()), json::array({t})) << started.raw;
 
     // The window's frame, now: the preview's ETag (so a revalidation of the old bytes is no 304).
     const Reply preview = get(*c, frame_path(id, t, attrs), {{"If-None-Match", etag_of(before)}});
@@ -51,7 +51,7 @@ TEST(ServerDetectionPreview, TheWindowIsServedBeforeTheJobEndsAndEqualsTheResult
     EXPECT_EQ(job_now.body.value("state", ""), "running") << "the job ended before the preview was read; the test's "
                                                              "margin is gone: "
                                                           << job_now.raw;
-    EXPECT_EQ(job_now.body["ready_frames"], json::array({t})) << job_now.raw;
+    EXPECT_EQ(job_now.body.value("ready_frames", json()), json::array({t})) << job_now.raw;
 
     // Frame t's labels and another frame need the whole detection: they wait for it.
     const Reply labels = get(*c, frame_path(id, t, "attributes=region,feature&format=ply&edited=0"));
@@ -95,16 +95,16 @@ TEST(ServerDetectionPreview, WholeWindowsNearestFirstAndBadPlayheadsAreRefused)
         expect_problem(put(*c, path + "?" + bad, json{{"gamma", 40}}), 400, bad);
     EXPECT_EQ(get(*c, path).body, in_force) << "a refused playhead changed the detection";
 
-    // A window at the end of the sequence takes the frames nearest to it: the last 25. (2000
-    // diffusion steps make the 5 frames outside it take longer than the answer waits for them.)
-    const Reply r = put(*c, path + "?playhead=29", json{{"beta", 2000}, {"gamma", 40}});
+    // A window at the end of the sequence takes the frames nearest to it: the last three. (2000
+    // diffusion steps make the 27 frames outside it take far longer than the answer waits for
+    // them, and the three take well under the request's wait, in a sanitizer build too.)
+    const Reply r = put(*c, path + "?playhead=29&window=3", json{{"beta", 2000}, {"gamma", 40}});
     ASSERT_EQ(r.status, 202) << r.raw;
-    json expected = json::array();
-    for (int f = 5; f < 30; ++f) expected.push_back(f);
-    EXPECT_EQ(r.body["ready_frames"], expected);
-    const json job = wait_job(*c, r.body["job"]);
-    ASSERT_EQ(job["state"], "done");
-    EXPECT_EQ(job["ready_frames"], expected);
+    const json expected = json::array({27, 28, 29});
+    EXPECT_EQ(r.body.value("ready_frames", json()), expected) << r.raw;
+    const json job = wait_job(*c, r.body.value("job", ""));
+    ASSERT_EQ(job.value("state", ""), "done");
+    EXPECT_EQ(job.value("ready_frames", json()), expected);
 
     // A gamma-only change, whose rest ends within moments, answers with the result, as without a
     // playhead.
