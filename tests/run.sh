@@ -44,10 +44,12 @@ if [[ " $stages " == *" tsan "* ]]; then
   stage tsan
   source "$supp/env.sh"
   "$supp/build.sh" tsan --target server_tests core_tests
-  # The concurrent suites: the server's flow, concurrency, routes and 64-client load; the frame
-  # store's concurrent readers; the parallel detection and its cache's concurrent readers.
+  # The concurrent suites: the server's flow, concurrency, routes and 64-client load, and frames
+  # read while a detection runs; the frame store's concurrent readers; the parallel detection and
+  # its cache's concurrent readers.
   "$root/build-tsan/tests/server_tests" --gtest_filter="$(printf '%s.*:' ServerConcurrency ServerFlow ServerPastes \
-    ServerProject ServerAnimations ServerAuth ServerFlags ServerProblems ServerRoutes ServerStatic ServerLoad)"
+    ServerProject ServerAnimations ServerAuth ServerFlags ServerProblems ServerRoutes ServerStatic ServerLoad \
+    ServerDetectionPreview)"
   "$root/build-tsan/tests/core_tests" --gtest_filter='FrameStoreDisk.*:FrameStoreMemory.*:FrameStoreRealData.*:Detection.*:DetectionBudget.*'
 
 fi

@@ -95,10 +95,10 @@ TEST(ServerDetectionPreview, WholeWindowsNearestFirstAndBadPlayheadsAreRefused)
         expect_problem(put(*c, path + "?" + bad, json{{"gamma", 40}}), 400, bad);
     EXPECT_EQ(get(*c, path).body, in_force) << "a refused playhead changed the detection";
 
-    // A window at the end of the sequence takes the frames nearest to it: the last three. (2000
+    // A window at the end of the sequence takes the frames nearest to it: the last three. (400
     // diffusion steps make the 27 frames outside it take far longer than the answer waits for
     // them, and the three take well under the request's wait, in a sanitizer build too.)
-    const Reply r = put(*c, path + "?playhead=29&window=3", json{{"beta", 2000}, {"gamma", 40}});
+    const Reply r = put(*c, path + "?playhead=29&window=3", json{{"beta", 400}, {"gamma", 40}});
     ASSERT_EQ(r.status, 202) << r.raw;
     const json expected = json::array({27, 28, 29});
     EXPECT_EQ(r.body.value("ready_frames", json()), expected) << r.raw;
@@ -106,9 +106,9 @@ TEST(ServerDetectionPreview, WholeWindowsNearestFirstAndBadPlayheadsAreRefused)
     ASSERT_EQ(job.value("state", ""), "done");
     EXPECT_EQ(job.value("ready_frames", json()), expected);
 
-    // A gamma-only change, whose rest ends within moments, answers with the result, as without a
-    // playhead.
-    const Reply quick = put(*c, path + "?playhead=3", json{{"beta", 2000}, {"gamma", 35}});
+    // A window past the frame count is every frame; what is left after it (the linking and the
+    // commit) ends within moments, so the answer is the result, as without a playhead.
+    const Reply quick = put(*c, path + "?playhead=3&window=1000", json{{"beta", 400}, {"gamma", 35}});
     EXPECT_EQ(quick.status, 200) << quick.raw;
     EXPECT_EQ(get(*c, path).body["gamma"], 35) << get(*c, path).raw;
 }
