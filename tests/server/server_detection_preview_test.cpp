@@ -25,8 +25,7 @@ TEST(ServerDetectionPreview, TheWindowIsServedBeforeTheJobEndsAndEqualsTheResult
 {
     TestServer s("preview");
     auto c = s.client();
-    const std::string id = load_splash(*c);
-    detect_with_defaults(*c, id);
+    const std::string id = load_and_detect(*c).id;
     const std::string path = "/api/v1/animations/" + id + "/detection";
     const std::string attrs = "attributes=region,curvature&format=ply&edited=0";
     const int t = 12;
@@ -85,8 +84,7 @@ TEST(ServerDetectionPreview, WholeWindowsNearestFirstAndBadPlayheadsAreRefused)
 {
     TestServer s("preview_bad");
     auto c = s.client();
-    const std::string id = load_splash(*c);
-    detect_with_defaults(*c, id);
+    const std::string id = load_and_detect(*c).id;
     const std::string path = "/api/v1/animations/" + id + "/detection";
     const json in_force = get(*c, path).body;
 
