@@ -14,20 +14,24 @@
 namespace stsculpt {
 namespace {
 
-// Everything one face pass accumulates for a vertex, kept together in 32 aligned bytes so that
-// each triangle touches one cache line per corner (40 bytes straddled a line at every other vertex).
+// Four floats as one SSE register (GCC's and Clang's vector extension): a corner's sums are added
+// with two vector read-modify-writes instead of eight scalar ones, which were most of the loop's
+// instructions.
+typedef float Float4 __attribute__((vector_size(16)));
+
+// Everything one face pass accumulates for a vertex but the fan hash, kept together in 32 aligned
+// bytes so that each triangle touches one cache line per corner.
 struct alignas(32) VertexSums {
-    Vec3f normal;
-    Vec3f laplacian;  // sum over incident edges of cot weight * (p_j - p_i)
-    float area = 0;
-    // sum of hash(next corner) - hash(previous corner) over the incident triangles: in a closed,
-    // consistently oriented fan every neighbour is once "next" and once "previous", so the sum is
-    // zero; an open fan leaves hash(first) - hash(last), which is never zero because the hash is a
-    // bijection of 32-bit indices. Fans of several open pieces cancel by chance at ~2^-32.
-    std::uint32_t fan = 0;
+    Float4 normal_area{};  // area-weighted normal (x, y, z) and the vertex's mixed area
+    Float4 laplacian{};  // sum over incident edges of cot weight * (p_j - p_i), and an unused lane
 };
 static_assert(sizeof(VertexSums) == 32);
 
+// The fan sums (per vertex, beside VertexSums): the sum of hash(next corner) - hash(previous
+// corner) over the incident triangles. In a closed, consistently oriented fan every neighbour is
+// once "next" and once "previous", so the sum is zero; an open fan leaves hash(first) -
+// hash(last), which is never zero because the hash is a bijection of 32-bit indices. Fans of
+// several open pieces cancel by chance at ~2^-32.
 constexpr std::uint32_t mix(std::uint32_t x)
 {
     // MurmurHash3's 32-bit finaliser, a bijection: neighbouring indices get unrelated hashes.
@@ -38,28 +42,32 @@ constexpr std::uint32_t mix(std::uint32_t x)
     return x ^ (x >> 16);
 }
 
+inline Float4 load4(const Vec3f& p) { return Float4{p.x, p.y, p.z, 0.0f}; }
+
 template <bool track_fans>
-[[gnu::always_inline]] inline void accumulate_faces(const TriangleMesh& mesh, float max_cot, std::vector<VertexSums>& sums,
-                                                    const std::uint32_t* hash)
+[[gnu::always_inline]] inline void accumulate_faces(const TriangleMesh& mesh, float max_cot, VertexSums* s,
+                                                    std::uint32_t* fan, const std::uint32_t* hash)
 {
     const Vec3f* p = mesh.positions.data();
-    VertexSums* s = sums.data();
     for (const Triangle& t : mesh.triangles) {
         const std::uint32_t a = t[0], b = t[1], c = t[2];
+        if constexpr (track_fans) {
+            const std::uint32_t ha = hash[a], hb = hash[b], hc = hash[c];
+            fan[a] += hb - hc;
+            fan[b] += hc - ha;
+            fan[c] += ha - hb;
+        }
         const Vec3f pa = p[a], pb = p[b], pc = p[c];
         const Vec3f eab = pb - pa, ebc = pc - pb, eca = pa - pc;
         const Vec3f n = cross(eab, pc - pa);
-        s[a].normal += n;
-        s[b].normal += n;
-        s[c].normal += n;
-        if constexpr (track_fans) {
-            const std::uint32_t ha = hash[a], hb = hash[b], hc = hash[c];
-            s[a].fan += hb - hc;
-            s[b].fan += hc - ha;
-            s[c].fan += ha - hb;
-        }
         const float area2 = norm(n);
-        if (!(area2 > 0.0f) || !std::isfinite(area2)) continue;
+        if (!(area2 > 0.0f) || !std::isfinite(area2)) {
+            const Float4 normal = load4(n);
+            s[a].normal_area += normal;
+            s[b].normal_area += normal;
+            s[c].normal_area += normal;
+            continue;
+        }
 
         // dot of the two edges leaving a corner = |e1||e2| cos; area2 = |e1||e2| sin.
         const float da = -dot(eab, eca), db = -dot(ebc, eab), dc = -dot(eca, ebc);
@@ -68,10 +76,6 @@ template <bool track_fans>
         const float wa = std::clamp(cota, -max_cot, max_cot);
         const float wb = std::clamp(cotb, -max_cot, max_cot);
         const float wc = std::clamp(cotc, -max_cot, max_cot);
-        // Edge bc is opposite a, ca opposite b, ab opposite c.
-        s[a].laplacian += wc * eab - wb * eca;
-        s[b].laplacian += wa * ebc - wc * eab;
-        s[c].laplacian += wb * eca - wa * ebc;
 
         // Written without branches: whether a triangle of marching-cubes output is obtuse is close
         // to a coin toss, and the mispredictions cost more than computing both rules.
@@ -83,9 +87,18 @@ template <bool track_fans>
         const float vc = 0.125f * (lca * cotb + lbc * cota);
         const bool obtuse = da < 0 || db < 0 || dc < 0;
         const float quarter = 0.25f * area, half = 0.5f * area;
-        s[a].area += obtuse ? (da < 0 ? half : quarter) : va;
-        s[b].area += obtuse ? (db < 0 ? half : quarter) : vb;
-        s[c].area += obtuse ? (dc < 0 ? half : quarter) : vc;
+        const float aa = obtuse ? (da < 0 ? half : quarter) : va;
+        const float ab = obtuse ? (db < 0 ? half : quarter) : vb;
+        const float ac = obtuse ? (dc < 0 ? half : quarter) : vc;
+        s[a].normal_area += Float4{n.x, n.y, n.z, aa};
+        s[b].normal_area += Float4{n.x, n.y, n.z, ab};
+        s[c].normal_area += Float4{n.x, n.y, n.z, ac};
+
+        // Edge bc is opposite a, ca opposite b, ab opposite c.
+        const Float4 vab = load4(eab), vbc = load4(ebc), vca = load4(eca);
+        s[a].laplacian += wc * vab - wb * vca;
+        s[b].laplacian += wa * vbc - wc * vab;
+        s[c].laplacian += wb * vca - wa * vbc;
     }
 }
 
@@ -120,29 +133,31 @@ STSCULPT_MULTIVERSION void vertex_curvature(const TriangleMesh& mesh, std::vecto
     // Kept per thread, up to a cap (thread_scratch.h): over a sequence, fresh pages for each
     // frame's sums cost more in page faults than the zeroing.
     thread_local std::vector<VertexSums> sums;
+    thread_local std::vector<std::uint32_t> fan, hash;
     const detail::ScratchRelease release(sums);
+    const detail::ScratchRelease release_fans(fan, hash);
     sums.assign(n, VertexSums{});
     const bool zero_boundary = options.boundary == BoundaryCurvature::zero;
     if (zero_boundary) {
         // Each vertex's hash computed once rather than at each of its (about six) corners.
-        thread_local std::vector<std::uint32_t> hash;
-        const detail::ScratchRelease release_hash(hash);
         hash.resize(n);
         for (std::size_t v = 0; v < n; ++v) hash[v] = mix(static_cast<std::uint32_t>(v));
-        accumulate_faces<true>(mesh, options.max_cotangent, sums, hash.data());
+        fan.assign(n, 0);
+        accumulate_faces<true>(mesh, options.max_cotangent, sums.data(), fan.data(), hash.data());
     } else {
-        accumulate_faces<false>(mesh, options.max_cotangent, sums, nullptr);
+        accumulate_faces<false>(mesh, options.max_cotangent, sums.data(), nullptr, nullptr);
     }
 
     curvature.resize(n);
     for (std::size_t v = 0; v < n; ++v) {
         const VertexSums& s = sums[v];
-        Vec3f unit = normalized(s.normal);
+        Vec3f unit = normalized(Vec3f{s.normal_area[0], s.normal_area[1], s.normal_area[2]});
         if (!is_finite(unit)) unit = Vec3f{};
+        const float area = s.normal_area[3];
         // Delta_pos = laplacian / (2 area); see the header for the sign.
         float value = 0.0f;
-        if (s.area > 0.0f && !(zero_boundary && s.fan != 0))
-            value = -dot(unit, s.laplacian) / (2.0f * s.area) * options.length_scale;
+        if (area > 0.0f && !(zero_boundary && fan[v] != 0))
+            value = -dot(unit, Vec3f{s.laplacian[0], s.laplacian[1], s.laplacian[2]}) / (2.0f * area) * options.length_scale;
         curvature[v] = std::isfinite(value) ? value : 0.0f;
     }
 }
@@ -183,10 +198,15 @@ STSCULPT_MULTIVERSION std::vector<float> diffuse_curvature(std::span<const float
                 out[v] = in[v];
                 continue;
             }
-            float sum = 0.0f;
-            for (std::uint32_t k = first; k < last; ++k) sum += in[neighbors[k]];
-            const float mean = sum / static_cast<float>(last - first);
-            out[v] = in[v] + lambda * (mean - in[v]);
+            // Two running sums halve the chain of dependent additions that each row waits on.
+            float even = 0.0f, odd = 0.0f;
+            std::uint32_t k = first;
+            for (; k + 1 < last; k += 2) {
+                even += in[neighbors[k]];
+                odd += in[neighbors[k + 1]];
+            }
+            if (k < last) even += in[neighbors[k]];
+            out[v] = in[v] + lambda * ((even + odd) / static_cast<float>(last - first) - in[v]);
         }
         std::swap(in, out);
     }
