@@ -11,32 +11,34 @@
 
 #include <cstddef>
 #include <tuple>
+#include <type_traits>
 #include <vector>
 
 namespace stsculpt::detail {
 
-/// The most one scratch vector keeps between calls: a frame of about 300k vertices.
-inline constexpr std::size_t kept_scratch_bytes = std::size_t{16} << 20;
+/// The largest frame whose scratch is kept between calls. Its scratch takes up to about 85 bytes
+/// per vertex: 25 MB per thread at the cap. A cap in bytes per vector would let the small ones
+/// (4 bytes per vertex, most of them) stay for frames of millions of vertices.
+inline constexpr std::size_t kept_scratch_vertices = 300'000;
 
-/// Releases each vector's storage, when it holds more than kept_scratch_bytes, at the end of the
-/// scope (exceptions included).
+/// Releases each vector's storage at the end of the scope (exceptions included) when the call's
+/// frame has more than kept_scratch_vertices vertices.
 template <class... T>
 class ScratchRelease {
 public:
-    explicit ScratchRelease(std::vector<T>&... vectors) : vectors_(vectors...) {}
+    explicit ScratchRelease(std::size_t vertices, std::vector<T>&... vectors)
+        : release_(vertices > kept_scratch_vertices), vectors_(vectors...)
+    {
+    }
     ~ScratchRelease()
     {
-        std::apply([](auto&... v) { (release(v), ...); }, vectors_);
+        if (release_) std::apply([](auto&... v) { (std::remove_reference_t<decltype(v)>().swap(v), ...); }, vectors_);
     }
     ScratchRelease(const ScratchRelease&) = delete;
     ScratchRelease& operator=(const ScratchRelease&) = delete;
 
 private:
-    template <class U>
-    static void release(std::vector<U>& v)
-    {
-        if (v.capacity() * sizeof(U) > kept_scratch_bytes) std::vector<U>().swap(v);
-    }
+    bool release_;
     std::tuple<std::vector<T>&...> vectors_;
 };
 

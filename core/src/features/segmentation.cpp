@@ -59,7 +59,7 @@ VertexComponents connected_components(const VertexMask& region, const VertexAdja
     // preallocated array replace a deque and its allocations. Kept per thread, up to a cap
     // (thread_scratch.h): a sequence's frames reuse its pages.
     thread_local std::vector<std::uint32_t> queue;
-    const detail::ScratchRelease release(queue);
+    const detail::ScratchRelease release(n, queue);
     if (queue.size() < n) queue.resize(n);
     std::int32_t next_label = 0;
     // Seeding in ascending vertex order is what numbers components by their lowest vertex.

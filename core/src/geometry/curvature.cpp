@@ -134,8 +134,7 @@ STSCULPT_MULTIVERSION void vertex_curvature(const TriangleMesh& mesh, std::vecto
     // frame's sums cost more in page faults than the zeroing.
     thread_local std::vector<VertexSums> sums;
     thread_local std::vector<std::uint32_t> fan, hash;
-    const detail::ScratchRelease release(sums);
-    const detail::ScratchRelease release_fans(fan, hash);
+    const detail::ScratchRelease release(n, sums, fan, hash);
     sums.assign(n, VertexSums{});
     const bool zero_boundary = options.boundary == BoundaryCurvature::zero;
     if (zero_boundary) {
@@ -183,7 +182,7 @@ STSCULPT_MULTIVERSION std::vector<float> diffuse_curvature(std::span<const float
     // The steps alternate between the result and a scratch buffer kept per thread (see
     // vertex_curvature); an odd number of steps ends in the scratch and is copied back.
     thread_local std::vector<float> scratch;
-    const detail::ScratchRelease release(scratch);
+    const detail::ScratchRelease release(values.size(), scratch);
     scratch.resize(values.size());
     const std::uint32_t* offsets = adjacency.offsets.data();
     const std::uint32_t* neighbors = adjacency.neighbors.data();

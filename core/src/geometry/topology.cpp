@@ -29,8 +29,8 @@ VertexAdjacency vertex_adjacency(const TriangleMesh& mesh)
     // to a cap (thread_scratch.h): fresh pages cost a fault each, more than the whole scatter, when
     // a sequence's frames are processed one after another.
     thread_local std::vector<std::uint32_t> start, cursor, candidates, last_row;
-    const detail::ScratchRelease release(start, cursor, candidates, last_row);
     const std::size_t n = mesh.vertex_count();
+    const detail::ScratchRelease release(n, start, cursor, candidates, last_row);
     start.assign(n + 1, 0);
     for (const Triangle& t : mesh.triangles)
         for (std::uint32_t v : t) start[v + 1] += 2;
