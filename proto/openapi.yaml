@@ -442,8 +442,9 @@ paths:
         quickly, else 202 with a job (`kind` "detect") whose result is a `DetectionResult`.
 
         With `playhead`, the `window` frames nearest to it are computed first. The answer then
-        comes as soon as they are (202 with `ready_frames`, unless the whole detection is done
-        within 50 ms more: a small animation answers 200 as without a playhead), and the job's
+        comes as soon as they are (202 with `ready_frames`, unless the rest is expected within
+        50 ms, at the window's time per frame, and is done by then: a small animation answers
+        200 as without a playhead), and the job's
         events carry `ready_frames` too. Until the job ends, those frames are
         served with the new parameters' `region` and `curvature` (`getFrame`: the ETag carries
         `-preview-<job>`; curvature is clamped to the colour range in force before the change).

@@ -73,6 +73,7 @@ json Services::put_detection(const Principal& p, const std::string& id, const js
         if (playhead->window < 1) throw UsageError("query parameter 'window' must be at least 1");
         schedule.first_frames = frames_around(*playhead, n);
     }
+    const auto submitted = std::chrono::steady_clock::now();
     const std::shared_ptr<Job> job = submit(p.name, "detect", [this, a, params, schedule](Job& j) mutable {
         std::lock_guard dl(a->detect_mutex);
         ensure_detection(*a);
@@ -92,11 +93,11 @@ json Services::put_detection(const Principal& p, const std::string& id, const js
         if (!schedule.first_frames.empty()) {
             const CurvatureColorRange range = a->detector->has_result() ? a->detector->color_range() : CurvatureColorRange{};
             // `range` by value: the callback runs after this block, inside detect().
-            schedule.on_first_frames = [&j, &a, range](std::span<const DetectedFrame> first) {
+            schedule.on_first_frames = [&j, &a, range](std::vector<DetectedFrame> first) {
                 auto preview = std::make_shared<DetectionPreview>(
-                    DetectionPreview{.job = j.id, .frames = {first.begin(), first.end()}, .color_range = range});
+                    DetectionPreview{.job = j.id, .frames = std::move(first), .color_range = range});
                 std::vector<std::size_t> ready;
-                for (const DetectedFrame& f : first) ready.push_back(f.frame);
+                for (const DetectedFrame& f : preview->frames) ready.push_back(f.frame);
                 std::sort(ready.begin(), ready.end());
                 {
                     std::lock_guard l(a->preview_mutex);
@@ -134,8 +135,15 @@ json Services::put_detection(const Principal& p, const std::string& id, const js
     job->changed.wait_for(lock, wait, [&] { return job->finished() || !job->ready_frames.empty() || shutting_down_; });
     // A window is worth answering early only when the rest takes a while: a small animation's
     // whole detection is done within moments, and answers with its result as without a playhead.
-    if (!job->finished() && !job->ready_frames.empty())
-        job->changed.wait_for(lock, std::chrono::milliseconds(50), [&] { return job->finished() || shutting_down_; });
+    // The rest is expected to take the window's time per frame for each frame left; beyond 50 ms
+    // the window is answered at once.
+    if (!job->finished() && !job->ready_frames.empty()) {
+        constexpr std::chrono::milliseconds grace(50);
+        const std::size_t ready = job->ready_frames.size(), left = a->frames->frame_count() - ready;
+        const auto window_time = std::chrono::steady_clock::now() - submitted;
+        if (window_time * left <= grace * ready)
+            job->changed.wait_for(lock, grace, [&] { return job->finished() || shutting_down_; });
+    }
     if (job->state == JobState::done) return job->result;
     if (job->state == JobState::failed && job->exception) std::rethrow_exception(job->exception);
     json answer{{"job", job->id}};

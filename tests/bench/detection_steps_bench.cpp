@@ -1,7 +1,8 @@
 // Per-frame detection broken down by step (adjacency, raw curvature, the wall band, diffusion, the
 // region, components with statistics) and all of them in a row on one frame of wake-diag-flip (~25k vertices) and of
 // splash-flip-64 (~50k), one core (the whole frame also on that frame after two levels of Loop
-// subdivision, ~830k vertices); aggregation of the whole wake sequence per method; and the whole
+// subdivision, ~830k vertices); a gamma change's frame with and without the adjacency, and the
+// region field that spares it; aggregation of the whole wake sequence per method; and the whole
 // wake sequence detected from scratch. Arg 0: wake-diag-flip, 1: splash-flip-64, 2: subdivided.
 #include <benchmark/benchmark.h>
 
@@ -89,6 +90,34 @@ void BM_ComponentsAndStats(benchmark::State& state)
     for (auto _ : state)
         benchmark::DoNotOptimize(frame_features(*f.mesh, f.adjacency, f.region, nullptr, {.curvature = f.diffused, .wall_band = f.band}));
 }
+void BM_RegionField(benchmark::State& state)
+{
+    // What a detector under a cache budget adds to a frame whose adjacency it will release: the
+    // closing of order 4 as grey-level filters of the diffused curvature.
+    StepInputs& f = frame(state.range(0));
+    const DetectionParameters p;
+    for (auto _ : state) benchmark::DoNotOptimize(apply_morphology_to_field(f.diffused, f.adjacency, p.morphology));
+}
+void BM_GammaFrame(benchmark::State& state)
+{
+    // One frame of a gamma change whose adjacency was released: arg 1 0 makes the adjacency again
+    // (threshold, closing, components, statistics); 1 thresholds the region field and finds the
+    // components from the faces.
+    StepInputs& f = frame(state.range(0));
+    const DetectionParameters p;
+    const std::vector<float> field = apply_morphology_to_field(f.diffused, f.adjacency, p.morphology);
+    const FrameFeatureInputs inputs{.curvature = f.diffused, .wall_band = f.band};
+    for (auto _ : state) {
+        if (state.range(1) == 0) {
+            const VertexAdjacency adjacency = vertex_adjacency(*f.mesh);
+            const VertexMask region = detection_region(f.diffused, *f.mesh, adjacency, p);
+            benchmark::DoNotOptimize(frame_features(*f.mesh, adjacency, region, nullptr, inputs));
+        } else {
+            const VertexMask region = curvature_region(field, {.gamma = p.gamma});
+            benchmark::DoNotOptimize(frame_features(*f.mesh, region, nullptr, inputs));
+        }
+    }
+}
 void BM_WholeFrame(benchmark::State& state)
 {
     // Every step above on the frame, one after another, as the detector runs them on a new frame.
@@ -103,12 +132,15 @@ void BM_WholeFrame(benchmark::State& state)
         benchmark::DoNotOptimize(frame_features(*f.mesh, adjacency, region, nullptr, {.curvature = diffused, .wall_band = band}));
     }
 }
-BENCHMARK(BM_Adjacency)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+BENCHMARK(BM_Adjacency)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RawCurvature)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_WallBand)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WallBand)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Diffusion)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Region)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ComponentsAndStats)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Region)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ComponentsAndStats)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RegionField)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_GammaFrame)->Args({1, 0})->Args({1, 1})->Args({2, 0})->Args({2, 1})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WholeFrame)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 void BM_AggregateWake(benchmark::State& state)

@@ -161,40 +161,86 @@ TEST(DetectionBudget, ABudgetOfZeroKeepsOnlyTheResults)
     EXPECT_EQ(big.cached_bytes(), frame_bytes);
 }
 
-TEST(DetectionBudget, TheGeometryPiecesGoFirstSoEveryFrameKeepsItsDiffusedCurvature)
+TEST(DetectionBudget, TheGeometryPiecesGoFirstSoAGammaChangeNeedsNoAdjacency)
 {
-    // Room for every frame's diffused curvature (4 bytes per vertex) and less than one frame's
-    // geometry pieces (about 36 bytes per vertex).
-    constexpr std::size_t frames = 8, vertices = 41 * 41, diffused_bytes = frames * vertices * sizeof(float);
+    // Room for every frame's gamma pieces (diffused curvature and region field, 4 bytes per vertex
+    // each, and the wall band, 1) and less than one frame's pieces (about 40 bytes per vertex).
+    constexpr std::size_t frames = 3, vertices = 41 * 41, gamma_bytes = frames * vertices * (4 + 4 + 1);
     FrameStore small_store("bumps", two_bumps(frames)), big_store("bumps", two_bumps(frames));
     FeatureDetector small(small_store), big(big_store);
-    small.set_cache_budget(diffused_bytes + 1000);
+    small.set_cache_budget(gamma_bytes + 1000);
     small.detect(parameters());
     big.detect(parameters());
-    EXPECT_EQ(small.cached_bytes(), diffused_bytes) << "each frame keeps its diffused curvature and nothing else";
+    EXPECT_EQ(small.cached_bytes(), gamma_bytes) << "each frame keeps its gamma pieces and nothing else";
     std::vector<std::shared_ptr<const std::vector<float>>> before;
     for (std::size_t t = 0; t < frames; ++t) before.push_back(small.diffused_curvature(t));
-    EXPECT_EQ(small.cached_bytes(), diffused_bytes) << "reading it computes nothing";
+    EXPECT_EQ(small.cached_bytes(), gamma_bytes) << "reading the curvature computes nothing";
 
-    // A gamma change starts from the kept curvature: the adjacency comes again, not the diffusion.
+    // A gamma change thresholds the kept region fields: nothing is made from the geometry again,
+    // and every region equals the unlimited detector's, which thresholds and closes.
     DetectionParameters p = parameters();
-    p.gamma = 12.0f;
-    const DetectorStats stats = small.stats();
+    for (const float gamma : {12.0f, 6.0f, 18.0f}) {
+        p.gamma = gamma;
+        const DetectorStats stats = small.stats();
+        small.detect(p);
+        big.detect(p);
+        EXPECT_EQ(small.stats().refilled_frames, stats.refilled_frames) << gamma;
+        EXPECT_EQ(small.stats().field_region_frames - stats.field_region_frames, frames) << gamma;
+        EXPECT_EQ(big.stats().field_region_frames, 0u) << "without a budget the adjacency stays, and no field is made";
+        EXPECT_EQ(small.cached_bytes(), gamma_bytes) << gamma;
+        for (std::size_t t = 0; t < frames; ++t) {
+            EXPECT_EQ(small.diffused_curvature(t).get(), before[t].get()) << t;
+            EXPECT_EQ(small.region(t), big.region(t)) << gamma << " " << t;
+            EXPECT_TRUE(std::ranges::equal(small.components(t), big.components(t))) << gamma << " " << t;
+        }
+        ASSERT_EQ(small.features().size(), big.features().size()) << gamma;
+    }
+    // A threshold mode change needs a new field: the adjacency comes again for every frame, and
+    // the fields made then serve the next gamma change.
+    p.threshold_mode = CurvatureThresholdMode::magnitude;
+    DetectorStats stats = small.stats();
     small.detect(p);
     big.detect(p);
     EXPECT_EQ(small.stats().refilled_frames - stats.refilled_frames, frames);
-    for (std::size_t t = 0; t < frames; ++t) EXPECT_EQ(small.diffused_curvature(t).get(), before[t].get()) << t;
-    EXPECT_EQ(small.cached_bytes(), diffused_bytes);
-    // A frame being read keeps all of its pieces, past the budget.
-    const std::size_t frame_bytes = big.cached_bytes() / frames;
-    expect_same_answers(small, big, big_store, diffused_bytes + frame_bytes);
+    EXPECT_EQ(small.cached_bytes(), gamma_bytes);
+    p.gamma = 9.0f;
+    stats = small.stats();
+    small.detect(p);
+    big.detect(p);
+    EXPECT_EQ(small.stats().field_region_frames - stats.field_region_frames, frames);
+    // Everything else as the unlimited detector's; a frame being read keeps all of its pieces,
+    // past the budget.
+    const std::size_t frame_bytes = big.cached_bytes() / frames + vertices * 4;
+    expect_same_answers(small, big, big_store, gamma_bytes + frame_bytes);
 
     // A beta change needs the raw curvature, released with the geometry: computed again, right.
     p.beta = 3;
     small.detect(p);
     big.detect(p);
     EXPECT_LE(small.cached_bytes(), small.cache_budget());
-    expect_same_answers(small, big, big_store, diffused_bytes + frame_bytes);
+    expect_same_answers(small, big, big_store, gamma_bytes + frame_bytes);
+}
+
+TEST(DetectionBudget, WithoutRoomForTheRegionFieldAGammaChangeMakesTheAdjacencyAgain)
+{
+    // Room for every frame's diffused curvature and wall band (5 bytes per vertex), not for the
+    // region fields besides: the first frames' fields would crowd out the last ones' curvature.
+    constexpr std::size_t frames = 6, vertices = 41 * 41, kept_bytes = frames * vertices * (4 + 1);
+    FrameStore small_store("bumps", two_bumps(frames)), big_store("bumps", two_bumps(frames));
+    FeatureDetector small(small_store), big(big_store);
+    small.set_cache_budget(kept_bytes + 1000);
+    small.detect(parameters());
+    big.detect(parameters());
+    EXPECT_EQ(small.cached_bytes(), kept_bytes) << "each frame keeps its diffused curvature and wall band";
+    DetectionParameters p = parameters();
+    p.gamma = 12.0f;
+    const DetectorStats stats = small.stats();
+    small.detect(p);
+    big.detect(p);
+    EXPECT_EQ(small.stats().refilled_frames - stats.refilled_frames, frames);
+    EXPECT_EQ(small.stats().field_region_frames, stats.field_region_frames);
+    EXPECT_EQ(small.cached_bytes(), kept_bytes);
+    expect_same_answers(small, big, big_store, kept_bytes + big.cached_bytes() / frames + vertices * 4);
 }
 
 TEST(DetectionBudget, ThreadsReadingReleasedPiecesAtOnceGetTheRightOnes)

@@ -5,12 +5,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdlib>
 #include <set>
 #include <string>
 
 #include "stsculpt/error.h"
+#include "stsculpt/geometry/curvature.h"
 #include "stsculpt/geometry/topology.h"
 #include "stsculpt/io/mesh_io.h"
 #include "test_meshes.h"
@@ -282,6 +285,34 @@ TEST(Morphology, BadArgumentsThrowUsageError)
     EXPECT_THROW(dilation(region, adj, -2), UsageError);
 }
 
+// The grey-level filters on the grid, from the closed form of its hops: two peaks and a NaN.
+TEST(MorphologyField, DilationAndErosionAreTheMaximumAndMinimumOverTheHexagon)
+{
+    const int n = 21;
+    const TriangleMesh mesh = test::flat_grid(n, 1.0f);
+    const VertexAdjacency adj = vertex_adjacency(mesh);
+    const auto at = [n](int i, int j) { return std::size_t(j * n + i); };
+    std::vector<float> field(mesh.vertex_count(), 1.0f);
+    field[at(5, 5)] = 3.0f;
+    field[at(14, 12)] = 2.0f;
+    field[at(10, 16)] = NAN;
+    for (int k = 0; k <= 4; ++k) {
+        const std::vector<float> grown = apply_morphology_to_field(field, adj, std::vector<MorphologyStep>{{MorphologyOp::dilate, k}});
+        const std::vector<float> shrunk = apply_morphology_to_field(field, adj, std::vector<MorphologyStep>{{MorphologyOp::erode, k}});
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) {
+                // Order 0 leaves the field as it is, the NaN as minus infinity.
+                const float own = std::isnan(field[at(i, j)]) ? -INFINITY : field[at(i, j)];
+                const float max = grid_hops(i - 5, j - 5) <= k ? 3.0f : grid_hops(i - 14, j - 12) <= k ? 2.0f : k == 0 ? own : 1.0f;
+                const float min = grid_hops(i - 10, j - 16) <= k ? -INFINITY : k == 0 ? own : 1.0f;
+                ASSERT_EQ(grown[at(i, j)], max) << "k = " << k << " at (" << i << ", " << j << ")";
+                ASSERT_EQ(shrunk[at(i, j)], min) << "k = " << k << " at (" << i << ", " << j << ")";
+            }
+    }
+    EXPECT_THROW(apply_morphology_to_field(std::vector<float>(3), adj, {}), UsageError);
+    EXPECT_THROW(apply_morphology_to_field(field, adj, std::vector<MorphologyStep>{{MorphologyOp::close, -1}}), UsageError);
+}
+
 TEST(Painting, AddsAndRemovesListedVertices)
 {
     VertexMask mask(10, 0);
@@ -389,6 +420,38 @@ TEST(MorphologyRealData, IdentitiesHoldOnASplashFrame)
     EXPECT_EQ(dilation(region, adj, 2), twice);
     const VertexMask all(mesh.vertex_count(), 1);
     EXPECT_EQ(erosion(all, adj, 2), all);
+}
+
+// Threshold decomposition on a real frame's diffused curvature: for each list of steps and every
+// gamma tried, the vertices above gamma in the filtered field are the binary filters' region.
+TEST(MorphologyRealData, ThresholdsOfTheFilteredFieldAreTheFilteredRegions)
+{
+    const TriangleMesh mesh = read_mesh(test::repo_data("splash-flip-64-excerpt") / "fluid_mesh_0026.bobj.gz");
+    const VertexAdjacency adj = vertex_adjacency(mesh);
+    const std::vector<float> curvature =
+        diffuse_curvature(vertex_curvature(mesh, {.length_scale = mesh.bounding_box().diagonal()}), adj, {.iterations = 10});
+    std::vector<float> sorted = curvature;
+    std::sort(sorted.begin(), sorted.end());
+    const std::vector<std::vector<MorphologyStep>> step_lists = {
+        {},
+        {{MorphologyOp::close, 4}},
+        {{MorphologyOp::open, 2}},
+        {{MorphologyOp::erode, 1}, {MorphologyOp::dilate, 3}, {MorphologyOp::close, 1}},
+    };
+    for (const std::vector<MorphologyStep>& steps : step_lists) {
+        const std::vector<float> field = apply_morphology_to_field(curvature, adj, steps);
+        for (const double quantile : {0.05, 0.5, 0.8, 0.95, 0.99}) {
+            const float gamma = sorted[std::size_t(quantile * double(sorted.size() - 1))];
+            VertexMask thresholded(mesh.vertex_count()), field_region(mesh.vertex_count());
+            for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+                thresholded[v] = curvature[v] > gamma ? 1 : 0;
+                field_region[v] = field[v] > gamma ? 1 : 0;
+            }
+            const VertexMask expected = apply_morphology(thresholded, adj, steps);
+            ASSERT_GT(member_count(expected), 0u) << quantile;
+            EXPECT_EQ(field_region, expected) << steps.size() << " steps, quantile " << quantile;
+        }
+    }
 }
 
 } // namespace

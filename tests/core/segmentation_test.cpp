@@ -61,6 +61,34 @@ void expect_near_vec(const Vec3f& got, const Vec3f& expected, float tolerance)
     EXPECT_NEAR(got.z, expected.z, tolerance);
 }
 
+// The forms without the adjacency (union-find over the faces, edge parity by sorting) give the
+// adjacency forms' components and statistics, bit for bit.
+void expect_face_form_agrees(const TriangleMesh& mesh, const VertexMask& region, std::span<const std::uint8_t> sides = {})
+{
+    const VertexAdjacency adj = vertex_adjacency(mesh);
+    const VertexComponents searched = connected_components(region, adj, sides);
+    const VertexComponents unioned = connected_components(region, mesh, sides);
+    ASSERT_EQ(unioned.count, searched.count);
+    ASSERT_EQ(unioned.labels, searched.labels);
+    VertexComponents with, without;
+    const FrameFeatureInputs inputs{.wall_band = sides};
+    const FrameFeatures a = frame_features(mesh, adj, region, &with, inputs);
+    const FrameFeatures b = frame_features(mesh, region, &without, inputs);
+    ASSERT_EQ(without.labels, with.labels);
+    ASSERT_EQ(b.size(), a.size());
+    for (std::size_t k = 0; k < a.size(); ++k) {
+        EXPECT_EQ(b[k].vertex_count, a[k].vertex_count) << k;
+        EXPECT_EQ(b[k].first_vertex, a[k].first_vertex) << k;
+        EXPECT_EQ(b[k].closed, a[k].closed) << k;
+        EXPECT_EQ(b[k].area, a[k].area) << k;
+        EXPECT_EQ(b[k].volume, a[k].volume) << k;
+        EXPECT_EQ(b[k].wall_vertex_count, a[k].wall_vertex_count) << k;
+        EXPECT_EQ(b[k].center.x, a[k].center.x) << k;
+        EXPECT_EQ(b[k].center.y, a[k].center.y) << k;
+        EXPECT_EQ(b[k].center.z, a[k].center.z) << k;
+    }
+}
+
 TEST(Segmentation, TwoDisjointSpheresAreTwoClosedComponents)
 {
     const float ra = 1.0f, rb = 0.5f;
@@ -324,6 +352,44 @@ TEST(Segmentation, IsolatedVertexIsAnOpenComponentWithoutArea)
     expect_near_vec(f[0].center, {4, 5, 6}, 0);
 }
 
+TEST(Segmentation, TheFormWithoutTheAdjacencyAgreesOnEveryKindOfPart)
+{
+    // Two closed spheres, an open grid, tetrahedra glued along a non-manifold edge (closed), the
+    // same with a fin (three faces on an edge: open), a face with a repeated corner, an isolated
+    // vertex; the whole mesh, scattered masks and a side split.
+    TriangleMesh glued;
+    glued.positions = {{0, 0, 0}, {0, 0, 1}, {1, 0, 0}, {0, 1, 0}, {-1, 0, 0}, {0, -2, 0}};
+    add_tetrahedron(glued, {0, 1, 2, 3});
+    add_tetrahedron(glued, {0, 1, 4, 5});
+    TriangleMesh fin = glued;
+    fin.positions.push_back({0.5f, 0.5f, 0.5f});
+    fin.triangles.push_back({0, 1, 6});
+    TriangleMesh mesh = appended(appended(appended(test::icosphere(2), test::icosphere(1, 0.5f, {3, 0, 0})),
+                                          test::grid(9, 1.0f, [](float x, float y) { return x * y; })),
+                                 appended(glued, fin));
+    mesh.triangles.push_back({5, 5, 9});
+    mesh.positions.push_back({7, 7, 7});
+    const std::size_t n = mesh.vertex_count();
+    expect_face_form_agrees(mesh, VertexMask(n, 1));
+    std::uint32_t state = 12345;
+    for (const unsigned percent : {20u, 60u, 90u}) {
+        VertexMask mask(n);
+        std::vector<std::uint8_t> sides(n);
+        for (std::size_t v = 0; v < n; ++v) {
+            state = state * 1664525u + 1013904223u;
+            mask[v] = (state >> 8) % 100 < percent ? 1 : 0;
+            sides[v] = mesh.positions[v].x > 0.3f ? 1 : 0;
+        }
+        expect_face_form_agrees(mesh, mask);
+        expect_face_form_agrees(mesh, mask, sides);
+    }
+    EXPECT_THROW(connected_components(VertexMask(n + 1, 1), mesh), UsageError);
+    EXPECT_THROW(connected_components(VertexMask(n, 1), mesh, std::vector<std::uint8_t>(3)), UsageError);
+    TriangleMesh broken = mesh;
+    broken.triangles.push_back({0, 1, std::uint32_t(n)});
+    EXPECT_THROW(connected_components(VertexMask(n, 1), broken), UsageError);
+}
+
 TEST(Segmentation, BadArgumentsThrowUsageError)
 {
     const TriangleMesh mesh = test::icosphere(1);
@@ -432,6 +498,23 @@ TEST(SegmentationRealData, FilteredRegionSplitsIntoComponentsWithinTheRegion)
                     ASSERT_EQ(x, y);
                 }
     }
+}
+
+// The face form on real frames: the pieces of frame 36 (twenty closed ones), and frame 10's region
+// above the pool split by the band along the domain's walls.
+TEST(SegmentationRealData, TheFormWithoutTheAdjacencyAgreesOnSplashFrames)
+{
+    const TriangleMesh droplets = read_mesh(test::repo_data("splash-flip-64-excerpt") / "fluid_mesh_0036.bobj.gz");
+    expect_face_form_agrees(droplets, VertexMask(droplets.vertex_count(), 1));
+    const TriangleMesh mesh = read_mesh(test::repo_data("splash-flip-64-excerpt") / "fluid_mesh_0010.bobj.gz");
+    VertexMask above(mesh.vertex_count(), 0);
+    std::vector<std::uint8_t> band(mesh.vertex_count(), 0);
+    const BoundingBox box = mesh.bounding_box();
+    for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+        above[v] = mesh.positions[v].z > -0.2f ? 1 : 0;
+        band[v] = mesh.positions[v].x < box.min.x + 0.05f * (box.max.x - box.min.x) ? 1 : 0;
+    }
+    expect_face_form_agrees(mesh, closing(above, vertex_adjacency(mesh), 2), band);
 }
 
 } // namespace

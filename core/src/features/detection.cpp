@@ -89,6 +89,26 @@ std::vector<std::string> carried_names(const Aggregation& before, std::span<cons
     return result;
 }
 
+void apply_strokes(VertexMask& mask, const TriangleMesh& mesh, std::span<const PaintStroke> strokes)
+{
+    for (const PaintStroke& s : strokes) {
+        if (s.center)
+            paint_sphere(mask, mesh, *s.center, s.radius, s.mode);
+        else
+            paint_vertices(mask, s.vertices, s.mode);
+    }
+}
+
+/// What p's threshold compares with gamma, after p's morphology as grey-level filters
+/// (FrameResult::region_field).
+std::vector<float> region_field(std::span<const float> diffused, const VertexAdjacency& adjacency, const DetectionParameters& p)
+{
+    if (p.threshold_mode != CurvatureThresholdMode::magnitude) return apply_morphology_to_field(diffused, adjacency, p.morphology);
+    std::vector<float> magnitude(diffused.size());
+    for (std::size_t v = 0; v < diffused.size(); ++v) magnitude[v] = std::fabs(diffused[v]);
+    return apply_morphology_to_field(magnitude, adjacency, p.morphology);
+}
+
 } // namespace
 
 void validate(const DetectionParameters& p)
@@ -115,12 +135,7 @@ VertexMask detection_region(std::span<const float> diffused, const TriangleMesh&
                          std::to_string(mesh.vertex_count()) + " vertices");
     VertexMask mask = curvature_region(diffused, {.gamma = p.gamma, .mode = p.threshold_mode});
     if (!p.morphology.empty()) mask = apply_morphology(mask, adjacency, p.morphology);
-    for (const PaintStroke& s : strokes) {
-        if (s.center)
-            paint_sphere(mask, mesh, *s.center, s.radius, s.mode);
-        else
-            paint_vertices(mask, s.vertices, s.mode);
-    }
+    apply_strokes(mask, mesh, strokes);
     return mask;
 }
 
@@ -182,10 +197,11 @@ struct FeatureDetector::State {
     }
 
     /// Computes what r lacks: the adjacency and wall band (`geometry`), the diffused curvature
-    /// with r's parameters, from the raw curvature (`diffusion`). A released piece of the frame's
-    /// geometry (adjacency, wall band, raw curvature: the cache releases them all together) counts
-    /// as a refill. \pre `mesh` is the frame at r.revision.
-    void refill(FrameResult& r, const TriangleMesh& mesh, bool geometry, bool diffusion)
+    /// with r's parameters, from the raw curvature (`diffusion`), and with `field_for`, when
+    /// anything had to be made again, the region field for those parameters. A released piece
+    /// counts as a refill. \pre `mesh` is the frame at r.revision.
+    void refill(FrameResult& r, const TriangleMesh& mesh, bool geometry, bool diffusion,
+                const DetectionParameters* field_for = nullptr)
     {
         bool refilled = false;
         if ((geometry || (diffusion && !r.diffused)) && !r.adjacency) {
@@ -204,7 +220,18 @@ struct FeatureDetector::State {
             r.diffused = std::make_shared<const std::vector<float>>(
                 diffuse_curvature(*r.raw, *r.adjacency, {.iterations = r.diffused_beta, .lambda = r.diffused_lambda}));
         }
+        if (field_for && refilled && r.diffused && r.adjacency && !r.has_region_field(*field_for)) {
+            if (!r.wall_band) r.wall_band = std::make_shared<const VertexMask>(domain_wall_band(mesh, domain));
+            make_region_field(r, *field_for);
+        }
         if (refilled) count(&DetectorStats::refilled_frames);
+    }
+
+    /// \pre r holds its adjacency, and its diffused curvature with p's beta and lambda.
+    static void make_region_field(FrameResult& r, const DetectionParameters& p)
+    {
+        r.region_field = std::make_shared<const std::vector<float>>(region_field(*r.diffused, *r.adjacency, p));
+        r.field_key = {p.threshold_mode, p.morphology};
     }
 
     /// Guards `frames`' cached pieces, `use_clock` and the published bytes in cached(): copy
@@ -234,12 +261,20 @@ struct FeatureDetector::State {
         if (missing(r)) {
             FrameResult copy = r;
             lock.unlock();
-            refill(copy, *detected_frame(t)->mesh, geometry, diffusion);
+            // Under a budget with room for a frame's gamma pieces, a frame whose pieces are made
+            // again also gets its region field: its adjacency is likely to go again, and a gamma
+            // change then needs only the field.
+            const std::shared_ptr<const Frame> frame = detected_frame(t);
+            const std::size_t budget = cache_budget.load();
+            const bool field = budget != std::numeric_limits<std::size_t>::max() &&
+                               detail::gamma_bytes_per_vertex * frame->mesh->vertex_count() <= budget;
+            refill(copy, *frame->mesh, geometry, diffusion, field ? &parameters : nullptr);
             lock.lock();
             if (!r.adjacency) r.adjacency = copy.adjacency;
             if (!r.wall_band) r.wall_band = copy.wall_band;
             if (!r.raw) r.raw = copy.raw;
             if (!r.diffused) r.diffused = copy.diffused;
+            if (!r.region_field && copy.region_field) r.region_field = copy.region_field, r.field_key = copy.field_key;
         }
         r.last_use = ++use_clock;
         Pieces pieces{r.adjacency, r.diffused};
@@ -291,18 +326,29 @@ struct FeatureDetector::State {
         return bytes;
     }
 
-    /// Region, components and statistics of one frame from its diffused curvature.
+    /// Region, components and statistics of one frame from its diffused curvature; returns the
+    /// region.
     /// \pre `frame` is the frame at r.revision, r's pieces are present.
-    void compute_region(FrameResult& r, const Frame& frame, const DetectionParameters& p,
-                        std::span<const PaintStroke> frame_strokes, FrameFeatures& features_out)
+    VertexMask compute_region(FrameResult& r, const Frame& frame, const DetectionParameters& p,
+                              std::span<const PaintStroke> frame_strokes, FrameFeatures& features_out)
     {
-        VertexMask mask = detection_region(*r.diffused, *frame.mesh, *r.adjacency, p, frame_strokes);
+        VertexMask mask;
         VertexComponents components;
-        features_out = stsculpt::frame_features(*frame.mesh, *r.adjacency, mask, &components,
-                                                {.curvature = *r.diffused, .wall_band = *r.wall_band});
+        const FrameFeatureInputs inputs{.curvature = *r.diffused, .wall_band = *r.wall_band};
+        if (r.has_region_field(p)) {
+            // The same region as detection_region() (threshold decomposition), without the adjacency.
+            mask = curvature_region(*r.region_field, {.gamma = p.gamma, .mode = CurvatureThresholdMode::signed_value});
+            apply_strokes(mask, *frame.mesh, frame_strokes);
+            features_out = stsculpt::frame_features(*frame.mesh, mask, &components, inputs);
+            count(&DetectorStats::field_region_frames);
+        } else {
+            mask = detection_region(*r.diffused, *frame.mesh, *r.adjacency, p, frame_strokes);
+            features_out = stsculpt::frame_features(*frame.mesh, *r.adjacency, mask, &components, inputs);
+        }
         r.components = std::make_shared<const CompactLabels>(components.labels);
         r.region_key = {p.gamma, p.threshold_mode, p.morphology, frame_strokes.size()};
         count(&DetectorStats::region_frames);
+        return mask;
     }
 };
 
@@ -408,21 +454,39 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
         // A frame that is not resident was never replaced, so it loads at r.revision.
         if (!frame) frame = s.store.frame(t);
         if (diffuse) {
-            r.diffused.reset();
+            r.release_diffused();
             r.diffused_beta = p.beta;
             r.diffused_lambda = p.lambda;
         }
-        s.refill(r, *frame->mesh, true, true);
+        // A gamma change on a frame with its region field needs nothing made from the geometry;
+        // a field made for another threshold mode or morphology is of no use.
+        if (!r.has_region_field(p)) {
+            r.region_field.reset();
+            s.refill(r, *frame->mesh, true, true);
+        }
         if (diffuse) {
             r.color_sample = std::make_shared<const std::vector<float>>(color_sample(*r.diffused, quota));
             rediffused[t] = 1;
             s.count(&DetectorStats::diffusion_frames);
         }
-        s.compute_region(r, *frame, p, s.strokes[t], next_features[t]);
+        VertexMask mask = s.compute_region(r, *frame, p, s.strokes[t], next_features[t]);
         region_changed[t] = 1;
-        if (slot) *slot = {t, region_mask(*r.components), r.diffused};
+        if (slot) *slot = {t, std::move(mask), r.diffused};
         // Past the budget, the geometry pieces go first, as in trim(). Frames still being worked
-        // on count what they held before, so that they do not crowd out this one's.
+        // on count what they held before, so that they do not crowd out this one's. A frame that
+        // keeps its diffused curvature but not its adjacency gets its region field first, while
+        // the adjacency is at hand, when the field fits too and the budget has room for every
+        // frame's gamma pieces: fields must not crowd out the diffused curvature of the frames
+        // that come later. Frames refilled when read get theirs in cached().
+        if (budget != std::numeric_limits<std::size_t>::max() && r.adjacency && !r.has_region_field(p) &&
+            detail::gamma_bytes_per_vertex * r.diffused->size() * n <= budget) {
+            std::unique_lock lock(pass_mutex);
+            const std::size_t others = pass_bytes - bytes_before;
+            const std::size_t field_bytes = r.diffused->size() * sizeof(float);
+            const bool field = others + r.cached_bytes() > budget && others + r.gamma_bytes() + field_bytes <= budget;
+            lock.unlock();
+            if (field) State::make_region_field(r, p);
+        }
         std::lock_guard lock(pass_mutex);
         const std::size_t others = pass_bytes - bytes_before;
         if (others + r.cached_bytes() > budget) r.release_geometry();
@@ -431,8 +495,8 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
     };
     if (first_count) {
         parallel_for(first_count, [&](std::size_t i) { pass(order[i], &first[i]); }, pass_control);
-        if (schedule.on_first_frames) schedule.on_first_frames(first);
-        first.clear();
+        if (schedule.on_first_frames) schedule.on_first_frames(std::move(first));
+        first = {};
     }
     parallel_for(n - first_count, [&](std::size_t i) { pass(order[first_count + i], nullptr); }, pass_control);
 

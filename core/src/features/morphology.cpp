@@ -1,5 +1,6 @@
 #include "stsculpt/features/morphology.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -212,6 +213,56 @@ VertexMask apply_morphology(const VertexMask& region, const VertexAdjacency& adj
         }
     }
     return out;
+}
+
+namespace {
+
+/// One hop of the grey-level filter: out[v] is the maximum (`Max`) or minimum of in over v and its
+/// neighbours. Returns whether any value changed, so that repeated hops stop once the field is
+/// stable.
+template <bool Max>
+bool filter_hop(const float* in, float* out, const VertexAdjacency& adjacency)
+{
+    const std::uint32_t* offsets = adjacency.offsets.data();
+    const std::uint32_t* neighbors = adjacency.neighbors.data();
+    const std::size_t n = adjacency.vertex_count();
+    bool changed = false;
+    for (std::size_t v = 0; v < n; ++v) {
+        float m = in[v];
+        for (std::uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) m = Max ? std::max(m, in[neighbors[k]]) : std::min(m, in[neighbors[k]]);
+        changed = changed || m != in[v];
+        out[v] = m;
+    }
+    return changed;
+}
+
+} // namespace
+
+std::vector<float> apply_morphology_to_field(std::span<const float> field, const VertexAdjacency& adjacency,
+                                             std::span<const MorphologyStep> steps)
+{
+    require_same_size(field.size(), adjacency.vertex_count(), "apply_morphology_to_field");
+    for (const MorphologyStep& step : steps) require_order(step.order);
+    std::vector<float> current(field.size()), next(field.size());
+    for (std::size_t v = 0; v < field.size(); ++v) current[v] = std::isnan(field[v]) ? -INFINITY : field[v];
+    // Hops of one kind, `order` times or until the field no longer changes.
+    const auto hops = [&](bool max, int order) {
+        for (int i = 0; i < order; ++i) {
+            const bool changed = max ? filter_hop<true>(current.data(), next.data(), adjacency)
+                                     : filter_hop<false>(current.data(), next.data(), adjacency);
+            current.swap(next);
+            if (!changed) break;
+        }
+    };
+    for (const MorphologyStep& step : steps) {
+        switch (step.op) {
+        case MorphologyOp::erode: hops(false, step.order); break;
+        case MorphologyOp::dilate: hops(true, step.order); break;
+        case MorphologyOp::open: hops(false, step.order), hops(true, step.order); break;
+        case MorphologyOp::close: hops(true, step.order), hops(false, step.order); break;
+        }
+    }
+    return current;
 }
 
 std::size_t paint_vertices(VertexMask& mask, std::span<const std::uint32_t> vertices, PaintMode mode)

@@ -1,6 +1,8 @@
 #include "stsculpt/features/segmentation.h"
 
+#include <algorithm>
 #include <cmath>
+#include <compare>
 #include <string>
 #include <utility>
 
@@ -94,9 +96,64 @@ VertexComponents connected_components(const VertexMask& region, const VertexAdja
     return result;
 }
 
-FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
-                                  std::span<const std::int32_t> labels, std::size_t component_count,
-                                  const FrameFeatureInputs& inputs)
+VertexComponents connected_components(const VertexMask& region, const TriangleMesh& mesh,
+                                      std::span<const std::uint8_t> sides)
+{
+    const std::size_t n = mesh.vertex_count();
+    if (region.size() != n)
+        throw UsageError("connected_components: the mask has " + std::to_string(region.size()) +
+                         " entries but the mesh " + std::to_string(n) + " vertices");
+    if (!sides.empty() && sides.size() != n)
+        throw UsageError("connected_components: " + std::to_string(sides.size()) + " sides for " +
+                         std::to_string(n) + " vertices");
+    // Union-find over the faces' edges, each tree's root its lowest vertex (the higher root is
+    // linked under the lower), with path halving. Kept per thread, as the queue above.
+    thread_local std::vector<std::uint32_t> parent;
+    const detail::ScratchRelease release(n, parent);
+    parent.resize(n);
+    for (std::uint32_t v = 0; v < n; ++v) parent[v] = v;
+    std::uint32_t* up = parent.data();
+    const auto find = [up](std::uint32_t v) {
+        while (up[v] != v) v = up[v] = up[up[v]];
+        return v;
+    };
+    const auto joined = [&](std::uint32_t a, std::uint32_t b) {
+        return region[a] != 0 && region[b] != 0 && (sides.empty() || (sides[a] != 0) == (sides[b] != 0));
+    };
+    for (const Triangle& t : mesh.triangles) {
+        if (t[0] >= n || t[1] >= n || t[2] >= n)
+            throw UsageError("connected_components: a face names vertex " + std::to_string(std::max({t[0], t[1], t[2]})) +
+                             " of a mesh of " + std::to_string(n));
+        if ((region[t[0]] | region[t[1]] | region[t[2]]) == 0) continue;
+        for (int c = 0; c < 3; ++c) {
+            const std::uint32_t a = t[c], b = t[(c + 1) % 3];
+            if (!joined(a, b)) continue;
+            const std::uint32_t ra = find(a), rb = find(b);
+            if (ra < rb) up[rb] = ra;
+            else if (rb < ra) up[ra] = rb;
+        }
+    }
+    // A root is its tree's lowest vertex, so an ascending pass meets each root before the rest of
+    // its tree: the numbering is the breadth-first search's.
+    VertexComponents result;
+    result.labels.assign(n, no_component);
+    std::int32_t next_label = 0;
+    for (std::uint32_t v = 0; v < n; ++v) {
+        if (region[v] == 0) continue;
+        const std::uint32_t root = find(v);
+        result.labels[v] = root == v ? next_label++ : result.labels[root];
+    }
+    result.count = static_cast<std::size_t>(next_label);
+    return result;
+}
+
+namespace {
+
+/// frame_feature_stats(), with the edge parity of border-free parts kept in the adjacency's slots
+/// when it is given, else found by sorting those parts' edges.
+FrameFeatures feature_stats(const TriangleMesh& mesh, const VertexAdjacency* adjacency,
+                            std::span<const std::int32_t> labels, std::size_t component_count,
+                            const FrameFeatureInputs& inputs)
 {
     const std::size_t n = mesh.vertex_count();
     if ((!inputs.curvature.empty() && inputs.curvature.size() != n) || (!inputs.wall_band.empty() && inputs.wall_band.size() != n))
@@ -106,8 +163,8 @@ FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacenc
     if (labels.size() != n)
         throw UsageError("frame_feature_stats: " + std::to_string(labels.size()) + " labels for a mesh of " +
                          std::to_string(n) + " vertices");
-    if (adjacency.vertex_count() != n)
-        throw UsageError("frame_feature_stats: the adjacency has " + std::to_string(adjacency.vertex_count()) +
+    if (adjacency && adjacency->vertex_count() != n)
+        throw UsageError("frame_feature_stats: the adjacency has " + std::to_string(adjacency->vertex_count()) +
                          " vertices but the mesh " + std::to_string(n));
 
     FrameFeatures features(component_count);
@@ -170,28 +227,55 @@ FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacenc
     bool any_border_free = false;
     for (const ComponentSums& s : sums) any_border_free = any_border_free || (!s.has_border && s.faces > 0);
     if (!any_border_free) inner_faces.clear();
-    std::vector<std::uint8_t> edge_parity(inner_faces.empty() ? 0 : adjacency.neighbors.size(), 0);
-    auto toggle_edge = [&](std::uint32_t a, std::uint32_t b, ComponentSums& s) {
-        // A face with a repeated corner (readers drop them; hand-built meshes may not) has no edge
-        // from a vertex to itself; its other two edges coincide and cancel.
-        if (a == b) return;
-        if (a > b) std::swap(a, b);
-        const auto row = adjacency.neighbors_of(a);
-        // b's slot in a's row, found without an early exit (a data-dependent branch per entry).
-        std::size_t i = row.size();
-        for (std::size_t k = 0; k < row.size(); ++k) i = row[k] == b ? k : i;
-        if (i == row.size()) throw_missing_edge(a, b);
-        std::uint8_t& parity = edge_parity[adjacency.offsets[a] + i];
-        parity ^= 1;
-        s.odd_edges += parity != 0 ? 1 : -1;
-    };
-    for (std::uint32_t face : inner_faces) {
-        const Triangle& t = mesh.triangles[face];
-        ComponentSums& s = sums[static_cast<std::size_t>(labels[t[0]])];
-        if (s.has_border) continue;
-        toggle_edge(t[0], t[1], s);
-        toggle_edge(t[1], t[2], s);
-        toggle_edge(t[2], t[0], s);
+    if (!adjacency) {
+        // Each edge of a border-free part's faces, as (part, lower, higher) keys: after sorting,
+        // a run of odd length is an edge used an odd number of times.
+        struct PartEdge {
+            std::size_t part;
+            std::uint64_t edge;
+            auto operator<=>(const PartEdge&) const = default;
+        };
+        std::vector<PartEdge> edges;
+        for (std::uint32_t face : inner_faces) {
+            const Triangle& t = mesh.triangles[face];
+            const auto part = static_cast<std::size_t>(labels[t[0]]);
+            if (sums[part].has_border) continue;
+            for (int c = 0; c < 3; ++c) {
+                const std::uint32_t a = t[c], b = t[(c + 1) % 3];
+                if (a != b) edges.push_back({part, (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b)});
+            }
+        }
+        std::sort(edges.begin(), edges.end());
+        for (std::size_t i = 0; i < edges.size();) {
+            std::size_t j = i;
+            while (j < edges.size() && edges[j] == edges[i]) ++j;
+            if ((j - i) % 2 != 0) ++sums[edges[i].part].odd_edges;
+            i = j;
+        }
+    } else {
+        std::vector<std::uint8_t> edge_parity(inner_faces.empty() ? 0 : adjacency->neighbors.size(), 0);
+        auto toggle_edge = [&](std::uint32_t a, std::uint32_t b, ComponentSums& s) {
+            // A face with a repeated corner (readers drop them; hand-built meshes may not) has no edge
+            // from a vertex to itself; its other two edges coincide and cancel.
+            if (a == b) return;
+            if (a > b) std::swap(a, b);
+            const auto row = adjacency->neighbors_of(a);
+            // b's slot in a's row, found without an early exit (a data-dependent branch per entry).
+            std::size_t i = row.size();
+            for (std::size_t k = 0; k < row.size(); ++k) i = row[k] == b ? k : i;
+            if (i == row.size()) throw_missing_edge(a, b);
+            std::uint8_t& parity = edge_parity[adjacency->offsets[a] + i];
+            parity ^= 1;
+            s.odd_edges += parity != 0 ? 1 : -1;
+        };
+        for (std::uint32_t face : inner_faces) {
+            const Triangle& t = mesh.triangles[face];
+            ComponentSums& s = sums[static_cast<std::size_t>(labels[t[0]])];
+            if (s.has_border) continue;
+            toggle_edge(t[0], t[1], s);
+            toggle_edge(t[1], t[2], s);
+            toggle_edge(t[2], t[0], s);
+        }
     }
 
     for (std::size_t k = 0; k < component_count; ++k) {
@@ -213,6 +297,24 @@ FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacenc
         f.mean_curvature = static_cast<float>(s.curvature_sum / f.vertex_count);
         f.volume = f.closed ? static_cast<float>(std::abs(s.signed_volume_6) / 6.0) : 0.0f;
     }
+    return features;
+}
+
+} // namespace
+
+FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
+                                  std::span<const std::int32_t> labels, std::size_t component_count,
+                                  const FrameFeatureInputs& inputs)
+{
+    return feature_stats(mesh, &adjacency, labels, component_count, inputs);
+}
+
+FrameFeatures frame_features(const TriangleMesh& mesh, const VertexMask& region, VertexComponents* components,
+                             const FrameFeatureInputs& inputs)
+{
+    VertexComponents found = connected_components(region, mesh, inputs.wall_band);
+    FrameFeatures features = feature_stats(mesh, nullptr, found.labels, found.count, inputs);
+    if (components != nullptr) *components = std::move(found);
     return features;
 }
 

@@ -33,11 +33,21 @@
 /// and 2 bytes per member of the region, and a colour sample) is always kept; what it was computed
 /// from (adjacency, wall band, raw and diffused curvature, pick boxes: about 40 bytes per vertex)
 /// is a cache under set_cache_budget(). The budget holds during detect() too. Past it, the pieces
-/// made from the geometry alone go first (least recently used frame first), then the diffused
-/// curvature (4 bytes per vertex), which the colour map reads and a gamma change starts from. A
-/// released piece is computed again from the frame's geometry when it is next needed: a gamma
-/// change costs a frame that kept its diffused curvature the adjacency again, and one that did
-/// not its curvature and diffusion too.
+/// made from the geometry alone (adjacency, raw curvature, pick boxes) go first (least recently
+/// used frame first), then what a gamma change and the colour map read: the diffused curvature
+/// (4 bytes per vertex), the wall band (1) and, where made, the region field (4). A released piece
+/// is computed again from the frame's geometry when it is next needed.
+///
+/// The region field is the threshold's value after the morphology steps as grey-level filters
+/// (apply_morphology_to_field()): the region of any gamma is the vertices above it, so a gamma
+/// change on a frame that kept its field needs neither the adjacency nor the morphology, and finds
+/// the components from the faces (DetectorStats::field_region_frames); the result is the same.
+/// Under a budget, a frame gets its field while its adjacency is at hand: when its pieces are made
+/// again to be read (the colour map, a pick), if the budget has room for one frame's field, and in
+/// detect(), when the frame releases its adjacency and the budget has room for every frame's.
+/// A gamma change costs a frame that kept its field only the threshold, the components and their
+/// statistics, one that kept its diffused curvature the adjacency again, and one that did not its
+/// curvature and diffusion too. Without a budget no field is made: the adjacency stays.
 ///
 /// Not thread-safe, but for set_cache_budget(), cache_budget(), cached_bytes() and result_bytes(),
 /// and adjacency() and diffused_curvature() among themselves: callers serialise calls on one
@@ -109,6 +119,9 @@ struct DetectorStats {
     std::uint64_t curvature_frames = 0;  ///< frames whose adjacency and raw curvature were computed
     std::uint64_t diffusion_frames = 0;
     std::uint64_t region_frames = 0;  ///< frames whose region, components and statistics were computed
+    /// Of those, the frames whose region came from their region field (a gamma change on a frame
+    /// whose adjacency the cache budget had released), without the adjacency.
+    std::uint64_t field_region_frames = 0;
     std::uint64_t aggregations = 0;  ///< full aggregate() calls
     std::uint64_t relinks = 0;  ///< relink_frame() calls
     /// Frames whose cached pieces, released by the cache budget, were computed again.
@@ -132,10 +145,10 @@ struct DetectionSchedule {
     /// nearest first). Repeats are ignored.
     std::vector<std::size_t> first_frames;
     /// Called once, on the thread that called detect(), when every first frame's region is
-    /// computed and before the other frames are: one DetectedFrame per first frame, in order. Not
-    /// called when first_frames is empty or the run is cancelled before. What it throws ends the
-    /// run as any error does.
-    std::function<void(std::span<const DetectedFrame>)> on_first_frames;
+    /// computed and before the other frames are: one DetectedFrame per first frame, in order (the
+    /// callee may keep them: they are its own). Not called when first_frames is empty or the run
+    /// is cancelled before. What it throws ends the run as any error does.
+    std::function<void(std::vector<DetectedFrame>)> on_first_frames;
 };
 
 /// What a click hit.

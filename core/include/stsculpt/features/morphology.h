@@ -90,6 +90,19 @@ struct MorphologyStep {
 VertexMask apply_morphology(const VertexMask& region, const VertexAdjacency& adjacency,
                             std::span<const MorphologyStep> steps);
 
+/// \brief The grey-level form of apply_morphology: erosion of order k takes each vertex's minimum
+///        over its k-ring (the vertices within k edges, itself included), dilation the maximum.
+///
+/// Thresholding commutes with these flat operators (threshold decomposition), so for every gamma
+///     { v | result[v] > gamma } == apply_morphology({ v | field[v] > gamma }, adjacency, steps).
+/// A detector keeps this field in place of the adjacency: a gamma change then thresholds it,
+/// without the mesh's neighbourhoods.
+/// \post result.size() == field.size(); a NaN value counts as minus infinity (never above a
+///       threshold) and comes out as one.
+/// \throw UsageError when the sizes differ or a step's order is negative (before any work).
+std::vector<float> apply_morphology_to_field(std::span<const float> field, const VertexAdjacency& adjacency,
+                                             std::span<const MorphologyStep> steps);
+
 /// Whether painting puts vertices into R or takes them out.
 enum class PaintMode { add, remove };
 

@@ -41,6 +41,14 @@ struct VertexComponents {
 VertexComponents connected_components(const VertexMask& region, const VertexAdjacency& adjacency,
                                       std::span<const std::uint8_t> sides = {});
 
+/// \brief The same components from the mesh's faces alone (union-find over their edges), for a
+///        caller that does not hold the adjacency: building it costs more than the search.
+/// \post labels and count equal those of the adjacency form on the same mesh.
+/// \throw UsageError when region.size() != mesh.vertex_count(), sides is neither empty nor of that
+///        size, or a face names a vertex out of range.
+VertexComponents connected_components(const VertexMask& region, const TriangleMesh& mesh,
+                                      std::span<const std::uint8_t> sides = {});
+
 /// What frame_feature_stats() may measure beyond the geometry.
 struct FrameFeatureInputs {
     /// Per vertex, the curvature whose mean over each part is FrameFeatureStats::mean_curvature.
@@ -83,6 +91,12 @@ FrameFeatures frame_feature_stats(const TriangleMesh& mesh, const VertexAdjacenc
 /// \throw UsageError as the two functions do.
 FrameFeatures frame_features(const TriangleMesh& mesh, const VertexAdjacency& adjacency,
                              const VertexMask& region, VertexComponents* components = nullptr,
+                             const FrameFeatureInputs& inputs = {});
+
+/// \brief The same, without the adjacency: the components from the faces, and the edge parity of
+///        border-free parts by sorting their edges (O(F + E log E) in the edges of those parts,
+///        usually a few droplets). The result equals the adjacency form's.
+FrameFeatures frame_features(const TriangleMesh& mesh, const VertexMask& region, VertexComponents* components = nullptr,
                              const FrameFeatureInputs& inputs = {});
 
 } // namespace stsculpt
