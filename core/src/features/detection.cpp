@@ -99,16 +99,6 @@ void apply_strokes(VertexMask& mask, const TriangleMesh& mesh, std::span<const P
     }
 }
 
-/// What p's threshold compares with gamma, after p's morphology as grey-level filters
-/// (FrameResult::region_field).
-std::vector<float> region_field(std::span<const float> diffused, const VertexAdjacency& adjacency, const DetectionParameters& p)
-{
-    if (p.threshold_mode != CurvatureThresholdMode::magnitude) return apply_morphology_to_field(diffused, adjacency, p.morphology);
-    std::vector<float> magnitude(diffused.size());
-    for (std::size_t v = 0; v < diffused.size(); ++v) magnitude[v] = std::fabs(diffused[v]);
-    return apply_morphology_to_field(magnitude, adjacency, p.morphology);
-}
-
 } // namespace
 
 void validate(const DetectionParameters& p)
@@ -227,10 +217,18 @@ struct FeatureDetector::State {
         if (refilled) count(&DetectorStats::refilled_frames);
     }
 
+    /// What p's threshold compares with gamma (the diffused curvature, or its magnitude), after
+    /// p's morphology as grey-level filters (FrameResult::region_field).
     /// \pre r holds its adjacency, and its diffused curvature with p's beta and lambda.
     static void make_region_field(FrameResult& r, const DetectionParameters& p)
     {
-        r.region_field = std::make_shared<const std::vector<float>>(region_field(*r.diffused, *r.adjacency, p));
+        std::vector<float> magnitude;
+        if (p.threshold_mode == CurvatureThresholdMode::magnitude) {
+            magnitude.resize(r.diffused->size());
+            for (std::size_t v = 0; v < magnitude.size(); ++v) magnitude[v] = std::fabs((*r.diffused)[v]);
+        }
+        const std::span<const float> values = magnitude.empty() ? std::span<const float>(*r.diffused) : magnitude;
+        r.region_field = std::make_shared<const std::vector<float>>(apply_morphology_to_field(values, *r.adjacency, p.morphology));
         r.field_key = {p.threshold_mode, p.morphology};
     }
 
@@ -460,7 +458,8 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
         }
         // A gamma change on a frame with its region field needs nothing made from the geometry;
         // a field made for another threshold mode or morphology is of no use.
-        if (!r.has_region_field(p)) {
+        const bool from_field = r.has_region_field(p);
+        if (!from_field) {
             r.region_field.reset();
             s.refill(r, *frame->mesh, true, true);
         }
@@ -478,7 +477,7 @@ void FeatureDetector::detect(const DetectionParameters& p, const ProgressControl
         // the adjacency is at hand, when the field fits too and the budget has room for every
         // frame's gamma pieces: fields must not crowd out the diffused curvature of the frames
         // that come later. Frames refilled when read get theirs in cached().
-        if (budget != std::numeric_limits<std::size_t>::max() && r.adjacency && !r.has_region_field(p) &&
+        if (budget != std::numeric_limits<std::size_t>::max() && !from_field && r.adjacency &&
             detail::gamma_bytes_per_vertex * r.diffused->size() * n <= budget) {
             std::unique_lock lock(pass_mutex);
             const std::size_t others = pass_bytes - bytes_before;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <compare>
 #include <string>
 #include <utility>
 
@@ -32,6 +31,7 @@ struct ComponentSums {
     double double_area = 0;
     double signed_volume_6 = 0;  // six times the signed volume
     std::int64_t odd_edges = 0;  // edges of the part seen an odd number of times so far
+    std::uint64_t edge_hashes = 0;  // without the adjacency: the XOR of its edges' hashes
     std::uint32_t faces = 0;
     bool has_border = false;
 };
@@ -228,30 +228,27 @@ FrameFeatures feature_stats(const TriangleMesh& mesh, const VertexAdjacency* adj
     for (const ComponentSums& s : sums) any_border_free = any_border_free || (!s.has_border && s.faces > 0);
     if (!any_border_free) inner_faces.clear();
     if (!adjacency) {
-        // Each edge of a border-free part's faces, as (part, lower, higher) keys: after sorting,
-        // a run of odd length is an edge used an odd number of times.
-        struct PartEdge {
-            std::size_t part;
-            std::uint64_t edge;
-            auto operator<=>(const PartEdge&) const = default;
+        // Without the adjacency's slots, each part XORs a 64-bit hash of every edge of its faces:
+        // an edge used an even number of times cancels, so the sum is zero when every edge is even,
+        // and an odd edge leaves it zero only by a chance of about 2^-64 (as the fan test of
+        // curvature.cpp, at 2^-32). One pass, no allocation: sorting the edges cost 13 ms on a
+        // 50k-vertex frame made of closed parts.
+        const auto edge_hash = [](std::uint32_t a, std::uint32_t b) {
+            // splitmix64's finaliser of the undirected edge's key, a bijection.
+            std::uint64_t x = (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+            x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+            x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+            return x ^ (x >> 31);
         };
-        std::vector<PartEdge> edges;
         for (std::uint32_t face : inner_faces) {
             const Triangle& t = mesh.triangles[face];
-            const auto part = static_cast<std::size_t>(labels[t[0]]);
-            if (sums[part].has_border) continue;
-            for (int c = 0; c < 3; ++c) {
-                const std::uint32_t a = t[c], b = t[(c + 1) % 3];
-                if (a != b) edges.push_back({part, (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b)});
-            }
+            ComponentSums& s = sums[static_cast<std::size_t>(labels[t[0]])];
+            if (s.has_border) continue;
+            // A repeated corner (a == b) is no edge; the face's other two edges coincide and cancel.
+            for (int c = 0; c < 3; ++c)
+                if (t[c] != t[(c + 1) % 3]) s.edge_hashes ^= edge_hash(t[c], t[(c + 1) % 3]);
         }
-        std::sort(edges.begin(), edges.end());
-        for (std::size_t i = 0; i < edges.size();) {
-            std::size_t j = i;
-            while (j < edges.size() && edges[j] == edges[i]) ++j;
-            if ((j - i) % 2 != 0) ++sums[edges[i].part].odd_edges;
-            i = j;
-        }
+        for (ComponentSums& s : sums) s.odd_edges = s.edge_hashes != 0 ? 1 : 0;
     } else {
         std::vector<std::uint8_t> edge_parity(inner_faces.empty() ? 0 : adjacency->neighbors.size(), 0);
         auto toggle_edge = [&](std::uint32_t a, std::uint32_t b, ComponentSums& s) {

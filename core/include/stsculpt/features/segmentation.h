@@ -94,8 +94,9 @@ FrameFeatures frame_features(const TriangleMesh& mesh, const VertexAdjacency& ad
                              const FrameFeatureInputs& inputs = {});
 
 /// \brief The same, without the adjacency: the components from the faces, and the edge parity of
-///        border-free parts by sorting their edges (O(F + E log E) in the edges of those parts,
-///        usually a few droplets). The result equals the adjacency form's.
+///        border-free parts from the XOR of 64-bit hashes of their edges (O(V + F), no allocation
+///        per edge). The result equals the adjacency form's, but that an odd edge may go unseen
+///        with a probability of about 2^-64 per part.
 FrameFeatures frame_features(const TriangleMesh& mesh, const VertexMask& region, VertexComponents* components = nullptr,
                              const FrameFeatureInputs& inputs = {});
 
