@@ -383,14 +383,24 @@ paths:
               description: |
                 Draco and PLY responses: the attributes in attribute order after the position,
                 comma-separated, each `name:components:encoding`, e.g.
-                `curvature:1:float32q8,region:1:uint8,feature:1:int16`. Empty when no attribute
-                was requested. In Draco, an attribute whose values in this frame are all integers
-                (`region`, `feature`) travels exactly as the narrowest of `uint8`, `int16` and
-                `int32` that holds them; other values are `float32qN` (quantised by Draco to N
-                bits over the frame's range of the attribute, `--draco-attribute-bits`) or
-                `float32` (unquantised). Draco's `curvature` is clamped to the interval the
-                colour maps show, from the detection's `color_range`: [min(signed low,
-                -magnitude high), max(signed high, magnitude high)]. PLY carries every attribute
+                `curvature:1:levels7/0=-71.1/36.3=-14.3/81.4=0/126.6=69.8/127=71.1,region:1:uint8,feature:1:int16`.
+                Empty when no attribute was requested. In Draco, an attribute whose values in
+                this frame are all integers (`region`, `feature`) travels exactly as the
+                narrowest of `uint8`, `int16` and `int32` that holds them. `curvature` travels
+                as levels: `levelsB/L0=V0/L1=V1/...` says each vertex holds an integer level
+                0..2^B-1 (`uint8` when B <= 8, else `int16`; B is `--draco-attribute-bits`), and
+                its curvature is the piecewise-linear interpolation of the knots Lk=Vk (levels
+                from 0 to 2^B-1, levels and values strictly increasing, 2 to 64 knots; the
+                decimals are float32's shortest round trip). The knots come from the detection's
+                `color_range`: they span [min(signed low, -magnitude high), max(signed high,
+                magnitude high)], the interval the colour maps tell apart (values outside are
+                clamped to it), and give each stretch levels in proportion to the faster of the
+                two maps' units there (the signed map sends [signed low, 0] and [0, signed high]
+                each to half of [-1, 1], the magnitude map |v| in [0, magnitude high] to [0, 1]),
+                so that a level step is the same step of the map's unit everywhere. The client's
+                palette is evenly spaced in CIELAB along that unit. Without a detection range the
+                curvature is `float32qB` (quantised by Draco to B bits over the frame's range),
+                and with `--draco-attribute-bits 0` exact `float32`. PLY carries every attribute
                 as exact `float32`. `feature` is the index of the vertex's feature in
                 `GET /api/v1/animations/{id}/features` (-1 outside every feature).
               schema: { type: string }

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <string_view>
 #include <type_traits>
 #include <utility>
@@ -26,6 +27,8 @@ constexpr const char* kBytesSource = "draco frame";
 // Draco stores the component count in an int8_t and rejects quantisation outside 1..30 bits.
 constexpr int kMaxComponents = 127;
 constexpr int kMaxQuantizationBits = 30;
+constexpr int kMaxScaleBits = 15;
+constexpr std::size_t kMaxScaleKnots = 64;
 
 bool valid_attribute_name(std::string_view name)
 {
@@ -43,10 +46,42 @@ bool valid_attribute_name(std::string_view name)
 struct ValueEncoding {
     draco::DataType type = draco::DT_FLOAT32;
     std::string name;
+    const LevelScale* scale = nullptr;
 };
 
-ValueEncoding value_encoding(const VertexAttribute& a, int attribute_bits)
+std::string number_text(float v)
 {
+    char buffer[32];
+    const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, v);
+    return std::string(buffer, end);
+}
+
+/// "levels<bits>/<level>=<value>/...": shortest round-trip decimals, so the receiver's knots are
+/// the sender's bit for bit.
+std::string scale_encoding_name(const LevelScale& scale)
+{
+    std::string name = "levels" + std::to_string(scale.bits);
+    for (std::size_t k = 0; k < scale.levels.size(); ++k)
+        name += '/' + number_text(scale.levels[k]) + '=' + number_text(scale.values[k]);
+    return name;
+}
+
+/// Linear interpolation on the polyline (from[k], to[k]) at x, clamped to its ends; `from` strictly
+/// increasing.
+float interpolate(const std::vector<float>& from, const std::vector<float>& to, float x)
+{
+    if (!(x > from.front())) return to.front();
+    if (!(x < from.back())) return to.back();
+    const std::size_t k = static_cast<std::size_t>(std::upper_bound(from.begin(), from.end(), x) - from.begin());
+    const float a = (x - from[k - 1]) / (from[k] - from[k - 1]);
+    return to[k - 1] + a * (to[k] - to[k - 1]);
+}
+
+draco::DataType scale_type(const LevelScale& scale) { return scale.bits <= 8 ? draco::DT_UINT8 : draco::DT_INT16; }
+
+ValueEncoding value_encoding(const VertexAttribute& a, int attribute_bits, const LevelScale* scale)
+{
+    if (scale != nullptr) return {scale_type(*scale), scale_encoding_name(*scale), scale};
     float low = 0, high = 0;
     bool integers = true;
     for (const float v : a.values) {
@@ -94,7 +129,14 @@ void check_options(const DracoOptions& options)
         throw UsageError("draco: compression_level must be in 0..10, got " + std::to_string(options.compression_level));
 }
 
-void check_mesh(const TriangleMesh& mesh, const std::vector<const VertexAttribute*>& attributes, int attribute_bits)
+const LevelScale* scale_of(const DracoOptions& options, const std::string& name)
+{
+    for (const auto& [scaled, scale] : options.scales)
+        if (scaled == name) return &scale;
+    return nullptr;
+}
+
+void check_mesh(const TriangleMesh& mesh, const std::vector<const VertexAttribute*>& attributes, const DracoOptions& options)
 {
     // Draco reads attribute values and face corners without bounds checks of its own, so a broken
     // mesh would be read out of bounds rather than reported.
@@ -116,8 +158,12 @@ void check_mesh(const TriangleMesh& mesh, const std::vector<const VertexAttribut
         if (a->values.size() != n * static_cast<std::size_t>(a->components))
             throw UsageError("draco: attribute '" + a->name + "' holds " + std::to_string(a->values.size()) +
                              " values, expected " + std::to_string(n) + " x " + std::to_string(a->components));
-        // The quantiser's range would be NaN or infinite and every value garbage.
-        if (attribute_bits > 0)
+        const LevelScale* scale = scale_of(options, a->name);
+        if (scale != nullptr && !(scale->valid() && a->components == 1))
+            throw UsageError("draco: the scale of attribute '" + a->name + "' is invalid or the attribute has several components");
+        // The quantiser's range would be NaN or infinite and every value garbage; a scale has no
+        // level for NaN.
+        if (options.attribute_bits > 0 || scale != nullptr)
             for (const float v : a->values)
                 if (!std::isfinite(v))
                     throw UsageError("draco: attribute '" + a->name + "' has a non-finite value; quantised attributes must be finite");
@@ -156,15 +202,22 @@ int add_attribute(draco::Mesh& dm, draco::GeometryAttribute::Type type, draco::D
     return id;
 }
 
-int add_generic_attribute(draco::Mesh& dm, const VertexAttribute& a, draco::DataType type, std::size_t vertices,
+int add_generic_attribute(draco::Mesh& dm, const VertexAttribute& a, const ValueEncoding& encoding, std::size_t vertices,
                           const std::vector<std::uint32_t>& kept)
 {
     constexpr auto generic = draco::GeometryAttribute::GENERIC;
-    switch (type) {
-    case draco::DT_UINT8: return add_attribute<std::uint8_t>(dm, generic, type, a.components, a.values.data(), vertices, kept);
-    case draco::DT_INT16: return add_attribute<std::int16_t>(dm, generic, type, a.components, a.values.data(), vertices, kept);
-    case draco::DT_INT32: return add_attribute<std::int32_t>(dm, generic, type, a.components, a.values.data(), vertices, kept);
-    default: return add_attribute<float>(dm, generic, draco::DT_FLOAT32, a.components, a.values.data(), vertices, kept);
+    const float* values = a.values.data();
+    std::vector<float> levels;
+    if (encoding.scale != nullptr) {
+        levels.resize(a.values.size());
+        for (std::size_t i = 0; i < levels.size(); ++i) levels[i] = std::nearbyint(encoding.scale->level_of(a.values[i]));
+        values = levels.data();
+    }
+    switch (encoding.type) {
+    case draco::DT_UINT8: return add_attribute<std::uint8_t>(dm, generic, encoding.type, a.components, values, vertices, kept);
+    case draco::DT_INT16: return add_attribute<std::int16_t>(dm, generic, encoding.type, a.components, values, vertices, kept);
+    case draco::DT_INT32: return add_attribute<std::int32_t>(dm, generic, encoding.type, a.components, values, vertices, kept);
+    default: return add_attribute<float>(dm, generic, draco::DT_FLOAT32, a.components, values, vertices, kept);
     }
 }
 
@@ -186,6 +239,7 @@ struct HeaderEntry {
     std::string name;
     int components = 0;
     draco::DataType type = draco::DT_FLOAT32;  ///< what the stream must hold for this entry
+    std::optional<LevelScale> scale;           ///< the stream holds levels of this scale
 };
 
 int parse_int(std::string_view field, std::size_t offset)
@@ -195,6 +249,42 @@ int parse_int(std::string_view field, std::size_t offset)
     if (ec != std::errc{} || end != field.data() + field.size() || field.empty())
         throw InputError(kHeaderSource, InputLocation::byte(offset), "'" + std::string(field) + "' is not an integer");
     return value;
+}
+
+float parse_float(std::string_view field, std::size_t offset)
+{
+    float value = 0;
+    const auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), value);
+    if (ec != std::errc{} || end != field.data() + field.size() || field.empty() || !std::isfinite(value))
+        throw InputError(kHeaderSource, InputLocation::byte(offset), "'" + std::string(field) + "' is not a finite number");
+    return value;
+}
+
+/// "levels<bits>/<level>=<value>/..." from just after "levels"; `offset` is where that starts.
+LevelScale parse_scale(std::string_view text, std::size_t offset)
+{
+    LevelScale scale;
+    std::size_t slash = text.find('/');
+    scale.bits = parse_int(text.substr(0, slash), offset);
+    if (scale.bits < 1 || scale.bits > kMaxScaleBits)
+        throw InputError(kHeaderSource, InputLocation::byte(offset), "scale bits " + std::to_string(scale.bits) + " out of range");
+    while (slash != std::string_view::npos) {
+        const std::size_t start = slash + 1;
+        slash = text.find('/', start);
+        const std::string_view knot = text.substr(start, slash == std::string_view::npos ? slash : slash - start);
+        const std::size_t equals = knot.find('=');
+        if (equals == std::string_view::npos)
+            throw InputError(kHeaderSource, InputLocation::byte(offset + start), "knot '" + std::string(knot) + "' is not level=value");
+        if (scale.levels.size() == kMaxScaleKnots)
+            throw InputError(kHeaderSource, InputLocation::byte(offset + start), "more than " + std::to_string(kMaxScaleKnots) + " knots");
+        scale.levels.push_back(parse_float(knot.substr(0, equals), offset + start));
+        scale.values.push_back(parse_float(knot.substr(equals + 1), offset + start + equals + 1));
+    }
+    if (!scale.valid())
+        throw InputError(kHeaderSource, InputLocation::byte(offset),
+                         "the scale's knots must run from level 0 to " + std::to_string(scale.top_level()) +
+                             " with levels and values strictly increasing");
+    return scale;
 }
 
 std::vector<HeaderEntry> parse_header(const std::string& header)
@@ -224,6 +314,11 @@ std::vector<HeaderEntry> parse_header(const std::string& header)
         // encoding means the header was not written by encode_draco_frame.
         if (const draco::DataType integer = integer_encoding(encoding); integer != draco::DT_INVALID) {
             e.type = integer;
+        } else if (encoding.substr(0, 6) == "levels") {
+            e.scale = parse_scale(encoding.substr(6), start + c2 + 7);
+            e.type = scale_type(*e.scale);
+            if (e.components != 1)
+                throw InputError(kHeaderSource, InputLocation::byte(start + c1 + 1), "a scaled attribute has one component");
         } else if (encoding != "float32") {
             if (encoding.substr(0, 8) != "float32q")
                 throw InputError(kHeaderSource, InputLocation::byte(start + c2 + 1),
@@ -260,11 +355,28 @@ void read_point_values(const draco::PointAttribute& pa, draco::DataType type, st
 
 } // namespace
 
+bool LevelScale::valid() const
+{
+    if (bits < 1 || bits > kMaxScaleBits || levels.size() != values.size() || levels.size() < 2 ||
+        levels.size() > kMaxScaleKnots)
+        return false;
+    if (levels.front() != 0.0f || levels.back() != static_cast<float>(top_level())) return false;
+    for (std::size_t k = 0; k < levels.size(); ++k) {
+        if (!std::isfinite(values[k])) return false;
+        if (k > 0 && !(levels[k] > levels[k - 1] && values[k] > values[k - 1])) return false;
+    }
+    return true;
+}
+
+float LevelScale::level_of(float value) const { return interpolate(values, levels, value); }
+
+float LevelScale::value_of(float level) const { return interpolate(levels, values, level); }
+
 DracoFrame encode_draco_frame(const TriangleMesh& mesh, const std::vector<const VertexAttribute*>& attributes,
                               const DracoOptions& options)
 {
     check_options(options);
-    check_mesh(mesh, attributes, options.attribute_bits);
+    check_mesh(mesh, attributes, options);
     const std::size_t n = mesh.vertex_count();
 
     // Points are our used vertices one to one, every attribute with identity mapping, and no
@@ -288,8 +400,8 @@ DracoFrame encode_draco_frame(const TriangleMesh& mesh, const std::vector<const 
     std::vector<ValueEncoding> encodings;
     for (std::size_t k = 0; k < attributes.size(); ++k) {
         const VertexAttribute& a = *attributes[k];
-        encodings.push_back(value_encoding(a, options.attribute_bits));
-        const int id = add_generic_attribute(dm, a, encodings.back().type, n, kept);
+        encodings.push_back(value_encoding(a, options.attribute_bits, scale_of(options, a.name)));
+        const int id = add_generic_attribute(dm, a, encodings.back(), n, kept);
         dm.attribute(id)->set_unique_id(static_cast<std::uint32_t>(k + 1));
     }
     dm.SetNumFaces(mesh.face_count());
@@ -366,6 +478,14 @@ TriangleMesh decode_draco_frame(const std::vector<std::byte>& bytes, const std::
                              "'" + a.name + "' has " + std::to_string(a.components) + " components, the mesh " +
                                  std::to_string(pa->num_components()));
         read_point_values(*pa, entries[k].type, points, a.components, a.values.data(), "attribute '" + a.name + "'");
+        if (const std::optional<LevelScale>& scale = entries[k].scale) {
+            const auto top = static_cast<float>(scale->top_level());
+            for (float& v : a.values) {
+                if (!(v >= 0 && v <= top))
+                    throw InputError(kBytesSource, {}, "attribute '" + a.name + "' holds a level outside 0.." + std::to_string(scale->top_level()));
+                v = scale->value_of(v);
+            }
+        }
         mesh.attributes.push_back(std::move(a));
     }
     // Face indices and finiteness: a stream can be well-formed Draco and still not a valid frame.

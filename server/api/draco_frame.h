@@ -7,11 +7,31 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "stsculpt/triangle_mesh.h"
 
 namespace stsculpt::api {
+
+/// A monotone piecewise-linear scale from levels 0 .. 2^bits - 1 to values. An attribute sent on a
+/// scale travels as each value's nearest level (values clamped to the scale's ends), an integer
+/// that Draco predicts and entropy-codes exactly, and the header carries the knots, so a receiver
+/// maps levels back with no other state. A scale puts its levels where they matter: the frame
+/// routes space curvature levels evenly in the browser's colour-map unit (curvature_scale.h).
+struct LevelScale {
+    int bits = 7;               ///< 1-15: levels 0 .. 2^bits - 1, sent as uint8 (bits <= 8) or int16
+    std::vector<float> levels;  ///< knot levels: strictly increasing, from 0 to exactly 2^bits - 1
+    std::vector<float> values;  ///< knot values, as many: finite, strictly increasing
+
+    int top_level() const { return (1 << bits) - 1; }
+    /// The (real-valued) level of `value`, clamped to the ends. \pre valid()
+    float level_of(float value) const;
+    /// The value of `level` in [0, top_level()], interpolated between the knots. \pre valid()
+    float value_of(float level) const;
+    /// Whether the knots satisfy the contract above, with 2 to 64 of them.
+    bool valid() const;
+};
 
 struct DracoOptions {
     int position_bits = 14;  ///< quantisation of positions, 1-30 bits over the largest bounding-box side
@@ -21,6 +41,8 @@ struct DracoOptions {
     /// quantised: they travel as integers, exactly.
     int attribute_bits = 10;
     int compression_level = 7;  ///< 0-10; Draco's speed = 10 - level (0: sequential, barely compressed)
+    /// Attributes (by name, one component) sent as levels of a scale instead of quantised floats.
+    std::vector<std::pair<std::string, LevelScale>> scales;
 };
 
 struct DracoFrame {
@@ -28,8 +50,9 @@ struct DracoFrame {
     /// The `X-Attributes` header: "name:components:encoding" for each attribute in attribute-id
     /// order after the position, comma-separated, e.g. "curvature:1:float32q8,region:1:uint8".
     /// Encoding is "uint8", "int16" or "int32" for an attribute whose values are all integers (sent
-    /// exactly, in the narrowest of these that holds them), else "float32q<bits>" (quantised) or
-    /// "float32". Entry k is the GENERIC attribute whose Draco unique id is k + 1 (the position has
+    /// exactly, in the narrowest of these that holds them), "levels<bits>/<level>=<value>/..." for
+    /// one sent on a LevelScale (its knots, e.g. "levels7/0=-71.1/36=-14.3/81=0/127=71.1"), else
+    /// "float32q<bits>" (quantised) or "float32". Entry k is the GENERIC attribute whose Draco unique id is k + 1 (the position has
     /// unique id 0); empty when no attributes are sent.
     std::string attributes_header;
 };
@@ -42,11 +65,13 @@ struct DracoFrame {
 /// \pre every attribute pointer is non-null, its name non-empty printable ASCII without ',' or
 ///      ':' (it goes into the header), 1-127 components, vertex_count() * components values; every
 ///      face index < vertex_count(); positions finite; at least one face (Draco 1.5.5 crashes on
-///      an empty mesh); attribute values finite when attribute_bits > 0.
+///      an empty mesh); attribute values finite when attribute_bits > 0 or the attribute has a
+///      scale; a scale is valid() and its attribute has one component.
 /// \post decode_draco_frame(bytes, attributes_header) gives the same faces (count preserved) over
 ///       positions within one quantisation step of the input, each vertex carrying the attribute
-///       values of the input vertex it came from (exactly for integer-valued attributes, else
-///       within one attribute quantisation step).
+///       values of the input vertex it came from (exactly for integer-valued attributes, within
+///       half the local step of a scaled attribute's value clamped to the scale, else within one
+///       attribute quantisation step).
 /// \throw UsageError when a precondition or an option range is violated; Error when Draco fails.
 DracoFrame encode_draco_frame(const TriangleMesh& mesh, const std::vector<const VertexAttribute*>& attributes,
                               const DracoOptions& options = {});

@@ -38,8 +38,8 @@ std::string server_usage()
            "                     Each open keep-alive connection holds one worker, so give more\n"
            "                     threads than concurrent clients (a browser opens up to six)\n"
            "  --draco-bits N     Draco position quantisation (default 14); --draco-attribute-bits N\n"
-           "                     for curvature (default 8, 0 unquantised; region and feature indices\n"
-           "                     are integers, always exact); --draco-level N compression 0-10 (default 7)\n"
+           "                     for curvature levels, 1-15 (default 7, 0 unquantised; region and feature\n"
+           "                     indices are integers, always exact); --draco-level N compression 0-10 (default 7)\n"
            "  --max-frames N     the most frame files one animation source may hold (default 10000)\n"
            "  --max-source-bytes N[K|M|G|T]  the most bytes its frame files may hold in all (default 16G);\n"
            "                     a source over either is refused (400) before a frame is read\n"
@@ -122,7 +122,7 @@ ServerConfig parse_server_flags(const std::vector<std::string>& args)
         else if (a == "--jobs") c.job_threads = static_cast<unsigned>(integer(a, value(), 1, 256));
         else if (a == "--web-root") c.web_root = value();
         else if (a == "--draco-bits") c.draco_position_bits = static_cast<int>(integer(a, value(), 1, 30));
-        else if (a == "--draco-attribute-bits") c.draco_attribute_bits = static_cast<int>(integer(a, value(), 0, 30));
+        else if (a == "--draco-attribute-bits") c.draco_attribute_bits = static_cast<int>(integer(a, value(), 0, 15));
         else if (a == "--draco-level") c.draco_level = static_cast<int>(integer(a, value(), 0, 10));
         else if (a == "--max-frames") c.source_limits.max_frames = static_cast<std::size_t>(integer(a, value(), 1, 100000000));
         else if (a == "--max-source-bytes") c.source_limits.max_total_bytes = byte_size(a, value());

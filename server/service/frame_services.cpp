@@ -1,10 +1,12 @@
 // The frame routes of Services: ETags, and frames encoded as Draco, PLY or OBJ with their
 // per-vertex attributes, through the LRU cache (frame_cache.h).
 #include <algorithm>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "api/curvature_scale.h"
 #include "api/draco_frame.h"
 #include "service/frame_cache.h"
 #include "service/services.h"
@@ -94,24 +96,6 @@ std::vector<VertexAttribute> attribute_arrays(const std::vector<std::string>& na
         attributes.push_back(std::move(v));
     }
     return attributes;
-}
-
-/// The curvature interval the browser's colour maps tell apart (web_client/js/core/colormap.js):
-/// the signed map saturates outside the colour range's signed ends, the magnitude map above its
-/// magnitude end. Draco frames clamp curvature to it, so that the quantisation steps go where
-/// colours differ instead of spanning a few sliver triangles' extreme values. Empty (low == high)
-/// when the range is: nothing is clamped then.
-ValueRange displayable_curvature(const CurvatureColorRange& range)
-{
-    return {std::min(range.signed_values.low, -range.magnitude.high), std::max(range.signed_values.high, range.magnitude.high)};
-}
-
-void clamp_curvature(std::vector<VertexAttribute>& attributes, ValueRange bounds)
-{
-    if (!(bounds.low < bounds.high)) return;
-    for (VertexAttribute& a : attributes)
-        if (a.name == "curvature")
-            for (float& v : a.values) v = std::clamp(v, bounds.low, bounds.high);
 }
 
 bool asks_for(const FrameRequest& r, const char* name)
@@ -236,9 +220,12 @@ EncodedFrame Services::encode_frame(std::shared_ptr<const TriangleMesh> mesh, st
     case FrameFormat::draco: {
         std::vector<const VertexAttribute*> ptrs;
         for (const VertexAttribute& v : attributes) ptrs.push_back(&v);
-        const api::DracoOptions options{config_.draco_position_bits, config_.draco_attribute_bits, config_.draco_level};
-        // Region and feature indices are integers and travel exactly (draco_frame.h).
-        clamp_curvature(attributes, displayable_curvature(color_range));
+        api::DracoOptions options{config_.draco_position_bits, config_.draco_attribute_bits, config_.draco_level};
+        // Curvature on levels evenly spaced in the colour maps' unit; region and feature indices
+        // are integers and travel exactly (draco_frame.h).
+        if (config_.draco_attribute_bits > 0)
+            if (std::optional<api::LevelScale> scale = api::curvature_scale(color_range, config_.draco_attribute_bits))
+                options.scales.emplace_back("curvature", std::move(*scale));
         api::DracoFrame d = api::encode_draco_frame(*mesh, ptrs, options);
         body.assign(reinterpret_cast<const char*>(d.bytes.data()), d.bytes.size());
         out.content_type = "application/vnd.google.draco";

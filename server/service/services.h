@@ -70,10 +70,12 @@ struct ServerConfig {
     /// HTTP workers (--threads). cpp-httplib holds one per open keep-alive connection, so this
     /// bounds the concurrent clients (a browser opens up to six).
     unsigned worker_threads = 32;
-    /// Draco frames: position quantisation bits, generic attribute bits (0: unquantised),
-    /// compression level 0-10 (--draco-bits, --draco-attribute-bits, --draco-level).
+    /// Draco frames: position quantisation bits, the bits of curvature's levels (api/curvature_scale.h;
+    /// 0: unquantised), compression level 0-10 (--draco-bits, --draco-attribute-bits, --draco-level).
+    /// 7 bits put about 1.5 CIELAB units between the colours of neighbouring levels, under the
+    /// 2.3 of a just-noticeable difference.
     int draco_position_bits = 14;
-    int draco_attribute_bits = 8;
+    int draco_attribute_bits = 7;
     int draco_level = 7;
     unsigned job_threads = 2;  ///< job workers (--jobs)
     /// What one POST /animations may make the server read (--max-frames, --max-source-bytes): a

@@ -203,7 +203,7 @@ test("a full workflow answers as openapi.yaml documents it", { timeout: 600000 }
   const again = await call("PUT", `/animations/${id}/detection`, { body: params });
   if (again.status === 202) await until("detection", async () => (await call("GET", `/jobs/${again.body.job}`)).body.state === "done");
   const attributed = await call("GET", `/animations/${id}/frames/17?attributes=curvature,region,feature`);
-  assert.match(attributed.headers.get("x-attributes"), /^curvature:1:float32q\d+,region:1:uint8,feature:1:int16$/);
+  assert.match(attributed.headers.get("x-attributes"), /^curvature:1:levels\d+(\/[-+.0-9e]+=[-+.0-9e]+){2,},region:1:uint8,feature:1:int16$/);
   expect(await call("GET", `/animations/${id}/frames/17?attributes=colour`), 400);
   const features = (await call("GET", `/animations/${id}/features?include_boundary=1&include_noise=1`)).body;
   assert.ok(features.length > 0);

@@ -20,15 +20,16 @@ export function scratch() {
 }
 
 /**
- * Starts the server on port 0 and resolves once it listens (it prints the port it bound).
+ * Starts the server (`bin`) on port 0 and resolves once it listens (it prints the port it bound);
+ * `args` go to the server after the others.
  * @returns {{url:string, token:string, stop:Function, api:Function}}
  */
-export function startServer(work, { dataRoot = path.join(repoRoot, 'deploy/demo'), demo = true } = {}) {
+export function startServer(work, { dataRoot = path.join(repoRoot, 'deploy/demo'), demo = true, webRoot = path.join(repoRoot, 'web_client'), bin = serverBin, args: extra = [] } = {}) {
 	const token = randomBytes(16).toString('hex');
 	const args = ['--host', '127.0.0.1', '--port', '0', '--data-root', dataRoot, '--state-dir', path.join(work.dir, 'state'),
-		'--admin-token', token, '--web-root', path.join(repoRoot, 'web_client')];
+		'--admin-token', token, '--web-root', webRoot, ...extra];
 	if (demo) args.push('--demo');
-	const child = spawn(serverBin, args, { env: work.env, stdio: ['ignore', 'pipe', 'pipe'] });
+	const child = spawn(bin, args, { env: work.env, stdio: ['ignore', 'pipe', 'pipe'] });
 	let log = '';
 	return new Promise((resolve, reject) => {
 		const onData = (chunk) => {

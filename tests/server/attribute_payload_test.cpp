@@ -2,14 +2,15 @@
 // geometry: a frame of splash-flip-64 (~50k vertices) and of the repo's splash-flip-32 (~12k) after
 // detection, fetched over HTTP with no
 // attribute, with each alone and with all three. The decoded values are compared with the PLY
-// frame's exact ones, matched by position: region and feature exactly, curvature within half a
-// quantisation step of the exact value clamped to what the colour map shows (the detection's
-// colour range), for one frame and the whole sequence. Issue 17 asks for at most 1.3 times the
-// geometry alone.
+// frame's exact ones, matched by position: region and feature exactly, curvature as the level
+// nearest the exact value clamped to what the colour maps show (the detection's colour range), the
+// levels evenly spaced in the maps' unit. Issue 17 asks for at most 1.3 times the geometry alone,
+// for one frame and the whole sequence.
 #include "server_fixture.h"
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "api/draco_frame.h"
 #include "point_grid.h"
@@ -30,6 +31,41 @@ std::string header_of(const Reply& r)
 {
     const auto header = r.headers.find("X-Attributes");
     return header == r.headers.end() ? "" : header->second;
+}
+
+/// The knots of "curvature:1:levels<bits>/<level>=<value>/...,...", read here on their own.
+struct Knots {
+    int bits = 0;
+    std::vector<double> levels, values;
+
+    double value_of(double level) const
+    {
+        for (std::size_t k = 1; k < levels.size(); ++k)
+            if (level <= levels[k]) return values[k - 1] + (level - levels[k - 1]) / (levels[k] - levels[k - 1]) * (values[k] - values[k - 1]);
+        return values.back();
+    }
+    double level_of(double value) const
+    {
+        for (std::size_t k = 1; k < values.size(); ++k)
+            if (value <= values[k]) return levels[k - 1] + (value - values[k - 1]) / (values[k] - values[k - 1]) * (levels[k] - levels[k - 1]);
+        return levels.back();
+    }
+};
+
+Knots curvature_knots(const std::string& header)
+{
+    const std::string prefix = "curvature:1:levels";
+    EXPECT_EQ(header.rfind(prefix, 0), 0u) << header;
+    std::istringstream in(header.substr(prefix.size(), header.find(',') - prefix.size()));
+    Knots k;
+    char slash = 0, equals = 0;
+    in >> k.bits;
+    double level = 0, value = 0;
+    while (in >> slash >> level >> equals >> value) {
+        k.levels.push_back(level);
+        k.values.push_back(value);
+    }
+    return k;
 }
 
 /// Loads `source` (48 frames), detects, and checks frame `t` and the whole sequence.
@@ -66,9 +102,8 @@ void check_attribute_payload(TestServer& s, const std::string& source, int t)
     }
     std::cerr << source << ", " << frames << " frames: geometry " << sequence_geometry << " bytes, with the attributes " << sequence_all << " (x"
               << double(sequence_all) / double(sequence_geometry) << ", the worst frame x" << worst_frame << ")\n";
-    // The attributes no longer outweigh the geometry (they were 7.4 times it with feature indices
-    // asked for); the goal of 1.3 times is not met yet (the closing note of issue 17 says why).
-    EXPECT_LT(sequence_all, 2 * sequence_geometry);
+    // Issue 17's goal (the attributes were 7.4 times the geometry with feature indices asked for).
+    EXPECT_LE(double(sequence_all), 1.3 * double(sequence_geometry));
 
     const Reply geometry = get(*c, frame_path(id, t), draco);
     ASSERT_EQ(geometry.status, 200);
@@ -91,6 +126,7 @@ void check_attribute_payload(TestServer& s, const std::string& source, int t)
     const double ratio = double(all.raw.size()) / double(geometry.raw.size());
     std::cerr << "frame " << t << ": geometry " << geometry.raw.size() << " bytes, with all three " << all.raw.size()
               << " (x" << ratio << "; each alone adds " << alone_sum << " in all)\n";
+    EXPECT_LE(ratio, 1.3);
 
     // The values, matched by position with the PLY frame's exact ones.
     const Reply ply = get(*c, frame_path(id, t, "attributes=curvature,region,feature"), {{"Accept", "application/ply"}});
@@ -98,11 +134,31 @@ void check_attribute_payload(TestServer& s, const std::string& source, int t)
     const TriangleMesh exact = parse_ply(ply.raw);
     const TriangleMesh sent = decode(all);
     ASSERT_EQ(sent.face_count(), exact.face_count());
-    EXPECT_EQ(header_of(all), "curvature:1:float32q" + std::to_string(bits) + ",region:1:uint8,feature:1:int16");
+    EXPECT_EQ(header_of(all).substr(header_of(all).find(',')), ",region:1:uint8,feature:1:int16");
+    // The levels span what the maps show, and every stretch between knots has the same number of
+    // levels per unit of the faster map there (the signed map's unit is 1/|end| of curvature on
+    // each side of 0 inside the signed range, the magnitude map's 1/magnitude-high inside it).
+    const Knots knots = curvature_knots(header_of(all));
+    ASSERT_EQ(knots.bits, bits);
+    ASSERT_GE(knots.levels.size(), 2u);
+    EXPECT_EQ(knots.levels.front(), 0.0);
+    EXPECT_EQ(knots.levels.back(), double((1 << bits) - 1));
+    EXPECT_FLOAT_EQ(float(knots.values.front()), low);
+    EXPECT_FLOAT_EQ(float(knots.values.back()), high);
+    const double signed_low = range["signed"][0].get<double>(), signed_high = range["signed"][1].get<double>();
+    const double top = range["magnitude"][1].get<double>();
+    std::vector<double> per_unit;
+    for (std::size_t k = 1; k < knots.levels.size(); ++k) {
+        const double mid = 0.5 * (knots.values[k] + knots.values[k - 1]);
+        const double signed_rate = mid < 0 ? (mid > signed_low ? -1 / signed_low : 0) : (mid < signed_high ? 1 / signed_high : 0);
+        const double rate = std::max(signed_rate, std::fabs(mid) < top ? 1 / top : 0.0);
+        per_unit.push_back((knots.levels[k] - knots.levels[k - 1]) / ((knots.values[k] - knots.values[k - 1]) * rate));
+    }
+    for (const double u : per_unit) EXPECT_NEAR(u, per_unit.front(), 1e-3 * per_unit.front());
+    std::cerr << "curvature levels per unit of the colour maps: " << per_unit.front() << "\n";
     const BoundingBox box = exact.bounding_box();
     const float extent = std::max({box.max.x - box.min.x, box.max.y - box.min.y, box.max.z - box.min.z});
     const float position_step = extent / float((1 << 14) - 1);
-    const float curvature_step = (high - low) / float((1 << bits) - 1);
     const PointGrid grid(exact.positions, 4 * position_step);
     const VertexAttribute* sent_curvature = sent.find_attribute("curvature");
     const VertexAttribute* sent_region = sent.find_attribute("region");
@@ -113,7 +169,6 @@ void check_attribute_payload(TestServer& s, const std::string& source, int t)
     const auto& exact_feature = exact.find_attribute("feature")->values;
     // A sent vertex must carry the values of an input vertex within quantisation of its position
     // (usually one; where the liquid surfaces nearly touch there can be two).
-    const float half_step = 0.5f * curvature_step * 1.01f;
     std::size_t unmatched = 0, region_wrong = 0, feature_wrong = 0, curvature_wrong = 0, members = 0, clamped = 0;
     for (std::uint32_t v = 0; v < sent.vertex_count(); ++v) {
         const std::vector<std::uint32_t> near = grid.within(sent.positions[v], 1.5f * position_step);
@@ -124,7 +179,12 @@ void check_attribute_payload(TestServer& s, const std::string& source, int t)
         auto agrees = [&](std::uint32_t at, int what) {
             if (what == 0) return sent_region->values[v] == exact_region[at];
             if (what == 1) return sent_feature->values[v] == exact_feature[at];
-            return std::fabs(sent_curvature->values[v] - std::clamp(exact_curvature[at], low, high)) <= half_step;
+            // The nearest level's value (either neighbour where the exact value lies half-way).
+            const double level = knots.level_of(std::clamp(exact_curvature[at], low, high));
+            const double sent_value = sent_curvature->values[v];
+            auto is_level = [&](double l) { return std::fabs(sent_value - knots.value_of(l)) <= 1e-4 * (high - low); };
+            if (std::fabs(level - std::floor(level) - 0.5) < 1e-3) return is_level(std::floor(level)) || is_level(std::ceil(level));
+            return is_level(std::round(level));
         };
         auto any_agrees = [&](int what) { return std::any_of(near.begin(), near.end(), [&](std::uint32_t at) { return agrees(at, what); }); };
         region_wrong += any_agrees(0) ? 0 : 1;
@@ -139,7 +199,7 @@ void check_attribute_payload(TestServer& s, const std::string& source, int t)
     EXPECT_EQ(curvature_wrong, 0u);
     EXPECT_GT(members, 0u) << "the frame has no region: nothing was compared";
     std::cerr << "curvature clamped to [" << low << ", " << high << "] at " << clamped << " of " << sent.vertex_count()
-              << " vertices (half a step is " << 0.5f * curvature_step << ")\n";
+              << " vertices\n";
 }
 
 } // namespace

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <set>
 #include <string>
@@ -445,6 +446,129 @@ TEST(DracoFrame, BadArgumentsAreUsageErrors)
     infinite.values[5] = INFINITY;
     EXPECT_THROW(encode_draco_frame(input, {&infinite}), UsageError);  // quantised: no range
     EXPECT_NO_THROW(encode_draco_frame(input, {&infinite}, {.attribute_bits = 0}));
+}
+
+/// A scale over [low, high] with a knot at `middle`, 1/4 of the levels below it: uneven steps.
+api::LevelScale uneven_scale(int bits, float low, float middle, float high)
+{
+    api::LevelScale scale;
+    scale.bits = bits;
+    scale.levels = {0, 0.25f * float(scale.top_level()), float(scale.top_level())};
+    scale.values = {low, middle, high};
+    return scale;
+}
+
+TEST(DracoFrame, ScaledAttributesTravelAsTheirNearestLevel)
+{
+    // Curvature x + 2y on a real frame, on 7- and 12-bit scales (uint8 and int16 levels) that span
+    // part of its range: each decoded vertex carries the value of the level nearest its input
+    // vertex's curvature clamped to the scale, and of no other level.
+    const TriangleMesh& input = real_frame();
+    float low = input.attributes[0].values[0], high = low;
+    for (const float v : input.attributes[0].values) low = std::min(low, v), high = std::max(high, v);
+    for (const int bits : {7, 12}) {
+        const api::LevelScale scale = uneven_scale(bits, low + 0.1f * (high - low), low + 0.4f * (high - low), high - 0.1f * (high - low));
+        const api::DracoFrame frame =
+            encode_draco_frame(input, {&input.attributes[0], &input.attributes[1]}, {.scales = {{"curvature", scale}}});
+        EXPECT_EQ(frame.attributes_header.substr(0, frame.attributes_header.find('/')), "curvature:1:levels" + std::to_string(bits));
+        const TriangleMesh decoded = decode_draco_frame(frame.bytes, frame.attributes_header);
+        ASSERT_EQ(decoded.attributes.size(), 2u);
+        const std::vector<float>& sent = decoded.attributes[0].values;
+        // The nearest level's value, computed from the knots here.
+        auto level_value = [&](double level) {
+            const double split = 0.25 * scale.top_level();
+            return level <= split ? scale.values[0] + level / split * (scale.values[1] - scale.values[0])
+                                  : scale.values[1] + (level - split) / (scale.top_level() - split) * (scale.values[2] - scale.values[1]);
+        };
+        const double tolerance = 1e-5 * (high - low);
+        // Where v lies half-way between two levels (the frame's x + 2y repeats such values),
+        // float rounding may pick either.
+        auto carries = [&](float sent_value, float v) {
+            const double c = std::clamp(double(v), double(scale.values[0]), double(scale.values[2]));
+            const double split = 0.25 * scale.top_level();
+            const double level = c <= scale.values[1] ? (c - scale.values[0]) / (scale.values[1] - scale.values[0]) * split
+                                                      : split + (c - scale.values[1]) / (scale.values[2] - scale.values[1]) * (scale.top_level() - split);
+            const bool tie = std::abs(level - std::floor(level) - 0.5) < 1e-3;
+            if (tie)
+                return std::abs(sent_value - level_value(std::floor(level))) <= tolerance ||
+                       std::abs(sent_value - level_value(std::ceil(level))) <= tolerance;
+            return std::abs(sent_value - level_value(std::round(level))) <= tolerance;
+        };
+        std::size_t misaligned = 0, clamped = 0;
+        const double step = quantisation_step(position_range(input), DracoOptions{}.position_bits);
+        const PointCloud cloud{input.positions};
+        KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+        std::vector<std::pair<std::uint32_t, float>> near;
+        for (std::size_t i = 0; i < decoded.vertex_count(); ++i) {
+            const float query[3] = {decoded.positions[i].x, decoded.positions[i].y, decoded.positions[i].z};
+            tree.radiusSearch(query, float(step * step), near, nanoflann::SearchParams());
+            const bool any = std::any_of(near.begin(), near.end(), [&](const auto& hit) {
+                return carries(sent[i], input.attributes[0].values[hit.first]) &&
+                       decoded.attributes[1].values[i] == input.attributes[1].values[hit.first];
+            });
+            misaligned += any ? 0 : 1;
+            clamped += sent[i] == scale.values[0] || sent[i] == scale.values[2] ? 1 : 0;
+        }
+        EXPECT_EQ(misaligned, 0u) << bits << " bits, of " << decoded.vertex_count();
+        EXPECT_GT(clamped, decoded.vertex_count() / 20) << "the ends were not exercised";
+    }
+}
+
+TEST(DracoFrame, BadScalesAreUsageErrorsAndBadLevelsInputErrors)
+{
+    const TriangleMesh input = with_attributes(test::icosphere(2));
+    const api::LevelScale good = uneven_scale(7, -1, 0, 1);
+    EXPECT_EQ(encode_draco_frame(input, {&input.attributes[0]}, {.scales = {{"curvature", uneven_scale(3, -1, 0.5f, 4)}}}).attributes_header,
+              "curvature:1:levels3/0=-1/1.75=0.5/7=4");
+    for (api::LevelScale bad : {good, good, good, good, good}) {
+        static int k = 0;
+        switch (k++) {
+        case 0: bad.levels.back() = 126; break;  // not the top level
+        case 1: bad.values[1] = -1; break;      // not increasing
+        case 2: bad.bits = 16; break;
+        case 3: bad.values.pop_back(); break;
+        default: bad.values[2] = std::numeric_limits<float>::infinity();
+        }
+        EXPECT_FALSE(bad.valid());
+        EXPECT_THROW(encode_draco_frame(input, {&input.attributes[0]}, {.scales = {{"curvature", bad}}}), UsageError);
+    }
+    EXPECT_THROW(encode_draco_frame(input, {&input.attributes[2]}, {.scales = {{"direction", good}}}), UsageError)
+        << "three components";
+    TriangleMesh with_nan = input;
+    with_nan.attributes[0].values[3] = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_THROW(encode_draco_frame(with_nan, {&with_nan.attributes[0]}, {.attribute_bits = 0, .scales = {{"curvature", good}}}), UsageError);
+
+    // Decoding: the knots are checked like the rest of the header, and the stream's levels
+    // against the scale's top.
+    const api::DracoFrame frame = encode_draco_frame(input, {&input.attributes[0]}, {.scales = {{"curvature", uneven_scale(8, -5, 0, 5)}}});
+    EXPECT_NO_THROW(decode_draco_frame(frame.bytes, "curvature:1:levels8/0=-5/255=5"));
+    for (const char* header : {
+             "curvature:1:levels8/0=-5/254=5",  // the last knot is not the top level
+             "curvature:1:levels8/0=-5",         // one knot
+             "curvature:1:levels8",
+             "curvature:1:levels8/0=5/255=-5",   // values decrease
+             "curvature:1:levels8/0=-5/0=0/255=5",  // levels repeat
+             "curvature:1:levels8/0=-5/255=nan",
+             "curvature:1:levels8/0=-5/255=1e99",
+             "curvature:1:levels8/0=-5/255",
+             "curvature:1:levels8/0=-5/x=1/255=5",
+             "curvature:1:levels0/0=-5/0=5",
+             "curvature:1:levels16/0=-5/65535=5",
+             "curvature:1:levels9/0=-5/511=5",   // int16 levels, the stream holds uint8
+             "curvature:2:levels8/0=-5/255=5",
+         }) {
+        EXPECT_THROW(decode_draco_frame(frame.bytes, header), InputError) << "'" << header << "'";
+    }
+    std::string many = "curvature:1:levels8";
+    for (int k = 0; k < 65; ++k) {
+        many += '/';
+        many += std::to_string(k == 64 ? 255 : k);
+        many += '=';
+        many += std::to_string(k);
+    }
+    EXPECT_THROW(decode_draco_frame(frame.bytes, many), InputError) << "65 knots";
+    // Levels 0..255 in the stream read on a 7-bit scale: past its top.
+    EXPECT_THROW(decode_draco_frame(frame.bytes, "curvature:1:levels7/0=-5/127=5"), InputError);
 }
 
 TEST(DracoFrame, BadHeadersAreInputErrors)

@@ -134,8 +134,10 @@ TEST(ServerEditedAttributes, PastedFramesGetAttributesOfTheirOwnVerticesAndUntou
     const Reply draco = get(*c, frame_path(d.id, t, all));
     ASSERT_EQ(draco.status, 200) << draco.raw.substr(0, 300);
     // Region and feature indices are integers: exact, as uint8 and int16 (-1 outside every feature).
-    EXPECT_EQ(draco.headers.find("X-Attributes")->second,
-              "curvature:1:float32q" + std::to_string(server::ServerConfig{}.draco_attribute_bits) + ",region:1:uint8,feature:1:int16");
+    // Curvature as levels of the detection's colour range (attribute_payload_test checks them).
+    const std::string header = draco.headers.find("X-Attributes")->second;
+    EXPECT_EQ(header.rfind("curvature:1:levels" + std::to_string(server::ServerConfig{}.draco_attribute_bits) + "/0=", 0), 0u) << header;
+    EXPECT_EQ(header.substr(header.find(',')), ",region:1:uint8,feature:1:int16");
     const std::string etag = draco.headers.find("ETag")->second;
     const Reply again = get(*c, frame_path(d.id, t, all));
     EXPECT_EQ(again.raw, draco.raw);

@@ -1,6 +1,6 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { divergingColor, vertexColors, curvatureLegend, curvatureSpan, REGION_COLOR, SELECTED_COLOR, SURFACE_COLOR } from '../../web_client/js/core/colormap.js';
+import { divergingColor, vertexColors, curvatureLegend, curvatureSpan, deltaE, cielab, HALF_LENGTHS, STOP_POSITIONS, REGION_COLOR, SELECTED_COLOR, SURFACE_COLOR } from '../../web_client/js/core/colormap.js';
 
 test('the map is white at zero, blue for concave, red for convex, clamped', () => {
 	const [r0, g0, b0] = divergingColor(0);
@@ -65,4 +65,40 @@ test('the legend shows the server range at its ends, 0 and gamma where they fall
 	assert.match(magnitude.gradient, /^linear-gradient\(to right, rgb\(237,237,237\) 0%/, 'white at |curv| = 0');
 	// A range without both signs (or none at all) falls back to +-2|gamma|.
 	assert.deepEqual(curvatureLegend(25, { signed: [1, 40], magnitude: [1, 40] }).ticks, curvatureLegend(25).ticks);
+});
+
+test('CIELAB of known colours: white, black and the sRGB primaries', () => {
+	const near = (a, b) => a.forEach((v, i) => assert.ok(Math.abs(v - b[i]) < 0.2, `${a} against ${b}`));
+	near(cielab([1, 1, 1]), [100, 0, 0]);
+	near(cielab([0, 0, 0]), [0, 0, 0]);
+	// Published values for sRGB red and blue (D65).
+	near(cielab([1, 0, 0]), [53.24, 80.09, 67.2]);
+	near(cielab([0, 0, 1]), [32.3, 79.19, -107.86]);
+});
+
+test('each half of the map runs at an even pace in CIELAB, from white to its end', () => {
+	for (const [sign, length] of [[-1, HALF_LENGTHS.concave], [1, HALF_LENGTHS.convex]]) {
+		const steps = 127;
+		const expected = length / steps;
+		for (let i = 0; i < steps; ++i) {
+			// The path's length over the step (a chord alone is shorter where it turns, at a stop;
+			// the map's table still cuts that corner by 2%).
+			let d = 0;
+			for (let j = 0; j < 8; ++j) d += deltaE(divergingColor((sign * (i + j / 8)) / steps), divergingColor((sign * (i + (j + 1) / 8)) / steps));
+			assert.ok(Math.abs(d - expected) <= 0.03 * expected, `step ${i} of the ${sign < 0 ? 'concave' : 'convex'} half: ${d} against ${expected}`);
+		}
+	}
+	// The ends and the middle are the stops' colours.
+	assert.deepEqual(divergingColor(0).map((v) => +v.toFixed(6)), [0.93, 0.93, 0.93]);
+	assert.deepEqual(divergingColor(-1).map((v) => +v.toFixed(6)), [0.13, 0.28, 0.72]);
+	assert.deepEqual(divergingColor(1).map((v) => +v.toFixed(6)), [0.7, 0.05, 0.12]);
+	// 127 levels over 2 to 4 units of the map (server/api/curvature_scale.h) keep a level step
+	// under CIE76's just-noticeable 2.3 with 2.8 units, what splash-flip-64's range gives.
+	assert.ok(Math.max(HALF_LENGTHS.concave, HALF_LENGTHS.convex) * 2.8 / 127 < 2.3, JSON.stringify(HALF_LENGTHS));
+	// The inner stops move off +-0.5 to where the pace puts them, the legend with them.
+	assert.deepEqual(STOP_POSITIONS.map(([x]) => x), [-1, -0.5, 0, 0.5, 1]);
+	for (const [x, u] of STOP_POSITIONS) {
+		assert.ok(Math.sign(u) === Math.sign(x) || x === 0);
+		assert.deepEqual(divergingColor(u).map((v) => +v.toFixed(3)), divergingColor(x === 0 ? 0 : u).map((v) => +v.toFixed(3)));
+	}
 });

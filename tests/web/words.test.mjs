@@ -2,7 +2,7 @@ import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { problemToWords, networkErrorToWords } from '../../web_client/js/core/problem.js';
 import { actionFor, chordOf, SHORTCUTS } from '../../web_client/js/core/keymap.js';
-import { parseAttributesHeader, dracoAttributeMaps, frameAttributes, FRAME_ATTRIBUTES } from '../../web_client/js/core/attributes.js';
+import { parseAttributesHeader, dracoAttributeMaps, frameAttributes, levelValues, FRAME_ATTRIBUTES } from '../../web_client/js/core/attributes.js';
 
 test('a problem becomes a sentence with the action and the detail', () => {
 	assert.equal(problemToWords(409, { type: 'about:blank', title: 'Conflict', status: 409, detail: 'nothing to undo' }, 'undo'),
@@ -39,6 +39,25 @@ test('X-Attributes entries follow the position as unique ids 1, 2, 3', () => {
 	assert.throws(() => parseAttributesHeader('curvature:1:int8'), /int8/);
 	assert.deepEqual(parseAttributesHeader('curvature:1:float32q8,region:1:uint8,feature:1:int16,big:1:int32').map((a) => a.encoding), ['float32q8', 'uint8', 'int16', 'int32']);
 	assert.deepEqual(dracoAttributeMaps(parseAttributesHeader('region:1:uint8')).types, { position: 'Float32Array', region: 'Float32Array' });
+});
+
+test('curvature levels map back through the knots of their scale', () => {
+	const [e] = parseAttributesHeader('curvature:1:levels3/0=-2/2=0/7=10');
+	assert.deepEqual(e.scale, { levels: [0, 2, 7], values: [-2, 0, 10] });
+	// Level 1 is half-way to the knot at 2, level 4.5 half-way from 2 to 7; outside, the ends.
+	assert.deepEqual([...levelValues(new Float32Array([0, 1, 2, 4.5, 7, 9, -1]), e.scale)], [-2, -1, 0, 5, 10, 10, -2]);
+	for (const bad of [
+		'curvature:1:levels3/0=-2/6=10', // the last knot is not 2^3 - 1
+		'curvature:1:levels3/1=-2/7=10', // the first is not 0
+		'curvature:1:levels3/0=2/7=-10', // values decrease
+		'curvature:1:levels3/0=-2/0=0/7=10', // levels repeat
+		'curvature:1:levels3/0=-2', // one knot
+		'curvature:1:levels3/0=-2/7=x',
+		'curvature:1:levels3/0=-2=1/7=10',
+		'curvature:3:levels3/0=-2/7=10', // several components
+		'curvature:1:levels16/0=-2/65535=10',
+	])
+		assert.throws(() => parseAttributesHeader(bad), /knots|is not/, bad);
 });
 
 test('a frame asks only for the attributes the display shows: curvature only under a colour map', () => {

@@ -6,7 +6,7 @@
 
 import * as THREE from 'three';
 import { planCache, aheadForBudget, frameDetail, heldFrames } from './core/cacheSchedule.js';
-import { parseAttributesHeader, dracoAttributeMaps, FRAME_ATTRIBUTES, frameAttributes } from './core/attributes.js';
+import { parseAttributesHeader, dracoAttributeMaps, levelValues, FRAME_ATTRIBUTES, frameAttributes } from './core/attributes.js';
 import { vertexColors } from './core/colormap.js';
 
 export class FrameCache {
@@ -202,6 +202,7 @@ export class FrameCache {
 		const geometry = await new Promise((resolve, reject) => {
 			this.draco.decodeDracoFile(bytes, resolve, ids, types, THREE.LinearSRGBColorSpace, reject).catch(reject);
 		});
+		for (const e of entries) if (e.scale && geometry.getAttribute(e.name)) levelValues(geometry.getAttribute(e.name).array, e.scale);
 		geometry.computeVertexNormals();
 		const count = geometry.getAttribute('position').count;
 		geometry.setAttribute('color', new THREE.BufferAttribute(new Float32Array(3 * count), 3));

@@ -1,7 +1,11 @@
 // Colours of the curvature map and of the detection overlays, and the legend that explains them.
 // Pure: no DOM, no WebGL; colours are [r, g, b] in 0..1 (linear).
 
-/** Diverging blue - white - red stops over [-1, 1]: concave blue, flat white, convex red. */
+/**
+ * Diverging blue - white - red stops over [-1, 1]: concave blue, flat white, convex red. The map
+ * runs through them at an even pace in CIELAB (see `divergingColor`), so the stops at +-0.5 sit
+ * where that pace puts them (`STOP_POSITIONS`).
+ */
 const STOPS = [
 	[-1.0, [0.13, 0.28, 0.72]],
 	[-0.5, [0.42, 0.62, 0.9]],
@@ -14,9 +18,8 @@ export const REGION_COLOR = [1.0, 0.55, 0.0];
 export const SELECTED_COLOR = [0.95, 0.15, 0.95];
 export const SURFACE_COLOR = [0.55, 0.72, 0.9];
 
-/** The colour of u in [-1, 1] (clamped) on the diverging map. */
-export function divergingColor(u) {
-	const x = Math.min(1, Math.max(-1, Number.isFinite(u) ? u : 0));
+/** The colour at x in [-1, 1] on the polyline through the stops, linear in x between them. */
+function polylineColor(x) {
 	for (let i = 1; i < STOPS.length; ++i) {
 		const [x1, c1] = STOPS[i];
 		const [x0, c0] = STOPS[i - 1];
@@ -26,6 +29,67 @@ export function divergingColor(u) {
 		}
 	}
 	return STOPS[STOPS.length - 1][1].slice();
+}
+
+/** CIELAB (D65) of a linear-sRGB colour. */
+export function cielab([r, g, b]) {
+	const f = (t) => (t > 216 / 24389 ? Math.cbrt(t) : (24389 / 27 * t + 16) / 116);
+	const x = f((0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047);
+	const y = f(0.2126 * r + 0.7152 * g + 0.0722 * b);
+	const z = f((0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883);
+	return [116 * y - 16, 500 * (x - y), 200 * (y - z)];
+}
+
+/** The CIE76 colour difference, Euclidean in CIELAB. */
+export function deltaE(c1, c2) {
+	const [a, b] = [cielab(c1), cielab(c2)];
+	return Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+}
+
+// Each half of the map, white to its end, re-timed so that equal steps of u are equal steps of
+// CIELAB distance along the stops' polyline: a curvature level step (the server spaces Draco's
+// curvature levels evenly in u, server/api/curvature_scale.h) is then the same visible change
+// wherever it falls. The table holds the map at TABLE_STEPS + 1 even u per half.
+const TABLE_STEPS = 1024;
+const ARC_SAMPLES = 4096;
+
+function evenPaceHalf(sign) {
+	const xs = [];
+	const arc = [0];
+	for (let i = 0; i <= ARC_SAMPLES; ++i) {
+		xs.push((sign * i) / ARC_SAMPLES);
+		if (i > 0) arc.push(arc[i - 1] + deltaE(polylineColor(xs[i - 1]), polylineColor(xs[i])));
+	}
+	const length = arc[ARC_SAMPLES];
+	const table = [];
+	let j = 1;
+	for (let i = 0; i <= TABLE_STEPS; ++i) {
+		const target = (length * i) / TABLE_STEPS;
+		while (j < ARC_SAMPLES && arc[j] < target) ++j;
+		const a = arc[j] > arc[j - 1] ? Math.min(1, Math.max(0, (target - arc[j - 1]) / (arc[j] - arc[j - 1]))) : 0;
+		table.push(polylineColor(xs[j - 1] + a * (xs[j] - xs[j - 1])));
+	}
+	// Where each stop of this half lies in the re-timed u.
+	const stops = STOPS.filter(([x]) => x * sign >= 0).map(([x]) => [x, (sign * arc[Math.round(Math.abs(x) * ARC_SAMPLES)]) / length]);
+	return { table, length, stops };
+}
+
+const HALVES = { concave: evenPaceHalf(-1), convex: evenPaceHalf(1) };
+
+/** The CIELAB length of each half of the map (white to full blue, white to full red). */
+export const HALF_LENGTHS = { concave: HALVES.concave.length, convex: HALVES.convex.length };
+
+/** [stop x, its position in u] for each stop, in order: where the legend's gradient puts them. */
+export const STOP_POSITIONS = [...HALVES.concave.stops, ...HALVES.convex.stops.filter(([x]) => x > 0)];
+
+/** The colour of u in [-1, 1] (clamped; NaN white) on the diverging map. */
+export function divergingColor(u) {
+	const x = Math.min(1, Math.max(-1, Number.isFinite(u) ? u : 0));
+	const { table } = x < 0 ? HALVES.concave : HALVES.convex;
+	const at = Math.abs(x) * TABLE_STEPS;
+	const i = Math.min(TABLE_STEPS - 1, Math.floor(at));
+	const a = at - i;
+	return [0, 1, 2].map((k) => table[i][k] + a * (table[i + 1][k] - table[i][k]));
 }
 
 /**
@@ -91,7 +155,9 @@ export function curvatureLegend(gamma, range = null, mode = 'curvature') {
 	const css = (c) => `rgb(${c.map((v) => Math.round(v * 255)).join(',')})`;
 	const magnitude = mode === 'magnitude';
 	// The magnitude map uses the white-to-red half of the stops, stretched over the whole bar.
-	const stops = magnitude ? STOPS.filter(([x]) => x >= 0).map(([x, c]) => [2 * x - 1, c]) : STOPS;
+	const colours = new Map(STOPS);
+	const placed = STOP_POSITIONS.map(([x, u]) => [u, colours.get(x)]);
+	const stops = magnitude ? placed.filter(([u]) => u >= 0).map(([u, c]) => [2 * u - 1, c]) : placed;
 	const gradient = `linear-gradient(to right, ${stops.map(([x, c]) => `${css(c)} ${((x + 1) / 2) * 100}%`).join(', ')})`;
 	const position = (v) => (magnitude ? scale.toUnit(v) : (scale.toUnit(v) + 1) / 2);
 	const ticks = [scale.low, ...(magnitude ? [] : [0]), scale.high].map((v) => ({ position: position(v), label: fmt(v) }));
