@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <memory>
 #include <utility>
@@ -39,21 +40,20 @@ MeshProxy compact(const TriangleMesh& mesh, const std::vector<unsigned>& indices
     return proxy;
 }
 
-/// A bounding-volume hierarchy over a mesh's triangles (median splits on the longest axis of
-/// the centroids), for exact point-to-surface distances: a proxy's triangles are of every size,
-/// from the drops' few to the pool surface's huge ones, so the nearest vertices or centroids do
-/// not find the nearest triangle.
+/// A bounding-volume hierarchy over a mesh's triangles, for exact point-to-surface distances: a
+/// proxy's triangles are of every size, from the drops' few to the pool surface's huge ones, so the
+/// nearest vertices or centroids do not find the nearest triangle. The triangles are ordered along
+/// the Morton curve of their centroids (a radix sort) and every node splits its range in the
+/// middle: a linear build, several times faster than partitioning each node on an axis, for the
+/// few thousand queries a proxy's distance makes.
 class TriangleTree {
 public:
     explicit TriangleTree(const TriangleMesh& mesh) : mesh_(mesh), order_(mesh.face_count())
     {
-        centroids_.reserve(mesh.face_count());
-        for (const Triangle& t : mesh.triangles)
-            centroids_.push_back((mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0f);
-        for (std::uint32_t i = 0; i < order_.size(); ++i) order_[i] = i;
+        const std::vector<std::uint32_t> codes = order_by_morton_code();
         nodes_.reserve(2 * order_.size() / leaf_size + 2);
         nodes_.emplace_back();
-        build(0, 0, static_cast<std::uint32_t>(order_.size()));
+        build(0, 0, static_cast<std::uint32_t>(order_.size()), codes);
     }
 
     /// The distance from p to the nearest triangle.
@@ -102,11 +102,61 @@ private:
         return d2;
     }
 
-    /// Makes nodes_[index] the node of order_[first, last), its subtree appended to nodes_. Depth
-    /// stays below the traversal stack's 64: the median split halves every range. A node's box
-    /// is its children's, so each level costs one partition; the split axis is the longest of up
-    /// to 64 of its centroids' spread.
-    void build(std::uint32_t index, std::uint32_t first, std::uint32_t last)
+    /// 10 bits of each coordinate interleaved, x lowest.
+    static std::uint32_t morton_code(std::uint32_t x, std::uint32_t y, std::uint32_t z)
+    {
+        auto spread = [](std::uint32_t v) {
+            v = (v | (v << 16)) & 0x030000FFu;
+            v = (v | (v << 8)) & 0x0300F00Fu;
+            v = (v | (v << 4)) & 0x030C30C3u;
+            return (v | (v << 2)) & 0x09249249u;
+        };
+        return spread(x) | (spread(y) << 1) | (spread(z) << 2);
+    }
+
+    /// order_ = the triangles by the Morton code of their centroids on a 1024^3 grid over the
+    /// centroids' box: three 10-bit passes of a stable radix sort.
+    std::vector<std::uint32_t> order_by_morton_code()
+    {
+        const std::size_t n = order_.size();
+        BoundingBox box;
+        std::vector<Vec3f> centroids(n);
+        for (std::size_t f = 0; f < n; ++f) {
+            const Triangle& t = mesh_.triangles[f];
+            centroids[f] = (mesh_.positions[t[0]] + mesh_.positions[t[1]] + mesh_.positions[t[2]]) / 3.0f;
+            box.add(centroids[f]);
+        }
+        std::vector<std::uint32_t> codes(n), sorted_codes(n), sorted(n);
+        const Vec3f extent = box.max - box.min;
+        auto cell = [](float offset, float size) {
+            return size > 0 ? static_cast<std::uint32_t>(std::clamp(offset / size * 1023.0f, 0.0f, 1023.0f)) : 0u;
+        };
+        for (std::size_t f = 0; f < n; ++f) {
+            const Vec3f d = centroids[f] - box.min;
+            codes[f] = morton_code(cell(d.x, extent.x), cell(d.y, extent.y), cell(d.z, extent.z));
+            order_[f] = static_cast<std::uint32_t>(f);
+        }
+        for (int shift = 0; shift < 30; shift += 10) {
+            std::array<std::uint32_t, 1025> start{};
+            for (const std::uint32_t c : codes) ++start[((c >> shift) & 1023u) + 1];
+            for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+            for (std::size_t i = 0; i < n; ++i) {
+                const std::uint32_t slot = start[(codes[i] >> shift) & 1023u]++;
+                sorted_codes[slot] = codes[i];
+                sorted[slot] = order_[i];
+            }
+            codes.swap(sorted_codes);
+            order_.swap(sorted);
+        }
+        return codes;
+    }
+
+    /// Makes nodes_[index] the node of order_[first, last), its subtree appended to nodes_: split
+    /// where the highest bit that differs in the range's codes turns on (Karras 2012), so that each
+    /// child is a cell of the grid's octree, or in the middle of a run of equal codes. Depth stays
+    /// below the traversal stack's 64: at most 30 bit splits, then halving. A node's box is its
+    /// children's.
+    void build(std::uint32_t index, std::uint32_t first, std::uint32_t last, const std::vector<std::uint32_t>& codes)
     {
         if (last - first <= leaf_size) {
             BoundingBox box;
@@ -117,35 +167,27 @@ private:
             nodes_[index].count = last - first;
             return;
         }
-        BoundingBox spread;
-        const std::uint32_t step = std::max<std::uint32_t>(1, (last - first) / 64);
-        for (std::uint32_t i = first; i < last; i += step) spread.add(centroids_[order_[i]]);
-        const Vec3f extent = spread.max - spread.min;
-        const int axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : extent.y >= extent.z ? 1 : 2;
-        const std::uint32_t middle = first + (last - first) / 2;
-        // Partitioned on (coordinate, triangle) pairs side by side rather than through the
-        // centroids: one scattered read per triangle and level instead of one per comparison.
-        keyed_.resize(last - first);
-        for (std::uint32_t i = first; i < last; ++i) keyed_[i - first] = {centroids_[order_[i]][axis], order_[i]};
-        std::nth_element(keyed_.begin(), keyed_.begin() + (middle - first), keyed_.end(),
-                         [](const auto& a, const auto& b) { return a.first < b.first; });
-        for (std::uint32_t i = first; i < last; ++i) order_[i] = keyed_[i - first].second;
+        std::uint32_t middle = first + (last - first) / 2;
+        if (const std::uint32_t differ = codes[first] ^ codes[last - 1]; differ != 0) {
+            const std::uint32_t bit = std::uint32_t{1} << (31 - std::countl_zero(differ));
+            middle = static_cast<std::uint32_t>(
+                std::partition_point(codes.begin() + first, codes.begin() + last, [&](std::uint32_t c) { return (c & bit) == 0; }) -
+                codes.begin());
+        }
         const std::uint32_t left = static_cast<std::uint32_t>(nodes_.size());
         nodes_.emplace_back();
         nodes_.emplace_back();
         nodes_[index].left = left;
-        build(left, first, middle);
-        build(left + 1, middle, last);
+        build(left, first, middle, codes);
+        build(left + 1, middle, last, codes);
         BoundingBox box = nodes_[left].box;
         box.add(nodes_[left + 1].box);
         nodes_[index].box = box;
     }
 
     const TriangleMesh& mesh_;
-    std::vector<Vec3f> centroids_;
     std::vector<std::uint32_t> order_;
     std::vector<Node> nodes_;
-    std::vector<std::pair<float, std::uint32_t>> keyed_;  ///< build()'s scratch
 };
 
 /// The largest distance from every `stride`-th frame vertex to the proxy's surface.
