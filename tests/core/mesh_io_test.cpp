@@ -592,6 +592,43 @@ std::vector<std::byte> small_binary_ply(std::size_t* header_size = nullptr, floa
     return s.bytes;
 }
 
+TEST(PlyReader, ThePlainTriangleLayoutHandsOtherFacesToTheGeneralReader)
+{
+    // The layout most writers use (only the index list, uchar count, int indices, little endian)
+    // is read on a fast path while faces are triangles in range: a degenerate triangle there is
+    // dropped and counted, a quad goes to the general reader, which reads the rest.
+    auto ply = [](const std::vector<std::vector<std::int32_t>>& faces) {
+        ByteSink s;
+        s.text("ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+               "element face " + std::to_string(faces.size()) + "\nproperty list uchar int vertex_indices\nend_header\n");
+        const std::size_t header = s.bytes.size();
+        for (const float v : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f, 1.f, 0.f, 0.f, 1.f, 0.f}) s.put(v);
+        for (const auto& f : faces) {
+            s.put(static_cast<std::uint8_t>(f.size()));
+            for (const std::int32_t v : f) s.put(v);
+        }
+        return std::make_pair(s.bytes, header);
+    };
+    ReadReport report;
+    const auto [mixed, mixed_header] = ply({{0, 1, 2}, {0, 0, 2}, {0, 1, 2, 3}, {1, 2, 3}, {3, 2, 1}});
+    const TriangleMesh m = read_mesh(mixed, MeshFormat::ply, "fixture", {}, &report);
+    EXPECT_EQ(m.triangles, (std::vector<Triangle>{{0, 1, 2}, {0, 1, 2}, {0, 2, 3}, {1, 2, 3}, {3, 2, 1}}));
+    EXPECT_EQ(report.degenerate_faces_dropped, 1u);
+    EXPECT_EQ(report.polygons_triangulated, 1u);
+    // A bad index after good triangles: the general reader names its byte (4 faces of 13 bytes,
+    // then the count byte and two indices).
+    for (const std::int32_t bad : {4, -1}) {
+        const auto [bytes, header] = ply({{0, 1, 2}, {1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, bad}});
+        EXPECT_THAT(bytes_error(bytes, MeshFormat::ply),
+                    HasSubstr("fixture: byte " + std::to_string(header + 48 + 4 * 13 + 1 + 8) + ": face 4 references vertex " +
+                              std::to_string(bad)));
+    }
+    // Cut inside the last triangle: the general reader reports the truncation.
+    auto [cut, cut_header] = ply({{0, 1, 2}, {1, 2, 3}});
+    cut.resize(cut.size() - 2);
+    EXPECT_THAT(bytes_error(cut, MeshFormat::ply), HasSubstr("truncated"));
+}
+
 TEST(PlyReader, MalformedInputNamesTheByteOrLineAndTheProblem)
 {
     std::size_t header = 0;

@@ -2,9 +2,12 @@
 // attributes; faces come from the list property `vertex_indices` (or `vertex_index`); every other
 // element is skipped, list properties included.
 
+#include <algorithm>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <optional>
 #include <string>
@@ -402,7 +405,7 @@ private:
         const Property& lp = e.properties[static_cast<std::size_t>(list)];
         const std::size_t each = scalar_size(lp.type);
         out_.mesh.triangles.reserve(e.count);  // check_fits bounded the count by the bytes present
-        for (std::size_t f = 0; f < e.count; ++f) {
+        for (std::size_t f = plain_triangles(e, lp, vertex_count); f < e.count; ++f) {
             for (std::size_t i = 0; i < e.properties.size(); ++i) {
                 if (static_cast<int>(i) != list) {
                     skip_property(e.properties[i]);
@@ -428,6 +431,31 @@ private:
                 r_.skip(n * each, lp.label);
             }
         }
+    }
+
+    /// The faces of the layout nearly every writer uses (a face element holding only its index list,
+    /// a one-byte count, 32-bit indices in the host's byte order), read as long as each is a
+    /// triangle with its indices in range; returns how many. Anything else (a polygon, a bad index,
+    /// the end of the data) is left to the general reader, which reports it.
+    std::size_t plain_triangles(const Element& e, const Property& list, std::size_t vertex_count)
+    {
+        const bool host_order = big_ == (std::endian::native == std::endian::big);
+        if (e.properties.size() != 1 || scalar_size(list.count_type) != 1 || scalar_size(list.type) != 4 || !host_order)
+            return 0;
+        constexpr std::size_t item = 13;
+        const std::size_t fit = std::min(e.count, r_.remaining() / item);
+        const std::byte* at = r_.here();
+        std::size_t f = 0;
+        for (; f < fit; ++f, at += item) {
+            if (at[0] != std::byte{3}) break;
+            std::uint32_t v[3];
+            std::memcpy(v, at + 1, sizeof v);
+            // A negative int32 index reads as at least 2^31, past any vertex count.
+            if (v[0] >= vertex_count || v[1] >= vertex_count || v[2] >= vertex_count) break;
+            out_.add_triangle(v[0], v[1], v[2], InputLocation::byte(r_.offset() + f * item));
+        }
+        r_.skip(f * item, list.label);
+        return f;
     }
 
     ByteReader r_;
