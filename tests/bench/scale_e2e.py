@@ -6,9 +6,9 @@ memory budget, and times load, detection, a copy (the longest feature of at most
 browser streams it while playing (level-of-detail proxies of the edited frames) and a gamma-only
 change at a playhead (the time until its 25 frames are served, then the whole change), sampling the server's resident set all along.
 
-    tests/bench/scale_e2e.py --frames 300 --memory-budget 3G [--distinct 4] [--levels 2]
+    tests/bench/scale_e2e.py --frames 300 --memory-budget 3G [--distinct 4] [--levels 2] [--source splash-flip-64]
 
-Needs ../shared/data/splash-flip-64 and a built tree (build/bin). Prints one JSON object.
+Needs ../shared/data/<source> and a built tree (build/bin). Prints one JSON object.
 """
 import argparse
 import json
@@ -29,7 +29,8 @@ root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=300)
-    ap.add_argument("--distinct", type=int, default=4, help="distinct source frames (splash-flip-64 frames 20 on)")
+    ap.add_argument("--source", default="splash-flip-64", help="the sequence under ../shared/data whose frames are subdivided")
+    ap.add_argument("--distinct", type=int, default=4, help="distinct source frames (the source's frames 20 on)")
     ap.add_argument("--levels", type=int, default=2)
     ap.add_argument("--memory-budget", default="3G")
     ap.add_argument("--clip-frames", type=int, default=40, help="copy the longest feature of at most this many frames")
@@ -41,7 +42,7 @@ def main():
                     help="run the server with glibc.malloc.hugetlb=1, as deploy/systemd does")
     a = ap.parse_args()
 
-    source = os.path.join(a.shared, "data", "splash-flip-64")
+    source = os.path.join(a.shared, "data", a.source)
     if not os.path.isdir(source):
         sys.exit("skipped: needs " + source)
     work = a.work or tempfile.mkdtemp(prefix="stsculpt-scale-")

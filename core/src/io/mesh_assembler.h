@@ -53,6 +53,9 @@ public:
 
     ReadReport& report() { return *report_; }
 
+    /// How many more triangles the limit allows.
+    std::size_t face_room() const { return limit_ - std::min(limit_, mesh.triangles.size()); }
+
     /// Checks the mesh is not empty and trims capacities so a resident frame costs its raw size.
     TriangleMesh finish(InputLocation where)
     {

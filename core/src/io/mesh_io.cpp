@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cstring>
+#include <memory>
 #include <string>
 
 #include "io/format_codecs.h"
@@ -88,17 +89,26 @@ MeshFormat parse_format_name(std::string_view name)
     throw UsageError("unknown mesh format " + io_detail::printable_quote(name) + " (expected obj, ply, off, stl or bobj)");
 }
 
-std::vector<std::byte> read_file_bytes(const std::filesystem::path& path)
+namespace {
+
+/// A whole file in a buffer that is not zeroed first: read_mesh's frame files are tens of
+/// megabytes in fresh pages, and zeroing them was 2% of a detection pass over 820k-vertex frames.
+struct FileBytes {
+    std::unique_ptr<std::byte[]> data;
+    std::size_t size = 0;
+};
+
+FileBytes read_whole_file(const std::filesystem::path& path)
 {
     FileDescriptor fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
     if (fd.get() < 0) throw_io("cannot open", path, errno);
     struct stat st {};
     if (::fstat(fd.get(), &st) != 0) throw_io("cannot stat", path, errno);
     if (S_ISDIR(st.st_mode)) throw_io("cannot read", path, EISDIR);
-    std::vector<std::byte> bytes(S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) : 0);
-    std::size_t filled = 0;
+    std::size_t capacity = S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) : 0;
+    FileBytes file{std::unique_ptr<std::byte[]>(new std::byte[std::max<std::size_t>(capacity, 1)]), 0};
     for (;;) {
-        if (filled == bytes.size()) {
+        if (file.size == capacity) {
             // Expected end of file, or a file that grew (or a pipe): probe before growing the buffer.
             std::byte probe[1 << 14];
             const ssize_t got = ::read(fd.get(), probe, sizeof probe);
@@ -107,21 +117,31 @@ std::vector<std::byte> read_file_bytes(const std::filesystem::path& path)
                 throw_io("cannot read", path, errno);
             }
             if (got == 0) break;
-            bytes.insert(bytes.end(), probe, probe + got);
-            filled = bytes.size();
+            capacity = std::max(2 * capacity, file.size + static_cast<std::size_t>(got));
+            std::unique_ptr<std::byte[]> grown(new std::byte[capacity]);
+            std::memcpy(grown.get(), file.data.get(), file.size);
+            std::memcpy(grown.get() + file.size, probe, static_cast<std::size_t>(got));
+            file.data = std::move(grown);
+            file.size += static_cast<std::size_t>(got);
             continue;
         }
-        const ssize_t got = ::read(fd.get(), bytes.data() + filled, bytes.size() - filled);
+        const ssize_t got = ::read(fd.get(), file.data.get() + file.size, capacity - file.size);
         if (got < 0) {
             if (errno == EINTR) continue;
             throw_io("cannot read", path, errno);
         }
         if (got == 0) break;
-        filled += static_cast<std::size_t>(got);
+        file.size += static_cast<std::size_t>(got);
     }
-    bytes.resize(filled);
-    bytes.shrink_to_fit();
-    return bytes;
+    return file;
+}
+
+} // namespace
+
+std::vector<std::byte> read_file_bytes(const std::filesystem::path& path)
+{
+    const FileBytes file = read_whole_file(path);
+    return {file.data.get(), file.data.get() + file.size};
 }
 
 TriangleMesh read_mesh(std::span<const std::byte> bytes, MeshFormat format, std::string_view source,
@@ -148,8 +168,8 @@ TriangleMesh read_mesh(const std::filesystem::path& path, const ReadOptions& opt
     if (!format)
         throw InputError(path.string(), {},
                          "unknown mesh file extension (expected .obj, .ply, .off, .stl or .bobj.gz)");
-    const std::vector<std::byte> bytes = read_file_bytes(path);
-    return read_mesh(bytes, *format, path.string(), options, report);
+    const FileBytes file = read_whole_file(path);
+    return read_mesh({file.data.get(), file.size}, *format, path.string(), options, report);
 }
 
 std::vector<std::byte> encode_mesh(const TriangleMesh& mesh, MeshFormat format)

@@ -367,9 +367,17 @@ private:
                 offset += scalar_size(e.properties[i].type);
             }
             const std::byte* item = r_.here();
-            for (std::size_t v = 0; v < e.count; ++v, item += offset)
-                for (const Field& f : fields)
-                    f.slot.base[v * f.slot.stride] = static_cast<float>(load_scalar(item + f.offset, f.type, big_));
+            const bool floats_in_host_order = big_ == (std::endian::native == std::endian::big) &&
+                std::all_of(fields.begin(), fields.end(), [](const Field& f) { return f.type == Scalar::f32; });
+            if (floats_in_host_order) {
+                // The usual case, float32 properties in the host's byte order: copied, not converted.
+                for (std::size_t v = 0; v < e.count; ++v, item += offset)
+                    for (const Field& f : fields) std::memcpy(f.slot.base + v * f.slot.stride, item + f.offset, sizeof(float));
+            } else {
+                for (std::size_t v = 0; v < e.count; ++v, item += offset)
+                    for (const Field& f : fields)
+                        f.slot.base[v * f.slot.stride] = static_cast<float>(load_scalar(item + f.offset, f.type, big_));
+            }
             r_.skip(e.count * offset, e.label);
         } else {
             for (std::size_t v = 0; v < e.count; ++v)
@@ -443,17 +451,21 @@ private:
         if (e.properties.size() != 1 || scalar_size(list.count_type) != 1 || scalar_size(list.type) != 4 || !host_order)
             return 0;
         constexpr std::size_t item = 13;
-        const std::size_t fit = std::min(e.count, r_.remaining() / item);
+        // Up to the face limit: the general reader reports a face past it.
+        const std::size_t fit = std::min({e.count, r_.remaining() / item, out_.face_room()});
         const std::byte* at = r_.here();
-        std::size_t f = 0;
+        std::vector<Triangle>& triangles = out_.mesh.triangles;  // read_faces reserved the count
+        std::size_t f = 0, degenerate = 0;
         for (; f < fit; ++f, at += item) {
             if (at[0] != std::byte{3}) break;
-            std::uint32_t v[3];
-            std::memcpy(v, at + 1, sizeof v);
+            Triangle t;
+            std::memcpy(t.data(), at + 1, sizeof t);
             // A negative int32 index reads as at least 2^31, past any vertex count.
-            if (v[0] >= vertex_count || v[1] >= vertex_count || v[2] >= vertex_count) break;
-            out_.add_triangle(v[0], v[1], v[2], InputLocation::byte(r_.offset() + f * item));
+            if (t[0] >= vertex_count || t[1] >= vertex_count || t[2] >= vertex_count) break;
+            if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) ++degenerate;
+            else triangles.push_back(t);
         }
+        out_.report().degenerate_faces_dropped += degenerate;
         r_.skip(f * item, list.label);
         return f;
     }
