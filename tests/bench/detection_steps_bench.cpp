@@ -1,7 +1,7 @@
 // Per-frame detection broken down by step (adjacency, raw curvature, the wall band, diffusion, the
 // region, components with statistics) and all of them in a row on one frame of wake-diag-flip (~25k vertices) and of
-// splash-flip-64 (~50k), one core (the whole frame also on that frame after two levels of Loop
-// subdivision, ~830k vertices); a gamma change's frame with and without the adjacency, and the
+// splash-flip-64 (~50k), one core (every step also on that frame after two levels of Loop
+// subdivision, ~830k vertices, but the aggregation and the sequence); a gamma change's frame with and without the adjacency, and the
 // region field that spares it; aggregation of the whole wake sequence per method; and the whole
 // wake sequence detected from scratch. Arg 0: wake-diag-flip, 1: splash-flip-64, 2: subdivided.
 #include <benchmark/benchmark.h>
@@ -134,9 +134,9 @@ void BM_WholeFrame(benchmark::State& state)
 }
 
 BENCHMARK(BM_Adjacency)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_RawCurvature)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RawCurvature)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_WallBand)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Diffusion)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Diffusion)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Region)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ComponentsAndStats)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RegionField)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);

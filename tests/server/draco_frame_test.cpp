@@ -520,15 +520,14 @@ TEST(DracoFrame, BadScalesAreUsageErrorsAndBadLevelsInputErrors)
     const api::LevelScale good = uneven_scale(7, -1, 0, 1);
     EXPECT_EQ(encode_draco_frame(input, {&input.attributes[0]}, {.scales = {{"curvature", uneven_scale(3, -1, 0.5f, 4)}}}).attributes_header,
               "curvature:1:levels3/0=-1/1.75=0.5/7=4");
-    for (api::LevelScale bad : {good, good, good, good, good}) {
-        static int k = 0;
-        switch (k++) {
-        case 0: bad.levels.back() = 126; break;  // not the top level
-        case 1: bad.values[1] = -1; break;      // not increasing
-        case 2: bad.bits = 16; break;
-        case 3: bad.values.pop_back(); break;
-        default: bad.values[2] = std::numeric_limits<float>::infinity();
-        }
+    std::vector<api::LevelScale> bads(5, good);
+    bads[0].levels.back() = 126;  // not the top level
+    bads[1].values[1] = -1;       // not increasing
+    bads[2].bits = 16;
+    bads[3].values.pop_back();
+    bads[4].values[2] = std::numeric_limits<float>::infinity();
+    EXPECT_TRUE(good.valid());
+    for (const api::LevelScale& bad : bads) {
         EXPECT_FALSE(bad.valid());
         EXPECT_THROW(encode_draco_frame(input, {&input.attributes[0]}, {.scales = {{"curvature", bad}}}), UsageError);
     }

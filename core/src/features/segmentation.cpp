@@ -150,7 +150,7 @@ VertexComponents connected_components(const VertexMask& region, const TriangleMe
 namespace {
 
 /// frame_feature_stats(), with the edge parity of border-free parts kept in the adjacency's slots
-/// when it is given, else found by sorting those parts' edges.
+/// when it is given, else from the XOR of hashes of those parts' edges.
 FrameFeatures feature_stats(const TriangleMesh& mesh, const VertexAdjacency* adjacency,
                             std::span<const std::int32_t> labels, std::size_t component_count,
                             const FrameFeatureInputs& inputs)
@@ -231,8 +231,8 @@ FrameFeatures feature_stats(const TriangleMesh& mesh, const VertexAdjacency* adj
         // Without the adjacency's slots, each part XORs a 64-bit hash of every edge of its faces:
         // an edge used an even number of times cancels, so the sum is zero when every edge is even,
         // and an odd edge leaves it zero only by a chance of about 2^-64 (as the fan test of
-        // curvature.cpp, at 2^-32). One pass, no allocation: sorting the edges cost 13 ms on a
-        // 50k-vertex frame made of closed parts.
+        // curvature.cpp, at 2^-32). One pass and no allocation, where sorting the edges would
+        // sort a whole frame's on a frame of closed parts.
         const auto edge_hash = [](std::uint32_t a, std::uint32_t b) {
             // splitmix64's finaliser of the undirected edge's key, a bijection.
             std::uint64_t x = (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b);

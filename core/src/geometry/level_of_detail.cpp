@@ -43,9 +43,9 @@ MeshProxy compact(const TriangleMesh& mesh, const std::vector<unsigned>& indices
 /// A bounding-volume hierarchy over a mesh's triangles, for exact point-to-surface distances: a
 /// proxy's triangles are of every size, from the drops' few to the pool surface's huge ones, so the
 /// nearest vertices or centroids do not find the nearest triangle. The triangles are ordered along
-/// the Morton curve of their centroids (a radix sort) and every node splits its range in the
-/// middle: a linear build, several times faster than partitioning each node on an axis, for the
-/// few thousand queries a proxy's distance makes.
+/// the Morton curve of their centroids (a radix sort) and each node splits its range where its
+/// codes' highest differing bit turns on: a linear build instead of a partition per node, which
+/// dominated, since a proxy's distance makes only a few thousand queries.
 class TriangleTree {
 public:
     explicit TriangleTree(const TriangleMesh& mesh) : mesh_(mesh), order_(mesh.face_count())
